@@ -1,0 +1,16 @@
+"""Errors that holorender reports to the user as one line (exit status 2 on the command line)."""
+
+
+class InputError(ValueError):
+    """Bad input: a malformed or missing file, a value out of range, a wrong setting.
+
+    The message is one line that names the file and the place, for example
+    ``palm.scf:12: radius must be > 0, got -0.5``. The command line prints it after
+    ``holorender: error:`` and exits with status 2; the Python API lets it propagate.
+    """
+
+
+def located(path, line, message):
+    """Return an :class:`InputError` whose message reads ``path:line: message``."""
+    where = f"{path}:{line}" if line is not None else f"{path}"
+    return InputError(f"{where}: {message}")
