@@ -56,7 +56,7 @@ class RenderSettings:
     up: str = "y"
     # the scene around the spheres
     lighting: str = "studio"
-    ground: bool = True
+    ground: bool | None = None  # None: a floor for the shaded look, none for the holodeck
     background: str | tuple[float, float, float] = "environment"
     material: str = "matte"
     look: str = "shaded"
@@ -103,7 +103,7 @@ class RenderSettings:
             value = getattr(self, name)
             if value is not None:
                 setattr(self, name, _triple(value, name, where))
-        if not isinstance(self.ground, bool):
+        if self.ground is not None and not isinstance(self.ground, bool):
             bad("ground", "must be true or false")
         self.background = parse_background(self.background, where)
 

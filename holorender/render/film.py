@@ -1,0 +1,195 @@
+"""Image output: linear OpenEXR with AOV layers, and sRGB PNG for viewing.
+
+Arrays are float32 NumPy arrays with rows top to bottom:
+
+- ``rgb``   (H, W, 3) linear radiance, premultiplied by ``alpha`` when there is one;
+- ``alpha`` (H, W) pixel coverage in [0, 1];
+- AOVs: ``albedo`` (H, W, 3) in [0, 1], ``normal`` (H, W, 3) world-space unit vectors,
+  ``depth`` (H, W) in scene units.
+
+EXR channel names follow the ``layer.channel`` convention that compositors (Nuke, Blender,
+OpenImageIO) read as layers: ``R G B`` (+ ``A``) for the beauty image, then ``albedo.R
+albedo.G albedo.B``, ``normal.X normal.Y normal.Z`` and ``depth.Z``. All are 32-bit float,
+ZIP-compressed, and never have exposure applied.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import OpenEXR
+from PIL import Image
+from PIL.PngImagePlugin import PngInfo
+
+from ..atomic import atomic_write
+from ..errors import InputError
+
+IMAGE_TYPES = (".png", ".exr")
+
+# AOV name -> EXR channel names, in the order of the array's last axis
+AOV_CHANNELS = {
+    "albedo": ("albedo.R", "albedo.G", "albedo.B"),
+    "normal": ("normal.X", "normal.Y", "normal.Z"),
+    "depth": ("depth.Z",),
+}
+
+
+def check_output_path(path) -> Path:
+    """Return ``path`` as a :class:`Path` if an image can be written there, else raise InputError.
+
+    Checks the extension (``.png`` or ``.exr``, any case) and that the folder exists and is
+    writable. Call it before rendering so that a typo costs no render time.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in IMAGE_TYPES:
+        raise InputError(f"{path}: unknown image type '{path.suffix}' (expected .png or .exr)")
+    folder = path.parent
+    if not folder.is_dir():
+        raise InputError(f"{path}: folder '{folder}' does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise InputError(f"{path}: folder '{folder}' is not writable")
+    if path.is_dir():
+        raise InputError(f"{path}: is a folder, not an image file")
+    return path
+
+
+def save_image(path, rgb, alpha=None, aovs=None, exposure=0.0) -> Path:
+    """Write an image to ``path``, as EXR or PNG by its extension; return the path.
+
+    ``rgb`` (H, W, 3) linear radiance, premultiplied by ``alpha`` (H, W) if given. ``aovs``
+    maps any of ``albedo``, ``normal``, ``depth`` to arrays (see the module docstring); only
+    EXR stores them, PNG ignores them. ``exposure`` in stops scales PNG values by
+    ``2**exposure``; EXR stays radiometric and ignores it. The file is replaced atomically, so
+    a failed write leaves an existing file as it was.
+    """
+    path = check_output_path(path)
+    rgb, alpha, aovs = _checked_arrays(rgb, alpha, aovs or {})
+    if path.suffix.lower() == ".exr":
+        _save_exr(path, rgb, alpha, aovs)
+    else:
+        _save_png(path, rgb, alpha, exposure)
+    return path
+
+
+def read_exr(path) -> dict[str, np.ndarray]:
+    """Read an EXR written by :func:`save_image` (or any with R, G, B channels).
+
+    Returns float32 arrays: ``rgb`` (H, W, 3), ``alpha`` (H, W) if the file has ``A``, and
+    ``albedo``/``normal`` (H, W, 3), ``depth`` (H, W) for the layers present. Raises
+    InputError naming the file if it is missing, unreadable, or lacks R, G or B.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such file")
+    try:
+        with OpenEXR.File(str(path), separate_channels=True) as exr:
+            channels = {name: ch.pixels for name, ch in exr.channels().items()}
+    except RuntimeError as e:
+        raise InputError(f"{path}: not a readable EXR image ({e})") from None
+
+    def stack(names):
+        return np.stack([channels[n].astype(np.float32) for n in names], axis=-1)
+
+    missing = [n for n in "RGB" if n not in channels]
+    if missing:
+        raise InputError(f"{path}: EXR has no channel {', '.join(missing)} "
+                         f"(has {', '.join(sorted(channels))})")
+    out = {"rgb": stack("RGB")}
+    if "A" in channels:
+        out["alpha"] = channels["A"].astype(np.float32)
+    for aov, names in AOV_CHANNELS.items():
+        if all(n in channels for n in names):
+            layer = stack(names)
+            out[aov] = layer[..., 0] if len(names) == 1 else layer
+    return out
+
+
+def srgb_encode(linear: np.ndarray) -> np.ndarray:
+    """The sRGB transfer function (IEC 61966-2-1 OETF) on values in [0, 1]; same shape out."""
+    linear = np.asarray(linear, dtype=np.float32)
+    return np.where(linear <= 0.0031308,
+                    12.92 * linear,
+                    1.055 * np.power(np.maximum(linear, 0.0031308), 1 / 2.4) - 0.055).astype(np.float32)
+
+
+def to_srgb8(rgb, exposure=0.0) -> np.ndarray:
+    """Linear ``rgb`` (H, W, 3) -> uint8 (H, W, 3): times ``2**exposure``, sRGB-encoded, clipped.
+
+    NaN becomes 0 and +inf 255, so that a stray bad sample shows as a dot instead of
+    breaking the conversion.
+    """
+    scaled = np.asarray(rgb, dtype=np.float32) * np.float32(2.0 ** exposure)
+    scaled = np.nan_to_num(np.clip(scaled, 0.0, 1.0), nan=0.0)
+    return np.round(srgb_encode(scaled) * 255).astype(np.uint8)
+
+
+def unpremultiply(rgb, alpha) -> np.ndarray:
+    """``rgb / alpha`` where ``alpha > 0``, 0 where ``alpha == 0``; shapes (H, W, 3) and (H, W)."""
+    rgb = np.asarray(rgb, dtype=np.float32)
+    a = np.asarray(alpha, dtype=np.float32)[..., None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(a > 0, rgb / a, 0.0).astype(np.float32)
+
+
+def composite_background(rgb, alpha, color) -> np.ndarray:
+    """Put a solid ``color`` (3,) linear RGB behind premultiplied ``rgb`` (H, W, 3) with ``alpha`` (H, W)."""
+    color = np.asarray(color, dtype=np.float32).reshape(3)
+    alpha = np.asarray(alpha, dtype=np.float32)
+    return (np.asarray(rgb, dtype=np.float32) + (1 - alpha)[..., None] * color).astype(np.float32)
+
+
+def _checked_arrays(rgb, alpha, aovs):
+    """Return the arrays as float32, raising ValueError for shapes that do not fit together."""
+    rgb = np.asarray(rgb, dtype=np.float32)
+    if rgb.ndim != 3 or rgb.shape[2] != 3:
+        raise ValueError(f"rgb must have shape (H, W, 3), got {rgb.shape}")
+    h, w = rgb.shape[:2]
+    if alpha is not None:
+        alpha = np.asarray(alpha, dtype=np.float32)
+        if alpha.shape != (h, w):
+            raise ValueError(f"alpha must have shape {(h, w)}, got {alpha.shape}")
+    checked = {}
+    for name, value in aovs.items():
+        if name not in AOV_CHANNELS:
+            raise ValueError(f"unknown AOV {name!r} (expected one of {', '.join(AOV_CHANNELS)})")
+        value = np.asarray(value, dtype=np.float32)
+        n = len(AOV_CHANNELS[name])
+        expected = (h, w) if n == 1 else (h, w, n)
+        if value.shape != expected:
+            raise ValueError(f"AOV {name} must have shape {expected}, got {value.shape}")
+        checked[name] = value
+    return rgb, alpha, checked
+
+
+def _save_exr(path, rgb, alpha, aovs):
+    # Separate contiguous planes so that every channel is stored as FLOAT under its own name.
+    planes = {c: rgb[..., i] for i, c in enumerate("RGB")}
+    if alpha is not None:
+        planes["A"] = alpha
+    for name, value in aovs.items():
+        names = AOV_CHANNELS[name]
+        if len(names) == 1:
+            planes[names[0]] = value
+        else:
+            planes.update({c: value[..., i] for i, c in enumerate(names)})
+    channels = {c: np.ascontiguousarray(p, dtype=np.float32) for c, p in planes.items()}
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    with atomic_write(path) as f, OpenEXR.File(header, channels) as exr:
+        exr.write(f)
+
+
+def _save_png(path, rgb, alpha, exposure):
+    if alpha is None:
+        image = Image.fromarray(to_srgb8(rgb, exposure))
+    else:
+        # PNG stores straight (not premultiplied) colour; alpha itself is linear, not sRGB.
+        color = to_srgb8(unpremultiply(rgb, alpha), exposure)
+        a8 = np.round(np.clip(alpha, 0.0, 1.0) * 255).astype(np.uint8)
+        image = Image.fromarray(np.dstack([color, a8]))
+    info = PngInfo()
+    info.add_text("Software", "holorender")
+    with atomic_write(path) as f:
+        image.save(f, format="PNG", pnginfo=info)

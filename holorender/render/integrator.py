@@ -1,0 +1,217 @@
+"""``holorender_path``: a unidirectional path tracer for scenes whose spheres sit in one
+``ellipsoids`` shape.
+
+.. pluginparameters::
+
+ * - max_depth
+   - |int|
+   - Longest path depth (1: only directly visible emitters, 2: direct lighting, ...).
+     (Default: 8)
+ * - rr_depth
+   - |int|
+   - Depth from which Russian roulette may end a path. (Default: 5)
+ * - hide_emitters
+   - |bool|
+   - Hide the environment where camera rays miss (alpha 0 there). (Default: false)
+
+It does what Mitsuba's ``path`` does -- emitter sampling and BSDF sampling combined by
+multiple importance sampling (power heuristic; BSDF-sampled hits on area emitters and on
+the environment weighted too), Russian roulette, a maximum depth -- and repairs what the
+``ellipsoids`` shape leaves out:
+
+* the shape fills only ``si.n`` and ``si.sh_frame.n`` (zero tangents, zero ``wi``), which
+  would send every bounce along the normal: hits on the spheres get ``Frame3f(n)`` and a
+  fresh ``wi``;
+* the shape culls back faces, so a ray that refracted into a glass sphere never finds its
+  way out: the integrator tracks the sphere a path is inside and intersects its far side
+  itself (the nearer of that exit and the next scene hit wins);
+* ``ellipsoids`` cannot be sampled as an area light, so self-luminous spheres (the
+  holodeck look) add their emission when a path hits them, with weight one.
+
+It also writes three AOVs from the camera ray's first hit: ``albedo`` (RGB), ``nn``
+(world-space shading normal) and ``dd`` (distance to the hit; 0 where the ray misses).
+
+The sphere data comes from :meth:`set_spheres` after loading::
+
+    integrator = mi.load_dict({"type": "holorender_path", "max_depth": 8})
+    integrator.set_spheres(shape, centers, radii, emission=None)
+"""
+
+from __future__ import annotations
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+
+PLUGIN = "holorender_path"
+AOV_NAMES = ["albedo.R", "albedo.G", "albedo.B", "nn.X", "nn.Y", "nn.Z", "dd.Y"]
+
+
+def mis_weight(pdf_a, pdf_b):
+    """Power heuristic for two strategies; 0 where it is undefined."""
+    a2 = dr.square(pdf_a)
+    w = a2 / (a2 + dr.square(pdf_b))
+    return dr.select(dr.isfinite(w), w, 0)
+
+
+def _columns(array: np.ndarray):
+    return [np.ascontiguousarray(array[:, i], dtype=np.float32) for i in range(array.shape[1])]
+
+
+def register() -> None:
+    """Register the integrator for the current (vectorized) variant."""
+
+    class HolorenderPathIntegrator(mi.SamplingIntegrator):
+        def __init__(self, props):
+            super().__init__(props)
+            self.max_depth = props.get("max_depth", 8)
+            self.rr_depth = props.get("rr_depth", 5)
+            self.hide_emitters = props.get("hide_emitters", False)
+            self.sphere_shape = None
+
+        def set_spheres(self, shape, centers: np.ndarray, radii: np.ndarray,
+                        colors: np.ndarray, emission: np.ndarray | None = None) -> None:
+            """The ``ellipsoids`` shape and its data: centers ``(N, 3)``, radii ``(N,)``,
+            colors ``(N, 3)`` (for the albedo AOV) and optional emitted radiance ``(N, 3)``,
+            linear RGB."""
+            self.sphere_shape = mi.ShapePtr(shape)
+            self.centers = mi.Point3f(*_columns(centers))
+            self.radii = mi.Float(np.ascontiguousarray(radii, dtype=np.float32))
+            self.colors = mi.Color3f(*_columns(colors))
+            self.emission = None if emission is None else mi.Color3f(*_columns(emission))
+
+        def aov_names(self):
+            return AOV_NAMES
+
+        def to_string(self):
+            return f"HolorenderPathIntegrator[max_depth={self.max_depth}, rr_depth={self.rr_depth}]"
+
+        # ------------------------------------------------------------------------------
+        def intersect(self, scene, ray, inside, active, coherent=False):
+            """Trace ``ray``; returns the surface interaction and whether it is a sphere.
+
+            ``inside`` is the index of the sphere the ray travels inside (or -1)."""
+            si = scene.ray_intersect(ray, ray_flags=mi.RayFlags.All, coherent=coherent,
+                                     active=active)
+            if self.sphere_shape is None:
+                return si, mi.Bool(False)
+
+            # The far side of the sphere we are inside, which the culling shape never reports
+            is_inside = inside >= 0
+            index = mi.UInt32(dr.maximum(inside, 0))
+            center = dr.gather(mi.Point3f, self.centers, index, is_inside)
+            radius = dr.gather(mi.Float, self.radii, index, is_inside)
+            oc = ray.o - center
+            b = dr.dot(oc, ray.d)
+            t_exit = -b + dr.safe_sqrt(dr.square(b) - (dr.squared_norm(oc) - dr.square(radius)))
+            exits = is_inside & (t_exit < si.t)
+            p_exit = ray(t_exit)
+            n_exit = dr.normalize(p_exit - center)
+            si.t[exits] = t_exit
+            si.p[exits] = p_exit
+            si.n[exits] = n_exit
+            si.prim_index[exits] = index
+            si.shape[exits] = self.sphere_shape
+
+            # Repair the shading frame the shape leaves without tangents
+            on_sphere = si.is_valid() & (si.shape == self.sphere_shape)
+            si.sh_frame[on_sphere] = mi.Frame3f(si.n)
+            si.wi[on_sphere] = si.sh_frame.to_local(-ray.d)
+            return si, on_sphere
+
+        def sphere_emission(self, si, on_sphere):
+            if self.emission is None:
+                return mi.Color3f(0)
+            return dr.gather(mi.Color3f, self.emission, si.prim_index, on_sphere)
+
+        def first_hit_aovs(self, si, on_sphere, bsdf):
+            """albedo, shading normal and distance of the camera ray's first hit."""
+            valid = si.is_valid()
+            albedo = bsdf.eval_diffuse_reflectance(si, valid)
+            if self.sphere_shape is not None:
+                # each sphere's own color, also for metal and glass (no diffuse part)
+                albedo[on_sphere] = dr.gather(mi.Color3f, self.colors, si.prim_index, on_sphere)
+            normal = dr.select(valid, si.sh_frame.n, 0)
+            depth = dr.select(valid, si.t, 0)
+            return [albedo.x, albedo.y, albedo.z, normal.x, normal.y, normal.z, depth]
+
+        # ------------------------------------------------------------------------------
+        @dr.syntax
+        def sample(self, scene, sampler, ray, medium=None, active=True):
+            bsdf_ctx = mi.BSDFContext()
+
+            # --------------------------- Loop state ---------------------------
+            ray = mi.Ray3f(ray)
+            L = mi.Spectrum(0)
+            β = mi.Spectrum(1)
+            η = mi.Float(1)
+            depth = mi.UInt32(0)
+            inside = mi.Int32(-1)
+            active = mi.Bool(active)
+            prev_si = dr.zeros(mi.SurfaceInteraction3f)
+            prev_bsdf_pdf = mi.Float(1)
+            prev_bsdf_delta = mi.Bool(True)
+
+            # ---------------- First hit: alpha and AOVs ----------------
+            si, on_sphere = self.intersect(scene, ray, inside, active, coherent=True)
+            bsdf = si.bsdf(ray)
+            aovs = self.first_hit_aovs(si, on_sphere, bsdf)
+            valid = si.is_valid()
+            if not self.hide_emitters and scene.environment() is not None:
+                valid = mi.Bool(True)
+
+            while active:
+                # ---------------------- Direct emission ----------------------
+                if self.hide_emitters:
+                    active &= ~((depth == 0) & ~si.is_valid())
+
+                # Emitters hit by BSDF sampling, MIS-weighted against emitter sampling
+                ds = mi.DirectionSample3f(scene, si=si, ref=prev_si)
+                em_pdf = scene.pdf_emitter_direction(prev_si, ds, ~prev_bsdf_delta)
+                L += β * mis_weight(prev_bsdf_pdf, em_pdf) * ds.emitter.eval(si, active & (prev_bsdf_pdf > 0))
+
+                # Self-luminous spheres cannot be emitter-sampled: weight one
+                L += β * self.sphere_emission(si, on_sphere & active)
+
+                # Continue the path from here?
+                active_next = active & (depth + 1 < self.max_depth) & si.is_valid()
+
+                # ---------------------- Emitter sampling ----------------------
+                active_em = active_next & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
+                ds, em_weight = scene.sample_emitter_direction(si, sampler.next_2d(), True, active_em)
+                active_em &= ds.pdf != 0
+                wo = si.to_local(ds.d)
+                bsdf_value_em, bsdf_pdf_em = bsdf.eval_pdf(bsdf_ctx, si, wo, active_em)
+                mis_em = dr.select(ds.delta, 1, mis_weight(ds.pdf, bsdf_pdf_em))
+                L[active_em] += β * mis_em * bsdf_value_em * em_weight
+
+                # ----------------------- BSDF sampling ------------------------
+                bs, bsdf_weight = bsdf.sample(bsdf_ctx, si, sampler.next_1d(), sampler.next_2d(),
+                                              active_next)
+                wo_world = si.to_world(bs.wo)
+                ray = si.spawn_ray(wo_world)
+                # A refraction into (or a reflection inside) a sphere: remember which one
+                inside = dr.select(on_sphere & (dr.dot(wo_world, si.n) < 0),
+                                   mi.Int32(si.prim_index), -1)
+                β *= bsdf_weight
+                η *= bs.eta
+                prev_si = dr.detach(si, True)
+                prev_bsdf_pdf = bs.pdf
+                prev_bsdf_delta = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
+
+                # ---------------------- Russian roulette ----------------------
+                depth += 1
+                β_max = dr.max(β)
+                rr_prob = dr.minimum(β_max * dr.square(η), 0.95)
+                rr_active = depth >= self.rr_depth
+                β[rr_active] *= dr.rcp(rr_prob)
+                rr_continue = sampler.next_1d() < rr_prob
+                active = active_next & (~rr_active | rr_continue) & (β_max != 0)
+
+                # ------------------------- Next hit ---------------------------
+                si, on_sphere = self.intersect(scene, ray, inside, active)
+                bsdf = si.bsdf(ray)
+
+            return L, valid, aovs
+
+    mi.register_integrator(PLUGIN, lambda props: HolorenderPathIntegrator(props))

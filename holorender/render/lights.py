@@ -1,0 +1,41 @@
+"""Lighting presets: emitter dicts placed relative to the spheres' bounding sphere.
+
+* ``studio``: a soft rectangular key light above and to the side of the camera, and a dim,
+  even environment that fills the shadows;
+* ``sunsky``: Mitsuba's ``sunsky`` (Hosek-Wilkie sky and sun), scaled to the same exposure.
+
+Both aim for mid-grey on a white matte sphere at exposure 0, so presets can be swapped
+without touching the exposure.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .camera import orbit_direction
+
+STUDIO_KEY_RADIANCE = 10.0    # a (2 R)^2 light at 4 R: irradiance ~2.5 at the spheres
+STUDIO_FILL_RADIANCE = 0.15   # the environment's constant radiance
+SUNSKY_SCALE = 1.0
+
+
+def lighting_dicts(mi, preset: str, center, radius: float, camera_azimuth: float) -> dict:
+    """Emitters for ``preset`` around a bounding sphere (``center`` (3,), ``radius``)."""
+    center = np.asarray(center, float)
+    if preset == "studio":
+        key_position = center + 4 * radius * orbit_direction(camera_azimuth + 40, 50)
+        return {
+            "key_light": {
+                "type": "rectangle",
+                "to_world": mi.ScalarTransform4f().look_at(
+                    origin=key_position.tolist(), target=center.tolist(), up=[0, 1, 0])
+                @ mi.ScalarTransform4f().scale([radius, radius, 1]),
+                "emitter": {"type": "area", "radiance": {"type": "rgb", "value": STUDIO_KEY_RADIANCE}},
+            },
+            "fill_light": {"type": "constant", "radiance": {"type": "rgb", "value": STUDIO_FILL_RADIANCE}},
+        }
+    if preset == "sunsky":
+        sun = orbit_direction(camera_azimuth - 50, 45)
+        return {"sun_and_sky": {"type": "sunsky", "sun_direction": sun.tolist(),
+                                "sun_scale": SUNSKY_SCALE, "sky_scale": SUNSKY_SCALE}}
+    raise ValueError(f"unknown lighting preset {preset!r}")

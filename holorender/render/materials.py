@@ -1,0 +1,31 @@
+"""Sphere material presets, each taking a sphere's color as its albedo.
+
+``albedo`` is a Mitsuba texture (the per-sphere ``sphere_color`` on the fast path) or an
+``{"type": "rgb", ...}`` dict (one sphere of the reference path).
+"""
+
+from __future__ import annotations
+
+GROUND_ALBEDO = 0.5
+
+
+def material_dict(preset: str, albedo) -> dict:
+    """A BSDF dict for ``preset``: matte, plastic, metal, glass, or ``black`` (emit only)."""
+    if preset == "matte":
+        return {"type": "diffuse", "reflectance": albedo}
+    if preset == "plastic":
+        return {"type": "roughplastic", "distribution": "ggx", "alpha": 0.12,
+                "int_ior": 1.5, "diffuse_reflectance": albedo}
+    if preset == "metal":
+        return {"type": "roughconductor", "material": "none", "distribution": "ggx",
+                "alpha": 0.15, "specular_reflectance": albedo}
+    if preset == "glass":
+        return {"type": "dielectric", "int_ior": 1.5, "ext_ior": 1.0,
+                "specular_transmittance": albedo}
+    if preset == "black":
+        return {"type": "diffuse", "reflectance": {"type": "rgb", "value": 0.0}}
+    raise ValueError(f"unknown material preset {preset!r}")
+
+
+def ground_dict() -> dict:
+    return {"type": "diffuse", "reflectance": {"type": "rgb", "value": GROUND_ALBEDO}}

@@ -1,0 +1,104 @@
+"""Render a SphereSet: choose the backend, build the scene once, path-trace it in passes."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import mitsuba as mi
+import numpy as np
+
+from ..spheres import SphereSet
+from .film import composite_background
+from .progress import PassProgress, stop_after_pass
+from .scene import build_scene
+from .variant import resolve_backend, use_variant
+
+PATHS_PER_PASS = 2_000_000  # enough work per pass to keep both cores busy, short enough for a bar
+
+
+@dataclass
+class RenderResult:
+    """A finished (or interrupted) render.
+
+    Attributes:
+        rgb: float32 ``(H, W, 3)`` linear radiance; premultiplied by ``alpha`` where there is one.
+        alpha: float32 ``(H, W)`` coverage in [0, 1] for a transparent background, else None.
+        aovs: ``albedo`` ``(H, W, 3)``, ``normal`` ``(H, W, 3)`` (world space, y up),
+            ``depth`` ``(H, W)`` (distance along the camera ray, scene units; 0 where it
+            misses) -- from the fast path only.
+        spp: samples per pixel rendered (fewer than asked when interrupted).
+        interrupted: the render stopped early on Ctrl-C.
+        backend: ``"fast"`` or ``"reference"``, the one that rendered.
+        seconds: wall-clock time of the build and the passes.
+    """
+    rgb: np.ndarray
+    alpha: np.ndarray | None
+    aovs: dict = field(default_factory=dict)
+    spp: int = 0
+    interrupted: bool = False
+    backend: str = "fast"
+    seconds: float = 0.0
+
+
+def pass_size(spp: int, pixels: int, requested: int | None = None) -> int:
+    """Samples per pixel in one pass: the requested size, or the largest divisor of ``spp``
+    that keeps a pass near :data:`PATHS_PER_PASS` (equal passes reuse one compiled kernel)."""
+    if requested is not None:
+        return min(requested, spp)
+    target = max(1, PATHS_PER_PASS // max(pixels, 1))
+    return max(d for d in range(1, min(spp, target) + 1) if spp % d == 0)
+
+
+def pass_seed(seed: int, index: int) -> int:
+    """A 32-bit seed for pass ``index`` of a render seeded ``seed``; no two (seed, pass)
+    pairs of a realistic render share one, so renders with nearby seeds stay independent."""
+    return (seed * 0x9E3779B1 + index * 0x85EBCA77 + 0x165667B1) & 0xFFFFFFFF
+
+
+def render(spheres: SphereSet, settings, progress: bool | None = None, announce=None) -> RenderResult:
+    """Path-trace ``spheres`` under ``settings`` (a :class:`~holorender.config.RenderSettings`).
+
+    ``progress``: ``None`` shows a bar when stderr is a terminal, ``False`` stays quiet.
+    Ctrl-C stops after the current pass; the result then holds what was accumulated and
+    ``interrupted`` is set. The same inputs and ``settings.seed`` give the same image.
+    """
+    start = time.perf_counter()
+    spheres.validate()
+    backend = resolve_backend(settings.backend, announce)
+    use_variant(backend)
+    pixels = settings.width * settings.height
+    per_pass = pass_size(settings.spp, pixels, settings.pass_spp)
+    built = build_scene(spheres, settings, backend, per_pass)
+
+    total = None
+    done = 0
+    with PassProgress(settings.spp, settings.width, settings.height, enabled=progress) as bar, \
+            stop_after_pass(notice=None if progress is False else
+                            "holorender: stopping after this pass (Ctrl-C again to quit now)") as stop:
+        index = 0
+        while done < settings.spp and not (stop.requested and done > 0):
+            n = min(per_pass, settings.spp - done)
+            image = np.array(mi.render(built.scene, spp=n, seed=pass_seed(settings.seed, index)),
+                             dtype=np.float64)
+            total = image * n if total is None else total + image * n
+            done += n
+            index += 1
+            bar.update(n)
+
+    image = (total / done).astype(np.float32)
+    rgb = image[..., 0:3]
+    alpha = image[..., 3] if built.has_alpha else None
+    channels = 4 if built.has_alpha else 3
+    aovs = split_aovs(image[..., channels:], built.aov_names)
+    if isinstance(built.background, tuple):
+        rgb, alpha = composite_background(rgb, alpha, np.asarray(built.background, np.float32)), None
+    return RenderResult(np.ascontiguousarray(rgb), alpha, aovs, done, done < settings.spp,
+                        backend, time.perf_counter() - start)
+
+
+def split_aovs(extra: np.ndarray, names: list[str]) -> dict:
+    """The integrator's AOV channels ``(H, W, C)`` as film layers (see ``integrator.AOV_NAMES``)."""
+    if not names:
+        return {}
+    return {"albedo": extra[..., 0:3], "normal": extra[..., 3:6], "depth": extra[..., 6]}

@@ -1,0 +1,65 @@
+"""Which Mitsuba variant renders, and the LLVM check that keeps the process from aborting.
+
+The fast path needs ``llvm_ad_rgb``, and that needs a system ``libLLVM`` that Dr.Jit can
+compile for: LLVM 14-16 *abort* the process on Dr.Jit 1.5's code (``LLVM ERROR: Cannot
+select ... fmaximum``), they do not raise. ``drjit.detail.llvm_version()`` answers once the
+variant is selected and before any kernel compiles, so the check happens there; below
+:data:`MIN_LLVM` holorender falls back to ``scalar_rgb`` and the reference path, and says
+once how to get the fast path.
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+
+import drjit as dr
+import mitsuba as mi
+
+FAST_VARIANT = "llvm_ad_rgb"
+REFERENCE_VARIANT = "scalar_rgb"
+MIN_LLVM = (17, 0, 0)
+
+FALLBACK_HINT = ("install Debian's libllvm19 (apt-get install -y libllvm19) or point "
+                 "DRJIT_LIBLLVM_PATH at libLLVM 17 or newer to get the fast path")
+
+
+@functools.lru_cache(maxsize=None)
+def llvm_status() -> tuple[bool, str]:
+    """``(usable, description)`` of the LLVM that Dr.Jit found; probed once per process."""
+    if not dr.has_backend(dr.JitBackend.LLVM):
+        return False, "no libLLVM found"
+    mi.set_variant(FAST_VARIANT)
+    version = tuple(dr.detail.llvm_version())
+    text = "LLVM " + ".".join(str(v) for v in version)
+    if version < MIN_LLVM:
+        return False, f"{text} is too old (Dr.Jit's code needs LLVM 17 or newer)"
+    return True, text
+
+
+def resolve_backend(backend: str, announce=None) -> str:
+    """The backend that will render: ``"fast"`` or ``"reference"``.
+
+    A request for ``"fast"`` without a usable LLVM becomes ``"reference"``, announced
+    once per process through ``announce`` (default: a line on stderr).
+    """
+    if backend == "fast":
+        usable, why = llvm_status()
+        if not usable:
+            _announce_fallback(why, announce)
+            return "reference"
+    return backend
+
+
+@functools.lru_cache(maxsize=None)
+def _announce_fallback(why: str, announce) -> None:
+    message = f"holorender: {why}: rendering with the slow reference path; {FALLBACK_HINT}"
+    (announce or (lambda m: print(m, file=sys.stderr)))(message)
+
+
+def use_variant(backend: str) -> str:
+    """Select the Mitsuba variant for a resolved backend and return its name."""
+    variant = FAST_VARIANT if backend == "fast" else REFERENCE_VARIANT
+    if mi.variant() != variant:
+        mi.set_variant(variant)
+    return variant
