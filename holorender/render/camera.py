@@ -49,7 +49,7 @@ def sensor_dict(mi, origin, target, settings, film: dict, sampler: dict, scene_r
         "fov": settings.fov,
         "fov_axis": "smaller",
         "near_clip": max(1e-4 * distance, (distance - scene_radius) * 1e-2),
-        "far_clip": distance + 1e3 * scene_radius,
+        "far_clip": distance + 2e4 * scene_radius,  # beyond the floor's edge
         "to_world": mi.ScalarTransform4f().look_at(origin=[float(v) for v in origin],
                                                  target=[float(v) for v in target], up=up),
         "film": film,

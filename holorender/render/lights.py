@@ -17,6 +17,9 @@ from .camera import orbit_direction
 STUDIO_KEY_RADIANCE = 10.0    # a (2 R)^2 light at 4 R: irradiance ~2.5 at the spheres
 STUDIO_FILL_RADIANCE = 0.15   # the environment's constant radiance
 SUNSKY_SCALE = 1.0
+# Mitsuba's sunsky is z-up in its own frame (with the identity transform the sky is the z > 0
+# hemisphere); this turns it y-up. Its sun_direction is then given in world space.
+SUNSKY_Z_UP_TO_Y_UP = [[1, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]]
 
 
 def lighting_dicts(mi, preset: str, center, radius: float, camera_azimuth: float) -> dict:
@@ -37,5 +40,6 @@ def lighting_dicts(mi, preset: str, center, radius: float, camera_azimuth: float
     if preset == "sunsky":
         sun = orbit_direction(camera_azimuth - 50, 45)
         return {"sun_and_sky": {"type": "sunsky", "sun_direction": sun.tolist(),
+                                "to_world": mi.ScalarTransform4f(SUNSKY_Z_UP_TO_Y_UP),
                                 "sun_scale": SUNSKY_SCALE, "sky_scale": SUNSKY_SCALE}}
     raise ValueError(f"unknown lighting preset {preset!r}")

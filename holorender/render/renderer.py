@@ -11,9 +11,11 @@ import numpy as np
 from ..spheres import SphereSet
 from .film import composite_background
 from .progress import PassProgress, stop_after_pass
-from .scene import build_scene
+from .scene import Z_UP_TO_Y_UP, build_scene
 from .variant import resolve_backend, use_variant
 
+# Mitsuba's aov integrator, in the same channel order as holorender_path's AOVs
+REFERENCE_AOVS = {"type": "aov", "aovs": "albedo:albedo,nn:sh_normal,dd:depth"}
 PATHS_PER_PASS = 2_000_000  # enough work per pass to keep both cores busy, short enough for a bar
 
 
@@ -24,9 +26,9 @@ class RenderResult:
     Attributes:
         rgb: float32 ``(H, W, 3)`` linear radiance; premultiplied by ``alpha`` where there is one.
         alpha: float32 ``(H, W)`` coverage in [0, 1] for a transparent background, else None.
-        aovs: ``albedo`` ``(H, W, 3)``, ``normal`` ``(H, W, 3)`` (world space, y up),
-            ``depth`` ``(H, W)`` (distance along the camera ray, scene units; 0 where it
-            misses) -- from the fast path only.
+        aovs: ``albedo`` ``(H, W, 3)``, ``normal`` ``(H, W, 3)`` (world space, in the
+            data's own axes), ``depth`` ``(H, W)`` (distance along the camera ray, scene
+            units; 0 where it misses); empty unless asked for.
         spp: samples per pixel rendered (fewer than asked when interrupted).
         interrupted: the render stopped early on Ctrl-C.
         backend: ``"fast"`` or ``"reference"``, the one that rendered.
@@ -56,10 +58,15 @@ def pass_seed(seed: int, index: int) -> int:
     return (seed * 0x9E3779B1 + index * 0x85EBCA77 + 0x165667B1) & 0xFFFFFFFF
 
 
-def render(spheres: SphereSet, settings, progress: bool | None = None, announce=None) -> RenderResult:
+def render(spheres: SphereSet, settings, progress: bool | None = None, aovs: bool = True,
+           announce=None) -> RenderResult:
     """Path-trace ``spheres`` under ``settings`` (a :class:`~holorender.config.RenderSettings`).
 
     ``progress``: ``None`` shows a bar when stderr is a terminal, ``False`` stays quiet.
+    ``aovs``: also return albedo, normal and depth layers. The fast path writes them as it
+    renders; the reference path needs a separate pass of Mitsuba's (slow) ``aov``
+    integrator at one sample per pixel, so ask for them only when they are saved.
+    ``announce``: where the one-line LLVM fallback notice goes (default: stderr).
     Ctrl-C stops after the current pass; the result then holds what was accumulated and
     ``interrupted`` is set. The same inputs and ``settings.seed`` give the same image.
     """
@@ -90,15 +97,21 @@ def render(spheres: SphereSet, settings, progress: bool | None = None, announce=
     rgb = image[..., 0:3]
     alpha = image[..., 3] if built.has_alpha else None
     channels = 4 if built.has_alpha else 3
-    aovs = split_aovs(image[..., channels:], built.aov_names)
+    layers = {}
+    if aovs and built.aov_names:
+        layers = split_aovs(image[..., channels:])
+    elif aovs:
+        layers = split_aovs(np.array(mi.render(built.scene, spp=1, seed=settings.seed,
+                                               integrator=mi.load_dict(REFERENCE_AOVS))))
+    if settings.up == "z" and layers:
+        layers["normal"] = layers["normal"] @ Z_UP_TO_Y_UP  # back into the data's axes
     if isinstance(built.background, tuple):
         rgb, alpha = composite_background(rgb, alpha, np.asarray(built.background, np.float32)), None
-    return RenderResult(np.ascontiguousarray(rgb), alpha, aovs, done, done < settings.spp,
+    return RenderResult(np.ascontiguousarray(rgb), alpha, layers, done, done < settings.spp,
                         backend, time.perf_counter() - start)
 
 
-def split_aovs(extra: np.ndarray, names: list[str]) -> dict:
-    """The integrator's AOV channels ``(H, W, C)`` as film layers (see ``integrator.AOV_NAMES``)."""
-    if not names:
-        return {}
+def split_aovs(extra: np.ndarray) -> dict:
+    """AOV channels ``(H, W, 7)`` in the order of ``integrator.AOV_NAMES`` as film layers."""
+    extra = extra.astype(np.float32)
     return {"albedo": extra[..., 0:3], "normal": extra[..., 3:6], "depth": extra[..., 6]}

@@ -23,7 +23,7 @@ from .materials import material_dict
 from .shapes import ellipsoids_dict, ground_plane_dict, sphere_dicts
 
 # z-up data turned into holorender's y-up frame: (x, y, z) -> (x, z, -y), a proper rotation
-Z_UP_TO_Y_UP = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], dtype=np.float64)
+Z_UP_TO_Y_UP = np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]], dtype=np.float64)
 
 
 def to_y_up(points: np.ndarray, up: str) -> np.ndarray:

@@ -41,7 +41,7 @@ def sphere_dicts(centers, radii, colors, material: str, emission=None) -> dict:
 
 def ground_plane_dict(mi, height: float, center, radius: float) -> dict:
     """A matte floor at ``height`` (y), wide enough to reach the horizon in any framing."""
-    size = 200.0 * radius
+    size = 1e4 * radius  # so far that the horizon shows no gap below the sky
     return {"type": "rectangle",
             "to_world": mi.ScalarTransform4f().translate([float(center[0]), height, float(center[2])])
             @ mi.ScalarTransform4f().rotate([1, 0, 0], -90) @ mi.ScalarTransform4f().scale(size),

@@ -1,0 +1,188 @@
+"""The ``holorender`` command: a thin layer that parses flags and calls the Python API."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from . import __version__
+from .config import (BACKENDS, LIGHTINGS, LOOKS, MATERIALS, SAMPLERS, UP_AXES, load_scene_toml,
+                     settings_from)
+from .errors import InputError
+from .formats import read_spheres
+from .render import render, save_image
+from .render.film import check_output_path
+
+# preview: a quick look, not a production still
+PREVIEW = {"spp": 4, "max_depth": 3, "scale": 0.5}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.run(args)
+    except InputError as exc:
+        print(f"holorender: error: {exc}", file=sys.stderr)
+        return 2
+
+
+# --------------------------------------------------------------------------- parser
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="holorender",
+        description="Path-traced images made solely of spheres.",
+        epilog="Run 'holorender COMMAND --help' for a command's flags and an example.")
+    parser.add_argument("--version", action="version", version=f"holorender {__version__}")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    render_cmd = commands.add_parser(
+        "render", help="path-trace sphere files into PNG or EXR stills",
+        description="Path-trace sphere files (.scf, .ply) or scene files (.toml) into stills. "
+                    "The output type follows the extension: .png (sRGB, 8 bit) or .exr "
+                    "(linear float, with albedo, normal and depth layers).",
+        epilog="examples:\n"
+               "  holorender render scenes/palm.scf -o palm.png\n"
+               "  holorender render scenes/palm.toml --spp 256 --material plastic -o palm.exr\n"
+               "  holorender render a.scf b.scf c.ply --out-dir stills/ --format exr",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_sources(render_cmd)
+    add_settings(render_cmd)
+    render_cmd.set_defaults(run=run_render, preview=False)
+
+    preview_cmd = commands.add_parser(
+        "preview", help="a quick low-sample look at a sphere file",
+        description=f"Render a quick look: {PREVIEW['spp']} samples per pixel, half "
+                    f"resolution, {PREVIEW['max_depth']} bounces, unless flags say otherwise. "
+                    "Writes SOURCE-preview.png unless -o says where.",
+        epilog="example:\n  holorender preview scenes/palm.scf",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_sources(preview_cmd)
+    add_settings(preview_cmd)
+    preview_cmd.set_defaults(run=run_render, preview=True)
+    return parser
+
+
+def add_sources(cmd) -> None:
+    cmd.add_argument("sources", nargs="+", metavar="SOURCE",
+                     help="sphere file (.scf, .ply) or scene file (.toml naming its source)")
+    out = cmd.add_mutually_exclusive_group()
+    out.add_argument("-o", "--output", metavar="IMAGE",
+                     help="output image, .png or .exr (one SOURCE; default: SOURCE's name as .png)")
+    out.add_argument("--out-dir", metavar="DIR",
+                     help="folder for the images of many sources (created if missing)")
+    cmd.add_argument("--format", choices=("png", "exr"), default="png",
+                     help="image type with --out-dir or without -o (default: png)")
+    cmd.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+
+
+def add_settings(cmd) -> None:
+    g = cmd.add_argument_group("image")
+    g.add_argument("--width", type=int, help="pixels (default 640)")
+    g.add_argument("--height", type=int, help="pixels (default 480)")
+    g.add_argument("--spp", type=int, help="samples per pixel (default 64)")
+    g.add_argument("--seed", type=int, help="random seed; the same seed gives the same image (default 0)")
+    g.add_argument("--max-depth", type=int, help="longest light path (default 8)")
+    g.add_argument("--exposure", type=float, help="stops of exposure for PNG (default 0)")
+    g.add_argument("--backend", choices=BACKENDS,
+                   help="fast: one ellipsoids shape, holorender's integrator (default); "
+                        "reference: one Mitsuba sphere per element, stock path tracer")
+    g.add_argument("--sampler", choices=SAMPLERS, help="sample generator (default multijitter)")
+    g.add_argument("--pass-spp", type=int, help="samples per pixel per progress pass (default: automatic)")
+    g = cmd.add_argument_group("camera (default: framed on the spheres)")
+    g.add_argument("--azimuth", type=float, help="degrees about the up axis (default 30)")
+    g.add_argument("--elevation", type=float, help="degrees above the horizon (default 20)")
+    g.add_argument("--distance", type=float, help="from the spheres' center (default: auto)")
+    g.add_argument("--fov", type=float, help="field of view of the smaller side, degrees (default 35)")
+    g.add_argument("--look-from", metavar="X,Y,Z", help="explicit camera position")
+    g.add_argument("--look-at", metavar="X,Y,Z", help="explicit point to look at")
+    g.add_argument("--up", choices=UP_AXES, help="the data's up axis (default y)")
+    g = cmd.add_argument_group("scene")
+    g.add_argument("--lighting", choices=LIGHTINGS, help="light preset (default studio)")
+    g.add_argument("--material", choices=MATERIALS, help="sphere material (default matte)")
+    g.add_argument("--look", choices=LOOKS,
+                   help="shaded (default) or holodeck: every sphere glows in exactly its color")
+    g.add_argument("--background", metavar="BG",
+                   help="environment (default), transparent, R,G,B in [0,1] or #rrggbb")
+    g.add_argument("--ground", action=argparse.BooleanOptionalAction,
+                   help="a floor under the spheres (default: on, off for holodeck and transparent)")
+
+
+# --------------------------------------------------------------------------- running
+SETTING_FLAGS = ("width", "height", "spp", "seed", "max_depth", "exposure", "backend", "sampler",
+                 "pass_spp", "azimuth", "elevation", "distance", "fov", "look_from", "look_at",
+                 "up", "lighting", "material", "look", "background", "ground")
+
+
+def run_render(args) -> int:
+    if args.output and len(args.sources) > 1:
+        raise InputError("-o names one image: give one SOURCE, or --out-dir for many")
+    overrides = {name: getattr(args, name) for name in SETTING_FLAGS}
+    jobs = [job(source, args) for source in args.sources]
+    if args.out_dir:
+        Path(args.out_dir).mkdir(parents=True, exist_ok=True)
+    if len(jobs) == 1:
+        # one still: any error is the run's error
+        return render_one(*resolve(jobs[0], overrides, args), args)
+
+    failed, started = [], time.perf_counter()
+    for source, output in jobs:
+        try:
+            status = render_one(*resolve((source, output), overrides, args), args)
+        except InputError as exc:
+            print(f"holorender: error: {exc} (skipped)", file=sys.stderr)
+            failed.append(source)
+            continue
+        if status == 130:  # Ctrl-C: the current image was saved, the batch stops
+            return status
+    done = len(jobs) - len(failed)
+    if not args.quiet or failed:
+        print(f"holorender: rendered {done} of {len(jobs)} images in "
+              f"{time.perf_counter() - started:.1f} s"
+              + (f"; failed: {', '.join(failed)}" if failed else ""), file=sys.stderr)
+    return 2 if failed else 0
+
+
+def job(source: str, args) -> tuple[str, Path]:
+    """The output path for ``source``: -o, or in --out-dir / the current folder by name."""
+    if args.output:
+        return source, Path(args.output)
+    suffix = "-preview" if args.preview else ""
+    name = Path(source).stem + suffix + "." + args.format
+    return source, Path(args.out_dir or ".") / name
+
+
+def resolve(job_, overrides: dict, args):
+    """Read one source (and its scene file) into ``(spheres, settings, output)``."""
+    source, output = job_
+    check_output_path(output)
+    toml_values = {}
+    if Path(source).suffix.lower() == ".toml":
+        sphere_file, toml_values = load_scene_toml(source)
+    else:
+        sphere_file = Path(source)
+    spheres = read_spheres(sphere_file)
+    settings = settings_from(toml_values, overrides, where=source)
+    if args.preview:
+        settings = settings.replace(
+            spp=overrides["spp"] or PREVIEW["spp"],
+            max_depth=overrides["max_depth"] or min(settings.max_depth, PREVIEW["max_depth"]),
+            width=overrides["width"] or max(1, round(settings.width * PREVIEW["scale"])),
+            height=overrides["height"] or max(1, round(settings.height * PREVIEW["scale"])))
+    return spheres, settings, output
+
+
+def render_one(spheres, settings, output: Path, args) -> int:
+    result = render(spheres, settings, progress=False if args.quiet else None)
+    save_image(output, result.rgb, result.alpha, result.aovs, settings.exposure)
+    if result.interrupted:
+        print(f"holorender: interrupted after {result.spp} of {settings.spp} samples per "
+              f"pixel; saved what was rendered to {output}", file=sys.stderr)
+        return 130
+    if not args.quiet:
+        print(f"{output}: {settings.width}x{settings.height}, {result.spp} spp, "
+              f"{len(spheres):,} spheres, {result.backend} path, {result.seconds:.1f} s",
+              file=sys.stderr)
+    return 0

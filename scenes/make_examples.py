@@ -1,0 +1,60 @@
+"""Regenerate the example sphere files in this folder: ``python scenes/make_examples.py``.
+
+* ``palm.scf``  -- a palm tree of ~2,600 spheres: a curved trunk, fronds, coconuts;
+* ``atoms.scf`` -- a small lattice of large spheres, for the material presets.
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+from holorender import SphereSet, save_spheres
+
+HERE = Path(__file__).parent
+
+
+def palm(rng: np.random.Generator) -> SphereSet:
+    # Trunk: a gently bent column, rings of two browns, thinning towards the top
+    t = np.linspace(0, 1, 160)
+    trunk = np.stack([0.6 * t**2, 3.0 * t, 0.1 * t], axis=1)
+    trunk_r = 0.16 - 0.05 * t
+    ring = (np.arange(len(t)) // 6) % 2
+    trunk_c = np.where(ring[:, None] == 0, [0.32, 0.20, 0.10], [0.45, 0.30, 0.16])
+
+    # Fronds: arcs drooping out of the crown, leaflets on both sides
+    top = trunk[-1]
+    s = np.linspace(0.05, 1, 40)
+    fronds, leaves = [], []
+    for k, angle in enumerate(np.linspace(0, 2 * np.pi, 9, endpoint=False)):
+        direction = np.array([np.cos(angle), 0, np.sin(angle)])
+        lift = 0.5 + 0.3 * rng.random()
+        spine = top + 1.6 * s[:, None] * direction + (lift * s - 1.1 * s**2)[:, None] * [0, 1, 0]
+        side = np.cross(direction, [0, 1, 0])
+        fronds.append(spine)
+        width = 0.35 * np.sin(np.pi * s)[:, None]
+        leaves += [spine + width * side - 0.1 * width * [0, 1, 0],
+                   spine - width * side - 0.1 * width * [0, 1, 0]]
+    fronds, leaves = np.concatenate(fronds), np.concatenate(leaves)
+    green = np.array([0.10, 0.45, 0.08])
+    frond_c = np.clip(green + 0.06 * rng.standard_normal((len(fronds), 3)), 0, 1)
+    leaf_c = np.clip(green * 1.2 + 0.08 * rng.standard_normal((len(leaves), 3)), 0, 1)
+
+    coconuts = top + np.array([[0.12, -0.18, 0.05], [-0.1, -0.2, 0.1], [0.02, -0.22, -0.13]])
+    return SphereSet(
+        np.concatenate([trunk, fronds, leaves, coconuts]),
+        np.concatenate([trunk_r, np.full(len(fronds), 0.06), np.full(len(leaves), 0.045),
+                        np.full(3, 0.11)]),
+        np.concatenate([trunk_c, frond_c, leaf_c, np.tile([0.35, 0.22, 0.08], (3, 1))]))
+
+
+def atoms() -> SphereSet:
+    grid = np.stack(np.meshgrid(*[np.arange(3)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    colors = np.array([[0.8, 0.15, 0.1], [0.9, 0.75, 0.2], [0.15, 0.35, 0.8]])
+    return SphereSet(grid * 0.9 + [0, 0.4, 0], np.full(len(grid), 0.4),
+                     colors[grid.sum(axis=1) % 3])
+
+
+if __name__ == "__main__":
+    rng = np.random.default_rng(2002)
+    save_spheres(HERE / "palm.scf", palm(rng))
+    save_spheres(HERE / "atoms.scf", atoms())
