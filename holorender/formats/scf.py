@@ -1,0 +1,208 @@
+"""The .scf sphere file: plain text, seven numbers per sphere, ``x y z radius r g b``.
+
+Numbers are separated by any whitespace and a record may wrap across lines, so the file is
+one stream of numbers read seven at a time. ``#`` starts a comment that runs to the end of
+the line; blank lines and CRLF line endings are harmless. Centers and radii are in scene
+units, colors are linear RGB in [0, 1]. A number is a decimal such as ``-1``, ``2.5`` or
+``1e-3``; ``nan`` and ``inf`` are rejected, and so are hexadecimal floats and ``1_000``.
+
+Reading is whole-array work in NumPy's C code, never a Python loop per sphere: a file with
+the same count of numbers on every line (what :func:`write_scf` writes) goes through
+:func:`numpy.loadtxt`; any other layout is parsed as one stream by :func:`numpy.fromstring`.
+Values are checked with whole-array tests. Only when something is wrong is the text searched
+again, to name the line.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import warnings
+
+import numpy as np
+
+from ..atomic import atomic_write
+from ..errors import InputError, located
+from ..spheres import SphereSet
+
+FIELDS = ("x", "y", "z", "radius", "r", "g", "b")
+HEADER = b"# holorender scene file: x y z radius r g b\n"
+
+_COMMENT = re.compile(rb"#[^\n]*")
+# A whitespace-delimited token that is not a plain decimal number (the first bad one).
+_BAD_TOKEN = re.compile(
+    rb"(?<!\S)(?![+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?(?!\S))\S+")
+_NON_FINITE = re.compile(rb"[+-]?(?:nan|inf|infinity)(?:\([^)]*\))?", re.IGNORECASE)
+_TOKEN = re.compile(rb"\S+")
+_BOM = b"\xef\xbb\xbf"
+
+
+def read_bytes(path) -> bytes:
+    """Return the bytes of the file at ``path``; :class:`InputError` naming it if it can't be read."""
+    try:
+        with open(path, "rb") as f:
+            return f.read()
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a folder, not a file") from None
+    except PermissionError:
+        raise InputError(f"{path}: permission denied") from None
+    except OSError as e:
+        raise InputError(f"{path}: cannot read: {e.strerror or e}") from None
+
+
+def format_rows(values: np.ndarray, chunk: int = 65536):
+    """Yield ``values`` (N, K) as ASCII lines of K numbers, ``%.9g`` each, in chunks of bytes.
+
+    Nine significant digits give back every float32 exactly. Each chunk is one C-level
+    ``%`` formatting of ``chunk`` rows, so there is no Python loop per row.
+    """
+    row = " ".join(["%.9g"] * values.shape[1]) + "\n"
+    for start in range(0, len(values), chunk):
+        block = values[start:start + chunk]
+        yield ((row * len(block)) % tuple(block.ravel().tolist())).encode("ascii")
+
+
+def read_scf(path) -> SphereSet:
+    """Read an .scf file into a :class:`SphereSet` (float32 centers (N, 3), radii (N,), colors (N, 3)).
+
+    Raises :class:`InputError` with one line ``path:line: problem`` for a bad number, a record
+    cut short, a radius <= 0, a color outside [0, 1], NaN or infinity, and ``path: problem``
+    for a missing, unreadable or empty file.
+    """
+    name = os.fspath(path)
+    values = _load_rows(name)
+    if values is None or not _all_valid(values):
+        # Wrapped records, or something to report: parse the text as one stream of numbers.
+        data = _clean_text(read_bytes(name))
+        values = _parse_stream(name, data)
+        _check(name, data, values)
+    records = values.reshape(-1, len(FIELDS))
+    return SphereSet(records[:, :3], records[:, 3], records[:, 4:])
+
+
+def write_scf(path, spheres: SphereSet) -> None:
+    """Write ``spheres`` to ``path`` as .scf text, one ``x y z radius r g b`` record per line.
+
+    Values are written with 9 significant digits, so :func:`read_scf` gives back the same
+    float32 arrays. The file is replaced atomically: a failed write leaves an existing file
+    as it was. Raises :class:`InputError` for invalid spheres or an unwritable path.
+    """
+    name = os.fspath(path)
+    spheres.validate(name)
+    records = np.column_stack([spheres.centers, spheres.radii, spheres.colors])
+    try:
+        with atomic_write(name) as f:
+            f.write(HEADER)
+            for chunk in format_rows(records):
+                f.write(chunk)
+    except OSError as e:
+        raise InputError(f"{name}: cannot write: {e.strerror or e}") from None
+
+
+def _load_rows(name: str) -> np.ndarray | None:
+    """All numbers of a file with the same count on every line, in order, (M,) float32; else None.
+
+    The fast path: NumPy's C line reader skips comments itself and is quicker than
+    :func:`numpy.fromstring` on the same text (measured: about 0.8 of its time). Non-ASCII
+    text goes the slow path, which names the bad bytes.
+    """
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # "input contained no data"
+            rows = np.loadtxt(name, dtype=np.float32, comments="#", ndmin=2, encoding="ascii")
+    except (ValueError, OSError):  # wrapped records, a bad token, a missing file...
+        return None
+    return rows.reshape(-1)
+
+
+def _clean_text(data: bytes) -> bytes:
+    """``data`` without a UTF-8 byte order mark and ``#`` comments; newlines (so line numbers) kept."""
+    if data.startswith(_BOM):  # Windows editors like to start UTF-8 text with one
+        data = data[len(_BOM):]
+    return _COMMENT.sub(b"", data) if b"#" in data else data
+
+
+def _parse_stream(name: str, data: bytes) -> np.ndarray:
+    """All numbers of ``data`` (comments removed) in order, (M,) float32, in one C-level call."""
+    if not data or data.isspace():  # np.fromstring returns [-1.] for all-whitespace text
+        raise InputError(f"{name}: empty file (no sphere records)")
+    try:
+        with warnings.catch_warnings():
+            # Older NumPy only warns on an unparsable token and returns what it read so far.
+            warnings.simplefilter("error", DeprecationWarning)
+            return np.fromstring(data, dtype=np.float32, sep=" ")
+    except (ValueError, DeprecationWarning):
+        raise _bad_token_error(name, data) from None
+
+
+def _all_valid(values: np.ndarray) -> bool:
+    """Whether the (M,) numbers make whole records of finite values in range (whole-array tests)."""
+    if values.size == 0 or values.size % len(FIELDS):
+        return False
+    records = values.reshape(-1, len(FIELDS))
+    return bool(np.isfinite(values).all() and records[:, 3].min() > 0
+                and records[:, 4:].min() >= 0 and records[:, 4:].max() <= 1)
+
+
+def _check(name: str, data: bytes, values: np.ndarray) -> None:
+    """Raise the :class:`InputError` for the first problem with the numbers parsed from ``data``."""
+    cut = values.size % len(FIELDS)
+    if cut:
+        start = _token_start(data, values.size - cut)
+        raise located(name, _line_of(data, start),
+                      f"record cut short: {cut} of 7 numbers (x y z radius r g b)")
+    if not _all_valid(values):
+        raise _bad_value_error(name, data, values.reshape(-1, len(FIELDS)))
+
+
+def _line_of(data: bytes, pos: int) -> int:
+    return data.count(b"\n", 0, pos) + 1
+
+
+def _token_start(data: bytes, index: int) -> int:
+    """Byte offset of the ``index``-th (0-based) number in ``data``, found vectorized."""
+    # Parsing succeeded, so every byte <= b' ' here is one of the ASCII whitespace separators.
+    space = np.frombuffer(data, dtype=np.uint8) <= 32
+    starts = np.flatnonzero(~space & np.concatenate(([True], space[:-1])))
+    return int(starts[index])
+
+
+def _bad_token_error(name: str, data: bytes) -> InputError:
+    """The error for the first token that is not a number (only called when parsing failed)."""
+    match = _BAD_TOKEN.search(data)
+    if match is None:  # NumPy refused something our grammar accepts: name no line
+        return InputError(f"{name}: could not read the numbers")
+    token, line = match.group(), _line_of(data, match.start())
+    if _NON_FINITE.fullmatch(token):
+        field = FIELDS[len(data[:match.start()].split()) % len(FIELDS)]
+        return located(name, line, f"NaN or infinity in {field}")
+    try:
+        text = token.decode("utf-8")
+    except UnicodeDecodeError:
+        return located(name, line, "undecodable bytes: this is not an .scf text file")
+    shown = text if len(text) <= 40 else text[:40] + "..."
+    return located(name, line, f"{shown!r} is not a number")
+
+
+def _bad_value_error(name: str, data: bytes, records: np.ndarray) -> InputError:
+    """The error for the first out-of-range value in file order; ``records`` is (N, 7) float32."""
+    with np.errstate(invalid="ignore"):
+        bad = ~np.isfinite(records)
+        bad[:, 3] |= ~(records[:, 3] > 0)
+        bad[:, 4:] |= (records[:, 4:] < 0) | (records[:, 4:] > 1)
+    index = int(np.argmax(bad.ravel()))
+    field = FIELDS[index % len(FIELDS)]
+    start = _token_start(data, index)
+    token = _TOKEN.match(data, start).group()
+    line = _line_of(data, start)
+    if not np.isfinite(records.flat[index]):
+        if _NON_FINITE.fullmatch(token):
+            return located(name, line, f"NaN or infinity in {field}")
+        # a finite decimal beyond float32's range, e.g. 1e39
+        return located(name, line, f"{field} = {token.decode()} is too large for float32")
+    token = token.decode()
+    if field == "radius":
+        return located(name, line, f"radius must be > 0, got {token}")
+    return located(name, line, f"color outside [0, 1]: {field} = {token}")

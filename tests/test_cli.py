@@ -1,0 +1,126 @@
+"""The ``holorender`` command end to end, on the examples in ``scenes/``."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from holorender.cli import main
+from holorender.render.film import read_exr
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENES = ROOT / "scenes"
+SMALL = ["--width", "48", "--height", "36", "--spp", "4", "--quiet"]
+
+
+def run_cli(*args, cwd=None):
+    """The command in a fresh process, as a user runs it."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.run([sys.executable, "-m", "holorender", *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd, env=env, timeout=600)
+
+
+def test_render_example_scene_to_png(tmp_path):
+    out = tmp_path / "palm.png"
+    proc = run_cli("render", SCENES / "palm.toml", "-o", out, "--width", "64", "--height", "48",
+                   "--spp", "4")
+    assert proc.returncode == 0, proc.stderr
+    assert "64x48, 4 spp, 1,243 spheres, fast path" in proc.stderr
+    image = np.asarray(Image.open(out))
+    assert image.shape == (48, 64, 3)
+    # a sky above, a floor below, a tree in between: not a flat or black image
+    assert image.mean() > 40 and image.std() > 10
+
+
+def test_render_exr_has_layers_and_flags_override_the_scene_file(tmp_path):
+    out = tmp_path / "atoms.exr"
+    assert main(["render", str(SCENES / "atoms.toml"), "-o", str(out), *SMALL,
+                 "--material", "matte", "--background", "transparent", "--no-ground"]) == 0
+    layers = read_exr(out)
+    assert layers["rgb"].shape == (36, 48, 3)
+    assert {"alpha", "albedo", "normal", "depth"} <= set(layers)
+    assert layers["alpha"][0, 0] == 0 and layers["alpha"][18, 24] == 1
+
+
+def test_preview_writes_a_small_quick_image(tmp_path):
+    proc = run_cli("preview", SCENES / "palm.scf", "--quiet", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    image = Image.open(tmp_path / "palm-preview.png")
+    assert image.size == (320, 240)
+
+
+def test_batch_skips_a_bad_file_and_reports_it(tmp_path, capsys):
+    bad = tmp_path / "bad.scf"
+    bad.write_text("0 0 0 1 0.5 0.5\n")  # six numbers: a record cut short
+    out_dir = tmp_path / "stills"
+    status = main(["render", str(SCENES / "atoms.scf"), str(bad), str(SCENES / "palm.scf"),
+                   "--out-dir", str(out_dir), *SMALL[:-1]])
+    err = capsys.readouterr().err
+    assert status == 2
+    assert sorted(p.name for p in out_dir.iterdir()) == ["atoms.png", "palm.png"]
+    assert "bad.scf:1:" in err and "(skipped)" in err
+    assert "rendered 2 of 3 images" in err and "failed: " + str(bad) in err
+
+
+@pytest.mark.parametrize("args, message", [
+    (["render", "missing.scf"], "missing.scf: no such file"),
+    (["render", "{scf}", "-o", "out.jpg"], "unknown image type '.jpg'"),
+    (["render", "{scf}", "--spp", "0"], "spp must be a whole number >= 1"),
+    (["render", "{scf}", "--background", "purple"], "background must be"),
+    (["render", "{scf}", "--look-at", "1,2"], "look_at must be three finite numbers"),
+    (["render", "{nan}"], "nan.scf:2:"),
+    (["render", "{toml}"], "unknown setting 'colour'"),
+])
+def test_bad_input_is_one_line_and_status_2(tmp_path, args, message):
+    scf = tmp_path / "ok.scf"
+    scf.write_text("0 0 0 1 0.5 0.5 0.5\n")
+    nan = tmp_path / "nan.scf"
+    nan.write_text("0 0 0 1 0.5 0.5 0.5\n0 nan 0 1 0.5 0.5 0.5\n")
+    toml = tmp_path / "scene.toml"
+    toml.write_text('source = "ok.scf"\ncolour = "red"\n')
+    args = [a.format(scf=scf, nan=nan, toml=toml) for a in args]
+    proc = run_cli(*args, cwd=tmp_path)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("holorender: error: "), proc.stderr
+    assert message in lines[0]
+    assert "Traceback" not in proc.stderr
+
+
+def test_wrong_flag_exits_2_without_traceback():
+    proc = run_cli("render", "x.scf", "--colour", "red")
+    assert proc.returncode == 2
+    assert "unrecognized arguments: --colour" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_a_failed_render_leaves_the_existing_image_alone(tmp_path):
+    out = tmp_path / "keep.png"
+    out.write_bytes(b"the user's image")
+    bad = tmp_path / "bad.scf"
+    bad.write_text("0 0 0 -1 0.5 0.5 0.5\n")
+    assert main(["render", str(bad), "-o", str(out), *SMALL]) == 2
+    assert out.read_bytes() == b"the user's image"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.scf", "keep.png"]  # no temp files
+
+
+def test_same_seed_same_png(tmp_path):
+    a, b, c = (tmp_path / f"{n}.png" for n in "abc")
+    for out, seed in ((a, 3), (b, 3), (c, 4)):
+        assert main(["render", str(SCENES / "atoms.scf"), "-o", str(out), *SMALL,
+                     "--seed", str(seed)]) == 0
+    assert a.read_bytes() == b.read_bytes()
+    assert a.read_bytes() != c.read_bytes()
+
+
+@pytest.mark.parametrize("command", ["render", "preview"])
+def test_help_explains_itself_with_an_example(command):
+    proc = run_cli(command, "--help")
+    assert proc.returncode == 0
+    assert "example" in proc.stdout and f"holorender {command} scenes/" in proc.stdout
+    assert "--spp" in proc.stdout and "--backend" in proc.stdout
