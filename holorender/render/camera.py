@@ -48,7 +48,8 @@ def sensor_dict(mi, origin, target, settings, film: dict, sampler: dict, scene_r
         "type": "perspective",
         "fov": settings.fov,
         "fov_axis": "smaller",
-        "near_clip": max(1e-4 * distance, (distance - scene_radius) * 1e-2),
+        # camera rays start on the near plane, so the depth AOV is short by this much
+        "near_clip": 1e-5 * distance,
         "far_clip": distance + 2e4 * scene_radius,  # beyond the floor's edge
         "to_world": mi.ScalarTransform4f().look_at(origin=[float(v) for v in origin],
                                                  target=[float(v) for v in target], up=up),

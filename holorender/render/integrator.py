@@ -23,8 +23,11 @@ the environment weighted too), Russian roulette, a maximum depth -- and repairs 
   would send every bounce along the normal: hits on the spheres get ``Frame3f(n)`` and a
   fresh ``wi``;
 * the shape culls back faces, so a ray that refracted into a glass sphere never finds its
-  way out: the integrator tracks the sphere a path is inside and intersects its far side
-  itself (the nearer of that exit and the next scene hit wins);
+  way out: the integrator keeps the (up to four, overlapping) spheres a path is inside and
+  intersects their far sides itself; the nearest of those and the next scene hit wins.
+  Every sphere surface is then an air/glass interface, as on the reference path;
+* the shape's hit points stray from the sphere by up to 1e-2 of its radius, so sphere hits
+  are solved again, exactly, from the centers and radii;
 * ``ellipsoids`` cannot be sampled as an area light, so self-luminous spheres (the
   holodeck look) add their emission when a path hits them, with weight one.
 
@@ -44,6 +47,7 @@ import mitsuba as mi
 import numpy as np
 
 PLUGIN = "holorender_path"
+INSIDE_SLOTS = 4  # nested (overlapping) glass spheres a path keeps track of
 AOV_NAMES = ["albedo.R", "albedo.G", "albedo.B", "nn.X", "nn.Y", "nn.Z", "dd.Y"]
 
 
@@ -87,37 +91,77 @@ def register() -> None:
             return f"HolorenderPathIntegrator[max_depth={self.max_depth}, rr_depth={self.rr_depth}]"
 
         # ------------------------------------------------------------------------------
-        def intersect(self, scene, ray, inside, active, coherent=False):
-            """Trace ``ray``; returns the surface interaction and whether it is a sphere.
-
-            ``inside`` is the index of the sphere the ray travels inside (or -1)."""
-            si = scene.ray_intersect(ray, ray_flags=mi.RayFlags.All, coherent=coherent,
-                                     active=active)
-            if self.sphere_shape is None:
-                return si, mi.Bool(False)
-
-            # The far side of the sphere we are inside, which the culling shape never reports
-            is_inside = inside >= 0
-            index = mi.UInt32(dr.maximum(inside, 0))
-            center = dr.gather(mi.Point3f, self.centers, index, is_inside)
-            radius = dr.gather(mi.Float, self.radii, index, is_inside)
+        def sphere_distance(self, ray, index, active, far):
+            """Distance along ``ray`` to the near (or ``far``) side of sphere ``index``; inf
+            where it misses. Solved from the ray's closest approach, which stays accurate
+            for spheres small against their distance."""
+            center = dr.gather(mi.Point3f, self.centers, index, active)
+            radius = dr.gather(mi.Float, self.radii, index, active)
             oc = ray.o - center
             b = dr.dot(oc, ray.d)
-            t_exit = -b + dr.safe_sqrt(dr.square(b) - (dr.squared_norm(oc) - dr.square(radius)))
-            exits = is_inside & (t_exit < si.t)
-            p_exit = ray(t_exit)
-            n_exit = dr.normalize(p_exit - center)
-            si.t[exits] = t_exit
-            si.p[exits] = p_exit
-            si.n[exits] = n_exit
-            si.prim_index[exits] = index
-            si.shape[exits] = self.sphere_shape
+            h = dr.square(radius) - dr.squared_norm(oc - b * ray.d)
+            root = dr.safe_sqrt(h)
+            t = -b + root if far else -b - root
+            return dr.select(active & (h >= 0), t, dr.inf)
 
-            # Repair the shading frame the shape leaves without tangents
+        def intersect(self, scene, ray, inside, active, coherent=False):
+            """Trace ``ray``. Returns the interaction, whether it is on a sphere, whether it
+            is the far side of a sphere the ray was inside, and that sphere's slot in
+            ``inside`` (the up to four spheres, by index, that the ray travels inside)."""
+            si = scene.ray_intersect(ray, ray_flags=mi.RayFlags.All, coherent=coherent,
+                                     active=active)
+            no = mi.Bool(False)
+            if self.sphere_shape is None:
+                return si, no, no, mi.Int32(-1)
+
+            # The shape's hit points stray from the sphere by up to 1e-2 r, more than
+            # spawn_ray's offset: refracted rays would re-enter. Solve the hit again.
             on_sphere = si.is_valid() & (si.shape == self.sphere_shape)
-            si.sh_frame[on_sphere] = mi.Frame3f(si.n)
-            si.wi[on_sphere] = si.sh_frame.to_local(-ray.d)
-            return si, on_sphere
+            t_front = self.sphere_distance(ray, si.prim_index, on_sphere, far=False)
+            t_hit = dr.select(on_sphere & dr.isfinite(t_front), t_front, si.t)
+
+            # The far sides of the spheres we are inside, which the culling shape never reports
+            t_exit, slot, exit_index = mi.Float(dr.inf), mi.Int32(-1), mi.UInt32(0)
+            for k in range(INSIDE_SLOTS):
+                held = inside[k] >= 0
+                index = mi.UInt32(dr.maximum(inside[k], 0))
+                t_k = self.sphere_distance(ray, index, held, far=True)
+                nearer = held & (t_k < t_exit)
+                t_exit[nearer] = t_k
+                slot[nearer] = k
+                exit_index[nearer] = index
+            exits = (slot >= 0) & (t_exit <= t_hit)
+
+            # Sphere hits and exits: exact point, outward normal, a full shading frame
+            hit = on_sphere | exits
+            index = dr.select(exits, exit_index, si.prim_index)
+            t = dr.select(exits, t_exit, t_hit)
+            center = dr.gather(mi.Point3f, self.centers, index, hit)
+            radius = dr.gather(mi.Float, self.radii, index, hit)
+            n = dr.normalize(ray(t) - center)
+            si.t[hit] = t
+            si.p[hit] = dr.fma(n, radius, center)
+            si.n[hit] = n
+            si.prim_index[hit] = index
+            si.shape[hit] = self.sphere_shape
+            si.sh_frame[hit] = mi.Frame3f(n)
+            si.wi[hit] = si.sh_frame.to_local(-ray.d)
+            return si, hit, exits, slot
+
+        @staticmethod
+        def update_inside(inside, on_sphere, exits, slot, prim_index, goes_in):
+            """The spheres a new ray starts inside: leaving through a far side drops that
+            sphere, refracting in through a near side adds it (to the first free slot;
+            a fifth nested sphere is not tracked)."""
+            leaves = exits & ~goes_in
+            enters = on_sphere & ~exits & goes_in
+            placed = mi.Bool(False)
+            for k in range(INSIDE_SLOTS):
+                put = enters & ~placed & (inside[k] < 0)
+                inside[k] = dr.select(leaves & (slot == k), -1,
+                                      dr.select(put, mi.Int32(prim_index), inside[k]))
+                placed |= put
+            return inside
 
         def sphere_emission(self, si, on_sphere):
             if self.emission is None:
@@ -146,14 +190,14 @@ def register() -> None:
             β = mi.Spectrum(1)
             η = mi.Float(1)
             depth = mi.UInt32(0)
-            inside = mi.Int32(-1)
+            inside = mi.Vector4i(-1)
             active = mi.Bool(active)
             prev_si = dr.zeros(mi.SurfaceInteraction3f)
             prev_bsdf_pdf = mi.Float(1)
             prev_bsdf_delta = mi.Bool(True)
 
             # ---------------- First hit: alpha and AOVs ----------------
-            si, on_sphere = self.intersect(scene, ray, inside, active, coherent=True)
+            si, on_sphere, exits, slot = self.intersect(scene, ray, inside, active, coherent=True)
             bsdf = si.bsdf(ray)
             aovs = self.first_hit_aovs(si, on_sphere, bsdf)
             valid = si.is_valid()
@@ -177,7 +221,9 @@ def register() -> None:
                 active_next = active & (depth + 1 < self.max_depth) & si.is_valid()
 
                 # ---------------------- Emitter sampling ----------------------
+                # (a shadow ray from inside a sphere meets its surface: always occluded)
                 active_em = active_next & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
+                active_em &= dr.all(inside < 0)
                 ds, em_weight = scene.sample_emitter_direction(si, sampler.next_2d(), True, active_em)
                 active_em &= ds.pdf != 0
                 wo = si.to_local(ds.d)
@@ -190,9 +236,8 @@ def register() -> None:
                                               active_next)
                 wo_world = si.to_world(bs.wo)
                 ray = si.spawn_ray(wo_world)
-                # A refraction into (or a reflection inside) a sphere: remember which one
-                inside = dr.select(on_sphere & (dr.dot(wo_world, si.n) < 0),
-                                   mi.Int32(si.prim_index), -1)
+                inside = self.update_inside(inside, on_sphere, exits, slot, si.prim_index,
+                                            dr.dot(wo_world, si.n) < 0)
                 β *= bsdf_weight
                 η *= bs.eta
                 prev_si = dr.detach(si, True)
@@ -209,7 +254,7 @@ def register() -> None:
                 active = active_next & (~rr_active | rr_continue) & (β_max != 0)
 
                 # ------------------------- Next hit ---------------------------
-                si, on_sphere = self.intersect(scene, ray, inside, active)
+                si, on_sphere, exits, slot = self.intersect(scene, ray, inside, active)
                 bsdf = si.bsdf(ray)
 
             return L, valid, aovs

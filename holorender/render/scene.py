@@ -84,7 +84,9 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
 
     material = "black" if holodeck else settings.material
     emission = spheres.colors if holodeck else None
-    hide = background != "environment"
+    # Hide the environment behind a background; the holodeck has none (and Mitsuba's path
+    # would hide the glowing spheres too)
+    hide = background != "environment" and not holodeck
     if backend == "fast":
         register_plugins(mi.variant())
         albedo = mi.load_dict({"type": texture_plugin.PLUGIN})

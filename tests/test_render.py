@@ -1,0 +1,519 @@
+"""Tests of the renderer: backend agreement, determinism, backgrounds, the holodeck look,
+z-up data, the camera, AOVs, the LLVM fallback, passes and Ctrl-C, and input errors.
+
+Images are small (64x48 .. 160x120) and sample counts low, so the file runs in a few
+minutes on two cores; every test asserts on pixel statistics, none on time.
+"""
+
+import contextlib
+import glob
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import mitsuba as mi
+import numpy as np
+import pytest
+
+from holorender.config import RenderSettings
+from holorender.errors import InputError
+from holorender.render import renderer, variant
+from holorender.render.renderer import render
+from holorender.render.variant import resolve_backend
+from holorender.spheres import SphereSet
+
+
+REPO = Path(__file__).resolve().parents[1]
+LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
+
+# Fireflies: a sun caustic through glass is a rare path of huge radiance (pixels of 38..330
+# against an image whose brightest other pixel is 0.2, measured at 64..256 spp; the fast path
+# made none in the glass pile). One such pixel in 19,200 moves the image mean by 1-12 % and
+# a block mean by far more, and says nothing about bias. Before the agreement statistics,
+# pixel values are therefore clamped at FIREFLY_CLAMP times the 99.9th percentile of the two
+# images together: fireflies are far rarer than 0.1 % of the pixels, so the level is set by
+# the real image (measured at 256 spp: 0.39 for glass, 1.0 for matte and plastic, 1.9 for
+# studio; nothing but the reference's three glass fireflies was above it). Both backends
+# estimate the same per-pixel radiance, so they estimate the same clamped mean too.
+FIREFLY_CLAMP = 2.0
+
+
+def rendered(spheres, **settings):
+    """``render`` with quiet progress and test-sized defaults."""
+    settings.setdefault("width", 64)
+    settings.setdefault("height", 48)
+    settings.setdefault("spp", 4)
+    return render(spheres, RenderSettings(**settings), progress=False)
+
+
+def block_means(img, rows=6, cols=8):
+    """``img`` (H, W, C) averaged over a ``rows`` x ``cols`` grid of blocks: (rows, cols, C)."""
+    h, w = img.shape[:2]
+    assert h % rows == 0 and w % cols == 0
+    return img.reshape(rows, h // rows, cols, w // cols, -1).mean(axis=(1, 3))
+
+
+def image_stats(test, ref):
+    """How far ``test`` is from ``ref`` (both (H, W, 3), linear), fireflies clamped (see
+    FIREFLY_CLAMP):
+
+    * ``luminance``: |mean luminance of test / that of ref - 1|;
+    * ``channel``: the largest |per-channel mean ratio - 1|;
+    * ``block``: the largest |block mean difference| over an 8x6 grid of blocks and the three
+      channels, relative to that channel's whole-image mean in ``ref`` (normalizing by the
+      image mean, not the block's own mean, keeps dark shadow blocks from dominating).
+    """
+    a, b = np.asarray(test, np.float64), np.asarray(ref, np.float64)
+    level = FIREFLY_CLAMP * np.percentile(np.concatenate([a.ravel(), b.ravel()]), 99.9)
+    a, b = np.minimum(a, level), np.minimum(b, level)
+    channel_means = b.mean(axis=(0, 1))
+    return {
+        "luminance": abs((a @ LUMINANCE).mean() / (b @ LUMINANCE).mean() - 1),
+        "channel": float(np.max(np.abs(a.mean(axis=(0, 1)) / channel_means - 1))),
+        "block": float(np.max(np.abs(block_means(a) - block_means(b)) / channel_means)),
+    }
+
+
+def report(label, stats):
+    """Print the figures (shown with ``pytest -s`` or on failure)."""
+    print(label, " ".join(f"{k}={v:.4f}" for k, v in stats.items()))
+
+
+# ----------------------------------------------------------------------------------------
+# 1. The fast path and the reference path agree
+# ----------------------------------------------------------------------------------------
+
+# Bounds for the agreement tests (160x120, 256 spp, the 300-sphere pile on the floor).
+# The block bound is set from measured noise: each backend at three seeds, 160x120, 256 spp
+# (6 same-backend pairs, 9 fast/reference pairs), fireflies clamped as above:
+#
+#   case            same-backend block, max    fast vs reference block, max   (lum, channel max)
+#   matte  sunsky   0.0042                     0.0048                         (0.0003, 0.0003)
+#   plastic sunsky  0.0071                     0.0082                         (0.0003, 0.0004)
+#   matte  studio   0.0103                     0.0095                         (0.0002, 0.0004)
+#   glass  sunsky   0.0085                     0.0083 (seed 1)                (0.0001, 0.0002)
+#
+# BLOCK_BOUND is about 2.4x the worst same-backend figure; the fast image against the
+# mirrored reference scores 0.45 (glass) .. 1.5 (studio) on the same statistic.
+# (Glass once scored 0.042 here: the fast path's sphere hits strayed from the surface and
+# refracted rays re-entered. test_glass_image_does_not_depend_on_scene_units guards that.)
+AGREE_SIZE = (160, 120)
+AGREE_SPP = 256
+LUMINANCE_BOUND = 0.01
+CHANNEL_BOUND = 0.02
+BLOCK_BOUND = 0.025
+
+
+def assert_backends_agree(spheres, label, power_check=False, **settings):
+    """Render ``spheres`` on both backends and check the three statistics of image_stats.
+    ``power_check``: also check that the statistic tells the image from its mirror image."""
+    width, height = AGREE_SIZE
+    kwargs = dict(width=width, height=height, spp=AGREE_SPP, seed=1) | settings
+    fast = rendered(spheres, backend="fast", **kwargs)
+    ref = rendered(spheres, backend="reference", **kwargs)
+    assert (fast.backend, ref.backend) == ("fast", "reference"), "the fast path is not available here"
+    stats = image_stats(fast.rgb, ref.rgb)
+    report(label, stats)
+    if power_check:  # the block statistic can see a wrong image with the right means
+        mirrored = image_stats(fast.rgb, ref.rgb[:, ::-1])
+        report(f"{label} (mirrored)", mirrored)
+        assert mirrored["block"] > 10 * BLOCK_BOUND
+    assert stats["luminance"] < LUMINANCE_BOUND, stats
+    assert stats["channel"] < CHANNEL_BOUND, stats
+    assert stats["block"] < BLOCK_BOUND, stats
+
+
+@pytest.mark.parametrize("material, lighting", [
+    ("matte", "sunsky"),
+    pytest.param("plastic", "sunsky", marks=pytest.mark.slow),
+    pytest.param("glass", "sunsky", marks=pytest.mark.slow),
+    ("matte", "studio"),
+])
+def test_fast_and_reference_agree(pile, material, lighting):
+    """The 300-sphere pile (overlapping, 4 sizes, 5 colors, on the floor) rendered on both
+    backends at 160x120 and 256 spp agrees within Monte Carlo noise. Statistic (fireflies
+    clamped, see FIREFLY_CLAMP): mean luminance within 1 %, each channel's mean within 2 %,
+    and each of the 8x6 block means of each channel within 2.5 % of that channel's image
+    mean (BLOCK_BOUND, from the measured noise in the table above)."""
+    assert_backends_agree(pile, f"{material}/{lighting}", power_check=True, material=material,
+                          lighting=lighting, ground=True)
+
+
+def glass_grid(scale=1.0):
+    """49 white glass spheres of radius 0.2 * scale on a 7x7 grid (spacing 0.5 * scale)
+    resting on y = 0: they do not touch each other, so no nested interfaces."""
+    g = np.array([(x, z) for x in range(-3, 4) for z in range(-3, 4)], float) * 0.5
+    centers = np.stack([g[:, 0], np.full(len(g), 0.2), g[:, 1]], axis=1)
+    return SphereSet(centers * scale, np.full(len(g), 0.2 * scale), np.full((len(g), 3), 0.9))
+
+
+@pytest.mark.parametrize("backend", ["reference", "fast"])
+def test_glass_image_does_not_depend_on_scene_units(backend):
+    """The same glass scene in units 10x larger (auto framing scales the camera with it) is
+    the same image: same statistics and bounds as the agreement test, 64 spp.
+
+    Measured (block / mean luminance vs scale 10): reference 0.0023 / 0.01 % at scale 1 and
+    0.0047 / 0.01 % at scale 0.1; fast path 0.059 / 0.6 % at scale 1 and 0.21 / 2.5 % at
+    scale 0.1. Cause: the ``ellipsoids`` shape's hit points lie off the sphere by up to
+    ~1e-3 r (r = 0.2 seen from 5 units) .. 1e-2 r (r = 0.1), more than spawn_ray's offset
+    of ~1e-4 (1 + |p|), so a ray refracted into a sphere can hit the same sphere's front
+    face again right at its entry point (11 % of them for r = 0.2 at the origin seen from 5
+    units) and refract a second time."""
+    width, height = AGREE_SIZE
+    kwargs = dict(width=width, height=height, spp=64, seed=1, backend=backend, material="glass",
+                  lighting="sunsky", ground=True)
+    small = rendered(glass_grid(1.0), **kwargs)
+    large = rendered(glass_grid(10.0), **kwargs)
+    stats = image_stats(small.rgb, large.rgb)
+    report(f"glass grid x1 vs x10 [{backend}]", stats)
+    assert stats["luminance"] < LUMINANCE_BOUND, stats
+    assert stats["channel"] < CHANNEL_BOUND, stats
+    assert stats["block"] < BLOCK_BOUND, stats
+
+
+def test_overlapping_glass_spheres_agree():
+    """Two large glass spheres (r = 1, large enough that precision is no issue) that overlap
+    by half their radius, both backends; same statistic and bounds as the agreement test,
+    64 spp. One of them alone agrees (the control); the pair measured: mean luminance 2.9 %,
+    a channel 4.2 %, block 0.37 -- the backends treat the nested interfaces differently."""
+    kwargs = dict(material="glass", lighting="sunsky", ground=True, spp=64)
+    single = SphereSet([[0.0, 1, 0]], [1.0], [[0.9, 0.9, 0.9]])
+    assert_backends_agree(single, "one glass sphere", **kwargs)
+    pair = SphereSet([[-0.5, 1, 0], [0.5, 1, 0]], [1.0, 1.0], [[0.9, 0.9, 0.9]] * 2)
+    assert_backends_agree(pair, "overlapping glass", **kwargs)
+
+
+# ----------------------------------------------------------------------------------------
+# 2. Determinism
+# ----------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("backend", ["fast", "reference"])
+def test_same_seed_same_image_other_seed_same_statistics(pile, backend):
+    kwargs = dict(backend=backend, lighting="sunsky", material="plastic", spp=16, width=64,
+                  height=48)
+    first = rendered(pile, seed=3, **kwargs)
+    again = rendered(pile, seed=3, **kwargs)
+    other = rendered(pile, seed=4, **kwargs)
+    assert first.backend == backend
+    assert np.array_equal(first.rgb, again.rgb)
+    assert not np.array_equal(first.rgb, other.rgb)
+    stats = image_stats(other.rgb, first.rgb)
+    report(f"seed 3 vs 4 [{backend}]", stats)
+    assert stats["luminance"] < LUMINANCE_BOUND and stats["channel"] < CHANNEL_BOUND, stats
+
+
+# ----------------------------------------------------------------------------------------
+# 3. Backgrounds
+# ----------------------------------------------------------------------------------------
+
+CAMERA = dict(look_from=(0.0, 0.0, 16.0), look_at=(0.0, 0.0, 0.0), fov=35.0)
+
+
+def center_pixels(spheres, width, height, look_from=CAMERA["look_from"], fov=CAMERA["fov"]):
+    """(row, col) of the pixel under each center of ``spheres`` in the plane z = 0, seen by a
+    camera at ``look_from`` = (0, 0, D) looking at the origin, y up, ``fov`` on the smaller
+    side (square pixels)."""
+    distance = look_from[2]
+    half = math.tan(math.radians(fov) / 2) * distance
+    side = min(width, height)
+    out = []
+    for x, y, _ in spheres.centers:
+        out.append((int(height / 2 - y / half * side / 2), int(width / 2 + x / half * side / 2)))
+    return out
+
+
+CORNERS = (slice(0, 2), slice(0, 2)), (slice(0, 2), slice(-2, None)), \
+          (slice(-2, None), slice(0, 2)), (slice(-2, None), slice(-2, None))
+
+
+@pytest.mark.parametrize("backend", ["fast", "reference"])
+def test_transparent_background(four_spheres, backend):
+    result = rendered(four_spheres, backend=backend, background="transparent", lighting="studio",
+                      width=96, height=72, spp=8, **CAMERA)
+    alpha, rgb = result.alpha, result.rgb
+    assert alpha is not None and alpha.shape == (72, 96)
+    for rows, cols in CORNERS:
+        assert np.all(alpha[rows, cols] == 0)
+    for row, col in center_pixels(four_spheres, 96, 72):
+        assert alpha[row, col] == pytest.approx(1.0, abs=1e-6)
+    # premultiplied: nothing where nothing was hit
+    assert np.abs(rgb[alpha == 0]).max() < 1e-6
+    # no floor by default behind a transparent background: the lower half is not covered
+    # except by the bottom sphere (a floor at its lowest point would fill the whole half)
+    assert alpha[60:].mean() < 0.3
+    assert np.isfinite(rgb).all()
+
+
+@pytest.mark.parametrize("backend", ["fast", "reference"])
+def test_solid_background_color(four_spheres, backend):
+    result = rendered(four_spheres, backend=backend, background=(1, 0, 0), ground=False,
+                      width=96, height=72, spp=4, **CAMERA)
+    assert result.alpha is None
+    for rows, cols in CORNERS:
+        assert np.array_equal(result.rgb[rows, cols], np.broadcast_to([1, 0, 0], (2, 2, 3)))
+    # and the spheres are in front of it, shaded
+    row, col = center_pixels(four_spheres, 96, 72)[1]
+    assert not np.allclose(result.rgb[row, col], [1, 0, 0], atol=0.05)
+
+
+# ----------------------------------------------------------------------------------------
+# 4. The holodeck look
+# ----------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("backend", ["fast", "reference"])
+def test_holodeck_spheres_glow_in_their_own_colors(four_spheres, backend):
+    """Every sphere emits exactly its color and nothing else lights the scene: the pixel at a
+    sphere's center is its color within 1e-3; the background is black."""
+    result = rendered(four_spheres, backend=backend, look="holodeck", width=96, height=72,
+                      spp=4, **CAMERA)
+    assert result.backend == backend
+    for (row, col), color in zip(center_pixels(four_spheres, 96, 72), four_spheres.colors):
+        np.testing.assert_allclose(result.rgb[row, col], color, atol=1e-3,
+                                   err_msg=f"sphere of color {color} at pixel {(row, col)}")
+    for rows, cols in CORNERS:
+        assert np.all(result.rgb[rows, cols] == 0)
+
+
+# ----------------------------------------------------------------------------------------
+# 5. z-up data
+# ----------------------------------------------------------------------------------------
+
+def z_up_copy(spheres):
+    """The same spheres in a z-up frame: y-up (x, y, z) is z-up (x, -z, y), so that the
+    renderer's z-up -> y-up rotation (x, y, z) -> (x, z, -y) gives the original back."""
+    c = spheres.centers
+    return SphereSet(np.stack([c[:, 0], -c[:, 2], c[:, 1]], axis=1), spheres.radii, spheres.colors)
+
+
+def test_z_up_data_renders_like_y_up(pile):
+    z_pile = z_up_copy(pile)
+    kwargs = dict(lighting="sunsky", ground=True, width=80, height=60, spp=4, azimuth=60,
+                  elevation=25)
+    y_up = rendered(pile, **kwargs)
+    z_up = rendered(z_pile, up="z", **kwargs)
+    assert np.array_equal(y_up.rgb, z_up.rgb)
+    # an explicit camera is given in the data's own frame
+    y_cam = rendered(pile, look_from=(3, 2, 4), look_at=(0, 0.5, 0), **kwargs)
+    z_cam = rendered(z_pile, up="z", look_from=(3, -4, 2), look_at=(0, 0, 0.5), **kwargs)
+    assert np.array_equal(y_cam.rgb, z_cam.rgb)
+    # and treating z-up data as y-up is a different picture (the test can fail)
+    wrong = rendered(z_pile, **kwargs)
+    assert image_stats(wrong.rgb, y_up.rgb)["block"] > BLOCK_BOUND
+
+
+# ----------------------------------------------------------------------------------------
+# 6. The camera
+# ----------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("width, height, azimuth, elevation", [
+    (64, 48, 0, 0),
+    (64, 48, 135, 60),
+    (64, 48, 250, -30),
+    (96, 48, 30, 20),
+    (48, 96, 30, 20),
+    (64, 64, 90, 85),
+])
+def test_auto_framing_keeps_every_sphere_in_view(pile, width, height, azimuth, elevation):
+    result = rendered(pile, background="transparent", width=width, height=height, spp=2,
+                      azimuth=azimuth, elevation=elevation)
+    alpha = result.alpha
+    border = np.concatenate([alpha[0], alpha[-1], alpha[:, 0], alpha[:, -1]])
+    assert border.max() < 0.01, "spheres cut off by the image border"
+    assert alpha.mean() > 0.15, f"the spheres cover only {alpha.mean():.1%} of the image"
+
+
+def test_explicit_camera_looks_where_it_is_told(four_spheres):
+    """look_from / look_at: aimed at the green sphere from 5 units in front of it, that
+    sphere fills the middle of the image and the others are out of view."""
+    green = four_spheres.centers[1]
+    result = rendered(four_spheres, look="holodeck", width=64, height=48, spp=2,
+                      look_from=tuple(green + [0, 0, 5]), look_at=tuple(green))
+    np.testing.assert_allclose(result.rgb[24, 32], four_spheres.colors[1], atol=1e-3)
+    colors = result.rgb.reshape(-1, 3)
+    lit = colors[colors.max(axis=1) > 0]
+    # every lit pixel is the green sphere's color (shades of it on the antialiased rim)
+    unit = four_spheres.colors[1] / np.linalg.norm(four_spheres.colors[1])
+    assert np.all(lit @ unit > 0.999 * np.linalg.norm(lit, axis=1))
+
+
+# ----------------------------------------------------------------------------------------
+# 7. AOVs
+# ----------------------------------------------------------------------------------------
+
+def test_aovs_albedo_normal_depth(four_spheres):
+    width, height = 128, 96
+    result = rendered(four_spheres, material="matte", width=width, height=height, spp=4, **CAMERA)
+    assert set(result.aovs) == {"albedo", "normal", "depth"}
+    camera = np.array(CAMERA["look_from"])
+    for (row, col), center, radius, color in zip(center_pixels(four_spheres, width, height),
+                                                 four_spheres.centers, four_spheres.radii,
+                                                 four_spheres.colors):
+        np.testing.assert_allclose(result.aovs["albedo"][row, col], color, atol=1e-3)
+        normal = result.aovs["normal"][row, col]
+        to_camera = (camera - center) / np.linalg.norm(camera - center)
+        assert np.linalg.norm(normal) == pytest.approx(1, abs=1e-2)
+        assert normal @ to_camera > 0.99
+        # distance from the camera to the sphere's surface; the pixel's ray is within a pixel
+        # (0.1 units) of the center's, which changes it by < 0.01 units (2e-4 relative)
+        expected = np.linalg.norm(camera - center) - radius
+        assert result.aovs["depth"][row, col] == pytest.approx(expected, rel=2e-3), \
+            "depth is not the distance from the camera"
+    assert np.all(result.aovs["depth"][:2, :2] == 0)
+
+
+# ----------------------------------------------------------------------------------------
+# 8. The LLVM check and the fallback
+# ----------------------------------------------------------------------------------------
+
+@pytest.fixture
+def old_llvm(monkeypatch):
+    """Pretend Dr.Jit found LLVM 15; the once-per-process announcement starts afresh."""
+    variant._announce_fallback.cache_clear()
+    monkeypatch.setattr(variant, "llvm_status", lambda: (False, "LLVM 15.0.6 is too old"))
+    yield
+    variant._announce_fallback.cache_clear()
+
+
+def test_old_llvm_falls_back_to_reference_with_one_notice(old_llvm):
+    messages = []
+    assert resolve_backend("fast", announce=messages.append) == "reference"
+    assert resolve_backend("fast", announce=messages.append) == "reference"
+    assert resolve_backend("reference", announce=messages.append) == "reference"
+    assert len(messages) == 1, messages
+    assert "\n" not in messages[0]
+    assert "libllvm19" in messages[0] and "LLVM 15.0.6" in messages[0]
+
+
+def test_old_llvm_render_uses_the_reference_path(old_llvm):
+    messages = []
+    spheres = SphereSet([[0, 0, 0]], [1.0], [[0.8, 0.2, 0.2]])
+    result = render(spheres, RenderSettings(width=16, height=12, spp=2, backend="fast"),
+                    progress=False, announce=messages.append)
+    assert result.backend == "reference"
+    assert np.isfinite(result.rgb).all() and result.rgb.mean() > 0
+    assert len(messages) == 1
+
+
+def test_usable_llvm_keeps_the_fast_path(monkeypatch):
+    monkeypatch.setattr(variant, "llvm_status", lambda: (True, "LLVM 19.1.7"))
+    messages = []
+    assert resolve_backend("fast", announce=messages.append) == "fast"
+    assert messages == []
+
+
+def old_libllvm():
+    """A libLLVM older than 17 on this machine, or None."""
+    preferred = "/usr/lib/x86_64-linux-gnu/libLLVM-15.so.1"
+    if os.path.exists(preferred):
+        return preferred
+    found = sorted(glob.glob("/usr/lib/x86_64-linux-gnu/libLLVM-1[456]*.so*")
+                   + glob.glob("/usr/lib/llvm-1[456]/lib/libLLVM*.so*"))
+    return found[0] if found else None
+
+
+SUBPROCESS_RENDER = """
+import json
+from holorender.config import RenderSettings
+from holorender.render.renderer import render
+from holorender.spheres import SphereSet
+r = render(SphereSet([[0, 0, 0]], [1.0], [[0.8, 0.2, 0.2]]),
+           RenderSettings(width=16, height=12, spp=2, backend="fast"), progress=False)
+print(json.dumps({"backend": r.backend, "mean": float(r.rgb.mean()), "spp": r.spp}))
+"""
+
+
+def test_old_libllvm_in_a_real_process_falls_back_instead_of_aborting():
+    """With Dr.Jit pointed at an LLVM that cannot compile its code (the process would abort
+    with 'LLVM ERROR: Cannot select'), a render falls back, exits 0 and says so once."""
+    library = old_libllvm()
+    if library is None:
+        pytest.skip("no libLLVM 14-16 on this machine to point DRJIT_LIBLLVM_PATH at")
+    env = dict(os.environ, DRJIT_LIBLLVM_PATH=library,
+               PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]))
+    proc = subprocess.run([sys.executable, "-c", SUBPROCESS_RENDER], env=env, cwd=REPO,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "LLVM ERROR" not in proc.stderr
+    notices = [line for line in proc.stderr.splitlines() if line.startswith("holorender:")]
+    assert len(notices) == 1, proc.stderr
+    assert "libllvm19" in notices[0]
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert out["backend"] == "reference" and out["spp"] == 2 and out["mean"] > 0
+
+
+# ----------------------------------------------------------------------------------------
+# 9. Passes and Ctrl-C
+# ----------------------------------------------------------------------------------------
+
+@pytest.fixture
+def render_calls(monkeypatch):
+    """Record the spp of every mi.render call (one per pass)."""
+    calls = []
+    real = mi.render
+
+    def counting(*args, **kwargs):
+        calls.append(kwargs.get("spp"))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(mi, "render", counting)
+    return calls
+
+
+def test_passes_add_up_to_the_requested_spp(pile, render_calls):
+    result = rendered(pile, spp=16, pass_spp=4)
+    assert render_calls == [4, 4, 4, 4]
+    assert result.spp == 16 and not result.interrupted
+    # a pass size that does not divide spp: the last pass is shorter
+    render_calls.clear()
+    result = rendered(pile, spp=16, pass_spp=5)
+    assert render_calls == [5, 5, 5, 1]
+    assert result.spp == 16 and not result.interrupted
+
+
+def test_ctrl_c_stops_after_the_current_pass(pile, render_calls, monkeypatch):
+    class StopAfterFirstPass:
+        """A Ctrl-C that arrives while the first pass renders."""
+        @property
+        def requested(self):
+            return len(render_calls) >= 1
+
+    @contextlib.contextmanager
+    def fake_stop_after_pass(notice=None):
+        yield StopAfterFirstPass()
+
+    monkeypatch.setattr(renderer, "stop_after_pass", fake_stop_after_pass)
+    result = rendered(pile, spp=16, pass_spp=4, lighting="sunsky", ground=True)
+    assert render_calls == [4]
+    assert result.interrupted and result.spp == 4
+    assert np.isfinite(result.rgb).all()
+    # what it has is a (noisier) image of the scene, not a fraction of one
+    full = rendered(pile, spp=16, pass_spp=4, lighting="sunsky", ground=True)
+    assert image_stats(result.rgb, full.rgb)["luminance"] < 0.02
+
+
+# ----------------------------------------------------------------------------------------
+# 10. Input errors
+# ----------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("centers, radii, words", [
+    ([[0, 0, 0], [1, 0, 0]], [1.0, -0.5], "sphere 1: radius must be > 0"),
+    ([[0, 0, 0], [1, float("nan"), 0]], [1.0, 0.5], "sphere 1: center is not finite"),
+    ([[0, 0, 0]], [float("nan")], "sphere 0: radius is not finite"),
+])
+def test_bad_spheres_raise_input_error(centers, radii, words):
+    spheres = SphereSet(centers, radii, [[0.5, 0.5, 0.5]] * len(radii))
+    with pytest.raises(InputError, match=words):
+        render(spheres, RenderSettings(width=16, height=12, spp=1), progress=False)
+
+
+@pytest.mark.parametrize("setting, value", [
+    ("width", 0), ("height", -3), ("spp", 0), ("material", "wood"), ("lighting", "candle"),
+    ("backend", "gpu"), ("up", "x"), ("look", "cartoon"),
+])
+def test_bad_settings_raise_input_error_naming_the_setting(setting, value):
+    with pytest.raises(InputError, match=rf"\b{setting}\b") as info:
+        RenderSettings(**{setting: value})
+    assert repr(value) in str(info.value)
