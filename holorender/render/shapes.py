@@ -20,7 +20,8 @@ def ellipsoids_data(centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
 def ellipsoids_dict(mi, centers, radii, bsdf) -> dict:
     """All spheres as one ``ellipsoids`` shape (``extent`` 1: its default 3 triples every radius)."""
     return {"type": "ellipsoids", "id": "spheres",
-            "data": mi.TensorXf(ellipsoids_data(centers, radii)),
+            # flat (N * 10): a (3, 10) tensor would be mistaken for a 3-vector by load_dict
+            "data": mi.TensorXf(ellipsoids_data(centers, radii).ravel()),
             "extent": 1.0, "bsdf": bsdf}
 
 
