@@ -63,8 +63,11 @@ class StopRequest:
         self.requested = False
 
 
+STOP_NOTICE = "stopping after this pass (Ctrl-C again to quit now)"
+
+
 @contextlib.contextmanager
-def stop_after_pass(notice: str | None = "stopping after this pass (Ctrl-C again to quit now)"):
+def stop_after_pass(notice: str | None = STOP_NOTICE):
     """Turn the first Ctrl-C into a request to stop after the current pass; yield a StopRequest.
 
     The render loop checks ``.requested`` between passes and saves what it has. A second

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..spheres import SphereSet
 from .film import composite_background
-from .progress import PassProgress, stop_after_pass
+from .progress import STOP_NOTICE, PassProgress, stop_after_pass
 from .scene import Z_UP_TO_Y_UP, build_scene
 from .variant import resolve_backend, use_variant
 
@@ -81,8 +81,7 @@ def render(spheres: SphereSet, settings, progress: bool | None = None, aovs: boo
     total = None
     done = 0
     with PassProgress(settings.spp, settings.width, settings.height, enabled=progress) as bar, \
-            stop_after_pass(notice=None if progress is False else
-                            "holorender: stopping after this pass (Ctrl-C again to quit now)") as stop:
+            stop_after_pass(notice=None if progress is False else STOP_NOTICE) as stop:
         index = 0
         while done < settings.spp and not (stop.requested and done > 0):
             n = min(per_pass, settings.spp - done)
