@@ -517,3 +517,21 @@ def test_bad_settings_raise_input_error_naming_the_setting(setting, value):
     with pytest.raises(InputError, match=rf"\b{setting}\b") as info:
         RenderSettings(**{setting: value})
     assert repr(value) in str(info.value)
+
+
+@pytest.mark.parametrize("radius", [0.003, 0.5, 40.0])
+def test_small_and_large_spheres_seen_from_afar_have_their_true_size(radius):
+    """Mitsuba's ellipsoids shape mis-solves its quadratic for radii far from 1 (a sphere of
+    radius 0.01 seen from 5 units drew as radius 0.1, smaller ones vanished); scenes are
+    therefore built in units of the median radius. Two spheres of the same radius, side by
+    side, seen from 200 radii away, must cover the pixels the exact projection predicts."""
+    spheres = SphereSet(np.array([[-1.5, 0, 0], [1.5, 0, 0]]) * radius, np.full(2, radius),
+                        np.full((2, 3), 0.5))
+    width = height = 96
+    fov = 3.0
+    result = rendered(spheres, width=width, height=height, spp=16, fov=fov, ground=False,
+                      background="transparent", look_from=(0, 0, 200 * radius), look_at=(0, 0, 0))
+    # each sphere subtends a disc of angular radius asin(r / distance) (distance ~ 200 r)
+    pixel = 2 * np.tan(np.radians(fov / 2)) / width
+    disc = np.pi * (np.tan(np.arcsin(1 / np.hypot(200, 1.5))) / pixel) ** 2
+    assert result.alpha.sum() == pytest.approx(2 * disc, rel=0.03)

@@ -102,8 +102,10 @@ def render(spheres: SphereSet, settings, progress: bool | None = None, aovs: boo
     elif aovs:
         layers = split_aovs(np.array(mi.render(built.scene, spp=1, seed=settings.seed,
                                                integrator=mi.load_dict(REFERENCE_AOVS))))
-    if settings.up == "z" and layers:
-        layers["normal"] = layers["normal"] @ Z_UP_TO_Y_UP  # back into the data's axes
+    if layers:
+        layers["depth"] *= built.unit  # back into the data's units and axes
+        if settings.up == "z":
+            layers["normal"] = layers["normal"] @ Z_UP_TO_Y_UP
     if isinstance(built.background, tuple):
         rgb, alpha = composite_background(rgb, alpha, np.asarray(built.background, np.float32)), None
     return RenderResult(np.ascontiguousarray(rgb), alpha, layers, done, done < settings.spp,

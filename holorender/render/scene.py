@@ -31,6 +31,24 @@ def to_y_up(points: np.ndarray, up: str) -> np.ndarray:
     return points if up == "y" else points @ Z_UP_TO_Y_UP.T
 
 
+def scene_unit(radii: np.ndarray) -> float:
+    """The length that becomes 1 in the Mitsuba scene: the median radius.
+
+    Mitsuba's ``ellipsoids`` shape solves its ray-sphere quadratic from a point it means to
+    be the ray's closest approach to the center, but it divides by ``|d|`` where
+    ``|d|^2`` is due (``d``: the direction in the unit-sphere frame, of length 1 / radius).
+    The point is right only for radius 1; elsewhere float32 cancellation shifts hits and
+    loses small spheres seen from afar. In units of the median radius every sphere of a
+    one-radius set is exact, and mixed radii stay near 1.
+    """
+    return float(np.median(radii))
+
+
+def _to_scene(point, up: str, unit: float):
+    """A point given in the data's axes and units, in the scene's (y up, ``unit`` long)."""
+    return None if point is None else tuple(to_y_up(np.asarray(point, float), up) / unit)
+
+
 @functools.lru_cache(maxsize=None)
 def register_plugins(variant: str) -> None:
     """Register holorender's Python plugins once for each variant that uses them."""
@@ -45,6 +63,7 @@ class BuiltScene:
     has_alpha: bool            # the film carries an alpha channel
     background: object         # "environment", "transparent" or an RGB triple to composite
     aov_names: list[str]       # AOV channels the integrator writes, in order
+    unit: float                # one scene unit in the data's units (see scene_unit)
 
 
 def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> BuiltScene:
@@ -53,13 +72,15 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
     The variant (``llvm_ad_rgb`` or ``scalar_rgb``) must already be selected.
     """
     holodeck = settings.look == "holodeck"
-    centers = to_y_up(spheres.centers.astype(np.float64), settings.up).astype(np.float32)
-    view = settings
-    if settings.up != "y":
-        view = settings.replace(
-            look_from=None if settings.look_from is None else tuple(to_y_up(np.array(settings.look_from), "z")),
-            look_at=None if settings.look_at is None else tuple(to_y_up(np.array(settings.look_at), "z")))
-    placed = SphereSet(centers, spheres.radii, spheres.colors)
+    unit = scene_unit(spheres.radii)
+    centers = (to_y_up(spheres.centers.astype(np.float64), settings.up) / unit).astype(np.float32)
+    radii = spheres.radii / np.float32(unit)
+    view = settings.replace(
+        look_from=_to_scene(settings.look_from, settings.up, unit),
+        look_at=_to_scene(settings.look_at, settings.up, unit),
+        distance=None if settings.distance is None else settings.distance / unit)
+    placed = SphereSet(centers, radii, spheres.colors)
+    lo, _ = placed.bounds
     center, radius = placed.bounding_sphere()
     origin, target = camera_pose(center, radius, view)
 
@@ -79,8 +100,7 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
         scene.update(lighting_dicts(mi, settings.lighting, center, radius, settings.azimuth))
     # A floor by default, except in the holodeck and behind a transparent background
     if settings.ground if settings.ground is not None else not holodeck and background != "transparent":
-        floor = float(placed.bounds[0][1])
-        scene["ground"] = ground_plane_dict(mi, floor, center, radius)
+        scene["ground"] = ground_plane_dict(mi, float(lo[1]), center, radius)
 
     material = "black" if holodeck else settings.material
     emission = spheres.colors if holodeck else None
@@ -91,11 +111,11 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
         register_plugins(mi.variant())
         albedo = mi.load_dict({"type": texture_plugin.PLUGIN})
         albedo.set_colors(spheres.colors)
-        scene["spheres"] = ellipsoids_dict(mi, centers, spheres.radii, material_dict(material, albedo))
+        scene["spheres"] = ellipsoids_dict(mi, centers, radii, material_dict(material, albedo))
         integrator = {"type": integrator_plugin.PLUGIN, "max_depth": settings.max_depth,
                       "hide_emitters": hide}
     else:
-        scene.update(sphere_dicts(centers, spheres.radii, spheres.colors, material, emission))
+        scene.update(sphere_dicts(centers, radii, spheres.colors, material, emission))
         integrator = {"type": "path", "max_depth": settings.max_depth, "hide_emitters": hide}
     scene["integrator"] = integrator
     loaded = mi.load_dict(scene)
@@ -103,6 +123,6 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
     aov_names = []
     if backend == "fast":
         shape = next(s for s in loaded.shapes() if s.id() == "spheres")
-        loaded.integrator().set_spheres(shape, centers, spheres.radii, spheres.colors, emission)
+        loaded.integrator().set_spheres(shape, centers, radii, spheres.colors, emission)
         aov_names = list(loaded.integrator().aov_names())
-    return BuiltScene(loaded, has_alpha, background, aov_names)
+    return BuiltScene(loaded, has_alpha, background, aov_names, unit)
