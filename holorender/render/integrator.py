@@ -79,6 +79,7 @@ def register() -> None:
             colors ``(N, 3)`` (for the albedo AOV) and optional emitted radiance ``(N, 3)``,
             linear RGB."""
             self.sphere_shape = mi.ShapePtr(shape)
+            dr.make_opaque(self.sphere_shape)  # a literal pointer would make the 2nd pass recompile
             self.centers = mi.Point3f(*_columns(centers))
             self.radii = mi.Float(np.ascontiguousarray(radii, dtype=np.float32))
             self.colors = mi.Color3f(*_columns(colors))
