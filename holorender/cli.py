@@ -175,7 +175,8 @@ def resolve(job_, overrides: dict, args):
 
 
 def render_one(spheres, settings, output: Path, args) -> int:
-    result = render(spheres, settings, progress=False if args.quiet else None)
+    result = render(spheres, settings, progress=False if args.quiet else None,
+                    aovs=output.suffix.lower() == ".exr")
     save_image(output, result.rgb, result.alpha, result.aovs, settings.exposure)
     if result.interrupted:
         print(f"holorender: interrupted after {result.spp} of {settings.spp} samples per "

@@ -41,12 +41,12 @@ LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 FIREFLY_CLAMP = 2.0
 
 
-def rendered(spheres, **settings):
+def rendered(spheres, aovs=False, **settings):
     """``render`` with quiet progress and test-sized defaults."""
     settings.setdefault("width", 64)
     settings.setdefault("height", 48)
     settings.setdefault("spp", 4)
-    return render(spheres, RenderSettings(**settings), progress=False)
+    return render(spheres, RenderSettings(**settings), progress=False, aovs=aovs)
 
 
 def block_means(img, rows=6, cols=8):
@@ -343,9 +343,11 @@ def test_explicit_camera_looks_where_it_is_told(four_spheres):
 # 7. AOVs
 # ----------------------------------------------------------------------------------------
 
-def test_aovs_albedo_normal_depth(four_spheres):
+@pytest.mark.parametrize("backend", ["fast", "reference"])
+def test_aovs_albedo_normal_depth(four_spheres, backend):
     width, height = 128, 96
-    result = rendered(four_spheres, material="matte", width=width, height=height, spp=4, **CAMERA)
+    result = rendered(four_spheres, aovs=True, material="matte", width=width, height=height,
+                      spp=4, backend=backend, **CAMERA)
     assert set(result.aovs) == {"albedo", "normal", "depth"}
     camera = np.array(CAMERA["look_from"])
     for (row, col), center, radius, color in zip(center_pixels(four_spheres, width, height),
@@ -362,6 +364,16 @@ def test_aovs_albedo_normal_depth(four_spheres):
         assert result.aovs["depth"][row, col] == pytest.approx(expected, rel=2e-3), \
             "depth is not the distance from the camera"
     assert np.all(result.aovs["depth"][:2, :2] == 0)
+
+
+def test_no_aovs_unless_asked_and_none_from_a_large_reference_render(four_spheres, monkeypatch):
+    assert rendered(four_spheres).aovs == {}
+    monkeypatch.setattr(renderer, "REFERENCE_AOV_LIMIT", 3)
+    notices = []
+    result = render(four_spheres, RenderSettings(width=32, height=24, spp=1, backend="reference"),
+                    progress=False, aovs=True, announce=notices.append)
+    assert result.aovs == {}
+    assert len(notices) == 1 and "no AOV layers" in notices[0] and "4 is over 3" in notices[0]
 
 
 # ----------------------------------------------------------------------------------------

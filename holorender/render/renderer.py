@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -16,6 +17,7 @@ from .variant import resolve_backend, use_variant
 
 # Mitsuba's aov integrator, in the same channel order as holorender_path's AOVs
 REFERENCE_AOVS = {"type": "aov", "aovs": "albedo:albedo,nn:sh_normal,dd:depth"}
+REFERENCE_AOV_LIMIT = 10_000
 PATHS_PER_PASS = 2_000_000  # enough work per pass to keep both cores busy, short enough for a bar
 
 
@@ -58,15 +60,17 @@ def pass_seed(seed: int, index: int) -> int:
     return (seed * 0x9E3779B1 + index * 0x85EBCA77 + 0x165667B1) & 0xFFFFFFFF
 
 
-def render(spheres: SphereSet, settings, progress: bool | None = None, aovs: bool = True,
+def render(spheres: SphereSet, settings, progress: bool | None = None, aovs: bool = False,
            announce=None) -> RenderResult:
     """Path-trace ``spheres`` under ``settings`` (a :class:`~holorender.config.RenderSettings`).
 
     ``progress``: ``None`` shows a bar when stderr is a terminal, ``False`` stays quiet.
     ``aovs``: also return albedo, normal and depth layers. The fast path writes them as it
-    renders; the reference path needs a separate pass of Mitsuba's (slow) ``aov``
-    integrator at one sample per pixel, so ask for them only when they are saved.
-    ``announce``: where the one-line LLVM fallback notice goes (default: stderr).
+    renders; the reference path needs a separate pass of Mitsuba's ``aov`` integrator at
+    one sample per pixel, whose cost grows with the number of spheres (measured: 0.6 s for
+    64x48 pixels at 3,000 spheres), so above :data:`REFERENCE_AOV_LIMIT` spheres it skips
+    them and says so.
+    ``announce``: where one-line notices go (the LLVM fallback, skipped AOVs; default: stderr).
     Ctrl-C stops after the current pass; the result then holds what was accumulated and
     ``interrupted`` is set. The same inputs and ``settings.seed`` give the same image.
     """
@@ -99,6 +103,10 @@ def render(spheres: SphereSet, settings, progress: bool | None = None, aovs: boo
     layers = {}
     if aovs and built.aov_names:
         layers = split_aovs(image[..., channels:])
+    elif aovs and len(spheres) > REFERENCE_AOV_LIMIT:
+        (announce or _to_stderr)(
+            f"holorender: no AOV layers: the reference path's aov pass costs time per sphere "
+            f"and {len(spheres):,} is over {REFERENCE_AOV_LIMIT:,}; the fast path writes them")
     elif aovs:
         layers = split_aovs(np.array(mi.render(built.scene, spp=1, seed=settings.seed,
                                                integrator=mi.load_dict(REFERENCE_AOVS))))
@@ -110,6 +118,10 @@ def render(spheres: SphereSet, settings, progress: bool | None = None, aovs: boo
         rgb, alpha = composite_background(rgb, alpha, np.asarray(built.background, np.float32)), None
     return RenderResult(np.ascontiguousarray(rgb), alpha, layers, done, done < settings.spp,
                         backend, time.perf_counter() - start)
+
+
+def _to_stderr(message: str) -> None:
+    print(message, file=sys.stderr)
 
 
 def split_aovs(extra: np.ndarray) -> dict:
