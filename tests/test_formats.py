@@ -217,21 +217,20 @@ def significant_digits(token):
 
 @needs_parser
 def test_parser_matches_python_float():
-    """Correctly rounded up to 19 significant digits; within 1 ulp beyond."""
+    """Correctly rounded, as Python's float(), whatever the count of digits or the exponent."""
     tokens = random_decimals(20000)
     values, bad = parse64(" \n".join(tokens))
     assert bad is None and len(values) == len(tokens)
     expected = np.array([float(t) for t in tokens])
-    exact = np.array([significant_digits(t) <= 19 for t in tokens])
-    np.testing.assert_array_equal(values[exact], expected[exact])
-    with np.errstate(invalid="ignore"):
-        off = np.abs(values - expected) / np.spacing(np.abs(expected))
-    assert np.all((values == expected) | (off <= 1)), [t for t, o in zip(tokens, off) if o > 1][:5]
+    wrong = values.view(np.uint64) != expected.view(np.uint64)  # -0.0 too
+    assert not wrong.any(), [(t, v, x) for t, v, x in zip(np.array(tokens)[wrong], values[wrong],
+                                                          expected[wrong])][:5]
+    assert sum(significant_digits(t) > 19 for t in tokens) > 1000  # the long-number path
     # and as float32, exactly what NumPy makes of Python's double
-    raw, _ = scf_module._scfparse.parse(" ".join(tokens[:5000]).encode(), float32=True)
+    raw, _ = scf_module._scfparse.parse(" ".join(tokens).encode(), float32=True)
     with np.errstate(over="ignore"):
-        np.testing.assert_array_equal(np.frombuffer(raw, dtype=np.float32),
-                                      expected[:5000].astype(np.float32))
+        np.testing.assert_array_equal(np.frombuffer(raw, dtype=np.float32).view(np.uint32),
+                                      expected.astype(np.float32).view(np.uint32))
 
 
 @needs_parser
@@ -283,9 +282,12 @@ def test_parser_edge_inputs(text, expected):
 
 @needs_parser
 def test_parser_long_tokens_are_not_misread():
-    # 16+ digits after the sign take the slow path; 16 bytes with a dot the fast one
+    # 16+ digits after the sign take the slow path, 16 bytes with a dot the fast one; past 800
+    # significant digits only whether one is nonzero still counts
+    halfway = "1.00000000000000011102230246251565404236316680908203125"  # 1 + 2**-53 exactly
     for token in ["1234567890123456", "123456789012345.6", "9007199254740993", "0.1234567890123456",
-                  "12345678.12345678", "-99999999999999999999.5"]:
+                  "12345678.12345678", "-99999999999999999999.5", halfway, halfway + "0" * 2000,
+                  halfway + "0" * 2000 + "1", halfway[:-1] + "4" + "9" * 2000 + "e0"]:
         values, bad = parse64(token)
         assert bad is None and values[0] == float(token), token
 

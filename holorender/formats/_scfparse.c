@@ -16,27 +16,31 @@
  * number ("0.5#c"). Anything else (nan, inf, 0x1p3, 1_000, 1,5, bytes >= 0x80...) is a bad
  * token, which runs to the next separator or '#'.
  *
- * Conversion: up to 19 significant digits are gathered into a uint64 (later digits only move
- * the decimal exponent). When the digits fit 53 bits and 10^|e| <= 10^22 (both exact doubles)
- * one IEEE multiplication or division gives the correctly rounded double (Clinger's fast
- * path); this covers every number that write_scf writes but the tiniest (below 1e-13).
- * Otherwise the digits are written out again as "DIGITSeEXP" (no decimal point, so the
- * locale cannot matter) and converted by the C library's strtod, which rounds correctly:
- * the result is the correctly rounded double of the number cut to 19 significant digits, so
- * within 1 ulp of the correctly rounded double of the number itself. float32 values are
- * that double rounded to float32, as numpy.float32(float(token)) is.
+ * Conversion, correctly rounded (what Python's float() gives) for every input: up to 19
+ * significant digits are gathered into a uint64, later ones only move the decimal exponent.
+ * When the digits fit 53 bits and 10^|e| <= 10^22 (both exact doubles), one IEEE
+ * multiplication or division is the correctly rounded double (Clinger's fast path): every
+ * number that write_scf writes but the tiniest (below 1e-13) goes this way. Otherwise the
+ * digits are written out again as "DIGITSeEXP" (no decimal point, so the locale cannot
+ * matter) for the C library's strtod, which rounds correctly; past 19 digits, up to 800 of
+ * them (see long_convert). float32 values are that double rounded to float32, exactly what
+ * numpy.float32(float(token)) is.
  *
- * Speed: a number of the usual shape (at most 7 integer digits, a fraction of at most 15)
- * is read 8 digits at a time with no data-dependent branches (SWAR: "SIMD within a
- * register"); anything else goes through the general scalar reader. Large buffers are cut
- * into chunks, each starting right after a '\n' so that no chunk starts inside a comment or
- * a token, and parsed in parallel with the GIL released, straight into the result.
+ * Speed (a 1M-sphere file, 82 MB, about 62 ms on one core, measured): the text is scanned
+ * 64 bytes at a time for separators, digits, dots and '#' (SSE2 compares; plain 64-bit
+ * arithmetic where there is no SSE2), so where a number starts never waits for the number
+ * before it to be read; a token of the usual shape ([+-] digits [. digits], 15 digits at
+ * most) is then read from its 16 bytes with no branch on its digits (mask_token), anything
+ * else by the scalar readers. Large buffers are cut into chunks, each starting right after a
+ * '\n' so that no chunk starts inside a comment or a token, and parsed in parallel with the
+ * GIL released, straight into the result; the first bad token in file order is reported.
  */
 
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 
 #include <pthread.h>
+#include <stdio.h>
 #include <sched.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -51,6 +55,8 @@
 #define MAX_DIGITS 19       /* 10^19 - 1 < 2^64 */
 #define EXP_LIMIT 100000    /* |exponents| beyond this give inf or 0 anyway */
 #define EXP_DIGITS_LIMIT ((int64_t)1 << 60) /* written exponents are gathered up to this */
+#define PREFETCH_AHEAD 2048 /* bytes ahead of the parser: the hardware's prefetch is not enough */
+#define EXACT_DIGITS 800    /* significant digits that decide the rounding of a long number */
 
 /* byte classes */
 enum { C_OTHER = 0, C_SPACE = 1, C_HASH = 2 };
@@ -137,6 +143,30 @@ static double slow_convert(uint64_t mant, long e)
     return strtod(text, NULL); /* ERANGE is fine: inf, or a subnormal or zero result */
 }
 
+/* The correctly rounded double of the mantissa [p, stop) (digits, maybe a '.') with more than
+ * 19 significant digits, times 10^e10, e10 being the exponent of its first 19 digits: up to
+ * 800 significant digits go to strtod (a halfway point between two doubles has at most 767),
+ * and a final '1' stands for any nonzero digit after them, which keeps the rounding. */
+static double long_convert(const unsigned char *p, const unsigned char *stop, int64_t e10)
+{
+    char text[EXACT_DIGITS + 1 + 32];
+    int k = 0;
+    for (; p < stop; p++) {
+        if (*p == '.' || (k == 0 && *p == '0')) continue;
+        if (k < EXACT_DIGITS) {
+            text[k++] = (char)*p;
+        } else if (*p != '0') {
+            text[k++] = '1';
+            break;
+        }
+    }
+    e10 -= k - MAX_DIGITS;
+    if (e10 > EXP_LIMIT) e10 = EXP_LIMIT;
+    if (e10 < -EXP_LIMIT - 2 * EXACT_DIGITS) e10 = -EXP_LIMIT - 2 * EXACT_DIGITS;
+    snprintf(text + k, 32, "e%ld", (long)e10);
+    return strtod(text, NULL);
+}
+
 static inline double to_double(uint64_t mant, long e)
 {
     if (mant == 0) return 0.0;
@@ -190,7 +220,7 @@ static const unsigned char *gather(const unsigned char *p, const unsigned char *
 static const unsigned char *scan_number(const unsigned char *p, const unsigned char *end,
                                         double *value)
 {
-    const unsigned char *digits, *fraction;
+    const unsigned char *digits, *fraction, *mantissa_end;
     int negative = 0, nd = 0, kept = 0;
     uint64_t mant = 0;
     int64_t e10 = 0, dropped = 0; /* bounded by the buffer length and EXP_DIGITS_LIMIT */
@@ -212,6 +242,7 @@ static const unsigned char *scan_number(const unsigned char *p, const unsigned c
     } else if (p == digits) {
         return NULL; /* no digit */
     }
+    mantissa_end = p;
     if (p < end && (*p == 'e' || *p == 'E')) {
         int eneg = 0;
         int64_t ev = 0;
@@ -225,10 +256,14 @@ static const unsigned char *scan_number(const unsigned char *p, const unsigned c
         e10 += eneg ? -ev : ev;
     }
     if (p < end && byte_class[*p] == C_OTHER) return NULL;
-    if (e10 > EXP_LIMIT) e10 = EXP_LIMIT;
-    if (e10 < -EXP_LIMIT) e10 = -EXP_LIMIT;
-    *value = to_double(mant, (long)e10);
-    if (negative) *value = -*value;
+    if (dropped) {
+        *value = long_convert(digits, mantissa_end, e10);
+    } else {
+        if (e10 > EXP_LIMIT) e10 = EXP_LIMIT;
+        if (e10 < -EXP_LIMIT) e10 = -EXP_LIMIT;
+        *value = to_double(mant, (long)e10);
+    }
+    *value = with_sign(*value, negative);
     return p;
 }
 
@@ -284,13 +319,13 @@ static inline masks_t block_masks(const unsigned char *p)
     for (i = 0; i < 4; i++) {
         __m128i x = _mm_loadu_si128((const __m128i *)(p + 16 * i));
         __m128i control = _mm_sub_epi8(x, tab); /* \t \n \v \f \r: 0..4 */
-        __m128i digit = _mm_sub_epi8(x, zero);  /* '0'..'9': 0..9 */
+        __m128i value = _mm_sub_epi8(x, zero);  /* '0'..'9': 0..9 */
         __m128i ws = _mm_or_si128(_mm_cmpeq_epi8(x, blank),
                                   _mm_cmpeq_epi8(_mm_min_epu8(control, four), control));
         m.space |= (uint64_t)(uint16_t)_mm_movemask_epi8(ws) << (16 * i);
         m.hash |= (uint64_t)(uint16_t)_mm_movemask_epi8(_mm_cmpeq_epi8(x, sharp)) << (16 * i);
         m.digit |= (uint64_t)(uint16_t)_mm_movemask_epi8(
-                       _mm_cmpeq_epi8(_mm_min_epu8(digit, nine), digit)) << (16 * i);
+                       _mm_cmpeq_epi8(_mm_min_epu8(value, nine), value)) << (16 * i);
         m.dot |= (uint64_t)(uint16_t)_mm_movemask_epi8(_mm_cmpeq_epi8(x, point)) << (16 * i);
     }
 #else
@@ -337,13 +372,13 @@ static inline int mask_token(const unsigned char *p, int s, int e, const masks_t
     int negative = p[s] == '-';
     int d0 = s + (negative | (p[s] == '+')); /* first digit (or dot) */
     int length = e - d0, dot, fraction;
-    uint64_t token = (e == 64 ? ~0ULL : ((1ULL << e) - 1)) & ~((1ULL << d0) - 1);
+    uint64_t token = ((1ULL << e) - 1) & ~((1ULL << d0) - 1); /* e < 64: a separator's index */
     uint64_t odd = token & ~m->digit; /* no digit: at most one, the dot */
     __m128i x, y, pairs, quads, octets;
     uint64_t mant;
 
-    if (length < 1 || length - (odd != 0) > 15 || (odd & (odd - 1)) || (odd & ~m->dot) ||
-        odd == token)
+    /* 1 to 15 digits, and nothing else but one dot */
+    if ((odd & ~m->dot) | (odd & (odd - 1)) || (unsigned)(length - (odd != 0) - 1) > 14)
         return 0;
     x = _mm_sub_epi8(_mm_loadu_si128((const __m128i *)(p + e - 16)), _mm_set1_epi8('0'));
     if (odd) { /* the integer digits one lane up, over the dot */
@@ -399,32 +434,38 @@ static int grow(chunk_t *c)
     return 1;
 }
 
-/* Store v as the next value; 0 when out of memory. */
+/* On to (more) room in the extra buffer, when *at has reached *stop; 0 when out of memory. */
+static int more_room(chunk_t *c, char **at, char **stop)
+{
+    Py_ssize_t used = c->extra ? (Py_ssize_t)((*at - c->extra) / (Py_ssize_t)c->size) : 0;
+    if (!grow(c)) return 0;
+    *at = c->extra + used * (Py_ssize_t)c->size;
+    *stop = c->extra + c->extra_capacity * (Py_ssize_t)c->size;
+    return 1;
+}
+
+/* Store v as the next value. */
 #define STORE(v)                                                                            \
     do {                                                                                    \
-        if (k == cap) { /* the room is full: on to the extra buffer */                      \
-            if (!grow(c)) {                                                                 \
-                c->nomem = 1;                                                               \
-                goto finish;                                                                \
-            }                                                                               \
-            out = c->extra;                                                                 \
-            k = count - c->room;                                                            \
-            cap = c->extra_capacity;                                                        \
+        if (at == stop && !more_room(c, &at, &stop)) {                                      \
+            c->nomem = 1;                                                                   \
+            goto finish;                                                                    \
         }                                                                                   \
-        if (single)                                                                         \
-            ((float *)out)[k] = (float)(v);                                                 \
-        else                                                                                \
-            ((double *)out)[k] = (v);                                                       \
-        k++;                                                                                \
-        count++;                                                                            \
+        if (single) {                                                                       \
+            float f = (float)(v);                                                           \
+            memcpy(at, &f, sizeof f);                                                       \
+            at += sizeof f;                                                                 \
+        } else {                                                                            \
+            double d = (v);                                                                 \
+            memcpy(at, &d, sizeof d);                                                       \
+            at += sizeof d;                                                                 \
+        }                                                                                   \
     } while (0)
 
-static void parse_chunk(chunk_t *c)
+static inline __attribute__((always_inline)) void parse_chunk_as(chunk_t *c, const int single)
 {
     const unsigned char *p = c->start, *end = c->end;
-    char *out = c->region;
-    Py_ssize_t k = 0, cap = c->room, count = 0; /* k: the next index in out, of cap */
-    const int single = c->single;
+    char *at = c->region, *stop = c->region + c->room * (Py_ssize_t)c->size; /* the room */
 
     while (p < end) {
         unsigned char cls;
@@ -435,7 +476,10 @@ static void parse_chunk(chunk_t *c)
          * does not wait for the number before it to be read. p is at a separator or at the
          * start of a token. */
         if (end - p >= 64) {
-            masks_t m = block_masks(p);
+            masks_t m;
+            /* measured: without it the loop waits for memory, 5x slower on a large buffer */
+            __builtin_prefetch(p + PREFETCH_AHEAD);
+            m = block_masks(p);
             uint64_t space = m.space;
             int limit = m.hash ? __builtin_ctzll(m.hash) : 64; /* up to the first '#' */
 #if defined(__SSE2__)
@@ -444,14 +488,9 @@ static void parse_chunk(chunk_t *c)
             uint64_t valid = limit == 64 ? ~0ULL : ((1ULL << limit) - 1);
             uint64_t starts = ~space & ((space << 1) | 1) & valid;
             uint64_t ends = space & ~(space << 1) & ~1ULL & valid;
-            const unsigned char *resume = p + limit;
-            while (starts) {
-                int s = __builtin_ctzll(starts), e;
-                if (!ends) { /* this token goes on past the block or to a '#' */
-                    resume = p + s;
-                    break;
-                }
-                e = __builtin_ctzll(ends);
+            const unsigned char *resume;
+            while (ends) { /* each end closes the first start left */
+                int s = __builtin_ctzll(starts), e = __builtin_ctzll(ends);
                 starts &= starts - 1;
                 ends &= ends - 1;
                 if (
@@ -464,6 +503,8 @@ static void parse_chunk(chunk_t *c)
                 }
                 STORE(v);
             }
+            /* a token left goes on past the block or to a '#': it starts the next round */
+            resume = starts ? p + __builtin_ctzll(starts) : p + limit;
             if (resume != p) {
                 p = resume;
                 continue;
@@ -494,9 +535,20 @@ bad: /* p is at a bad token: it runs to a separator or '#' */
     c->bad_length = p - c->bad;
 
 finish:
-    c->count = count;
+    if (c->extra)
+        c->count = c->room + (at - c->extra) / (Py_ssize_t)c->size;
+    else
+        c->count = (at - c->region) / (Py_ssize_t)c->size;
 }
 #undef STORE
+
+static void parse_chunk(chunk_t *c)
+{
+    if (c->single)
+        parse_chunk_as(c, 1); /* one copy of the loop for each type */
+    else
+        parse_chunk_as(c, 0);
+}
 
 static void *run_chunk(void *arg)
 {

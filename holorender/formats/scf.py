@@ -7,8 +7,9 @@ units, colors are linear RGB in [0, 1]. A number is a decimal such as ``-1``, ``
 ``1e-3``; ``nan`` and ``inf`` are rejected, and so are hexadecimal floats and ``1_000``.
 
 Reading is never a Python loop per sphere. The compiled parser :mod:`._scfparse` (built by
-setup.py) reads the whole file, mapped into memory, on every core at once, about 5x faster
-than :func:`numpy.loadtxt`. Where it could not be built, NumPy's C code does the work: a
+setup.py) reads the whole file, mapped into memory, on every core at once (measured on 2
+cores: a 1M-sphere file parsed 10x faster than :func:`numpy.loadtxt` reads it, read_scf as a
+whole 5x). Where it could not be built, NumPy's C code does the work: a
 file with the same count of numbers on every line (what :func:`write_scf` writes) goes
 through :func:`numpy.loadtxt`; any other layout is parsed as one stream by
 :func:`numpy.fromstring`. Both read the same numbers and give the same errors. Values are
@@ -116,8 +117,7 @@ def read_scf(path) -> SphereSet:
     """
     name = os.fspath(path)
     values = _read_numpy(name) if _scfparse is None else _read_compiled(name)
-    records = values.reshape(-1, len(FIELDS))
-    return SphereSet(records[:, :3], records[:, 3], records[:, 4:])
+    return _spheres_of(values)
 
 
 def write_scf(path, spheres: SphereSet) -> None:
@@ -137,6 +137,22 @@ def write_scf(path, spheres: SphereSet) -> None:
                 f.write(chunk)
     except OSError as e:
         raise InputError(f"{name}: cannot write: {e.strerror or e}") from None
+
+
+def _spheres_of(values: np.ndarray) -> SphereSet:
+    """The :class:`SphereSet` of the (M,) contiguous float32 numbers, 7 a record.
+
+    Each field is copied out as one array of 12- or 4-byte items (``x y z`` as one item): in
+    NumPy that is about 2.5x quicker than copying the strided float32 columns one by one.
+    """
+    n = values.size // len(FIELDS)
+    rows = values.view(np.uint8).reshape(n, 4 * len(FIELDS))
+
+    def field(start, stop):
+        items = rows[:, 4 * start:4 * stop].view(f"V{4 * (stop - start)}")[:, 0].copy()
+        return items.view(np.float32).reshape(n, stop - start)
+
+    return SphereSet(field(0, 3), field(3, 4).reshape(n), field(4, 7))
 
 
 def _read_compiled(name: str) -> np.ndarray:
