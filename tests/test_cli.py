@@ -93,6 +93,17 @@ def test_bad_input_is_one_line_and_status_2(tmp_path, args, message):
     assert "Traceback" not in proc.stderr
 
 
+def test_a_batch_never_writes_two_images_to_one_file(tmp_path):
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    for folder in "ab":
+        (tmp_path / folder / "x.scf").write_text("0 0 0 1 0.5 0.5 0.5\n")
+    proc = run_cli("render", "a/x.scf", "b/x.scf", "--out-dir", "out", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "b/x.scf: another source would also be saved as out/x.png" in proc.stderr
+    assert not (tmp_path / "out").exists()
+
+
 def test_wrong_flag_exits_2_without_traceback():
     proc = run_cli("render", "x.scf", "--colour", "red")
     assert proc.returncode == 2

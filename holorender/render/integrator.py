@@ -37,7 +37,7 @@ It also writes three AOVs from the camera ray's first hit: ``albedo`` (RGB), ``n
 The sphere data comes from :meth:`set_spheres` after loading::
 
     integrator = mi.load_dict({"type": "holorender_path", "max_depth": 8})
-    integrator.set_spheres(shape, centers, radii, emission=None)
+    integrator.set_spheres(shape, centers, radii, colors, emission=None)
 """
 
 from __future__ import annotations
@@ -80,6 +80,8 @@ def register() -> None:
             linear RGB."""
             self.sphere_shape = mi.ShapePtr(shape)
             dr.make_opaque(self.sphere_shape)  # a literal pointer would make the 2nd pass recompile
+            # only light that enters a sphere needs its way out found
+            self.track_inside = mi.has_flag(shape.bsdf().flags(), mi.BSDFFlags.Transmission)
             self.centers = mi.Point3f(*_columns(centers))
             self.radii = mi.Float(np.ascontiguousarray(radii, dtype=np.float32))
             self.colors = mi.Color3f(*_columns(colors))
@@ -123,7 +125,7 @@ def register() -> None:
 
             # The far sides of the spheres we are inside, which the culling shape never reports
             t_exit, slot, exit_index = mi.Float(dr.inf), mi.Int32(-1), mi.UInt32(0)
-            for k in range(INSIDE_SLOTS):
+            for k in range(INSIDE_SLOTS if self.track_inside else 0):
                 held = inside[k] >= 0
                 index = mi.UInt32(dr.maximum(inside[k], 0))
                 t_k = self.sphere_distance(ray, index, held, far=True)
@@ -149,11 +151,12 @@ def register() -> None:
             si.wi[hit] = si.sh_frame.to_local(-ray.d)
             return si, hit, exits, slot
 
-        @staticmethod
-        def update_inside(inside, on_sphere, exits, slot, prim_index, goes_in):
+        def update_inside(self, inside, on_sphere, exits, slot, prim_index, goes_in):
             """The spheres a new ray starts inside: leaving through a far side drops that
             sphere, refracting in through a near side adds it (to the first free slot;
             a fifth nested sphere is not tracked)."""
+            if not self.track_inside:
+                return inside
             leaves = exits & ~goes_in
             enters = on_sphere & ~exits & goes_in
             placed = mi.Bool(False)

@@ -84,9 +84,11 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
     center, radius = placed.bounding_sphere()
     origin, target = camera_pose(center, radius, view)
 
-    # Film: alpha whenever the background is not the visible environment
-    # The holodeck glows in the dark: black unless a background is asked for
-    background = (0.0, 0.0, 0.0) if holodeck and settings.background == "environment" else settings.background
+    # The holodeck glows in the dark: black unless a background is asked for. The film has
+    # alpha whenever the background is not the visible environment.
+    background = settings.background
+    if holodeck and background == "environment":
+        background = (0.0, 0.0, 0.0)
     has_alpha = background != "environment"
     film = {"type": "hdrfilm", "width": settings.width, "height": settings.height,
             "pixel_format": "rgba" if has_alpha else "rgb", "component_format": "float32",
@@ -99,7 +101,10 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
     if not holodeck:
         scene.update(lighting_dicts(mi, settings.lighting, center, radius, settings.azimuth))
     # A floor by default, except in the holodeck and behind a transparent background
-    if settings.ground if settings.ground is not None else not holodeck and background != "transparent":
+    ground = settings.ground
+    if ground is None:
+        ground = not holodeck and background != "transparent"
+    if ground:
         scene["ground"] = ground_plane_dict(mi, float(lo[1]), center, radius)
 
     material = "black" if holodeck else settings.material
