@@ -121,11 +121,11 @@ def run_render(args) -> int:
         raise InputError("-o names one image: give one SOURCE, or --out-dir for many")
     overrides = {name: getattr(args, name) for name in SETTING_FLAGS}
     jobs = [job(source, args) for source in args.sources]
-    outputs = [output.resolve() for _, output in jobs]
-    for (source, output), resolved in zip(jobs, outputs):
-        if outputs.count(resolved) > 1:
-            raise InputError(f"{source}: another source would also be saved as {output}; "
-                             "give sources different names")
+    seen = {}
+    for source, output in jobs:
+        if seen.setdefault(output.resolve(), source) != source:
+            raise InputError(f"{source}: {seen[output.resolve()]} would also be saved as "
+                             f"{output}; give sources different names")
     if args.out_dir:
         Path(args.out_dir).mkdir(parents=True, exist_ok=True)
     if len(jobs) == 1:

@@ -100,7 +100,7 @@ def test_a_batch_never_writes_two_images_to_one_file(tmp_path):
         (tmp_path / folder / "x.scf").write_text("0 0 0 1 0.5 0.5 0.5\n")
     proc = run_cli("render", "a/x.scf", "b/x.scf", "--out-dir", "out", cwd=tmp_path)
     assert proc.returncode == 2
-    assert "b/x.scf: another source would also be saved as out/x.png" in proc.stderr
+    assert "b/x.scf: a/x.scf would also be saved as out/x.png" in proc.stderr
     assert not (tmp_path / "out").exists()
 
 
