@@ -11,9 +11,13 @@ from . import __version__
 from .config import (BACKENDS, LIGHTINGS, LOOKS, MATERIALS, SAMPLERS, UP_AXES, load_scene_toml,
                      settings_from)
 from .errors import InputError
-from .formats import read_spheres
+from .formats import write_spheres
+from .formats.iof import mesh_to_iof_arrays, write_iof
+from .formats.mesh import read_mesh
 from .render import render, save_image
 from .render.film import check_output_path
+from .sources import load_source
+from .spherize import FILLS, MAX_SPHERES, SHADINGS, spherize_options
 
 # preview: a quick look, not a production still
 PREVIEW = {"spp": 4, "max_depth": 3, "scale": 0.5}
@@ -50,6 +54,7 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter)
     add_sources(render_cmd)
     add_settings(render_cmd)
+    add_spherize_flags(render_cmd)
     render_cmd.set_defaults(run=run_render, preview=False)
 
     preview_cmd = commands.add_parser(
@@ -61,13 +66,61 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter)
     add_sources(preview_cmd)
     add_settings(preview_cmd)
+    add_spherize_flags(preview_cmd)
     preview_cmd.set_defaults(run=run_render, preview=True)
+
+    spherize_cmd = commands.add_parser(
+        "spherize", help="turn a mesh, .iof or .tfo into a sphere scene file",
+        description="Build objects of spheres (the thesis' CreateSceneFile): a mesh (.off "
+                    ".obj .ply .stl .glb), an .iof or a .tfo file becomes spheres, each "
+                    "Phong-shaded, written as .scf (or a .ply point cloud of spheres).",
+        epilog="examples:\n"
+               "  holorender spherize ../shared/models/bunny_adaptive.off -o bunny.scf --quality 3 --radius 0.002\n"
+               "  holorender spherize scenes/tetrahedron-solid.tfo -o tet.scf --quality 2\n"
+               "  holorender spherize model.off -o model.scf --fill frame --shading flat --color 0.9,0.5,0.1",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    spherize_cmd.add_argument("source", metavar="SOURCE", help="mesh, .iof or .tfo file")
+    spherize_cmd.add_argument("-o", "--output", required=True, metavar="SPHERES",
+                              help="sphere file to write, .scf or .ply")
+    spherize_cmd.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    add_spherize_flags(spherize_cmd)
+    spherize_cmd.set_defaults(run=run_spherize)
+
+    convert_cmd = commands.add_parser(
+        "convert", help="write a mesh's triangles with vertex normals as .iof",
+        description="The thesis' OFFConverter: read a mesh, triangulate its faces (non-convex "
+                    "ones correctly), compute area-weighted vertex normals, write .iof "
+                    "(three lines a triangle, 'x y z nx ny nz' each).",
+        epilog="example:\n  holorender convert ../shared/models/L.off -o L.iof",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    convert_cmd.add_argument("source", metavar="MESH", help="mesh file (.off .obj .ply .stl .glb)")
+    convert_cmd.add_argument("-o", "--output", required=True, metavar="IOF", help=".iof file to write")
+    convert_cmd.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    convert_cmd.set_defaults(run=run_convert)
     return parser
+
+
+def add_spherize_flags(cmd) -> None:
+    g = cmd.add_argument_group("spherizing objects (meshes, .iof, .tfo)")
+    g.add_argument("--quality", type=float,
+                   help="below 1 the spheres leave gaps, at 1 they touch, above 1 they overlap (default 1)")
+    g.add_argument("--radius", type=float,
+                   help="sphere radius (default: a quarter of the median edge length, said)")
+    g.add_argument("--fill", choices=FILLS, help="meshes: filled (default) or frame")
+    g.add_argument("--shading", choices=SHADINGS,
+                   help="thesis: per-sphere Phong (default); flat: --color; mesh: the file's colors")
+    g.add_argument("--color", metavar="R,G,B", help="color of flat shading (default 0.8,0.8,0.8)")
+    g.add_argument("--light", metavar="X,Y,Z", help="Phong light direction (default 0.1,0.2,-1)")
+    g.add_argument("--view", metavar="X,Y,Z", help="Phong view direction (default 0,0,-1)")
+    g.add_argument("--exponent", type=float, help="Phong specular exponent (default 6)")
+    g.add_argument("--max-spheres", type=int,
+                   help=f"refuse to make more spheres than this (default {MAX_SPHERES:,})")
 
 
 def add_sources(cmd) -> None:
     cmd.add_argument("sources", nargs="+", metavar="SOURCE",
-                     help="sphere file (.scf, .ply) or scene file (.toml naming its source)")
+                     help="sphere file (.scf, .ply), object file to spherize on the way (mesh, "
+                          ".iof, .tfo), or scene file (.toml naming its source)")
     out = cmd.add_mutually_exclusive_group()
     out.add_argument("-o", "--output", metavar="IMAGE",
                      help="output image, .png or .exr (one SOURCE; default: SOURCE's name as .png)")
@@ -168,7 +221,8 @@ def resolve(job_, overrides: dict, args):
         sphere_file, toml_values = load_scene_toml(source)
     else:
         sphere_file = Path(source)
-    spheres = read_spheres(sphere_file)
+    spheres = load_source(sphere_file, spherize_from(toml_values.get("spherize", {}), args, source),
+                          announce=None if not args.quiet else lambda message: None)
     settings = settings_from(toml_values, overrides, where=source)
     if args.preview:
         settings = settings.replace(
@@ -177,6 +231,43 @@ def resolve(job_, overrides: dict, args):
             width=overrides["width"] or max(1, round(settings.width * PREVIEW["scale"])),
             height=overrides["height"] or max(1, round(settings.height * PREVIEW["scale"])))
     return spheres, settings, output
+
+
+SPHERIZE_FLAGS = ("quality", "radius", "fill", "shading", "color", "light", "view", "exponent",
+                  "max_spheres")
+
+
+def spherize_from(table: dict, args, where: str):
+    """Spherize options: a scene file's ``[spherize]`` table, then the flags."""
+    values = dict(table)
+    values.update({k: getattr(args, k) for k in SPHERIZE_FLAGS if getattr(args, k) is not None})
+    return spherize_options(values, where)
+
+
+def run_spherize(args) -> int:
+    output = Path(args.output)
+    if output.suffix.lower() not in (".scf", ".ply"):
+        raise InputError(f"{output}: spheres are written as .scf or .ply, "
+                         f"not '{output.suffix}'")
+    started = time.perf_counter()
+    quiet = (lambda message: None) if args.quiet else None
+    spheres = load_source(args.source, spherize_from({}, args, args.source), announce=quiet)
+    write_spheres(output, spheres)
+    if not args.quiet:
+        print(f"{output}: {len(spheres):,} spheres from {args.source} "
+              f"in {time.perf_counter() - started:.1f} s", file=sys.stderr)
+    return 0
+
+
+def run_convert(args) -> int:
+    output = Path(args.output)
+    if output.suffix.lower() != ".iof":
+        raise InputError(f"{output}: convert writes .iof, not '{output.suffix}'")
+    vertices, normals = mesh_to_iof_arrays(read_mesh(args.source))
+    write_iof(output, vertices, normals)
+    if not args.quiet:
+        print(f"{output}: {len(vertices):,} triangles from {args.source}", file=sys.stderr)
+    return 0
 
 
 def render_one(spheres, settings, output: Path, args) -> int:

@@ -1,0 +1,323 @@
+"""Objects into spheres (the thesis' CreateSceneFile): meshes, .iof triangles and .tfo
+primitives become a shaded :class:`~holorender.spheres.SphereSet`.
+
+Every object is reduced to two kinds of parts, each handled as whole arrays:
+
+* triangles with a normal and a color at each corner, filled with spheres
+  (:func:`~holorender.geometry.primitives.filled_triangle_spheres`), each sphere taking the
+  corner normals and colors interpolated at its barycentric weights;
+* edges between vertices with normals and colors, drawn as frames (each edge once, each
+  vertex once), each sphere taking its edge's end normals interpolated along it.
+
+Solid tetrahedra and pyramids are filled by recursive splitting; their spheres take the
+direction from the primitive's centroid as their normal. Colors then come from the
+shading: ``thesis`` (per-sphere Phong, :mod:`holorender.shading`), ``flat`` (one color) or
+``mesh`` (the file's own vertex or face colors).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import InputError
+from .geometry import primitives as prim
+from .geometry.normals import polygon_normals, triangulate, vertex_normals
+from .mesh import Mesh
+from .shading import PhongParams, interpolate_normals, lerp_normals, normalize, phong_colors, radial_normals
+from .spheres import SphereSet
+
+FILLS = ("frame", "filled", "hollow", "solid")
+SHADINGS = ("thesis", "flat", "mesh")
+MAX_SPHERES = 20_000_000
+AUTO_RADIUS_FRACTION = 0.25  # of the median edge length
+
+
+@dataclass
+class SpherizeOptions:
+    """How objects become spheres.
+
+    Attributes:
+        quality: below 1 the spheres leave gaps, at 1 neighbours touch, above 1 they overlap.
+        radius: every sphere's radius, scene units; None: a quarter of the median edge length.
+        fill: for meshes ``filled`` or ``frame``; a .tfo file gives each primitive its own.
+        shading: ``thesis`` (Phong), ``flat`` (``color``) or ``mesh`` (the file's colors).
+        color: linear RGB in [0, 1] for ``flat`` shading.
+        phong: the lighting model of ``thesis`` shading.
+        max_spheres: refuse, before allocating, to make more spheres than this.
+    """
+    quality: float = 1.0
+    radius: float | None = None
+    fill: str = "filled"
+    shading: str = "thesis"
+    color: tuple = (0.8, 0.8, 0.8)
+    phong: PhongParams = field(default_factory=PhongParams)
+    max_spheres: int = MAX_SPHERES
+
+    def __post_init__(self):
+        if self.fill not in FILLS:
+            raise InputError(f"fill must be one of {', '.join(FILLS)}, got {self.fill!r}")
+        if self.shading not in SHADINGS:
+            raise InputError(f"shading must be one of {', '.join(SHADINGS)}, got {self.shading!r}")
+        if not (np.isfinite(self.quality) and self.quality > 0):
+            raise InputError(f"quality must be a number > 0, got {self.quality!r}")
+        if self.radius is not None and not (np.isfinite(self.radius) and self.radius > 0):
+            raise InputError(f"radius must be a number > 0, got {self.radius!r}")
+        if not (isinstance(self.max_spheres, int) and self.max_spheres >= 1):
+            raise InputError(f"max_spheres must be a whole number >= 1, got {self.max_spheres!r}")
+        color = np.asarray(self.color, dtype=float)
+        if color.shape != (3,) or not ((color >= 0) & (color <= 1)).all():
+            raise InputError(f"color must be three numbers in [0, 1], got {self.color!r}")
+
+
+# ------------------------------------------------------------------------------ meshes
+def spherize_mesh(mesh: Mesh, options: SpherizeOptions, source: str = "mesh",
+                  announce=None) -> SphereSet:
+    """A mesh as filled triangles or as a frame of its polygon edges.
+
+    Normals are the area-weighted vertex normals; ``mesh`` shading takes the vertex colors
+    (interpolated) or else the face colors."""
+    if options.fill not in ("filled", "frame"):
+        raise InputError(f"{source}: a mesh is spherized 'filled' or 'frame', not "
+                         f"{options.fill!r} (solid needs .tfo tetrahedra or pyramids)")
+    triangles, face_of = triangulate(mesh)
+    if len(triangles) == 0:
+        raise InputError(f"{source}: the mesh has no faces")
+    edges = prim.polygon_edges(mesh.face_sizes, mesh.face_indices)
+    radius = options.radius or _auto_radius(mesh.vertices, edges, source, announce)
+    normals = vertex_normals(mesh.vertices, triangles)
+    vertex_colors = face_colors = None
+    if options.shading == "mesh":
+        vertex_colors, face_colors = _mesh_colors(mesh, source)
+    if options.fill == "frame":
+        if face_colors is not None:
+            vertex_colors = _face_colors_at_vertices(mesh, face_colors)
+        return _frame(mesh.vertices, normals, vertex_colors, edges, radius, options, source)
+    corner_colors = None
+    if vertex_colors is not None:
+        corner_colors = vertex_colors[triangles]
+    elif face_colors is not None:
+        corner_colors = np.repeat(face_colors[face_of][:, None], 3, axis=1)
+    return _filled(mesh.vertices[triangles], normals[triangles], corner_colors, radius,
+                   options, source)
+
+
+def spherize_triangles(vertices: np.ndarray, normals: np.ndarray, options: SpherizeOptions,
+                       source: str = "triangles", announce=None) -> SphereSet:
+    """Triangles ``(T, 3, 3)`` with corner normals ``(T, 3, 3)`` (an .iof file's contents)."""
+    if options.fill not in ("filled", "frame"):
+        raise InputError(f"{source}: triangles are spherized 'filled' or 'frame', "
+                         f"not {options.fill!r}")
+    if options.shading == "mesh":
+        raise InputError(f"{source}: an .iof file has no colors for --shading mesh")
+    mesh = Mesh.from_triangles(vertices.reshape(-1, 3), np.arange(3 * len(vertices)).reshape(-1, 3))
+    edges = prim.triangle_edges(np.arange(3 * len(vertices)).reshape(-1, 3))
+    radius = options.radius or _auto_radius(mesh.vertices, edges, source, announce)
+    if options.fill == "frame":
+        return _frame(mesh.vertices, normals.reshape(-1, 3), None, edges, radius, options, source)
+    return _filled(vertices, normals, None, radius, options, source)
+
+
+# ------------------------------------------------------------------------------ .tfo
+def spherize_primitives(primitives, options: SpherizeOptions, source: str = "primitives",
+                        announce=None) -> SphereSet:
+    """.tfo primitives (:class:`~holorender.formats.tfo.Primitive`), each with its own fill.
+
+    Flat primitives face the viewer: their normal is the one of the plane's two that points
+    to the eye; a point's normal points to the eye, a line's is the direction to the eye
+    made perpendicular to the line. Frames and hollow volumes take the direction from the
+    primitive's centroid at each vertex, solids at each sphere.
+    """
+    if options.shading == "mesh":
+        raise InputError(f"{source}: a .tfo file has no colors for --shading mesh")
+    everything = np.concatenate([p.vertices for p in primitives])
+    lengths = [np.linalg.norm(np.diff(p.vertices, axis=0), axis=1) for p in primitives]
+    lengths = np.concatenate(lengths) if any(len(x) for x in lengths) else np.zeros(0)
+    radius = options.radius or _auto_radius_from(lengths, everything, source, announce)
+    groups = {}
+    for p in primitives:
+        groups.setdefault((p.kind, p.fill), []).append(p.vertices)
+    eye = options.phong.to_eye
+    parts = []
+    for (kind, fill), shapes in groups.items():
+        pts = np.stack(shapes) if kind != "polygon" else None
+        if kind == "point":
+            centers, _ = prim.point_spheres(pts[:, 0], radius)
+            parts.append((centers, np.tile(eye, (len(centers), 1))))
+        elif kind == "line":
+            centers, owner, _ = prim.line_spheres(pts[:, 0], pts[:, 1], options.quality, radius)
+            d = normalize(pts[:, 1] - pts[:, 0], fallback=eye)[owner]
+            parts.append((centers, normalize(eye - (d @ eye)[:, None] * d, fallback=eye)))
+        elif kind in ("triangle", "polygon"):
+            parts.append(_flat_polygons(shapes, fill, radius, options, source))
+        else:
+            parts.append(_volumes(kind, fill, pts, radius, options, source))
+    total = sum(len(c) for c, _ in parts)
+    _check_count(total, options, source)
+    centers = np.concatenate([c for c, _ in parts])
+    normals = np.concatenate([n for _, n in parts])
+    return _spheres(centers, radius, _shade(normals, None, options))
+
+
+def _flat_polygons(shapes, fill, radius, options, source):
+    """Planar polygons (triangles too) facing the eye: filled or as frames."""
+    sizes = np.array([len(s) for s in shapes])
+    mesh = Mesh(np.concatenate(shapes), sizes, np.arange(sizes.sum()))
+    plane = polygon_normals(mesh)
+    plane *= np.where(plane @ options.phong.to_eye < 0, -1.0, 1.0)[:, None]
+    normals = np.repeat(plane, sizes, axis=0)  # every vertex of a face: its plane's normal
+    if fill == "frame":
+        edges = prim.polygon_edges(mesh.face_sizes, mesh.face_indices)
+        centers, owner, t, _, _ = prim.frame_spheres(mesh.vertices, edges, options.quality,
+                                                     radius, max_spheres=options.max_spheres)
+        ends = edges[owner]
+        return centers, lerp_normals(normals[ends[:, 0]], normals[ends[:, 1]], t)
+    triangles, _ = triangulate(mesh)
+    centers, owner, bary = prim.filled_triangle_spheres(
+        mesh.vertices[triangles], options.quality, radius, max_spheres=options.max_spheres)
+    return centers, interpolate_normals(normals[triangles][owner], bary)
+
+
+def _volumes(kind, fill, pts, radius, options, source):
+    """Tetrahedra ``(K, 4, 3)`` or pyramids ``(K, 5, 3)`` as frame, hollow or solid."""
+    fill = "solid" if fill == "filled" else fill
+    build = prim.tetrahedron_spheres if kind == "tetrahedron" else prim.pyramid_spheres
+    spheres = build(pts, fill, options.quality, radius, max_spheres=options.max_spheres)
+    centroid = pts.mean(axis=1)[spheres.owner]
+    if fill == "solid":
+        return spheres.centers, radial_normals(spheres.centers, centroid)
+    corners = pts[spheres.owner]  # (M, P, 3)
+    rows = np.arange(len(spheres.owner))
+    if fill == "frame":
+        table = prim.TET_EDGES if kind == "tetrahedron" else prim.PYRAMID_EDGES
+        ends = table[spheres.part]
+        n0 = radial_normals(corners[rows, ends[:, 0]], centroid)
+        n1 = radial_normals(corners[rows, ends[:, 1]], centroid)
+        return spheres.centers, lerp_normals(n0, n1, spheres.t)
+    table = prim.TET_FACES if kind == "tetrahedron" else prim.PYRAMID_FACES
+    faces = corners[rows[:, None], table[spheres.part]]  # (M, 3, 3)
+    n = normalize(np.cross(faces[:, 1] - faces[:, 0], faces[:, 2] - faces[:, 0]))
+    outward = np.where(((faces.mean(axis=1) - centroid) * n).sum(axis=1) < 0, -1.0, 1.0)
+    return spheres.centers, n * outward[:, None]
+
+
+# ------------------------------------------------------------------------------ parts
+def _filled(tri, tri_normals, tri_colors, radius, options, source) -> SphereSet:
+    """Triangles ``(T, 3, 3)`` filled with spheres; corner normals and colors ``(T, 3, 3)``."""
+    _check_count(prim.filled_triangle_count(tri, options.quality, radius), options, source)
+    centers, owner, bary = prim.filled_triangle_spheres(tri, options.quality, radius,
+                                                        max_spheres=None)
+    normals = interpolate_normals(tri_normals[owner], bary)
+    colors = None if tri_colors is None else np.einsum("mk,mkc->mc", bary, tri_colors[owner])
+    return _spheres(centers, radius, _shade(normals, colors, options))
+
+
+def _frame(vertices, normals, vertex_colors, edges, radius, options, source) -> SphereSet:
+    """Unique ``edges (E, 2)`` between ``vertices (V, 3)`` as lines of spheres."""
+    _check_count(prim.frame_sphere_count(vertices, edges, options.quality, radius),
+                 options, source)
+    centers, owner, t, _, _ = prim.frame_spheres(vertices, edges, options.quality, radius,
+                                                 max_spheres=None)
+    ends = edges[owner]
+    sphere_normals = lerp_normals(normals[ends[:, 0]], normals[ends[:, 1]], t)
+    colors = None
+    if vertex_colors is not None:
+        colors = (1 - t)[:, None] * vertex_colors[ends[:, 0]] + t[:, None] * vertex_colors[ends[:, 1]]
+    return _spheres(centers, radius, _shade(sphere_normals, colors, options))
+
+
+def _shade(normals, mesh_colors, options) -> np.ndarray:
+    """Per-sphere colors ``(M, 3)`` for the chosen shading."""
+    if options.shading == "thesis":
+        return phong_colors(normals, options.phong)
+    if options.shading == "flat":
+        return np.tile(np.asarray(options.color, np.float32), (len(normals), 1))
+    return np.clip(mesh_colors, 0, 1)
+
+
+def _mesh_colors(mesh: Mesh, source):
+    """``(vertex colors, None)`` or ``(None, face colors)`` for ``mesh`` shading."""
+    if mesh.vertex_colors is not None:
+        return mesh.vertex_colors, None
+    if mesh.face_colors is not None:
+        return None, mesh.face_colors
+    raise InputError(f"{source}: the mesh has no vertex or face colors for --shading mesh")
+
+
+def _face_colors_at_vertices(mesh: Mesh, face_colors: np.ndarray) -> np.ndarray:
+    """Vertex colors ``(V, 3)``: each vertex the mean color of the faces around it."""
+    face = np.repeat(np.arange(len(mesh)), mesh.face_sizes)
+    counts = np.bincount(mesh.face_indices, minlength=len(mesh.vertices))
+    summed = np.column_stack([np.bincount(mesh.face_indices, face_colors[face, c],
+                                          minlength=len(mesh.vertices)) for c in range(3)])
+    return summed / np.maximum(counts, 1)[:, None]
+
+
+def _spheres(centers, radius, colors) -> SphereSet:
+    return SphereSet(centers, np.full(len(centers), radius, np.float32), colors)
+
+
+def _check_count(count: int, options, source) -> None:
+    if count > options.max_spheres:
+        raise InputError(f"{source}: would make {count:,} spheres, more than the limit of "
+                         f"{options.max_spheres:,} (raise --max-spheres, lower --quality or "
+                         "raise --radius)")
+
+
+def _auto_radius(vertices, edges, source, announce) -> float:
+    lengths = np.linalg.norm(vertices[edges[:, 0]] - vertices[edges[:, 1]], axis=1)
+    return _auto_radius_from(lengths, vertices, source, announce)
+
+
+def _auto_radius_from(lengths, vertices, source, announce) -> float:
+    """A quarter of the median edge length (or of 1 % of the extent, for points alone)."""
+    lengths = lengths[lengths > 0]
+    if len(lengths):
+        radius, why = AUTO_RADIUS_FRACTION * float(np.median(lengths)), "a quarter of the median edge length"
+    else:
+        extent = float(np.ptp(vertices, axis=0).max()) if len(vertices) else 0.0
+        radius, why = (0.01 * extent, "1 % of the extent") if extent > 0 else (0.1, "a default")
+    (announce or (lambda m: print(m, file=sys.stderr)))(
+        f"holorender: {os.fspath(source)}: no --radius given, using {radius:.6g} ({why})")
+    return radius
+
+
+OPTION_KEYS = ("quality", "radius", "fill", "shading", "color", "light", "view", "exponent",
+               "max_spheres")
+
+
+def spherize_options(values: dict, where: str = "spherize") -> SpherizeOptions:
+    """Options from a dict of :data:`OPTION_KEYS` (a scene file's ``[spherize]`` table, or
+    flags); ``light``, ``view`` (three numbers or ``"x,y,z"``) and ``exponent`` go into the
+    Phong model, the rest are :class:`SpherizeOptions` fields. None values are ignored."""
+    values = {k: v for k, v in values.items() if v is not None}
+    unknown = sorted(set(values) - set(OPTION_KEYS))
+    if unknown:
+        raise InputError(f"{where}: unknown spherize setting {unknown[0]!r} "
+                         f"(known: {', '.join(OPTION_KEYS)})")
+    phong = {k: _numbers(values.pop(k), k, where) for k in ("light", "view") if k in values}
+    if "exponent" in values:
+        phong["exponent"] = values.pop("exponent")
+    if "color" in values:
+        values["color"] = _numbers(values["color"], "color", where)
+    try:
+        return SpherizeOptions(phong=PhongParams(**phong), **values)
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
+    except TypeError as exc:
+        raise InputError(f"{where}: {exc}") from None
+
+
+def _numbers(value, name, where) -> tuple:
+    if isinstance(value, str):
+        value = value.replace(",", " ").split()
+    try:
+        out = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        out = ()
+    if len(out) != 3:
+        raise InputError(f"{where}: {name} must be three numbers, got {value!r}")
+    return out
