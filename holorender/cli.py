@@ -17,7 +17,7 @@ from .formats.mesh import read_mesh
 from .render import render, save_image
 from .render.film import check_output_path
 from .sources import load_source
-from .spherize import FILLS, MAX_SPHERES, SHADINGS, spherize_options
+from .spherize import FILLS, MAX_SPHERES, OPTION_KEYS, SHADINGS, spherize_options
 
 # preview: a quick look, not a production still
 PREVIEW = {"spp": 4, "max_depth": 3, "scale": 0.5}
@@ -113,6 +113,9 @@ def add_spherize_flags(cmd) -> None:
     g.add_argument("--light", metavar="X,Y,Z", help="Phong light direction (default 0.1,0.2,-1)")
     g.add_argument("--view", metavar="X,Y,Z", help="Phong view direction (default 0,0,-1)")
     g.add_argument("--exponent", type=float, help="Phong specular exponent (default 6)")
+    g.add_argument("--ambient", metavar="R,G,B", help="Phong ka per channel (default 1,0.3,0.3)")
+    g.add_argument("--diffuse", metavar="R,G,B", help="Phong kd per channel (default 1,0.9,0)")
+    g.add_argument("--specular", metavar="R,G,B", help="Phong ks per channel (default 1,0,0.6)")
     g.add_argument("--max-spheres", type=int,
                    help=f"refuse to make more spheres than this (default {MAX_SPHERES:,})")
 
@@ -233,14 +236,10 @@ def resolve(job_, overrides: dict, args):
     return spheres, settings, output
 
 
-SPHERIZE_FLAGS = ("quality", "radius", "fill", "shading", "color", "light", "view", "exponent",
-                  "max_spheres")
-
-
 def spherize_from(table: dict, args, where: str):
     """Spherize options: a scene file's ``[spherize]`` table, then the flags."""
     values = dict(table)
-    values.update({k: getattr(args, k) for k in SPHERIZE_FLAGS if getattr(args, k) is not None})
+    values.update({k: getattr(args, k) for k in OPTION_KEYS if getattr(args, k) is not None})
     return spherize_options(values, where)
 
 

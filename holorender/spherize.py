@@ -286,13 +286,15 @@ def _auto_radius_from(lengths, vertices, source, announce) -> float:
 
 
 OPTION_KEYS = ("quality", "radius", "fill", "shading", "color", "light", "view", "exponent",
-               "max_spheres")
+               "ambient", "diffuse", "specular", "max_spheres")
+TERMS = ("ambient", "diffuse", "specular")  # ka, kd, ks: each an RGB triple
 
 
 def spherize_options(values: dict, where: str = "spherize") -> SpherizeOptions:
     """Options from a dict of :data:`OPTION_KEYS` (a scene file's ``[spherize]`` table, or
-    flags); ``light``, ``view`` (three numbers or ``"x,y,z"``) and ``exponent`` go into the
-    Phong model, the rest are :class:`SpherizeOptions` fields. None values are ignored."""
+    flags); ``light``, ``view``, ``exponent`` and the RGB triples ``ambient``, ``diffuse``,
+    ``specular`` (three numbers or ``"r,g,b"``) go into the Phong model, the rest are
+    :class:`SpherizeOptions` fields. None values are ignored."""
     values = {k: v for k, v in values.items() if v is not None}
     unknown = sorted(set(values) - set(OPTION_KEYS))
     if unknown:
@@ -301,6 +303,13 @@ def spherize_options(values: dict, where: str = "spherize") -> SpherizeOptions:
     phong = {k: _numbers(values.pop(k), k, where) for k in ("light", "view") if k in values}
     if "exponent" in values:
         phong["exponent"] = values.pop("exponent")
+    if any(term in values for term in TERMS):
+        default = PhongParams()
+        terms = np.array([default.red, default.green, default.blue], dtype=float)  # (channel, term)
+        for column, term in enumerate(TERMS):
+            if term in values:
+                terms[:, column] = _numbers(values.pop(term), term, where)
+        phong.update(red=tuple(terms[0]), green=tuple(terms[1]), blue=tuple(terms[2]))
     if "color" in values:
         values["color"] = _numbers(values["color"], "color", where)
     try:
