@@ -102,13 +102,14 @@ class RenderSettings:
         for name in ("look_from", "look_at"):
             value = getattr(self, name)
             if value is not None:
-                setattr(self, name, _triple(value, name, where))
+                setattr(self, name, parse_triple(value, name, where))
         if self.ground is not None and not isinstance(self.ground, bool):
             bad("ground", "must be true or false")
         self.background = parse_background(self.background, where)
 
 
-def _triple(value, name, where) -> tuple[float, float, float]:
+def parse_triple(value, name: str, where: str) -> tuple[float, float, float]:
+    """Three finite numbers from a sequence or an ``"x,y,z"`` / ``"x y z"`` string."""
     if isinstance(value, str):
         value = value.replace(",", " ").split()
     try:
@@ -136,7 +137,7 @@ def parse_background(value, where: str = "settings"):
         else:
             raise InputError(f"{where}: background must be environment, transparent, "
                              f"r,g,b or #rrggbb, got {value!r}")
-    rgb = _triple(value, "background", where)
+    rgb = parse_triple(value, "background", where)
     if not all(0 <= c <= 1 for c in rgb):
         raise InputError(f"{where}: background color must be in [0, 1], got {value!r}")
     return rgb

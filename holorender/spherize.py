@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .config import parse_triple
 from .errors import InputError
 from .geometry import primitives as prim
 from .geometry.normals import polygon_normals, triangulate, vertex_normals
@@ -300,7 +301,7 @@ def spherize_options(values: dict, where: str = "spherize") -> SpherizeOptions:
     if unknown:
         raise InputError(f"{where}: unknown spherize setting {unknown[0]!r} "
                          f"(known: {', '.join(OPTION_KEYS)})")
-    phong = {k: _numbers(values.pop(k), k, where) for k in ("light", "view") if k in values}
+    phong = {k: parse_triple(values.pop(k), k, where) for k in ("light", "view") if k in values}
     if "exponent" in values:
         phong["exponent"] = values.pop("exponent")
     if any(term in values for term in TERMS):
@@ -308,25 +309,13 @@ def spherize_options(values: dict, where: str = "spherize") -> SpherizeOptions:
         terms = np.array([default.red, default.green, default.blue], dtype=float)  # (channel, term)
         for column, term in enumerate(TERMS):
             if term in values:
-                terms[:, column] = _numbers(values.pop(term), term, where)
+                terms[:, column] = parse_triple(values.pop(term), term, where)
         phong.update(red=tuple(terms[0]), green=tuple(terms[1]), blue=tuple(terms[2]))
     if "color" in values:
-        values["color"] = _numbers(values["color"], "color", where)
+        values["color"] = parse_triple(values["color"], "color", where)
     try:
         return SpherizeOptions(phong=PhongParams(**phong), **values)
     except InputError as exc:
         raise InputError(f"{where}: {exc}") from None
     except TypeError as exc:
         raise InputError(f"{where}: {exc}") from None
-
-
-def _numbers(value, name, where) -> tuple:
-    if isinstance(value, str):
-        value = value.replace(",", " ").split()
-    try:
-        out = tuple(float(v) for v in value)
-    except (TypeError, ValueError):
-        out = ()
-    if len(out) != 3:
-        raise InputError(f"{where}: {name} must be three numbers, got {value!r}")
-    return out
