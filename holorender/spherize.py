@@ -63,10 +63,13 @@ class SpherizeOptions:
             raise InputError(f"fill must be one of {', '.join(FILLS)}, got {self.fill!r}")
         if self.shading not in SHADINGS:
             raise InputError(f"shading must be one of {', '.join(SHADINGS)}, got {self.shading!r}")
-        if not (np.isfinite(self.quality) and self.quality > 0):
-            raise InputError(f"quality must be a number > 0, got {self.quality!r}")
-        if self.radius is not None and not (np.isfinite(self.radius) and self.radius > 0):
-            raise InputError(f"radius must be a number > 0, got {self.radius!r}")
+        for name in ("quality", "radius"):
+            value = getattr(self, name)
+            if value is None and name == "radius":
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                    or not (np.isfinite(value) and value > 0):
+                raise InputError(f"{name} must be a number > 0, got {value!r}")
         if not (isinstance(self.max_spheres, int) and self.max_spheres >= 1):
             raise InputError(f"max_spheres must be a whole number >= 1, got {self.max_spheres!r}")
         color = np.asarray(self.color, dtype=float)
@@ -87,12 +90,12 @@ def spherize_mesh(mesh: Mesh, options: SpherizeOptions, source: str = "mesh",
     triangles, face_of = triangulate(mesh)
     if len(triangles) == 0:
         raise InputError(f"{source}: the mesh has no faces")
-    edges = prim.polygon_edges(mesh.face_sizes, mesh.face_indices)
-    radius = options.radius or _auto_radius(mesh.vertices, edges, source, announce)
-    normals = vertex_normals(mesh.vertices, triangles)
     vertex_colors = face_colors = None
     if options.shading == "mesh":
         vertex_colors, face_colors = _mesh_colors(mesh, source)
+    edges = prim.polygon_edges(mesh.face_sizes, mesh.face_indices)
+    radius = options.radius or _auto_radius(mesh.vertices, edges, source, announce)
+    normals = vertex_normals(mesh.vertices, triangles)
     if options.fill == "frame":
         if face_colors is not None:
             vertex_colors = _face_colors_at_vertices(mesh, face_colors)
@@ -114,11 +117,14 @@ def spherize_triangles(vertices: np.ndarray, normals: np.ndarray, options: Spher
                          f"not {options.fill!r}")
     if options.shading == "mesh":
         raise InputError(f"{source}: an .iof file has no colors for --shading mesh")
-    mesh = Mesh.from_triangles(vertices.reshape(-1, 3), np.arange(3 * len(vertices)).reshape(-1, 3))
-    edges = prim.triangle_edges(np.arange(3 * len(vertices)).reshape(-1, 3))
-    radius = options.radius or _auto_radius(mesh.vertices, edges, source, announce)
+    # corners at one position are one vertex, so shared edges and corners are drawn once
+    points, corner = np.unique(vertices.reshape(-1, 3), axis=0, return_inverse=True)
+    edges = prim.triangle_edges(corner.reshape(-1, 3))
+    radius = options.radius or _auto_radius(points, edges, source, announce)
     if options.fill == "frame":
-        return _frame(mesh.vertices, normals.reshape(-1, 3), None, edges, radius, options, source)
+        point_normals = np.zeros_like(points)
+        point_normals[corner.ravel()] = normals.reshape(-1, 3)  # one of each vertex's corners
+        return _frame(points, point_normals, None, edges, radius, options, source)
     return _filled(vertices, normals, None, radius, options, source)
 
 
@@ -134,37 +140,59 @@ def spherize_primitives(primitives, options: SpherizeOptions, source: str = "pri
     """
     if options.shading == "mesh":
         raise InputError(f"{source}: a .tfo file has no colors for --shading mesh")
+    lengths = np.concatenate([np.linalg.norm(p.vertices[e[:, 0]] - p.vertices[e[:, 1]], axis=1)
+                              for p in primitives for e in [_local_edges(p)]])
     everything = np.concatenate([p.vertices for p in primitives])
-    lengths = [np.linalg.norm(np.diff(p.vertices, axis=0), axis=1) for p in primitives]
-    lengths = np.concatenate(lengths) if any(len(x) for x in lengths) else np.zeros(0)
     radius = options.radius or _auto_radius_from(lengths, everything, source, announce)
     groups = {}
     for p in primitives:
         groups.setdefault((p.kind, p.fill), []).append(p.vertices)
-    eye = options.phong.to_eye
-    parts = []
-    for (kind, fill), shapes in groups.items():
-        pts = np.stack(shapes) if kind != "polygon" else None
-        if kind == "point":
-            centers, _ = prim.point_spheres(pts[:, 0], radius)
-            parts.append((centers, np.tile(eye, (len(centers), 1))))
-        elif kind == "line":
-            centers, owner, _ = prim.line_spheres(pts[:, 0], pts[:, 1], options.quality, radius)
-            d = normalize(pts[:, 1] - pts[:, 0], fallback=eye)[owner]
-            parts.append((centers, normalize(eye - (d @ eye)[:, None] * d, fallback=eye)))
-        elif kind in ("triangle", "polygon"):
-            parts.append(_flat_polygons(shapes, fill, radius, options, source))
-        else:
-            parts.append(_volumes(kind, fill, pts, radius, options, source))
-    total = sum(len(c) for c, _ in parts)
-    _check_count(total, options, source)
+    # count every group first, so that a run over the limit allocates nothing
+    plans = [_plan(kind, fill, shapes, radius, options) for (kind, fill), shapes in groups.items()]
+    _check_count(sum(count for count, _ in plans), options, source)
+    parts = [build() for _, build in plans]
     centers = np.concatenate([c for c, _ in parts])
     normals = np.concatenate([n for _, n in parts])
     return _spheres(centers, radius, _shade(normals, None, options))
 
 
-def _flat_polygons(shapes, fill, radius, options, source):
-    """Planar polygons (triangles too) facing the eye: filled or as frames."""
+def _local_edges(primitive) -> np.ndarray:
+    """A primitive's edges ``(E, 2)`` as indices into its own vertices."""
+    n = len(primitive.vertices)
+    if primitive.kind == "tetrahedron":
+        return prim.TET_EDGES
+    if primitive.kind == "pyramid":
+        return prim.PYRAMID_EDGES
+    if n == 1:
+        return np.zeros((0, 2), np.int64)
+    if n == 2:
+        return np.array([[0, 1]])
+    return np.stack([np.arange(n), (np.arange(n) + 1) % n], axis=1)
+
+
+def _plan(kind, fill, shapes, radius, options):
+    """``(sphere count, build)`` for one group of like primitives; ``build()`` returns
+    their sphere centers ``(M, 3)`` and normals ``(M, 3)``."""
+    q, eye = options.quality, options.phong.to_eye
+    if kind == "point":
+        pts = np.stack(shapes)[:, 0]
+        return len(pts), lambda: (pts.copy(), np.tile(eye, (len(pts), 1)))
+    if kind == "line":
+        pts = np.stack(shapes)
+
+        def line():
+            centers, owner, _ = prim.line_spheres(pts[:, 0], pts[:, 1], q, radius, max_spheres=None)
+            d = normalize(pts[:, 1] - pts[:, 0], fallback=eye)[owner]
+            return centers, normalize(eye - (d @ eye)[:, None] * d, fallback=eye)
+        return prim.line_sphere_count(pts[:, 0], pts[:, 1], q, radius), line
+    if kind in ("triangle", "polygon"):
+        return _flat_polygons(shapes, fill, radius, options)
+    return _volumes(kind, fill, np.stack(shapes), radius, options)
+
+
+def _flat_polygons(shapes, fill, radius, options):
+    """Planar polygons (triangles too) facing the eye, filled or as frames: ``(count, build)``."""
+    q = options.quality
     sizes = np.array([len(s) for s in shapes])
     mesh = Mesh(np.concatenate(shapes), sizes, np.arange(sizes.sum()))
     plane = polygon_normals(mesh)
@@ -172,37 +200,49 @@ def _flat_polygons(shapes, fill, radius, options, source):
     normals = np.repeat(plane, sizes, axis=0)  # every vertex of a face: its plane's normal
     if fill == "frame":
         edges = prim.polygon_edges(mesh.face_sizes, mesh.face_indices)
-        centers, owner, t, _, _ = prim.frame_spheres(mesh.vertices, edges, options.quality,
-                                                     radius, max_spheres=options.max_spheres)
-        ends = edges[owner]
-        return centers, lerp_normals(normals[ends[:, 0]], normals[ends[:, 1]], t)
+
+        def frame():
+            centers, owner, t, _, _ = prim.frame_spheres(mesh.vertices, edges, q, radius,
+                                                         max_spheres=None)
+            ends = edges[owner]
+            return centers, lerp_normals(normals[ends[:, 0]], normals[ends[:, 1]], t)
+        return prim.frame_sphere_count(mesh.vertices, edges, q, radius), frame
     triangles, _ = triangulate(mesh)
-    centers, owner, bary = prim.filled_triangle_spheres(
-        mesh.vertices[triangles], options.quality, radius, max_spheres=options.max_spheres)
-    return centers, interpolate_normals(normals[triangles][owner], bary)
+    tri = mesh.vertices[triangles]
+
+    def filled():
+        centers, owner, bary = prim.filled_triangle_spheres(tri, q, radius, max_spheres=None)
+        return centers, interpolate_normals(normals[triangles][owner], bary)
+    return prim.filled_triangle_count(tri, q, radius), filled
 
 
-def _volumes(kind, fill, pts, radius, options, source):
-    """Tetrahedra ``(K, 4, 3)`` or pyramids ``(K, 5, 3)`` as frame, hollow or solid."""
+def _volumes(kind, fill, pts, radius, options):
+    """Tetrahedra ``(K, 4, 3)`` or pyramids ``(K, 5, 3)`` as frame, hollow or solid:
+    ``(count, build)``."""
     fill = "solid" if fill == "filled" else fill
-    build = prim.tetrahedron_spheres if kind == "tetrahedron" else prim.pyramid_spheres
-    spheres = build(pts, fill, options.quality, radius, max_spheres=options.max_spheres)
-    centroid = pts.mean(axis=1)[spheres.owner]
-    if fill == "solid":
-        return spheres.centers, radial_normals(spheres.centers, centroid)
-    corners = pts[spheres.owner]  # (M, P, 3)
-    rows = np.arange(len(spheres.owner))
-    if fill == "frame":
-        table = prim.TET_EDGES if kind == "tetrahedron" else prim.PYRAMID_EDGES
-        ends = table[spheres.part]
-        n0 = radial_normals(corners[rows, ends[:, 0]], centroid)
-        n1 = radial_normals(corners[rows, ends[:, 1]], centroid)
-        return spheres.centers, lerp_normals(n0, n1, spheres.t)
-    table = prim.TET_FACES if kind == "tetrahedron" else prim.PYRAMID_FACES
-    faces = corners[rows[:, None], table[spheres.part]]  # (M, 3, 3)
-    n = normalize(np.cross(faces[:, 1] - faces[:, 0], faces[:, 2] - faces[:, 0]))
-    outward = np.where(((faces.mean(axis=1) - centroid) * n).sum(axis=1) < 0, -1.0, 1.0)
-    return spheres.centers, n * outward[:, None]
+    tetrahedra = kind == "tetrahedron"
+    count = (prim.tetrahedron_count if tetrahedra else prim.pyramid_count)(
+        pts, fill, options.quality, radius)
+
+    def build():
+        make = prim.tetrahedron_spheres if tetrahedra else prim.pyramid_spheres
+        spheres = make(pts, fill, options.quality, radius, max_spheres=None)
+        centroid = pts.mean(axis=1)[spheres.owner]
+        if fill == "solid":
+            return spheres.centers, radial_normals(spheres.centers, centroid)
+        corners = pts[spheres.owner]  # (M, P, 3)
+        rows = np.arange(len(spheres.owner))
+        if fill == "frame":
+            ends = (prim.TET_EDGES if tetrahedra else prim.PYRAMID_EDGES)[spheres.part]
+            n0 = radial_normals(corners[rows, ends[:, 0]], centroid)
+            n1 = radial_normals(corners[rows, ends[:, 1]], centroid)
+            return spheres.centers, lerp_normals(n0, n1, spheres.t)
+        table = prim.TET_FACES if tetrahedra else prim.PYRAMID_FACES
+        faces = corners[rows[:, None], table[spheres.part]]  # (M, 3, 3)
+        n = normalize(np.cross(faces[:, 1] - faces[:, 0], faces[:, 2] - faces[:, 0]))
+        outward = np.where(((faces.mean(axis=1) - centroid) * n).sum(axis=1) < 0, -1.0, 1.0)
+        return spheres.centers, n * outward[:, None]
+    return count, build
 
 
 # ------------------------------------------------------------------------------ parts
