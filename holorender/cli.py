@@ -270,9 +270,12 @@ def run_convert(args) -> int:
 
 
 def render_one(spheres, settings, output: Path, args) -> int:
-    result = render(spheres, settings, progress=False if args.quiet else None,
-                    aovs=output.suffix.lower() == ".exr")
-    save_image(output, result.rgb, result.alpha, result.aovs, settings.exposure)
+    exr = output.suffix.lower() == ".exr"
+    result = render(spheres, settings, progress=False if args.quiet else None, aovs=exr)
+    layers = dict(result.aovs)
+    if exr and result.variance is not None:
+        layers["variance"] = result.variance
+    save_image(output, result.rgb, result.alpha, layers, settings.exposure)
     if result.interrupted:
         print(f"holorender: interrupted after {result.spp} of {settings.spp} samples per "
               f"pixel; saved what was rendered to {output}", file=sys.stderr)

@@ -33,6 +33,7 @@ AOV_CHANNELS = {
     "albedo": ("albedo.R", "albedo.G", "albedo.B"),
     "normal": ("normal.X", "normal.Y", "normal.Z"),
     "depth": ("depth.Z",),
+    "variance": ("variance.R", "variance.G", "variance.B"),  # of each pixel's mean
 }
 
 

@@ -31,6 +31,8 @@ class RenderResult:
         aovs: ``albedo`` ``(H, W, 3)``, ``normal`` ``(H, W, 3)`` (world space, in the
             data's own axes), ``depth`` ``(H, W)`` (distance along the camera ray, scene
             units; 0 where it misses); empty unless asked for.
+        variance: float32 ``(H, W, 3)`` variance of each pixel's mean (the square of its
+            standard error), estimated from the spread of the passes; None with one pass.
         spp: samples per pixel rendered (fewer than asked when interrupted).
         interrupted: the render stopped early on Ctrl-C.
         backend: ``"fast"`` or ``"reference"``, the one that rendered.
@@ -39,6 +41,7 @@ class RenderResult:
     rgb: np.ndarray
     alpha: np.ndarray | None
     aovs: dict = field(default_factory=dict)
+    variance: np.ndarray | None = None
     spp: int = 0
     interrupted: bool = False
     backend: str = "fast"
@@ -82,8 +85,8 @@ def render(spheres: SphereSet, settings, progress: bool | None = None, aovs: boo
     per_pass = pass_size(settings.spp, pixels, settings.pass_spp)
     built = build_scene(spheres, settings, backend, per_pass)
 
-    total = None
-    done = 0
+    total = squares = None
+    done = passes = 0
     with PassProgress(settings.spp, settings.width, settings.height, enabled=progress) as bar, \
             stop_after_pass(notice=None if progress is False else STOP_NOTICE) as stop:
         index = 0
@@ -91,12 +94,18 @@ def render(spheres: SphereSet, settings, progress: bool | None = None, aovs: boo
             n = min(per_pass, settings.spp - done)
             image = np.array(mi.render(built.scene, spp=n, seed=pass_seed(settings.seed, index)),
                              dtype=np.float64)
-            total = image * n if total is None else total + image * n
+            rgb_pass = image[..., 0:3]
+            if total is None:
+                total, squares = image * n, np.square(rgb_pass) * n
+            else:
+                total += image * n
+                squares += np.square(rgb_pass) * n
             done += n
             index += 1
             bar.update(n)
 
     image = (total / done).astype(np.float32)
+    variance = mean_variance(total[..., 0:3], squares, done, index)
     rgb = image[..., 0:3]
     alpha = image[..., 3] if built.has_alpha else None
     channels = 4 if built.has_alpha else 3
@@ -116,8 +125,19 @@ def render(spheres: SphereSet, settings, progress: bool | None = None, aovs: boo
             layers["normal"] = layers["normal"] @ Z_UP_TO_Y_UP
     if isinstance(built.background, tuple):
         rgb, alpha = composite_background(rgb, alpha, np.asarray(built.background, np.float32)), None
-    return RenderResult(np.ascontiguousarray(rgb), alpha, layers, done, done < settings.spp,
-                        backend, time.perf_counter() - start)
+    return RenderResult(np.ascontiguousarray(rgb), alpha, layers, variance, done,
+                        done < settings.spp, backend, time.perf_counter() - start)
+
+
+def mean_variance(weighted_sum, weighted_squares, samples: int, passes: int):
+    """Variance of each pixel's mean from ``passes`` pass means weighted by their samples:
+    the weighted spread of the passes around the mean, over ``passes - 1``, divided by
+    the passes. None for one pass, where there is no spread to see."""
+    if passes < 2:
+        return None
+    mean = weighted_sum / samples
+    spread = np.maximum(weighted_squares / samples - np.square(mean), 0)
+    return (spread / (passes - 1)).astype(np.float32)
 
 
 def _to_stderr(message: str) -> None:
