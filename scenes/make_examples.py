@@ -1,7 +1,10 @@
 """Regenerate the example sphere files in this folder: ``python scenes/make_examples.py``.
 
-* ``palm.scf``  -- a palm tree of ~2,600 spheres: a curved trunk, fronds, coconuts;
-* ``atoms.scf`` -- a small lattice of large spheres, for the material presets.
+* ``palm.scf``  -- a palm tree of ~1,200 spheres: a curved trunk, fronds, coconuts;
+* ``atoms.scf`` -- a small lattice of large spheres, for the material presets;
+* ``fig4-lines.scf``, ``fig6-triangles.scf``, ``fig7-tetrahedra.scf`` -- the thesis'
+  Figures 4, 6 and 7 as sphere scenes: one line and one triangle at several qualities,
+  solid tetrahedra without and with a frame.
 """
 
 from pathlib import Path
@@ -9,6 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from holorender import SphereSet, save_spheres
+from holorender.formats.tfo import Primitive
+from holorender.spherize import SpherizeOptions, spherize_primitives
 
 HERE = Path(__file__).parent
 
@@ -54,7 +59,41 @@ def atoms() -> SphereSet:
                      colors[grid.sum(axis=1) % 3])
 
 
+QUALITIES = (0.5, 1.0, 2.0, 3.0)
+
+
+def side_by_side(kind: str, fill: str, vertices: np.ndarray, qualities=QUALITIES,
+                 radius: float = 0.06, spacing: float = 1.2) -> SphereSet:
+    """One primitive spherized at each quality, the copies side by side along x."""
+    parts = []
+    for i, quality in enumerate(qualities):
+        shifted = vertices + [i * spacing, 0, 0]
+        parts.append(spherize_primitives([Primitive(kind, fill, shifted)],
+                                         SpherizeOptions(quality=quality, radius=radius)))
+    return SphereSet(np.concatenate([p.centers for p in parts]),
+                     np.concatenate([p.radii for p in parts]),
+                     np.concatenate([p.colors for p in parts]))
+
+
+def figure7() -> SphereSet:
+    """A solid tetrahedron, and beside it the same one with its frame drawn over it."""
+    tet = np.array([[-0.5, 0, -0.3], [0.5, 0, -0.3], [0, 0, 0.55], [0, 0.8, 0]])
+    options = SpherizeOptions(quality=1.0, radius=0.04)
+    parts = [spherize_primitives([Primitive("tetrahedron", "solid", tet)], options),
+             spherize_primitives([Primitive("tetrahedron", "solid", tet + [1.3, 0, 0]),
+                                  Primitive("tetrahedron", "frame", tet + [1.3, 0, 0])], options)]
+    return SphereSet(np.concatenate([p.centers for p in parts]),
+                     np.concatenate([p.radii for p in parts]),
+                     np.concatenate([p.colors for p in parts]))
+
+
 if __name__ == "__main__":
     rng = np.random.default_rng(2002)
     save_spheres(HERE / "palm.scf", palm(rng))
     save_spheres(HERE / "atoms.scf", atoms())
+    save_spheres(HERE / "fig4-lines.scf",
+                 side_by_side("line", "filled", np.array([[0, 0, 0], [0, 1, 0]]), spacing=0.5))
+    save_spheres(HERE / "fig6-triangles.scf",
+                 side_by_side("triangle", "filled", np.array([[0, 0, 0], [1, 0, 0], [0.5, 0.9, 0]]),
+                              qualities=(0.5, 1.0, 1.5, 2.0)))
+    save_spheres(HERE / "fig7-tetrahedra.scf", figure7())
