@@ -26,6 +26,7 @@ PREVIEW = {"spp": 4, "max_depth": 3, "scale": 0.5}
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.argv = list(sys.argv[1:] if argv is None else argv)  # for the turntable's resume hint
     try:
         return args.run(args)
     except InputError as exc:
@@ -55,6 +56,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_sources(render_cmd)
     add_settings(render_cmd)
     add_spherize_flags(render_cmd)
+    render_cmd.add_argument("--scheduler", metavar="ADDRESS",
+                            help="render on the Dask distributed cluster whose scheduler is at "
+                                 "ADDRESS (tcp://host:8786); the images are written here")
     render_cmd.set_defaults(run=run_render, preview=False)
 
     preview_cmd = commands.add_parser(
@@ -97,7 +101,47 @@ def build_parser() -> argparse.ArgumentParser:
     convert_cmd.add_argument("-o", "--output", required=True, metavar="IOF", help=".iof file to write")
     convert_cmd.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     convert_cmd.set_defaults(run=run_convert)
+
+    from .animate import add_turntable_commands  # the turntable and video commands
+    add_turntable_commands(commands)
+    add_golden_commands(commands)
     return parser
+
+
+def add_golden_commands(commands) -> None:
+    golden_cmd = commands.add_parser(
+        "golden", help="golden-image regression checks of the scene catalogue",
+        description="Render the scenes of a catalogue (scenes/*.toml) small and compare each "
+                    "with its golden image golden/NAME.exr, or write the goldens.",
+        epilog="examples:\n  holorender golden check\n  holorender golden update palm",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    actions = golden_cmd.add_subparsers(dest="golden_command", required=True, metavar="ACTION")
+    for name, help_, description, example in (
+            ("check", "compare renders with the goldens",
+             "Render each SCENE at its golden settings and compare it with its golden: mean "
+             "FLIP, the relative error of the image mean, and the fraction of pixels (and "
+             "pixel blocks) beyond k standard errors. One line per scene; exit status 1 and "
+             "a report folder (index.html) when any fails.",
+             "  holorender golden check\n  holorender golden check palm atoms --report /tmp/report"),
+            ("update", "render and write goldens",
+             "Render each SCENE at its golden settings and write golden/NAME.exr atomically; "
+             "says for each whether it is new, changed (with the figures) or unchanged.",
+             "  holorender golden update palm\n  holorender golden update   # every scene")):
+        cmd = actions.add_parser(name, help=help_, description=description,
+                                 epilog="examples:\n" + example,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+        cmd.add_argument("scenes", nargs="*", metavar="SCENE",
+                         help="a scene name (palm) or .toml path (default: every --scenes/*.toml)")
+        cmd.add_argument("--scenes", dest="scenes_dir", default="scenes", metavar="DIR",
+                         help="the catalogue folder (default: scenes)")
+        cmd.add_argument("--golden", dest="golden_dir", default="golden", metavar="DIR",
+                         help="the goldens' folder (default: golden)")
+        if name == "check":
+            cmd.add_argument("--report", dest="report_dir", default="golden-report", metavar="DIR",
+                             help="where a failure's report goes (default: golden-report)")
+        cmd.add_argument("-q", "--quiet", action="store_true",
+                         help="print only failures" if name == "check" else "print only changes")
+        cmd.set_defaults(run=run_golden)
 
 
 def add_spherize_flags(cmd) -> None:
@@ -184,6 +228,9 @@ def run_render(args) -> int:
                              f"{output}; give sources different names")
     if args.out_dir:
         Path(args.out_dir).mkdir(parents=True, exist_ok=True)
+    if getattr(args, "scheduler", None):  # across machines; Dask only imported then
+        from .cluster import render_stills_cluster
+        return render_stills_cluster(jobs, overrides, args)
     if len(jobs) == 1:
         # one still: any error is the run's error
         return render_one(*resolve(jobs[0], overrides, args), args)
@@ -267,6 +314,15 @@ def run_convert(args) -> int:
     if not args.quiet:
         print(f"{output}: {len(vertices):,} triangles from {args.source}", file=sys.stderr)
     return 0
+
+
+def run_golden(args) -> int:
+    from . import golden  # flip_evaluator and the report only for this command
+
+    scenes = golden.find_scenes(args.scenes, args.scenes_dir)
+    if args.golden_command == "check":
+        return golden.check(scenes, args.golden_dir, args.report_dir, quiet=args.quiet)
+    return golden.update(scenes, args.golden_dir, quiet=args.quiet)
 
 
 def render_one(spheres, settings, output: Path, args) -> int:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import time
 from dataclasses import dataclass, field
@@ -11,7 +12,7 @@ import numpy as np
 
 from ..spheres import SphereSet
 from .film import composite_background
-from .progress import STOP_NOTICE, PassProgress, stop_after_pass
+from .progress import STOP_NOTICE, PassProgress, StopRequest, stop_after_pass
 from .scene import Z_UP_TO_Y_UP, build_scene
 from .variant import resolve_backend, use_variant
 
@@ -76,57 +77,104 @@ def render(spheres: SphereSet, settings, progress: bool | None = None, aovs: boo
     ``announce``: where one-line notices go (the LLVM fallback, skipped AOVs; default: stderr).
     Ctrl-C stops after the current pass; the result then holds what was accumulated and
     ``interrupted`` is set. The same inputs and ``settings.seed`` give the same image.
+
+    This is :class:`Renderer` built once and rendered once; build a :class:`Renderer` to
+    render the same scene again (another seed, a moved camera) without building it anew.
     """
     start = time.perf_counter()
-    spheres.validate()
-    backend = resolve_backend(settings.backend, announce)
-    use_variant(backend)
-    pixels = settings.width * settings.height
-    per_pass = pass_size(settings.spp, pixels, settings.pass_spp)
-    built = build_scene(spheres, settings, backend, per_pass)
+    result = Renderer(spheres, settings, announce).render(progress=progress, aovs=aovs,
+                                                          announce=announce)
+    result.seconds = time.perf_counter() - start
+    return result
 
-    total = squares = None
-    done = passes = 0
-    with PassProgress(settings.spp, settings.width, settings.height, enabled=progress) as bar, \
-            stop_after_pass(notice=None if progress is False else STOP_NOTICE) as stop:
-        index = 0
-        while done < settings.spp and not (stop.requested and done > 0):
-            n = min(per_pass, settings.spp - done)
-            image = np.array(mi.render(built.scene, spp=n, seed=pass_seed(settings.seed, index)),
-                             dtype=np.float64)
-            rgb_pass = image[..., 0:3]
-            if total is None:
-                total, squares = image * n, np.square(rgb_pass) * n
-            else:
-                total += image * n
-                squares += np.square(rgb_pass) * n
-            done += n
-            index += 1
-            bar.update(n)
 
-    image = (total / done).astype(np.float32)
-    variance = mean_variance(total[..., 0:3], squares, done, index)
-    rgb = image[..., 0:3]
-    alpha = image[..., 3] if built.has_alpha else None
-    channels = 4 if built.has_alpha else 3
-    layers = {}
-    if aovs and built.aov_names:
-        layers = split_aovs(image[..., channels:])
-    elif aovs and len(spheres) > REFERENCE_AOV_LIMIT:
-        (announce or _to_stderr)(
-            f"holorender: no AOV layers: the reference path's aov pass costs time per sphere "
-            f"and {len(spheres):,} is over {REFERENCE_AOV_LIMIT:,}; the fast path writes them")
-    elif aovs:
-        layers = split_aovs(np.array(mi.render(built.scene, spp=1, seed=settings.seed,
-                                               integrator=mi.load_dict(REFERENCE_AOVS))))
-    if layers:
-        layers["depth"] *= built.unit  # back into the data's units and axes
-        if settings.up == "z":
-            layers["normal"] = layers["normal"] @ Z_UP_TO_Y_UP
-    if isinstance(built.background, tuple):
-        rgb, alpha = composite_background(rgb, alpha, np.asarray(built.background, np.float32)), None
-    return RenderResult(np.ascontiguousarray(rgb), alpha, layers, variance, done,
-                        done < settings.spp, backend, time.perf_counter() - start)
+class Renderer:
+    """A scene built once (:func:`~holorender.render.scene.build_scene`) and rendered in
+    passes as often as asked: ``Renderer(spheres, settings).render(seed=...)``.
+
+    Attributes: ``spheres``, ``settings``, ``backend`` (resolved), ``per_pass`` (samples per
+    pixel in one pass), ``built`` (the :class:`~holorender.render.scene.BuiltScene`; its
+    Mitsuba scene may be changed between renders through ``mi.traverse``, which is how
+    :mod:`holorender.animate` moves the camera), ``build_seconds``.
+    """
+
+    def __init__(self, spheres: SphereSet, settings, announce=None):
+        start = time.perf_counter()
+        spheres.validate()
+        self.spheres = spheres
+        self.settings = settings
+        self.backend = resolve_backend(settings.backend, announce)
+        use_variant(self.backend)
+        self.per_pass = pass_size(settings.spp, settings.width * settings.height,
+                                  settings.pass_spp)
+        self.built = build_scene(spheres, settings, self.backend, self.per_pass)
+        self.build_seconds = time.perf_counter() - start
+
+    def render(self, seed: int | None = None, progress: bool | None = None, aovs: bool = False,
+               announce=None, interruptible: bool = True, on_pass=None) -> RenderResult:
+        """Path-trace the built scene; ``seed`` defaults to ``settings.seed``.
+
+        ``progress``, ``aovs``, ``announce``: as for :func:`render`. ``interruptible``:
+        Ctrl-C stops after the current pass (False: no handler is installed, the caller
+        deals with Ctrl-C). ``on_pass(spp)``: called after each pass instead of drawing a
+        bar of its own (a caller's bar folds the samples in). ``seconds`` of the result
+        counts the passes only.
+        """
+        start = time.perf_counter()
+        settings, built, spheres = self.settings, self.built, self.spheres
+        seed = settings.seed if seed is None else seed
+        self._use_variant()
+        total = squares = None
+        done = passes = 0
+        bar = PassProgress(settings.spp, settings.width, settings.height,
+                           enabled=False if on_pass is not None else progress)
+        stopping = (stop_after_pass(notice=None if progress is False else STOP_NOTICE)
+                    if interruptible else contextlib.nullcontext(StopRequest()))
+        with bar, stopping as stop:
+            index = 0
+            while done < settings.spp and not (stop.requested and done > 0):
+                n = min(self.per_pass, settings.spp - done)
+                image = np.array(mi.render(built.scene, spp=n, seed=pass_seed(seed, index)),
+                                 dtype=np.float64)
+                rgb_pass = image[..., 0:3]
+                if total is None:
+                    total, squares = image * n, np.square(rgb_pass) * n
+                else:
+                    total += image * n
+                    squares += np.square(rgb_pass) * n
+                done += n
+                index += 1
+                bar.update(n)
+                if on_pass is not None:
+                    on_pass(n)
+
+        image = (total / done).astype(np.float32)
+        variance = mean_variance(total[..., 0:3], squares, done, index)
+        rgb = image[..., 0:3]
+        alpha = image[..., 3] if built.has_alpha else None
+        channels = 4 if built.has_alpha else 3
+        layers = {}
+        if aovs and built.aov_names:
+            layers = split_aovs(image[..., channels:])
+        elif aovs and len(spheres) > REFERENCE_AOV_LIMIT:
+            (announce or _to_stderr)(
+                f"holorender: no AOV layers: the reference path's aov pass costs time per sphere "
+                f"and {len(spheres):,} is over {REFERENCE_AOV_LIMIT:,}; the fast path writes them")
+        elif aovs:
+            layers = split_aovs(np.array(mi.render(built.scene, spp=1, seed=seed,
+                                                   integrator=mi.load_dict(REFERENCE_AOVS))))
+        if layers:
+            layers["depth"] *= built.unit  # back into the data's units and axes
+            if settings.up == "z":
+                layers["normal"] = layers["normal"] @ Z_UP_TO_Y_UP
+        if isinstance(built.background, tuple):
+            rgb, alpha = composite_background(rgb, alpha, np.asarray(built.background, np.float32)), None
+        return RenderResult(np.ascontiguousarray(rgb), alpha, layers, variance, done,
+                            done < settings.spp, self.backend, time.perf_counter() - start)
+
+    def _use_variant(self) -> None:
+        # another render in between may have selected the other variant
+        use_variant(self.backend)
 
 
 def mean_variance(weighted_sum, weighted_squares, samples: int, passes: int):

@@ -1,0 +1,227 @@
+"""Golden-image regression checks: the shipped catalogue against its goldens, and the
+tester itself on a small scene made here (changes it must catch, noise it must let pass)."""
+
+from __future__ import annotations
+
+import re
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from holorender import golden
+from holorender.cli import main
+from holorender.errors import InputError
+from holorender.formats import write_spheres
+from holorender.render.film import read_exr
+from holorender.spheres import SphereSet
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+# --------------------------------------------------------------------------- the catalogue
+@pytest.mark.slow
+def test_catalogue_passes_against_the_committed_goldens(tmp_path, capsys):
+    """THE COMMITTED GOLDENS: every scenes/*.toml against golden/NAME.exr. This fails until
+    the goldens are committed (``holorender golden update``), and whenever a change alters
+    what a scene looks like: then see the report it names, and update the goldens if the
+    change is meant."""
+    scenes = golden.find_scenes((), ROOT / "scenes")
+    status = golden.check(scenes, ROOT / "golden", tmp_path / "report")
+    out = capsys.readouterr().out
+    assert status == 0, out
+    assert out.count("PASS ") == len(scenes)
+
+
+# --------------------------------------------------------------------------- a small scene
+SCENE_TOML = """source = "{source}"
+width = 640
+height = 480
+spp = 64
+{extra}
+[golden]
+width = 96
+height = 72
+spp = 32
+{golden}"""
+
+# 20 spheres, 4 rows of 5 on a floor, five colors; DROPPED is in the front row, well visible
+DROPPED = 17
+
+
+def twenty_spheres() -> SphereSet:
+    x, z = np.meshgrid(np.linspace(-2, 2, 5), np.linspace(-1.5, 1.5, 4))
+    radii = np.tile([0.35, 0.45, 0.4, 0.5, 0.38], 4).astype(np.float32)
+    centers = np.stack([x.ravel(), radii, z.ravel()], axis=1)
+    palette = np.array([[0.85, 0.25, 0.2], [0.3, 0.75, 0.35], [0.3, 0.4, 0.9],
+                        [0.9, 0.9, 0.9], [0.95, 0.8, 0.3]], np.float32)
+    colors = palette[(np.arange(20) * 3) % 5]
+    return SphereSet(centers, radii, colors)
+
+
+def write_scene(folder: Path, spheres: SphereSet, extra: str = "", golden_table: str = "") -> Path:
+    """``folder/scene.toml`` (every variant has the stem ``scene``, so one golden) and its spheres."""
+    folder.mkdir(parents=True, exist_ok=True)
+    write_spheres(folder / "scene.scf", spheres)
+    path = folder / "scene.toml"
+    path.write_text(SCENE_TOML.format(source="scene.scf", extra=extra, golden=golden_table))
+    return path
+
+
+@pytest.fixture(scope="module")
+def base(tmp_path_factory):
+    """The small scene and its golden, made by ``update``: ``(scene.toml, golden folder)``."""
+    root = tmp_path_factory.mktemp("golden")
+    scene = write_scene(root / "base", twenty_spheres())
+    assert golden.update([scene], root / "golden") == 0
+    return scene, root / "golden"
+
+
+def variant(tmp_path, kind: str) -> Path:
+    spheres = twenty_spheres()
+    if kind == "camera turned 3 degrees":
+        return write_scene(tmp_path, spheres, "azimuth = 33")  # the default is 30
+    if kind == "matte -> plastic":
+        return write_scene(tmp_path, spheres, 'material = "plastic"')
+    if kind == "10 % darker":
+        return write_scene(tmp_path, SphereSet(spheres.centers, spheres.radii, spheres.colors * 0.9))
+    if kind == "a sphere dropped":
+        keep = np.arange(len(spheres)) != DROPPED
+        return write_scene(tmp_path, SphereSet(spheres.centers[keep], spheres.radii[keep],
+                                               spheres.colors[keep]))
+    if kind == "another seed":
+        return write_scene(tmp_path, spheres, golden_table="seed = 7")
+    raise ValueError(kind)
+
+
+def test_golden_holds_rgb_and_the_variance_layer(base):
+    scene, golden_dir = base
+    layers = read_exr(golden_dir / "scene.exr")
+    assert layers["rgb"].shape == (72, 96, 3) and layers["variance"].shape == (72, 96, 3)
+    assert layers["variance"].max() > 0 and layers["rgb"].mean() > 0.05
+    result = golden.golden_render(scene)  # deterministic: the same seed, the same image
+    assert np.array_equal(result.rgb, layers["rgb"])
+    assert np.array_equal(result.variance, layers["variance"])
+
+
+@pytest.mark.parametrize("kind", ["camera turned 3 degrees", "matte -> plastic", "10 % darker",
+                                  "a sphere dropped"])
+def test_a_change_fails(base, tmp_path, capsys, kind):
+    _, golden_dir = base
+    status = golden.check([variant(tmp_path, kind)], golden_dir, tmp_path / "report")
+    out = capsys.readouterr().out
+    assert status == 1, out
+    assert re.search(r"^FAIL scene: flip \d\.\d{3}.*, mean rel .* %, beyond 4σ .* %", out, re.M), out
+    assert " > " in out  # names the figure over its limit
+
+
+def test_another_seed_passes(base, tmp_path, capsys):
+    _, golden_dir = base
+    status = golden.check([variant(tmp_path, "another seed")], golden_dir, tmp_path / "report")
+    out = capsys.readouterr().out
+    assert status == 0, out
+    assert out.startswith("PASS scene: flip ")
+    assert not (tmp_path / "report").exists()  # no failure, no report
+
+
+def test_report_shows_the_failed_scene(base, tmp_path, capsys):
+    _, golden_dir = base
+    report = tmp_path / "report"
+    assert golden.check([variant(tmp_path / "v", "10 % darker")], golden_dir, report) == 1
+    line = capsys.readouterr().out.splitlines()[0]
+    page = (report / "index.html").read_text(encoding="utf-8")
+    images = re.findall(r'<img src="([^"]+)"', page)
+    assert images == ["scene-golden.png", "scene-new.png", "scene-flip.png"]
+    assert all((report / name).is_file() for name in images)
+    assert (report / "scene-new.exr").is_file() and 'href="scene-new.exr"' in page
+    assert line.replace(">", "&gt;") in page  # the verdict with its figures
+    assert read_exr(report / "scene-new.exr")["rgb"].shape == (72, 96, 3)
+
+
+def test_missing_golden_fails_and_says_how_to_make_it(base, tmp_path, capsys):
+    scene, _ = base
+    assert golden.check([scene], tmp_path / "empty", tmp_path / "report") == 1
+    out = capsys.readouterr().out
+    assert "FAIL scene: no golden" in out and "holorender golden update scene" in out
+    assert (tmp_path / "report" / "scene-new.png").is_file()
+    (tmp_path / "broken").mkdir()
+    (tmp_path / "broken" / "scene.exr").write_bytes(b"not an image")
+    assert golden.check([scene], tmp_path / "broken", tmp_path / "report") == 1
+    assert "recreate it with: holorender golden update scene" in capsys.readouterr().out
+
+
+def test_cli_exit_codes_and_update_says_what_changed(base, tmp_path, capsys):
+    scene, golden_dir = base
+    goldens = tmp_path / "golden"
+    shutil.copytree(golden_dir, goldens)
+    flags = ["--scenes", str(scene.parent), "--golden", str(goldens),
+             "--report", str(tmp_path / "report")]
+    assert main(["golden", "check", "scene", *flags]) == 0
+    darker = variant(tmp_path / "darker", "10 % darker")
+    assert main(["golden", "check", str(darker), *flags]) == 1
+    assert main(["golden", "check", "nosuch", *flags]) == 2
+    err = capsys.readouterr().err
+    assert "unknown scene 'nosuch'" in err and "known in" in err and "scene" in err
+
+    update_flags = flags[:4]
+    assert main(["golden", "update", "scene", *update_flags]) == 0
+    assert capsys.readouterr().out.startswith("unchanged scene")
+    assert main(["golden", "update", str(darker), *update_flags]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("changed scene: flip ") and "outside the thresholds" in out
+    assert main(["golden", "check", str(darker), *flags]) == 0  # the new golden is the darker one
+    (goldens / "scene.exr").unlink()
+    assert main(["golden", "update", "scene", *update_flags]) == 0
+    assert capsys.readouterr().out.splitlines()[-1].startswith("new scene")
+
+
+def test_per_scene_thresholds_in_the_golden_table(base, tmp_path, capsys):
+    _, golden_dir = base
+    spheres = twenty_spheres()
+    darker = SphereSet(spheres.centers, spheres.radii, spheres.colors * 0.9)
+    lax = write_scene(tmp_path, darker, golden_table="flip = 1\nmean_rel = 1\nbeyond = 1\n")
+    assert golden.check([lax], golden_dir, tmp_path / "report") == 0
+    bad = write_scene(tmp_path / "bad", spheres, golden_table="flips = 0.1\n")
+    with pytest.raises(InputError, match=r"unknown \[golden\] setting 'flips'"):
+        golden.check([bad], golden_dir, tmp_path / "report")
+
+
+# --------------------------------------------------------------------------- compare itself
+def test_compare_identical_and_mismatched_images():
+    rng = np.random.default_rng(0)
+    rgb = rng.uniform(0, 1, (24, 32, 3)).astype(np.float32)
+    var = np.full_like(rgb, 1e-4)
+    same = golden.compare(rgb, rgb, var, var)
+    assert same.passed and same.flip == 0 and same.mean_rel == 0 and same.beyond == 0
+    assert same.verdict("x") == "PASS x: flip 0.000, mean rel 0.00 %, beyond 4σ 0.00 %"
+    assert same.error_map.shape == (24, 32)
+    # four pixels far off: a sharp local change, beyond 4 sigma
+    spot = rgb.copy()
+    spot[4:6, 4:6] += 0.5
+    local = golden.compare(spot, rgb, var, var, {"beyond": 0.005})
+    assert local.failed == ["beyond"] and local.beyond_scales[1] == pytest.approx(4 / 768)
+    # one block beyond is let off at the coarser scales: the pixels decide
+    assert local.beyond == max(local.beyond_scales.values()) == pytest.approx(4 / 768)
+    assert "beyond 4σ 0.52 % > 0.5 %" in local.verdict("x")
+    # no variance layers: no beyond figure
+    assert golden.compare(rgb, rgb).beyond is None
+    wrong = golden.compare(rgb[:12], rgb, var, var)
+    assert wrong.failed == ["size"] and "32x12 differs from the golden's 32x24" in wrong.verdict("x")
+
+
+def test_scene_names_resolve_in_the_catalogue_folder():
+    scenes = golden.find_scenes((), ROOT / "scenes")
+    assert scenes and all(p.suffix == ".toml" for p in scenes)
+    first = scenes[0]
+    assert golden.find_scenes([first.stem], ROOT / "scenes") == [first]
+    assert golden.find_scenes([str(first)], "elsewhere") == [first]
+    with pytest.raises(InputError, match="unknown scene 'nope'.*" + re.escape(first.stem)):
+        golden.find_scenes(["nope"], ROOT / "scenes")
+
+
+def test_heat_map_runs_black_to_yellow():
+    ramp = golden.heat_map(np.array([[0.0, 0.5, 1.0, 2.0]]))
+    assert ramp.shape == (1, 4, 3) and ramp.dtype == np.uint8
+    assert ramp[0, 0].tolist() == [0, 0, 4] and ramp[0, 3].tolist() == [252, 253, 191]
+    assert ramp[0, 1, 0] > ramp[0, 1, 1]  # the middle is red-purple
