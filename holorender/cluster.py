@@ -1,0 +1,369 @@
+"""Frames and stills rendered across machines: a Dask distributed cluster does the work.
+
+``holorender turntable ... --scheduler tcp://host:8786`` and ``holorender render a.scf b.scf
+--out-dir D --scheduler tcp://host:8786`` come here; without ``--scheduler`` nothing of this
+module (nor Dask) is imported.
+
+The design:
+
+- **Work, not Mitsuba objects, travels.** A job is a picklable :class:`TurntableJob` (the
+  spheres as NumPy arrays, the :class:`~holorender.config.RenderSettings`, frames, degrees,
+  spin). It goes to the cluster once, as the result of a task of its own keyed by the job's
+  content hash, and each frame is a task ``(job, index)`` depending on it. A worker fetches
+  the job once, builds its :class:`~holorender.animate.Turntable` once (kept in
+  :data:`_TABLES` by job key) and renders whole frames with it; frame tasks return NumPy
+  arrays only (rgb, alpha, AOVs, variance).
+- **Only the client writes the user's files**, each frame atomically
+  (:func:`~holorender.render.film.save_image`) as it arrives (``as_completed``), exactly once
+  (a set of written indices), then the video (the caller, as for the local path).
+- **Faults**: the tasks are pure (their keys name the job and the frame; a frame's image is
+  a function of the two), so when a worker dies the scheduler computes its frames again
+  elsewhere -- the job task too, whose input the scheduler holds -- and the client still
+  writes each frame once. ``--resume`` skips frames already complete on disk, as locally.
+- **Determinism**: a worker renders frame ``i`` with :meth:`Turntable.render_frame`, the
+  same call and the same seed derivation as the local path, so the files are the same.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import sys
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+CONNECT_TIMEOUT = 5.0  # seconds to reach the scheduler before giving up
+KEEP_TABLES = 2  # Turntables a worker keeps (by job key), the newest ones
+
+# on a worker: job key -> Turntable, so the scene is built once for all its frames
+_TABLES: dict[str, object] = {}
+_LOCK = threading.Lock()  # one render at a time in a worker process (Dr.Jit uses every core)
+
+
+class ClusterError(InputError):
+    """The cluster could not be reached or could not do the work (a one-line message)."""
+
+
+# --------------------------------------------------------------------------- connecting
+def connect(address: str, timeout: float | None = None):
+    """A :class:`distributed.Client` on the scheduler at ``address`` (``tcp://host:port``,
+    or ``host:port``); ClusterError within ``timeout`` seconds if it cannot be reached."""
+    address = str(address or "").strip()
+    if not address:
+        raise ClusterError("--scheduler needs an address: tcp://HOST:PORT")
+    timeout = CONNECT_TIMEOUT if timeout is None else timeout
+    import dask
+    from distributed import Client
+
+    try:
+        with dask.config.set({"distributed.comm.timeouts.connect": f"{timeout}s"}):
+            return Client(address, timeout=timeout, set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ClusterError(f"--scheduler {address}: cannot reach a Dask scheduler there "
+                           f"within {timeout:g} s ({reason[:160]})") from None
+
+
+def _to_stderr(message: str) -> None:
+    print(message, file=sys.stderr)
+
+
+def _workers_of(client) -> int:
+    return len(client.scheduler_info().get("workers", {}))
+
+
+# --------------------------------------------------------------------------- jobs
+def _spheres_digest(h, spheres) -> None:
+    for a in (spheres.centers, spheres.radii, spheres.colors):
+        a = np.ascontiguousarray(a)
+        h.update(str((a.dtype.str, a.shape)).encode())
+        h.update(a.tobytes())
+
+
+def _settings_text(settings) -> str:
+    return json.dumps(dataclasses.asdict(settings), sort_keys=True, default=repr)
+
+
+@dataclass(frozen=True)
+class TurntableJob:
+    """Everything a worker needs to render any frame of a turntable."""
+    centers: np.ndarray
+    radii: np.ndarray
+    colors: np.ndarray
+    settings: object
+    frames: int
+    degrees: float
+    spin: bool
+    aovs: bool
+
+    @classmethod
+    def of(cls, spheres, settings, frames, degrees, spin, aovs=False) -> "TurntableJob":
+        return cls(spheres.centers, spheres.radii, spheres.colors, settings, int(frames),
+                   float(degrees), bool(spin), bool(aovs))
+
+    @property
+    def key(self) -> str:
+        h = hashlib.sha1()
+        _spheres_digest(h, self)
+        h.update(_settings_text(self.settings).encode())
+        h.update(repr((self.frames, self.degrees, self.spin, self.aovs)).encode())
+        return h.hexdigest()[:20]
+
+    def spheres(self):
+        from .spheres import SphereSet
+        return SphereSet(self.centers, self.radii, self.colors)
+
+
+def _job_task(job: TurntableJob) -> TurntableJob:
+    """The job as a task's result: fetched by each worker once, recomputable if lost."""
+    return job
+
+
+def _result_arrays(result) -> dict:
+    return {"rgb": result.rgb, "alpha": result.alpha, "aovs": dict(result.aovs),
+            "variance": result.variance, "spp": result.spp, "backend": result.backend,
+            "seconds": result.seconds, "interrupted": result.interrupted}
+
+
+def _worker_name() -> str:
+    try:
+        from distributed import get_worker
+        return get_worker().address
+    except Exception:  # noqa: BLE001 -- not on a worker (tests call the task functions)
+        return f"pid {os.getpid()}"
+
+
+def render_frame_task(job: TurntableJob, key: str, index: int) -> dict:
+    """On a worker: frame ``index`` of ``job`` as arrays. The Turntable is built on the
+    first frame of a job and kept (``_TABLES``) for the next ones."""
+    from .animate import Turntable
+
+    with _LOCK:
+        began = time.perf_counter()
+        table = _TABLES.get(key)
+        built = table is None
+        if built:
+            table = Turntable(job.spheres(), job.settings, job.frames, job.degrees, job.spin,
+                              announce=lambda message: None)
+            _TABLES[key] = table
+            while len(_TABLES) > KEEP_TABLES:
+                _TABLES.pop(next(iter(_TABLES)))
+        else:  # the newest last, for the eviction above
+            _TABLES[key] = _TABLES.pop(key)
+        result = table.render_frame(index, aovs=job.aovs)
+        out = _result_arrays(result)
+        out.update(index=index, built=built, setup_seconds=table.setup_seconds if built else 0.0,
+                   frame_seconds=time.perf_counter() - began, worker=_worker_name(),
+                   pid=os.getpid())
+        return out
+
+
+def render_still_task(centers, radii, colors, settings, aovs: bool) -> dict:
+    """On a worker: one still, as arrays."""
+    from .render import render
+    from .spheres import SphereSet
+
+    with _LOCK:
+        result = render(SphereSet(centers, radii, colors), settings, progress=False, aovs=aovs,
+                        announce=lambda message: None)
+        out = _result_arrays(result)
+        out.update(worker=_worker_name(), pid=os.getpid())
+        return out
+
+
+def _save(path: Path, out: dict, settings) -> None:
+    from .render.film import save_image
+
+    layers = dict(out["aovs"])
+    if path.suffix.lower() == ".exr" and out["variance"] is not None:
+        layers["variance"] = out["variance"]
+    save_image(path, out["rgb"], out["alpha"], layers, settings.exposure)
+
+
+def _failure(exc: BaseException) -> str:
+    text = str(exc).splitlines()[0] if str(exc) else ""
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+# --------------------------------------------------------------------------- turntables
+def render_turntable_cluster(spheres, settings, out_dir, frames: int, degrees: float = 360.0,
+                             spin: bool = False, fmt: str = "png", resume: bool = False,
+                             frames_range=None, progress: bool | None = None, announce=None,
+                             scheduler: str | None = None, client=None, on_frame=None):
+    """:func:`~holorender.animate.render_turntable` with the frames rendered by the Dask
+    cluster at ``scheduler`` (or on ``client``, which is left open). Returns the same
+    :class:`~holorender.animate.TurntableRun`; ``frame_seconds`` are the workers' times,
+    ``setup_seconds`` the longest scene build on a worker. ``on_frame(index, out)`` is
+    called after each frame is written (``out``: the worker's arrays and ``worker``).
+
+    Ctrl-C: the first stops taking new frames (the frames that arrived are on disk,
+    ``interrupted`` set), a second abandons at once; the cluster's work is cancelled.
+    """
+    from .animate import (FRAME_TYPES, MANIFEST, TurntableRun, _manifest, check_manifest,
+                          frame_is_complete)
+    from .atomic import atomic_write
+
+    if fmt not in FRAME_TYPES:
+        raise InputError(f"frame format must be png or exr, got {fmt!r}")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    selected = list(frames_range if frames_range is not None else range(frames))
+    run = TurntableRun(out_dir, frames, selected, fmt=fmt)
+    manifest = _manifest(settings, frames, degrees, spin, fmt)
+    if resume:
+        check_manifest(out_dir, manifest)
+    todo = [i for i in selected if not (resume and frame_is_complete(run.path(i)))]
+    run.skipped = [i for i in selected if i not in set(todo)]
+    own = client is None
+    if own:
+        client = connect(scheduler)
+    try:
+        with atomic_write(out_dir / MANIFEST, "w") as f:
+            json.dump(manifest, f, indent=1)
+        if not todo:
+            return run
+        if _workers_of(client) == 0:
+            (announce or _to_stderr)(f"holorender: the scheduler at {client.scheduler.address} "
+                                     f"has no workers yet; waiting for some")
+        job = TurntableJob.of(spheres, settings, frames, degrees, spin, aovs=fmt == "exr")
+        _frames_on_cluster(client, job, run, todo, settings, progress, on_frame)
+    finally:
+        if own:
+            client.close()
+    return run
+
+
+def _frames_on_cluster(client, job, run, todo, settings, progress, on_frame) -> None:
+    from distributed import as_completed
+
+    from .animate import STOP_FRAME_NOTICE, FrameProgress
+    from .render.progress import stop_after_pass
+
+    key = job.key
+    job_future = client.submit(_job_task, job, key=f"holorender-job-{key}", pure=True)
+    futures = {client.submit(render_frame_task, job_future, key, index, pure=True,
+                             key=f"holorender-frame-{key}-{index}"): index
+               for index in todo}
+    written: set[int] = set()
+    setups = []
+    bar = FrameProgress(len(todo), settings.spp, progress)
+    pending = as_completed(list(futures), loop=client.loop)
+    try:
+        with stop_after_pass(notice=None if progress is False else STOP_FRAME_NOTICE) as stop:
+            for future in pending:
+                index = futures[future]
+                try:
+                    out = future.result()
+                except Exception as exc:  # noqa: BLE001 -- the task failed on the cluster
+                    if isinstance(exc, InputError):
+                        raise
+                    raise ClusterError(f"frame {index} failed on the cluster: "
+                                       f"{_failure(exc)}") from None
+                future.release()
+                if index not in written:  # a frame computed twice is written once
+                    path = run.path(index)
+                    bar.start(path.name)
+                    _save(path, out, settings)
+                    written.add(index)
+                    run.rendered.append(index)
+                    run.frame_seconds.append(out["frame_seconds"])
+                    run.backend = out["backend"]
+                    if out["built"]:
+                        setups.append(out["setup_seconds"])
+                    bar.finish()
+                    if on_frame is not None:
+                        on_frame(index, out)
+                if stop.requested:
+                    break
+            run.interrupted = stop.requested and len(written) < len(todo)
+    finally:
+        bar.close()
+        left = [f for f in futures if not f.done()]
+        if left:
+            client.cancel(left)
+        job_future.release()
+        run.setup_seconds = max(setups, default=0.0)
+
+
+# --------------------------------------------------------------------------- batches of stills
+def render_stills_cluster(jobs, overrides: dict, args, scheduler: str | None = None,
+                          client=None) -> int:
+    """``holorender render SOURCES... --scheduler ADDRESS``: each still is resolved here
+    (files read, settings checked), rendered by a worker and written here as it arrives.
+    As the local batch: a bad input is reported and skipped, one summary line, exit status
+    2 if any failed (with one source, its error is the run's error); 130 on Ctrl-C."""
+    from distributed import as_completed
+
+    from .cli import resolve
+
+    own = client is None
+    if own:
+        client = connect(scheduler if scheduler is not None else args.scheduler)
+    failed, started, futures = [], time.perf_counter(), {}
+    try:
+        for source, output in jobs:
+            try:
+                spheres, settings, output = resolve((source, output), overrides, args)
+            except InputError as exc:
+                if len(jobs) == 1:
+                    raise
+                print(f"holorender: error: {exc} (skipped)", file=sys.stderr)
+                failed.append(source)
+                continue
+            future = client.submit(render_still_task, spheres.centers, spheres.radii,
+                                   spheres.colors, settings, output.suffix.lower() == ".exr",
+                                   pure=True, key=f"holorender-still-{_still_key(spheres, settings, output)}")
+            futures[future] = (source, output, settings, len(spheres))
+        for future in as_completed(list(futures), loop=client.loop):
+            source, output, settings, count = futures[future]
+            try:
+                out = future.result()
+            except Exception as exc:  # noqa: BLE001 -- reported as the local batch does
+                message = str(exc) if isinstance(exc, InputError) else (
+                    f"{source}: failed on the cluster: {_failure(exc)}")
+                if len(jobs) == 1:
+                    raise ClusterError(message) from None
+                print(f"holorender: error: {message} (skipped)", file=sys.stderr)
+                failed.append(source)
+                continue
+            future.release()
+            _save(output, out, settings)
+            if not args.quiet:
+                print(f"{output}: {settings.width}x{settings.height}, {out['spp']} spp, "
+                      f"{count:,} spheres, {out['backend']} path, {out['seconds']:.1f} s "
+                      f"on {out['worker']}", file=sys.stderr)
+    except KeyboardInterrupt:
+        print("holorender: interrupted; the images that arrived are saved", file=sys.stderr)
+        return 130
+    finally:
+        left = [f for f in futures if not f.done()]
+        if left:
+            client.cancel(left)
+        if own:
+            client.close()
+    if len(jobs) == 1:
+        return 0
+    done = len(jobs) - len(failed)
+    order = {source: i for i, (source, _) in enumerate(jobs)}
+    failed.sort(key=order.get)
+    if not args.quiet or failed:
+        print(f"holorender: rendered {done} of {len(jobs)} images in "
+              f"{time.perf_counter() - started:.1f} s"
+              + (f"; failed: {', '.join(failed)}" if failed else ""), file=sys.stderr)
+    return 2 if failed else 0
+
+
+def _still_key(spheres, settings, output: Path) -> str:
+    h = hashlib.sha1()
+    _spheres_digest(h, spheres)
+    h.update(_settings_text(settings).encode())
+    h.update(str(output).encode())
+    return h.hexdigest()[:20]
