@@ -423,19 +423,10 @@ def check_manifest(out_dir: Path, manifest: dict) -> None:
                              f"drop --resume to render them again, or use another --out")
 
 
-def render_turntable(spheres: SphereSet, settings, out_dir, frames: int, degrees: float = 360.0,
-                     spin: bool = False, fmt: str = "png", resume: bool = False,
-                     frames_range: range | None = None, progress: bool | None = None,
-                     announce=None, turntable: Turntable | None = None) -> TurntableRun:
-    """Render the frames of an orbit into ``out_dir`` as ``frame_NNNN.<fmt>``.
-
-    ``frames_range``: the frame indices to render (default all); ``resume``: skip frames
-    already complete on disk. Each frame is written atomically with ``save_image`` (EXR with
-    the AOV layers and the variance, like ``render``). The first Ctrl-C lets the current
-    frame finish and be written, then stops (``interrupted`` set); a second abandons the
-    current frame at once (KeyboardInterrupt propagates; nothing partial is left, every
-    finished frame stays). ``turntable``: a prepared :class:`Turntable` for these settings.
-    """
+def plan_run(settings, out_dir, frames: int, degrees: float, spin: bool, fmt: str,
+             resume: bool, frames_range: range | None) -> tuple["TurntableRun", list[int]]:
+    """Check the request, write the run's manifest (after checking the old one when
+    resuming) and return the run and the frame indices still to render."""
     if fmt not in FRAME_TYPES:
         raise InputError(f"frame format must be png or exr, got {fmt!r}")
     out_dir = Path(out_dir)
@@ -453,6 +444,23 @@ def render_turntable(spheres: SphereSet, settings, out_dir, frames: int, degrees
             run.skipped.append(index)
         else:
             todo.append(index)
+    return run, todo
+
+
+def render_turntable(spheres: SphereSet, settings, out_dir, frames: int, degrees: float = 360.0,
+                     spin: bool = False, fmt: str = "png", resume: bool = False,
+                     frames_range: range | None = None, progress: bool | None = None,
+                     announce=None, turntable: Turntable | None = None) -> TurntableRun:
+    """Render the frames of an orbit into ``out_dir`` as ``frame_NNNN.<fmt>``.
+
+    ``frames_range``: the frame indices to render (default all); ``resume``: skip frames
+    already complete on disk. Each frame is written atomically with ``save_image`` (EXR with
+    the AOV layers and the variance, like ``render``). The first Ctrl-C lets the current
+    frame finish and be written, then stops (``interrupted`` set); a second abandons the
+    current frame at once (KeyboardInterrupt propagates; nothing partial is left, every
+    finished frame stays). ``turntable``: a prepared :class:`Turntable` for these settings.
+    """
+    run, todo = plan_run(settings, out_dir, frames, degrees, spin, fmt, resume, frames_range)
     if not todo:
         return run
     table = turntable or Turntable(spheres, settings, frames, degrees, spin, announce)

@@ -207,27 +207,13 @@ def render_turntable_cluster(spheres, settings, out_dir, frames: int, degrees: f
     Ctrl-C: the first stops taking new frames (the frames that arrived are on disk,
     ``interrupted`` set), a second abandons at once; the cluster's work is cancelled.
     """
-    from .animate import (FRAME_TYPES, MANIFEST, TurntableRun, _manifest, check_manifest,
-                          frame_is_complete)
-    from .atomic import atomic_write
+    from .animate import plan_run
 
-    if fmt not in FRAME_TYPES:
-        raise InputError(f"frame format must be png or exr, got {fmt!r}")
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    selected = list(frames_range if frames_range is not None else range(frames))
-    run = TurntableRun(out_dir, frames, selected, fmt=fmt)
-    manifest = _manifest(settings, frames, degrees, spin, fmt)
-    if resume:
-        check_manifest(out_dir, manifest)
-    todo = [i for i in selected if not (resume and frame_is_complete(run.path(i)))]
-    run.skipped = [i for i in selected if i not in set(todo)]
+    run, todo = plan_run(settings, out_dir, frames, degrees, spin, fmt, resume, frames_range)
     own = client is None
     if own:
         client = connect(scheduler)
     try:
-        with atomic_write(out_dir / MANIFEST, "w") as f:
-            json.dump(manifest, f, indent=1)
         if not todo:
             return run
         if _workers_of(client) == 0:

@@ -125,7 +125,7 @@ class Renderer:
         seed = settings.seed if seed is None else seed
         self._use_variant()
         total = squares = None
-        done = passes = 0
+        done = 0
         bar = PassProgress(settings.spp, settings.width, settings.height,
                            enabled=False if on_pass is not None else progress)
         stopping = (stop_after_pass(notice=None if progress is False else STOP_NOTICE)
