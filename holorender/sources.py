@@ -2,7 +2,10 @@
 
 =====================  ==========================================================
 ``.scf``               spheres (holorender's scene file)
-``.ply``               spheres when it has no faces (a point cloud of spheres), else a mesh
+``.ply``               a mesh when it has faces; spheres when its vertices have a radius and
+                       colors (holorender's sphere PLY); else a point cloud
+``.npy .npz .xyz .txt  point clouds, one sphere per point (a ``(B, N, 3)`` array: B clouds)
+.csv .las .laz``
 ``.tfo``               test-object primitives, spherized
 ``.iof``               triangles with normals, spherized
 ``.off .obj .stl ...`` meshes, spherized
@@ -19,12 +22,15 @@ from .formats import read_spheres
 from .formats.iof import read_iof
 from .formats.mesh import MESH_EXTENSIONS, ply_has_faces, read_mesh
 from .formats.tfo import read_tfo
+from .pointcloud import CloudOptions
+from .pointcloud import EXTENSIONS as CLOUD_EXTENSIONS
+from .pointcloud import load_spheres as load_cloud_spheres
 from .spheres import SphereSet
 from .spherize import SpherizeOptions, spherize_mesh, spherize_primitives, spherize_triangles
 
 SPHERE_EXTENSIONS = (".scf",)
 OBJECT_EXTENSIONS = (".tfo", ".iof") + MESH_EXTENSIONS
-SOURCE_EXTENSIONS = SPHERE_EXTENSIONS + OBJECT_EXTENSIONS
+SOURCE_EXTENSIONS = tuple(dict.fromkeys(SPHERE_EXTENSIONS + OBJECT_EXTENSIONS + CLOUD_EXTENSIONS))
 
 
 def is_object_file(path) -> bool:
@@ -35,14 +41,44 @@ def is_object_file(path) -> bool:
     return ext in OBJECT_EXTENSIONS
 
 
-def load_source(path, options: SpherizeOptions | None = None, announce=None) -> SphereSet:
-    """The spheres of any source file (see the module docstring); objects are spherized
-    with ``options`` (defaults when None). Raises :class:`InputError` for bad input."""
+def load_source(path, options: SpherizeOptions | None = None, announce=None,
+                cloud_options: CloudOptions | None = None) -> SphereSet:
+    """The spheres of a source file holding one set (see :func:`load_sources`)."""
+    sets = load_sources(path, options, announce, cloud_options)
+    if len(sets) != 1:
+        raise InputError(f"{os.fspath(path)}: holds a batch of {len(sets)} point clouds; "
+                         "render it with --out-dir (one image each)")
+    return sets[0]
+
+
+def load_sources(path, options: SpherizeOptions | None = None, announce=None,
+                 cloud_options: CloudOptions | None = None) -> list[SphereSet]:
+    """The sphere sets of any source file (see the module docstring): one, or one per
+    cloud of a batch. Objects are spherized with ``options``, point clouds sized and colored
+    with ``cloud_options`` (defaults when None). Raises :class:`InputError` for bad input."""
     name = os.fspath(path)
     ext = Path(name).suffix.lower()
     if ext not in SOURCE_EXTENSIONS:
         raise InputError(f"{name}: unknown source type '{ext}' (expected "
                          + ", ".join(SOURCE_EXTENSIONS) + ", or a .toml scene file)")
+    if ext == ".ply":
+        cloud = not is_object_file(name) and not _sphere_ply(name)
+    else:
+        cloud = ext in CLOUD_EXTENSIONS
+    if cloud:
+        return load_cloud_spheres(name, cloud_options, announce)
+    return [_load_one(name, ext, options, announce)]
+
+
+def _sphere_ply(path) -> bool:
+    """Whether a PLY's vertices carry a radius and colors (holorender's sphere files)."""
+    with open(path, "rb") as f:
+        header = f.read(65536).split(b"end_header", 1)[0].decode("ascii", "replace")
+    properties = {line.split()[-1] for line in header.splitlines() if line.startswith("property")}
+    return bool(properties & {"radius", "scale"}) and {"red", "green", "blue"} <= properties
+
+
+def _load_one(name, ext, options, announce) -> SphereSet:
     if not is_object_file(name):
         return read_spheres(name)
     options = options or SpherizeOptions()
