@@ -51,7 +51,8 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="examples:\n"
                "  holorender render scenes/palm.scf -o palm.png\n"
                "  holorender render scenes/palm.toml --spp 256 --material plastic -o palm.exr\n"
-               "  holorender render a.scf b.scf c.ply --out-dir stills/ --format exr",
+               "  holorender render a.scf b.scf c.ply --out-dir stills/ --format exr\n"
+               "  holorender render a.ply b.ply c.ply --out-dir figs/ --look paper --grid grid.png --labels",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     add_sources(render_cmd)
     add_settings(render_cmd)
@@ -59,6 +60,11 @@ def build_parser() -> argparse.ArgumentParser:
     render_cmd.add_argument("--scheduler", metavar="ADDRESS",
                             help="render on the Dask distributed cluster whose scheduler is at "
                                  "ADDRESS (tcp://host:8786); the images are written here")
+    render_cmd.add_argument("--grid", metavar="PNG",
+                            help="after rendering, tile the images into this one figure (.png); "
+                                 "the sources then share one camera: the same scale and view")
+    render_cmd.add_argument("--labels", action="store_true",
+                            help="with --grid: write each source's name under its image")
     render_cmd.set_defaults(run=run_render, preview=False)
 
     preview_cmd = commands.add_parser(
@@ -203,7 +209,9 @@ def add_settings(cmd) -> None:
     g.add_argument("--lighting", choices=LIGHTINGS, help="light preset (default studio)")
     g.add_argument("--material", choices=MATERIALS, help="sphere material (default matte)")
     g.add_argument("--look", choices=LOOKS,
-                   help="shaded (default) or holodeck: every sphere glows in exactly its color")
+                   help="shaded (default); holodeck: every sphere glows in exactly its color; "
+                        "paper: the point-cloud figure (white backdrop, soft light and shadow, "
+                        "slightly glossy spheres)")
     g.add_argument("--background", metavar="BG",
                    help="environment (default), transparent, R,G,B in [0,1] or #rrggbb")
     g.add_argument("--ground", action=argparse.BooleanOptionalAction,
@@ -228,6 +236,16 @@ def run_render(args) -> int:
                              f"{output}; give sources different names")
     if args.out_dir:
         Path(args.out_dir).mkdir(parents=True, exist_ok=True)
+    grid = getattr(args, "grid", None)
+    if getattr(args, "labels", False) and not grid:
+        raise InputError("--labels labels the tiles of --grid: give --grid FILE.png too")
+    if grid:
+        if Path(grid).suffix.lower() != ".png":
+            raise InputError(f"{grid}: --grid writes a .png figure, not '{Path(grid).suffix}'")
+        if getattr(args, "scheduler", None):
+            raise InputError("--grid is not available with --scheduler yet: render the "
+                             "batch here, or tile the images afterwards")
+        return render_grid(jobs, overrides, args)
     if getattr(args, "scheduler", None):  # across machines; Dask only imported then
         from .cluster import render_stills_cluster
         return render_stills_cluster(jobs, overrides, args)
@@ -251,6 +269,57 @@ def run_render(args) -> int:
               f"{time.perf_counter() - started:.1f} s"
               + (f"; failed: {', '.join(failed)}" if failed else ""), file=sys.stderr)
     return 2 if failed else 0
+
+
+def render_grid(jobs, overrides: dict, args) -> int:
+    """A batch rendered with one camera (the union of the sources' bounds, unless the settings
+    name a ``frame_to``), then tiled into ``args.grid``; sources that fail are skipped."""
+    from .grid import common_frame, save_grid
+
+    failed, loaded, started = [], [], time.perf_counter()
+    for source, output in jobs:
+        try:
+            loaded.append((source, *resolve((source, output), overrides, args)))
+        except InputError as exc:
+            if len(jobs) == 1:
+                raise
+            print(f"holorender: error: {exc} (skipped)", file=sys.stderr)
+            failed.append(source)
+    if not loaded:
+        return 2
+    frame = common_frame([spheres for _, spheres, _, _ in loaded])
+    written = []
+    for source, spheres, settings, output in loaded:
+        settings = settings.replace(frame_to=settings.frame_to or frame)
+        status = render_one(spheres, settings, output, args)
+        written.append((source, output, settings.exposure))
+        if status == 130:  # Ctrl-C: the current image was saved, the batch (and grid) stops
+            return status
+    images = [grid_tile(output, exposure) for _, output, exposure in written]
+    labels = [Path(source).stem for source, _, _ in written] if args.labels else None
+    save_grid(args.grid, images, labels=labels)
+    if not args.quiet or failed:
+        print(f"holorender: rendered {len(written)} of {len(jobs)} images in "
+              f"{time.perf_counter() - started:.1f} s, tiled into {args.grid}"
+              + (f"; failed: {', '.join(failed)}" if failed else ""), file=sys.stderr)
+    return 2 if failed else 0
+
+
+def grid_tile(output: Path, exposure: float = 0.0):
+    """A written image as 8-bit RGB(A) for the grid (EXR: tone-mapped as its PNG would be)."""
+    if output.suffix.lower() == ".exr":
+        import numpy as np
+
+        from .render.film import read_exr, to_srgb8, unpremultiply
+        layers = read_exr(output)
+        alpha = layers.get("alpha")
+        if alpha is None:
+            return to_srgb8(layers["rgb"], exposure)
+        rgb = to_srgb8(unpremultiply(layers["rgb"], alpha), exposure)
+        return np.dstack([rgb, np.round(np.clip(alpha, 0, 1) * 255).astype(np.uint8)])
+    from PIL import Image
+    with Image.open(output) as image:
+        return image.convert("RGBA")
 
 
 def job(source: str, args) -> tuple[str, Path]:

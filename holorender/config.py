@@ -22,9 +22,9 @@ from pathlib import Path
 
 from .errors import InputError
 
-MATERIALS = ("matte", "plastic", "metal", "glass")
+MATERIALS = ("matte", "plastic", "metal", "glass", "paper")
 LIGHTINGS = ("studio", "sunsky")
-LOOKS = ("shaded", "holodeck")
+LOOKS = ("shaded", "holodeck", "paper")
 BACKENDS = ("fast", "reference")
 UP_AXES = ("y", "z")
 SAMPLERS = ("multijitter", "stratified", "independent", "ldsampler")
@@ -37,6 +37,14 @@ class RenderSettings:
     ``distance``, ``look_from`` and ``look_at`` left at ``None`` mean: frame the spheres
     automatically. ``background`` is ``"environment"`` (the lighting's sky, visible),
     ``"transparent"`` (alpha in PNG and EXR) or an RGB triple in [0, 1].
+
+    ``look = "paper"`` is the point-cloud figure of papers: a white backdrop (the
+    ``"environment"`` background is then a white sky and a white floor), a large soft area
+    light above, and the slightly glossy ``paper`` material in place of the default
+    ``matte`` (another ``material`` is kept); the ``lighting`` preset is not used.
+    ``frame_to``: a bounding sphere ``(cx, cy, cz, radius)`` in the data's axes and units
+    that the automatic camera frames instead of the spheres' own, so that several sphere sets
+    render with one camera (see :func:`holorender.grid.common_frame`).
     """
 
     width: int = 640
@@ -61,6 +69,8 @@ class RenderSettings:
     material: str = "matte"
     look: str = "shaded"
     exposure: float = 0.0
+    # frame this bounding sphere (cx, cy, cz, radius; data units) instead of the spheres' own
+    frame_to: tuple[float, float, float, float] | None = None
     # passes: samples per pixel rendered between two progress updates (None: automatic)
     pass_spp: int | None = None
 
@@ -103,6 +113,8 @@ class RenderSettings:
             value = getattr(self, name)
             if value is not None:
                 setattr(self, name, parse_triple(value, name, where))
+        if self.frame_to is not None:
+            self.frame_to = parse_frame(self.frame_to, where)
         if self.ground is not None and not isinstance(self.ground, bool):
             bad("ground", "must be true or false")
         self.background = parse_background(self.background, where)
@@ -118,6 +130,20 @@ def parse_triple(value, name: str, where: str) -> tuple[float, float, float]:
         out = ()
     if len(out) != 3 or not all(math.isfinite(v) for v in out):
         raise InputError(f"{where}: {name} must be three finite numbers, got {value!r}")
+    return out
+
+
+def parse_frame(value, where: str = "settings") -> tuple[float, float, float, float]:
+    """A bounding sphere ``(cx, cy, cz, radius)``: four finite numbers, the radius > 0."""
+    if isinstance(value, str):
+        value = value.replace(",", " ").split()
+    try:
+        out = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        out = ()
+    if len(out) != 4 or not all(math.isfinite(v) for v in out) or not out[3] > 0:
+        raise InputError(f"{where}: frame_to must be four finite numbers cx, cy, cz, radius "
+                         f"with radius > 0, got {value!r}")
     return out
 
 

@@ -7,15 +7,24 @@
 from __future__ import annotations
 
 GROUND_ALBEDO = 0.5
+# the paper look: a white floor that blends into its white sky, spheres with a soft sheen
+PAPER_GROUND_ALBEDO = 1.0
+PAPER_ALPHA = 0.3            # GGX roughness of the paper material's coat: a broad highlight
+PAPER_SPECULAR = 0.5         # the coat's weight: half a plastic's, a sheen and no mirror
 
 
 def material_dict(preset: str, albedo) -> dict:
-    """A BSDF dict for ``preset``: matte, plastic, metal, glass, or ``black`` (emit only)."""
+    """A BSDF dict for ``preset``: matte, plastic, metal, glass, paper (the paper look's
+    slightly glossy plastic), or ``black`` (emit only)."""
     if preset == "matte":
         return {"type": "diffuse", "reflectance": albedo}
     if preset == "plastic":
         return {"type": "roughplastic", "distribution": "ggx", "alpha": 0.12,
                 "int_ior": 1.5, "diffuse_reflectance": albedo}
+    if preset == "paper":
+        return {"type": "roughplastic", "distribution": "ggx", "alpha": PAPER_ALPHA,
+                "int_ior": 1.5, "diffuse_reflectance": albedo,
+                "specular_reflectance": {"type": "rgb", "value": PAPER_SPECULAR}}
     if preset == "metal":
         return {"type": "roughconductor", "material": "none", "distribution": "ggx",
                 "alpha": 0.15, "specular_reflectance": albedo}
@@ -29,3 +38,8 @@ def material_dict(preset: str, albedo) -> dict:
 
 def ground_dict() -> dict:
     return {"type": "diffuse", "reflectance": {"type": "rgb", "value": GROUND_ALBEDO}}
+
+
+def paper_ground_dict() -> dict:
+    """The paper look's floor: white matte, as bright as the sky where nothing shades it."""
+    return {"type": "diffuse", "reflectance": {"type": "rgb", "value": PAPER_GROUND_ALBEDO}}

@@ -19,7 +19,7 @@ from . import integrator as integrator_plugin
 from . import texture as texture_plugin
 from .camera import camera_pose, sensor_dict
 from .lights import lighting_dicts
-from .materials import material_dict
+from .materials import material_dict, paper_ground_dict
 from .shapes import ellipsoids_dict, ground_plane_dict, sphere_dicts
 
 # z-up data turned into holorender's y-up frame: (x, y, z) -> (x, z, -y), a proper rotation
@@ -72,6 +72,7 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
     The variant (``llvm_ad_rgb`` or ``scalar_rgb``) must already be selected.
     """
     holodeck = settings.look == "holodeck"
+    paper = settings.look == "paper"
     unit = scene_unit(spheres.radii)
     centers = (to_y_up(spheres.centers.astype(np.float64), settings.up) / unit).astype(np.float32)
     radii = spheres.radii / np.float32(unit)
@@ -82,6 +83,9 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
     placed = SphereSet(centers, radii, spheres.colors)
     lo, _ = placed.bounds
     center, radius = placed.bounding_sphere()
+    if settings.frame_to is not None:  # one camera for many sphere sets (a batch, a grid)
+        center = np.asarray(_to_scene(settings.frame_to[:3], settings.up, unit), np.float64)
+        radius = float(settings.frame_to[3]) / unit
     origin, target = camera_pose(center, radius, view)
 
     # The holodeck glows in the dark: black unless a background is asked for. The film has
@@ -97,17 +101,23 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
     scene = {"type": "scene",
              "camera": sensor_dict(mi, origin, target, view, film, sampler, radius)}
 
-    # Lights: none in the holodeck, where the spheres themselves glow
+    # Lights: none in the holodeck, where the spheres themselves glow; the paper look has its
+    # own (a big soft light above and a white sky, the figure's backdrop)
     if not holodeck:
-        scene.update(lighting_dicts(mi, settings.lighting, center, radius, settings.azimuth))
+        scene.update(lighting_dicts(mi, "paper" if paper else settings.lighting, center, radius,
+                                    settings.azimuth))
     # A floor by default, except in the holodeck and behind a transparent background
     ground = settings.ground
     if ground is None:
         ground = not holodeck and background != "transparent"
     if ground:
         scene["ground"] = ground_plane_dict(mi, float(lo[1]), center, radius)
+        if paper:  # white, so that it fades into the white sky and only the shadow shows
+            scene["ground"]["bsdf"] = paper_ground_dict()
 
     material = "black" if holodeck else settings.material
+    if paper and material == "matte":  # the default material: the paper look's own instead
+        material = "paper"
     emission = spheres.colors if holodeck else None
     # Hide the environment behind a background; the holodeck has none (and Mitsuba's path
     # would hide the glowing spheres too)
