@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import time
 from pathlib import Path
 
 from . import __version__
+from .config import parse_triple
 from .config import (BACKENDS, LIGHTINGS, LOOKS, MATERIALS, SAMPLERS, UP_AXES, load_scene_toml,
                      settings_from)
 from .errors import InputError
@@ -16,7 +18,8 @@ from .formats.iof import mesh_to_iof_arrays, write_iof
 from .formats.mesh import read_mesh
 from .render import render, save_image
 from .render.film import check_output_path
-from .sources import load_source
+from .pointcloud import COLOR_BY, CloudOptions, load_cloud
+from .sources import load_source, load_sources
 from .spherize import FILLS, MAX_SPHERES, OPTION_KEYS, SHADINGS, spherize_options
 
 # preview: a quick look, not a production still
@@ -57,6 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_sources(render_cmd)
     add_settings(render_cmd)
     add_spherize_flags(render_cmd)
+    add_cloud_flags(render_cmd)
     render_cmd.add_argument("--scheduler", metavar="ADDRESS",
                             help="render on the Dask distributed cluster whose scheduler is at "
                                  "ADDRESS (tcp://host:8786); the images are written here")
@@ -77,6 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_sources(preview_cmd)
     add_settings(preview_cmd)
     add_spherize_flags(preview_cmd)
+    add_cloud_flags(preview_cmd)
     preview_cmd.set_defaults(run=run_render, preview=True)
 
     spherize_cmd = commands.add_parser(
@@ -148,6 +153,35 @@ def add_golden_commands(commands) -> None:
         cmd.add_argument("-q", "--quiet", action="store_true",
                          help="print only failures" if name == "check" else "print only changes")
         cmd.set_defaults(run=run_golden)
+
+
+def add_cloud_flags(cmd) -> None:
+    g = cmd.add_argument_group("point clouds (.ply without radius, .npy .npz .xyz .txt .csv .las)")
+    g.add_argument("--point-radius", type=float,
+                   help="every point's sphere radius (default: the file's, else half the "
+                        "median nearest-neighbour distance)")
+    g.add_argument("--normalize", action="store_true",
+                   help="center the cloud and scale it to a unit box, as paper figures do")
+    g.add_argument("--max-points", type=int, help="subsample (seeded, reproducible) to this many")
+    g.add_argument("--color-by", choices=COLOR_BY,
+                   help="file (default; position when it has none), position (RGB from XYZ), "
+                        "height, property, or color (--color)")
+    g.add_argument("--colormap", help="matplotlib colormap for height and property (default viridis)")
+    g.add_argument("--property", help="the scalar property --color-by property uses")
+
+
+def cloud_from(args):
+    """Point-cloud options from the flags (``--color`` doubles as the single color)."""
+    color = getattr(args, "color", None)
+    values = {"point_radius": getattr(args, "point_radius", None),
+              "normalize": getattr(args, "normalize", False) or None,
+              "max_points": getattr(args, "max_points", None),
+              "color_by": getattr(args, "color_by", None),
+              "colormap": getattr(args, "colormap", None),
+              "property_name": getattr(args, "property", None),
+              "color": None if color is None else parse_triple(color, "--color", "--color"),
+              "seed": getattr(args, "seed", None)}
+    return CloudOptions(**{k: v for k, v in values.items() if v is not None})
 
 
 def add_spherize_flags(cmd) -> None:
@@ -228,7 +262,10 @@ def run_render(args) -> int:
     if args.output and len(args.sources) > 1:
         raise InputError("-o names one image: give one SOURCE, or --out-dir for many")
     overrides = {name: getattr(args, name) for name in SETTING_FLAGS}
-    jobs = [job(source, args) for source in args.sources]
+    jobs = [job(source, args) for source in expand_batches(args.sources)]
+    if args.output and len(jobs) > 1:
+        raise InputError(f"{args.sources[0]}: holds a batch of {len(jobs)} point clouds; "
+                         "give --out-dir for one image each")
     seen = {}
     for source, output in jobs:
         if seen.setdefault(output.resolve(), source) != source:
@@ -296,7 +333,7 @@ def render_grid(jobs, overrides: dict, args) -> int:
         if status == 130:  # Ctrl-C: the current image was saved, the batch (and grid) stops
             return status
     images = [grid_tile(output, exposure) for _, output, exposure in written]
-    labels = [Path(source).stem for source, _, _ in written] if args.labels else None
+    labels = [output.stem for _, output, _ in written] if args.labels else None
     save_grid(args.grid, images, labels=labels)
     if not args.quiet or failed:
         print(f"holorender: rendered {len(written)} of {len(jobs)} images in "
@@ -322,13 +359,33 @@ def grid_tile(output: Path, exposure: float = 0.0):
         return image.convert("RGBA")
 
 
+BATCH = re.compile(r"^(.*)\[(\d+)\]$")  # "clouds.npy[2]": the third cloud of a batch
+
+
+def expand_batches(sources: list[str]) -> list[str]:
+    """Sources with each batch of point clouds (a ``(B, N, 3)`` .npy/.npz) as B sources
+    ``file[b]``; a file that cannot be read stays as it is, to be reported when rendered."""
+    out = []
+    for source in sources:
+        count = 1
+        if Path(source).suffix.lower() in (".npy", ".npz"):
+            try:
+                count = len(load_cloud(source))
+            except InputError:
+                pass
+        out += [source] if count == 1 else [f"{source}[{b}]" for b in range(count)]
+    return out
+
+
 def job(source: str, args) -> tuple[str, Path]:
-    """The output path for ``source``: -o, or in --out-dir / the current folder by name."""
+    """The output path for ``source``: -o, or in --out-dir / the current folder by name
+    (cloud ``b`` of a batch ``x.npy`` is ``x_00b``)."""
     if args.output:
         return source, Path(args.output)
     suffix = "-preview" if args.preview else ""
-    name = Path(source).stem + suffix + "." + args.format
-    return source, Path(args.out_dir or ".") / name
+    batch = BATCH.match(source)
+    stem = Path(batch[1]).stem + f"_{int(batch[2]):03d}" if batch else Path(source).stem
+    return source, Path(args.out_dir or ".") / f"{stem}{suffix}.{args.format}"
 
 
 def resolve(job_, overrides: dict, args):
@@ -336,12 +393,20 @@ def resolve(job_, overrides: dict, args):
     source, output = job_
     check_output_path(output)
     toml_values = {}
-    if Path(source).suffix.lower() == ".toml":
+    batch = BATCH.match(source)
+    if batch:
+        sphere_file = Path(batch[1])
+    elif Path(source).suffix.lower() == ".toml":
         sphere_file, toml_values = load_scene_toml(source)
     else:
         sphere_file = Path(source)
-    spheres = load_source(sphere_file, spherize_from(toml_values.get("spherize", {}), args, source),
-                          announce=None if not args.quiet else lambda message: None)
+    sets = load_sources(sphere_file, spherize_from(toml_values.get("spherize", {}), args, source),
+                        announce=None if not args.quiet else lambda message: None,
+                        cloud_options=cloud_from(args))
+    if len(sets) > 1 and not batch:
+        raise InputError(f"{source}: holds a batch of {len(sets)} point clouds; render it "
+                         "with --out-dir (one image each)")
+    spheres = sets[int(batch[2])] if batch else sets[0]
     settings = settings_from(toml_values, overrides, where=source)
     if args.preview:
         settings = settings.replace(

@@ -135,3 +135,26 @@ def test_help_explains_itself_with_an_example(command):
     assert proc.returncode == 0
     assert "example" in proc.stdout and f"holorender {command} scenes/" in proc.stdout
     assert "--spp" in proc.stdout and "--backend" in proc.stdout
+
+
+def test_point_clouds_render_one_image_each_at_one_scale(tmp_path):
+    rng = np.random.default_rng(0)
+    np.save(tmp_path / "cloud.npy", rng.normal(size=(400, 3)))
+    np.save(tmp_path / "batch.npy", rng.normal(size=(3, 300, 3)))
+    proc = run_cli("render", "cloud.npy", "batch.npy", "--out-dir", "out", "--look", "paper",
+                   "--normalize", "--grid", "grid.png", "--labels", *SMALL, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    names = sorted(p.name for p in (tmp_path / "out").iterdir())
+    assert names == ["batch_000.png", "batch_001.png", "batch_002.png", "cloud.png"]
+    image = np.asarray(Image.open(tmp_path / "out" / "cloud.png").convert("RGB"), float)
+    assert image[:4].mean() > 200  # the paper look's white backdrop
+    assert Image.open(tmp_path / "grid.png").size[0] > 2 * 48
+
+
+def test_a_pickled_array_is_refused_not_unpickled(tmp_path):
+    np.save(tmp_path / "evil.npy", np.array([{"a": 1}], dtype=object), allow_pickle=True)
+    proc = run_cli("render", "evil.npy", "-o", "x.png", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "evil.npy" in proc.stderr and "pickle" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "x.png").exists()

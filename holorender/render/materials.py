@@ -9,8 +9,8 @@ from __future__ import annotations
 GROUND_ALBEDO = 0.5
 # the paper look: a white floor that blends into its white sky, spheres with a soft sheen
 PAPER_GROUND_ALBEDO = 1.0
-PAPER_ALPHA = 0.3            # GGX roughness of the paper material's coat: a broad highlight
-PAPER_SPECULAR = 0.5         # the coat's weight: half a plastic's, a sheen and no mirror
+PAPER_ALPHA = 0.25           # GGX roughness of the paper material's coat: a broad highlight
+PAPER_SPECULAR = 1.0         # the coat's weight (a plastic's, but twice as rough: a sheen)
 
 
 def material_dict(preset: str, albedo) -> dict:
