@@ -282,7 +282,9 @@ def run_render(args) -> int:
         if getattr(args, "scheduler", None):
             raise InputError("--grid is not available with --scheduler yet: render the "
                              "batch here, or tile the images afterwards")
-        return render_grid(jobs, overrides, args)
+        return render_shared_frame(jobs, overrides, args)
+    if overrides["look"] == "paper" and len(jobs) > 1 and not getattr(args, "scheduler", None):
+        return render_shared_frame(jobs, overrides, args)  # paper figures: one scale and view
     if getattr(args, "scheduler", None):  # across machines; Dask only imported then
         from .cluster import render_stills_cluster
         return render_stills_cluster(jobs, overrides, args)
@@ -308,9 +310,10 @@ def run_render(args) -> int:
     return 2 if failed else 0
 
 
-def render_grid(jobs, overrides: dict, args) -> int:
+def render_shared_frame(jobs, overrides: dict, args) -> int:
     """A batch rendered with one camera (the union of the sources' bounds, unless the settings
-    name a ``frame_to``), then tiled into ``args.grid``; sources that fail are skipped."""
+    name a ``frame_to``), then tiled into ``args.grid`` if given; sources that fail are
+    skipped."""
     from .grid import common_frame, save_grid
 
     failed, loaded, started = [], [], time.perf_counter()
@@ -332,12 +335,14 @@ def render_grid(jobs, overrides: dict, args) -> int:
         written.append((source, output, settings.exposure))
         if status == 130:  # Ctrl-C: the current image was saved, the batch (and grid) stops
             return status
-    images = [grid_tile(output, exposure) for _, output, exposure in written]
-    labels = [output.stem for _, output, _ in written] if args.labels else None
-    save_grid(args.grid, images, labels=labels)
+    grid = getattr(args, "grid", None)
+    if grid:
+        images = [grid_tile(output, exposure) for _, output, exposure in written]
+        labels = [output.stem for _, output, _ in written] if args.labels else None
+        save_grid(grid, images, labels=labels)
     if not args.quiet or failed:
         print(f"holorender: rendered {len(written)} of {len(jobs)} images in "
-              f"{time.perf_counter() - started:.1f} s, tiled into {args.grid}"
+              f"{time.perf_counter() - started:.1f} s" + (f", tiled into {grid}" if grid else "")
               + (f"; failed: {', '.join(failed)}" if failed else ""), file=sys.stderr)
     return 2 if failed else 0
 

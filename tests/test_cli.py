@@ -158,3 +158,22 @@ def test_a_pickled_array_is_refused_not_unpickled(tmp_path):
     assert "evil.npy" in proc.stderr and "pickle" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "x.png").exists()
+
+
+def test_a_paper_batch_shares_one_camera(tmp_path):
+    """The same cloud, and it with one far point added: under the paper look the batch is
+    framed on the union, so the common points land on the same pixels in both images."""
+    rng = np.random.default_rng(1)
+    points = rng.normal(size=(200, 3))
+    np.save(tmp_path / "a.npy", points)
+    np.save(tmp_path / "b.npy", np.vstack([points, [[6.0, 0, 0]]]))
+    proc = run_cli("render", "a.npy", "b.npy", "--out-dir", "out", "--look", "paper",
+                   "--point-radius", "0.1", "--color-by", "color", "--color", "0.9,0.1,0.1",
+                   "--width", "96", "--height", "72", "--spp", "4", "--quiet", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    a, b = (np.asarray(Image.open(tmp_path / "out" / f"{n}.png").convert("RGB"), float)
+            for n in "ab")
+    red_a = (a[..., 0] - a[..., 2]) > 60
+    red_b = (b[..., 0] - b[..., 2]) > 60
+    assert red_a.sum() > 50
+    assert (red_a & red_b).sum() > 0.8 * red_a.sum()
