@@ -33,8 +33,7 @@ from typing import Callable
 import numpy as np
 
 from .errors import InputError, located
-from .formats.ply import (_END_HEADER, _TYPES, _parse_header, _read_ascii, _read_binary,
-                          _srgb_to_linear)
+from .formats.ply import _TYPES, _srgb_to_linear, read_vertex_columns
 from .formats.scf import _read_error, read_bytes
 from .spheres import SphereSet
 
@@ -168,34 +167,13 @@ def load_ply(path) -> Cloud:
     linear in [0, 1]), ``radius`` (or ``scale``) and ``nx ny nz`` are used when present; every
     other scalar vertex property is kept by name. Other elements (faces) are skipped.
     """
-    name = os.fspath(path)
-    data = read_bytes(name)
-    if not (data.startswith(b"ply\n") or data.startswith(b"ply\r\n")):
-        raise located(name, 1, "not a PLY file (it does not start with 'ply')")
-    end = _END_HEADER.search(data)
-    if end is None:
-        raise InputError(f"{name}: PLY header has no 'end_header' line")
-    header = data[:end.start()].decode("latin-1").split("\n")
-    fmt, elements = _parse_header(name, header)
-    vertex = next((e for e in elements if e.name == "vertex"), None)
-    if vertex is None:
-        raise InputError(f"{name}: PLY header has no 'element vertex'")
-    if vertex.list_line is not None:
-        raise located(name, vertex.list_line, "list properties of vertices are not supported")
+    name, header, fmt, elements, vertex, columns = read_vertex_columns(path, check=_check_points)
     types = {p: _TYPES[kind] for p, kind, _ in vertex.props}
     lines = {p: n for p, _, n in vertex.props}
-    for p in ("x", "y", "z"):
-        if p not in types:
-            raise located(name, vertex.line, f"vertex element has no '{p}' property")
-    if vertex.count == 0:
-        raise located(name, vertex.line, "no points (element vertex 0)")
-    body_line = len(header) + 1
     if fmt == "ascii":
-        columns = _read_ascii(name, data[end.end():], body_line, elements, vertex)
-        skip = sum(e.count for e in elements[:elements.index(vertex)])
-        where = lambda i: located(name, body_line + skip + i, "")  # noqa: E731
+        body_line = len(header) + 1 + sum(e.count for e in elements[:elements.index(vertex)])
+        where = lambda i: located(name, body_line + i, "")  # noqa: E731
     else:
-        columns = _read_binary(name, data, end.end(), fmt, elements, vertex)
         where = lambda i: InputError(f"{name}: vertex {i}: ")  # noqa: E731
     col = {p: np.asarray(v, dtype=np.float64) for p, v in columns.items()}
     points = np.column_stack([col["x"], col["y"], col["z"]])
@@ -228,6 +206,16 @@ def load_ply(path) -> Cloud:
         used |= {"nx", "ny", "nz"}
     properties = {p: col[p] for p, _, _ in vertex.props if p not in used}
     return Cloud(points, _f32(colors), radii, normals, properties, name)
+
+
+def _check_points(name, vertex) -> None:
+    """A point cloud's vertex element needs x, y, z and at least one point."""
+    names = {p for p, _, _ in vertex.props}
+    for p in ("x", "y", "z"):
+        if p not in names:
+            raise located(name, vertex.line, f"vertex element has no '{p}' property")
+    if vertex.count == 0:
+        raise located(name, vertex.line, "no points (element vertex 0)")
 
 
 def load_numpy(path) -> list[Cloud]:

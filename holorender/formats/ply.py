@@ -53,13 +53,11 @@ class _Element:
     list_line: int | None = None  # header line of its first list property, if any
 
 
-def read_ply_spheres(path) -> SphereSet:
-    """Read the vertices of a PLY file as spheres: float32 centers (N, 3), radii (N,), colors (N, 3).
-
-    Raises :class:`InputError` naming the file and, where there is one, the header line:
-    not a PLY file, an unsupported format or property type, a missing ``x``/``y``/``z``,
-    ``radius`` (or ``scale``) or color property, data cut short, or invalid spheres.
-    """
+def read_vertex_columns(path, check=None):
+    """A PLY file's vertex element as arrays: ``(name, header lines, format, elements,
+    vertex element, {property: (N,) array})``. ``check(name, vertex)`` runs on the header
+    before the data is read. :class:`InputError` for a file that is not PLY, has no plain
+    vertex element, or whose data is cut short or malformed."""
     name = os.fspath(path)
     data = read_bytes(name)
     if not (data.startswith(b"ply\n") or data.startswith(b"ply\r\n")):
@@ -74,13 +72,25 @@ def read_ply_spheres(path) -> SphereSet:
         raise InputError(f"{name}: PLY header has no 'element vertex'")
     if vertex.list_line is not None:
         raise located(name, vertex.list_line, "list properties of vertices are not supported")
-    radius = _check_vertex(name, vertex)
+    if check is not None:
+        check(name, vertex)
     body_line = len(header) + 1  # the file line where the data starts (ascii only)
     if fmt == "ascii":
         columns = _read_ascii(name, data[end.end():], body_line, elements, vertex)
     else:
         columns = _read_binary(name, data, end.end(), fmt, elements, vertex)
-    return _to_spheres(name, columns, vertex, radius)
+    return name, header, fmt, elements, vertex, columns
+
+
+def read_ply_spheres(path) -> SphereSet:
+    """Read the vertices of a PLY file as spheres: float32 centers (N, 3), radii (N,), colors (N, 3).
+
+    Raises :class:`InputError` naming the file and, where there is one, the header line:
+    not a PLY file, an unsupported format or property type, a missing ``x``/``y``/``z``,
+    ``radius`` (or ``scale``) or color property, data cut short, or invalid spheres.
+    """
+    name, _, _, _, vertex, columns = read_vertex_columns(path, check=_check_vertex)
+    return _to_spheres(name, columns, vertex, _check_vertex(name, vertex))
 
 
 def write_ply_spheres(path, spheres: SphereSet, binary: bool = True) -> None:
