@@ -120,30 +120,30 @@ class RenderSettings:
         self.background = parse_background(self.background, where)
 
 
-def parse_triple(value, name: str, where: str) -> tuple[float, float, float]:
-    """Three finite numbers from a sequence or an ``"x,y,z"`` / ``"x y z"`` string."""
-    if isinstance(value, str):
-        value = value.replace(",", " ").split()
+def parse_numbers(value, count: int, name: str, where: str, what: str = "") -> tuple:
+    """``count`` finite numbers from a sequence or an ``"x,y,z"`` / ``"x y z"`` string."""
+    words = value.replace(",", " ").split() if isinstance(value, str) else value
     try:
-        out = tuple(float(v) for v in value)
+        out = tuple(float(v) for v in words)
     except (TypeError, ValueError):
         out = ()
-    if len(out) != 3 or not all(math.isfinite(v) for v in out):
-        raise InputError(f"{where}: {name} must be three finite numbers, got {value!r}")
+    if len(out) != count or not all(math.isfinite(v) for v in out):
+        numbers = {3: "three", 4: "four"}.get(count, str(count))
+        raise InputError(f"{where}: {name} must be {numbers} finite numbers{what}, got {value!r}")
     return out
+
+
+def parse_triple(value, name: str, where: str) -> tuple[float, float, float]:
+    """Three finite numbers from a sequence or an ``"x,y,z"`` / ``"x y z"`` string."""
+    return parse_numbers(value, 3, name, where)
 
 
 def parse_frame(value, where: str = "settings") -> tuple[float, float, float, float]:
     """A bounding sphere ``(cx, cy, cz, radius)``: four finite numbers, the radius > 0."""
-    if isinstance(value, str):
-        value = value.replace(",", " ").split()
-    try:
-        out = tuple(float(v) for v in value)
-    except (TypeError, ValueError):
-        out = ()
-    if len(out) != 4 or not all(math.isfinite(v) for v in out) or not out[3] > 0:
-        raise InputError(f"{where}: frame_to must be four finite numbers cx, cy, cz, radius "
-                         f"with radius > 0, got {value!r}")
+    what = " cx, cy, cz, radius with radius > 0"
+    out = parse_numbers(value, 4, "frame_to", where, what)
+    if not out[3] > 0:
+        raise InputError(f"{where}: frame_to must be four finite numbers{what}, got {value!r}")
     return out
 
 

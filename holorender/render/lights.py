@@ -38,16 +38,8 @@ def lighting_dicts(mi, preset: str, center, radius: float, camera_azimuth: float
     center = np.asarray(center, float)
     if preset == "studio":
         key_position = center + 4 * radius * orbit_direction(camera_azimuth + 40, 50)
-        return {
-            "key_light": {
-                "type": "rectangle",
-                "to_world": mi.ScalarTransform4f().look_at(
-                    origin=key_position.tolist(), target=center.tolist(), up=[0, 1, 0])
-                @ mi.ScalarTransform4f().scale([radius, radius, 1]),
-                "emitter": {"type": "area", "radiance": {"type": "rgb", "value": STUDIO_KEY_RADIANCE}},
-            },
-            "fill_light": {"type": "constant", "radiance": {"type": "rgb", "value": STUDIO_FILL_RADIANCE}},
-        }
+        return {"key_light": _area_light(mi, key_position, center, radius, STUDIO_KEY_RADIANCE),
+                "fill_light": _sky(STUDIO_FILL_RADIANCE)}
     if preset == "sunsky":
         sun = orbit_direction(camera_azimuth - 50, 45)
         return {"sun_and_sky": {"type": "sunsky", "sun_direction": sun.tolist(),
@@ -56,15 +48,21 @@ def lighting_dicts(mi, preset: str, center, radius: float, camera_azimuth: float
     if preset == "paper":
         position = center + PAPER_LIGHT_HEIGHT * radius * orbit_direction(
             camera_azimuth + PAPER_LIGHT_TILT[0], PAPER_LIGHT_TILT[1])
-        size = PAPER_LIGHT_HALF_SIZE * radius
-        return {
-            "paper_light": {
-                "type": "rectangle",
-                "to_world": mi.ScalarTransform4f().look_at(
-                    origin=position.tolist(), target=center.tolist(), up=[0, 1, 0])
-                @ mi.ScalarTransform4f().scale([size, size, 1]),
-                "emitter": {"type": "area", "radiance": {"type": "rgb", "value": PAPER_LIGHT_RADIANCE}},
-            },
-            "paper_sky": {"type": "constant", "radiance": {"type": "rgb", "value": PAPER_SKY_RADIANCE}},
-        }
+        return {"paper_light": _area_light(mi, position, center, PAPER_LIGHT_HALF_SIZE * radius,
+                                           PAPER_LIGHT_RADIANCE),
+                "paper_sky": _sky(PAPER_SKY_RADIANCE)}
     raise ValueError(f"unknown lighting preset {preset!r}")
+
+
+def _area_light(mi, position, target, half_size: float, radiance: float) -> dict:
+    """A square area light ``2 half_size`` wide at ``position``, facing ``target``."""
+    return {"type": "rectangle",
+            "to_world": mi.ScalarTransform4f().look_at(
+                origin=np.asarray(position).tolist(), target=np.asarray(target).tolist(),
+                up=[0, 1, 0]) @ mi.ScalarTransform4f().scale([half_size, half_size, 1]),
+            "emitter": {"type": "area", "radiance": {"type": "rgb", "value": radiance}}}
+
+
+def _sky(radiance: float) -> dict:
+    """An even environment of constant radiance."""
+    return {"type": "constant", "radiance": {"type": "rgb", "value": radiance}}
