@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, to_stderr
 
 CONNECT_TIMEOUT = 5.0  # seconds to reach the scheduler before giving up
 KEEP_TABLES = 2  # Turntables a worker keeps (by job key), the newest ones
@@ -70,10 +70,6 @@ def connect(address: str, timeout: float | None = None):
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise ClusterError(f"--scheduler {address}: cannot reach a Dask scheduler there "
                            f"within {timeout:g} s ({reason[:160]})") from None
-
-
-def _to_stderr(message: str) -> None:
-    print(message, file=sys.stderr)
 
 
 def _workers_of(client) -> int:
@@ -217,7 +213,7 @@ def render_turntable_cluster(spheres, settings, out_dir, frames: int, degrees: f
         if not todo:
             return run
         if _workers_of(client) == 0:
-            (announce or _to_stderr)(f"holorender: the scheduler at {client.scheduler.address} "
+            (announce or to_stderr)(f"holorender: the scheduler at {client.scheduler.address} "
                                      f"has no workers yet; waiting for some")
         job = TurntableJob.of(spheres, settings, frames, degrees, spin, aovs=fmt == "exr")
         _frames_on_cluster(client, job, run, todo, settings, progress, on_frame)

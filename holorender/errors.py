@@ -1,4 +1,7 @@
-"""Errors that holorender reports to the user as one line (exit status 2 on the command line)."""
+"""Errors that holorender reports to the user as one line (exit status 2 on the command line),
+and the default place for one-line notices."""
+
+import sys
 
 
 class InputError(ValueError):
@@ -14,3 +17,8 @@ def located(path, line, message):
     """Return an :class:`InputError` whose message reads ``path:line: message``."""
     where = f"{path}:{line}" if line is not None else f"{path}"
     return InputError(f"{where}: {message}")
+
+
+def to_stderr(message: str) -> None:
+    """The default ``announce``: a one-line notice on stderr."""
+    print(message, file=sys.stderr)

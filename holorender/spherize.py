@@ -18,13 +18,12 @@ shading: ``thesis`` (per-sphere Phong, :mod:`holorender.shading`), ``flat`` (one
 from __future__ import annotations
 
 import os
-import sys
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .config import parse_triple
-from .errors import InputError
+from .errors import InputError, to_stderr
 from .geometry import primitives as prim
 from .geometry.normals import polygon_normals, triangulate, vertex_normals
 from .mesh import Mesh
@@ -321,7 +320,7 @@ def _auto_radius_from(lengths, vertices, source, announce) -> float:
     else:
         extent = float(np.ptp(vertices, axis=0).max()) if len(vertices) else 0.0
         radius, why = (0.01 * extent, "1 % of the extent") if extent > 0 else (0.1, "a default")
-    (announce or (lambda m: print(m, file=sys.stderr)))(
+    (announce or to_stderr)(
         f"holorender: {os.fspath(source)}: no --radius given, using {radius:.6g} ({why})")
     return radius
 

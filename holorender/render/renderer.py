@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import contextlib
-import sys
 import time
 from dataclasses import dataclass, field
 
 import mitsuba as mi
 import numpy as np
 
+from ..errors import to_stderr
 from ..spheres import SphereSet
 from .film import composite_background
 from .progress import STOP_NOTICE, PassProgress, StopRequest, stop_after_pass
@@ -123,8 +123,8 @@ class Renderer:
         start = time.perf_counter()
         settings, built, spheres = self.settings, self.built, self.spheres
         seed = settings.seed if seed is None else seed
-        self._use_variant()
-        total = squares = None
+        use_variant(self.backend)  # another render in between may have selected the other one
+        total = squares = 0.0
         done = 0
         bar = PassProgress(settings.spp, settings.width, settings.height,
                            enabled=False if on_pass is not None else progress)
@@ -136,12 +136,8 @@ class Renderer:
                 n = min(self.per_pass, settings.spp - done)
                 image = np.array(mi.render(built.scene, spp=n, seed=pass_seed(seed, index)),
                                  dtype=np.float64)
-                rgb_pass = image[..., 0:3]
-                if total is None:
-                    total, squares = image * n, np.square(rgb_pass) * n
-                else:
-                    total += image * n
-                    squares += np.square(rgb_pass) * n
+                total = total + image * n
+                squares = squares + np.square(image[..., 0:3]) * n
                 done += n
                 index += 1
                 bar.update(n)
@@ -157,7 +153,7 @@ class Renderer:
         if aovs and built.aov_names:
             layers = split_aovs(image[..., channels:])
         elif aovs and len(spheres) > REFERENCE_AOV_LIMIT:
-            (announce or _to_stderr)(
+            (announce or to_stderr)(
                 f"holorender: no AOV layers: the reference path's aov pass costs time per sphere "
                 f"and {len(spheres):,} is over {REFERENCE_AOV_LIMIT:,}; the fast path writes them")
         elif aovs:
@@ -172,10 +168,6 @@ class Renderer:
         return RenderResult(np.ascontiguousarray(rgb), alpha, layers, variance, done,
                             done < settings.spp, self.backend, time.perf_counter() - start)
 
-    def _use_variant(self) -> None:
-        # another render in between may have selected the other variant
-        use_variant(self.backend)
-
 
 def mean_variance(weighted_sum, weighted_squares, samples: int, passes: int):
     """Variance of each pixel's mean from ``passes`` pass means weighted by their samples:
@@ -186,10 +178,6 @@ def mean_variance(weighted_sum, weighted_squares, samples: int, passes: int):
     mean = weighted_sum / samples
     spread = np.maximum(weighted_squares / samples - np.square(mean), 0)
     return (spread / (passes - 1)).astype(np.float32)
-
-
-def _to_stderr(message: str) -> None:
-    print(message, file=sys.stderr)
 
 
 def split_aovs(extra: np.ndarray) -> dict:

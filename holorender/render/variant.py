@@ -11,10 +11,11 @@ once how to get the fast path.
 from __future__ import annotations
 
 import functools
-import sys
 
 import drjit as dr
 import mitsuba as mi
+
+from ..errors import to_stderr
 
 FAST_VARIANT = "llvm_ad_rgb"
 REFERENCE_VARIANT = "scalar_rgb"
@@ -54,7 +55,7 @@ def resolve_backend(backend: str, announce=None) -> str:
 @functools.lru_cache(maxsize=None)
 def _announce_fallback(why: str, announce) -> None:
     message = f"holorender: {why}: rendering with the slow reference path; {FALLBACK_HINT}"
-    (announce or (lambda m: print(m, file=sys.stderr)))(message)
+    (announce or to_stderr)(message)
 
 
 def use_variant(backend: str) -> str:
