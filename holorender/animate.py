@@ -494,7 +494,7 @@ def add_turntable_commands(commands) -> None:
     """``holorender turntable`` and ``holorender video`` (called by :mod:`holorender.cli`)."""
     import argparse
 
-    from .cli import add_cloud_flags, add_settings, add_spherize_flags
+    from .cli import add_scene_flags
 
     cmd = commands.add_parser(
         "turntable", help="frames of the camera circling the spheres, and a video of them",
@@ -535,9 +535,7 @@ def add_turntable_commands(commands) -> None:
     g.add_argument("--scheduler", metavar="ADDRESS",
                    help="render the frames on the Dask distributed cluster whose scheduler is "
                         "at ADDRESS (tcp://host:8786); the frames and the video are written here")
-    add_settings(cmd)
-    add_spherize_flags(cmd)
-    add_cloud_flags(cmd)
+    add_scene_flags(cmd)
     cmd.set_defaults(run=run_turntable, preview=False)
 
     video = commands.add_parser(

@@ -58,9 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
                "  holorender render a.ply b.ply c.ply --out-dir figs/ --look paper --grid grid.png --labels",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     add_sources(render_cmd)
-    add_settings(render_cmd)
-    add_spherize_flags(render_cmd)
-    add_cloud_flags(render_cmd)
+    add_scene_flags(render_cmd)
     render_cmd.add_argument("--scheduler", metavar="ADDRESS",
                             help="render on the Dask distributed cluster whose scheduler is at "
                                  "ADDRESS (tcp://host:8786); the images are written here")
@@ -79,9 +77,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="example:\n  holorender preview scenes/palm.scf",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     add_sources(preview_cmd)
-    add_settings(preview_cmd)
-    add_spherize_flags(preview_cmd)
-    add_cloud_flags(preview_cmd)
+    add_scene_flags(preview_cmd)
     preview_cmd.set_defaults(run=run_render, preview=True)
 
     spherize_cmd = commands.add_parser(
@@ -153,6 +149,13 @@ def add_golden_commands(commands) -> None:
         cmd.add_argument("-q", "--quiet", action="store_true",
                          help="print only failures" if name == "check" else "print only changes")
         cmd.set_defaults(run=run_golden)
+
+
+def add_scene_flags(cmd) -> None:
+    """The flags of everything that renders a source: settings, spherizing, point clouds."""
+    add_settings(cmd)
+    add_spherize_flags(cmd)
+    add_cloud_flags(cmd)
 
 
 def add_cloud_flags(cmd) -> None:

@@ -194,16 +194,7 @@ def load_ply(path) -> Cloud:
             _check_unit(rgb, where, "color")
             colors = rgb
         used |= {"red", "green", "blue"}
-    radius = next((p for p in ("radius", "scale") if p in types), None)
-    radii = None
-    if radius is not None:
-        radii = col[radius]
-        _check_positive(radii, where)
-        used.add(radius)
-    normals = None
-    if all(n in types for n in ("nx", "ny", "nz")):
-        normals = np.column_stack([col["nx"], col["ny"], col["nz"]])
-        used |= {"nx", "ny", "nz"}
+    radii, normals = _radii_and_normals(col, used, where)
     properties = {p: col[p] for p, _, _ in vertex.props if p not in used}
     return Cloud(points, _f32(colors), radii, normals, properties, name)
 
@@ -339,16 +330,7 @@ def load_text(path) -> Cloud:
             colors = _file_colors(np.column_stack([column[c] for c in rgb]), where)
             used |= set(rgb)
             break
-    radius = next((p for p in ("radius", "scale") if p in column and p not in used), None)
-    radii = None
-    if radius is not None:
-        radii = column[radius]
-        _check_positive(radii, where)
-        used.add(radius)
-    normals = None
-    if all(n in column for n in ("nx", "ny", "nz")) and not used & {"nx", "ny", "nz"}:
-        normals = np.column_stack([column["nx"], column["ny"], column["nz"]])
-        used |= {"nx", "ny", "nz"}
+    radii, normals = _radii_and_normals(column, used, where)
     properties = {n: np.ascontiguousarray(column[n]) for n in names if n not in used}
     return Cloud(points, _f32(colors), radii, normals, properties, name)
 
@@ -500,6 +482,23 @@ def _unit(values: np.ndarray) -> np.ndarray:
     span = hi - lo
     safe = np.where(span > 0, span, 1.0)
     return np.where(span > 0, (values - lo) / safe, 0.5).clip(0, 1)
+
+
+def _radii_and_normals(columns: dict, used: set, where):
+    """A ``radius`` (or ``scale``) column ``(N,)`` and ``nx ny nz`` normals ``(N, 3)`` from
+    ``columns`` when present and not ``used`` yet (None each otherwise); marks them used."""
+    radius = next((p for p in ("radius", "scale") if p in columns and p not in used), None)
+    radii = None
+    if radius is not None:
+        radii = columns[radius]
+        _check_positive(radii, where)
+        used.add(radius)
+    normals = None
+    axes = {"nx", "ny", "nz"}
+    if axes <= set(columns) and not used & axes:
+        normals = np.column_stack([columns["nx"], columns["ny"], columns["nz"]])
+        used |= axes
+    return radii, normals
 
 
 def _check_finite(points, where, what):
