@@ -31,7 +31,8 @@ import numpy as np
 
 from .atomic import atomic_write
 from .errors import InputError
-from .render.film import composite_background, read_exr, save_image, to_srgb8
+from .render import save_result
+from .render.film import composite_background, read_exr, to_srgb8
 from .render.progress import stop_after_pass
 from .render.renderer import RenderResult, Renderer
 from .spheres import SphereSet
@@ -454,7 +455,7 @@ def render_turntable(spheres: SphereSet, settings, out_dir, frames: int, degrees
     """Render the frames of an orbit into ``out_dir`` as ``frame_NNNN.<fmt>``.
 
     ``frames_range``: the frame indices to render (default all); ``resume``: skip frames
-    already complete on disk. Each frame is written atomically with ``save_image`` (EXR with
+    already complete on disk. Each frame is written atomically with ``save_result`` (EXR with
     the AOV layers and the variance, like ``render``). The first Ctrl-C lets the current
     frame finish and be written, then stops (``interrupted`` set); a second abandons the
     current frame at once (KeyboardInterrupt propagates; nothing partial is left, every
@@ -476,10 +477,7 @@ def render_turntable(spheres: SphereSet, settings, out_dir, frames: int, degrees
                 path = run.path(index)
                 bar.start(path.name)
                 result = table.render_frame(index, aovs=fmt == "exr", on_pass=bar.on_pass)
-                layers = dict(result.aovs)
-                if fmt == "exr" and result.variance is not None:
-                    layers["variance"] = result.variance
-                save_image(path, result.rgb, result.alpha, layers, settings.exposure)
+                save_result(path, result, settings.exposure)
                 run.rendered.append(index)
                 run.frame_seconds.append(time.perf_counter() - began)
                 bar.finish()

@@ -16,7 +16,7 @@ from .errors import InputError
 from .formats import write_spheres
 from .formats.iof import mesh_to_iof_arrays, write_iof
 from .formats.mesh import read_mesh
-from .render import render, save_image
+from .render import render, save_result
 from .render.film import check_output_path
 from .pointcloud import COLOR_BY, CloudOptions, load_cloud
 from .sources import load_source, load_sources
@@ -470,10 +470,7 @@ def run_golden(args) -> int:
 def render_one(spheres, settings, output: Path, args) -> int:
     exr = output.suffix.lower() == ".exr"
     result = render(spheres, settings, progress=False if args.quiet else None, aovs=exr)
-    layers = dict(result.aovs)
-    if exr and result.variance is not None:
-        layers["variance"] = result.variance
-    save_image(output, result.rgb, result.alpha, layers, settings.exposure)
+    save_result(output, result, settings.exposure)
     if result.interrupted:
         print(f"holorender: interrupted after {result.spp} of {settings.spp} samples per "
               f"pixel; saved what was rendered to {output}", file=sys.stderr)

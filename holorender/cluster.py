@@ -176,12 +176,10 @@ def render_still_task(centers, radii, colors, settings, aovs: bool) -> dict:
 
 
 def _save(path: Path, out: dict, settings) -> None:
-    from .render.film import save_image
+    from .render import RenderResult, save_result
 
-    layers = dict(out["aovs"])
-    if path.suffix.lower() == ".exr" and out["variance"] is not None:
-        layers["variance"] = out["variance"]
-    save_image(path, out["rgb"], out["alpha"], layers, settings.exposure)
+    save_result(path, RenderResult(out["rgb"], out["alpha"], out["aovs"], out["variance"]),
+                settings.exposure)
 
 
 def _failure(exc: BaseException) -> str:

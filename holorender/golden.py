@@ -46,7 +46,7 @@ from PIL import Image
 
 from .config import load_scene_toml, settings_from
 from .errors import InputError
-from .render import render, save_image
+from .render import render, save_image, save_result
 from .render.film import read_exr, to_srgb8
 from .render.renderer import RenderResult
 from .sources import load_source
@@ -407,8 +407,7 @@ def update(scenes, golden_dir="golden", quiet=False, out=None) -> int:
 
 def write_golden(path, result: RenderResult) -> Path:
     """Write a golden EXR atomically: rgb (H, W, 3), alpha, and the variance layer."""
-    layers = {"variance": result.variance} if result.variance is not None else {}
-    return save_image(path, result.rgb, result.alpha, layers)
+    return save_result(path, result)
 
 
 def _same(result: RenderResult, old: dict) -> bool:
@@ -446,9 +445,8 @@ def write_report(report_dir, failures) -> Path:
     report_dir.mkdir(parents=True, exist_ok=True)
     sections = []
     for name, line, result, golden, comparison in failures:
-        layers = {"variance": result.variance} if result.variance is not None else {}
-        save_image(report_dir / f"{name}-new.exr", result.rgb, result.alpha, layers)
-        save_image(report_dir / f"{name}-new.png", result.rgb, result.alpha)
+        save_result(report_dir / f"{name}-new.exr", result)
+        save_result(report_dir / f"{name}-new.png", result)
         cells = []
         if golden is not None:
             save_image(report_dir / f"{name}-golden.png", golden["rgb"], golden.get("alpha"))

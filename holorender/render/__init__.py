@@ -4,6 +4,6 @@
 """
 
 from .film import save_image
-from .renderer import RenderResult, render
+from .renderer import RenderResult, render, save_result
 
-__all__ = ["render", "RenderResult", "save_image"]
+__all__ = ["render", "RenderResult", "save_image", "save_result"]

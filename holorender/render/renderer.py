@@ -11,7 +11,7 @@ import numpy as np
 
 from ..errors import to_stderr
 from ..spheres import SphereSet
-from .film import composite_background
+from .film import composite_background, save_image
 from .progress import STOP_NOTICE, PassProgress, StopRequest, stop_after_pass
 from .scene import Z_UP_TO_Y_UP, build_scene
 from .variant import resolve_backend, use_variant
@@ -167,6 +167,15 @@ class Renderer:
             rgb, alpha = composite_background(rgb, alpha, np.asarray(built.background, np.float32)), None
         return RenderResult(np.ascontiguousarray(rgb), alpha, layers, variance, done,
                             done < settings.spp, self.backend, time.perf_counter() - start)
+
+
+def save_result(path, result: RenderResult, exposure: float = 0.0):
+    """Write ``result`` atomically by the extension of ``path``: PNG (``exposure`` applied),
+    or EXR with its AOV layers and, when known, the variance layer. Returns the path."""
+    layers = dict(result.aovs)
+    if str(path).lower().endswith(".exr") and result.variance is not None:
+        layers["variance"] = result.variance
+    return save_image(path, result.rgb, result.alpha, layers, exposure)
 
 
 def mean_variance(weighted_sum, weighted_squares, samples: int, passes: int):
