@@ -410,11 +410,11 @@ def resolve(job_, overrides: dict, args):
         sphere_file = Path(source)
     sets = load_sources(sphere_file, spherize_from(toml_values.get("spherize", {}), args, source),
                         announce=None if not args.quiet else lambda message: None,
-                        cloud_options=cloud_from(args))
+                        cloud_options=cloud_from(args), index=int(batch[2]) if batch else None)
     if len(sets) > 1 and not batch:
         raise InputError(f"{source}: holds a batch of {len(sets)} point clouds; render it "
                          "with --out-dir (one image each)")
-    spheres = sets[int(batch[2])] if batch else sets[0]
+    spheres = sets[0]
     settings = settings_from(toml_values, overrides, where=source)
     if args.preview:
         settings = settings.replace(

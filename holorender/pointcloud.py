@@ -24,6 +24,7 @@ linear values as given (``position`` is the classic Mitsuba "RGB from XYZ" look)
 from __future__ import annotations
 
 import io
+import functools
 import os
 import re
 import zipfile
@@ -147,9 +148,24 @@ class CloudOptions:
 def load_cloud(path) -> list[Cloud]:
     """Read the point cloud(s) at ``path``, by extension (see :data:`EXTENSIONS`).
 
-    A ``(B, N, 3)`` or ``(B, N, 6)`` array gives B clouds; every other file one.
+    A ``(B, N, 3)`` or ``(B, N, 6)`` array gives B clouds; every other file one. The last
+    few files read are kept (by path, size and time of change), so a batch's clouds, asked
+    for one by one, read their file once.
     """
     name = os.fspath(path)
+    try:
+        stat = os.stat(name)
+    except OSError:
+        return _read_clouds(name)  # the reader names what is wrong
+    return list(_cached_clouds(name, stat.st_size, stat.st_mtime_ns))
+
+
+@functools.lru_cache(maxsize=4)
+def _cached_clouds(name: str, size: int, mtime_ns: int) -> tuple:
+    return tuple(_read_clouds(name))
+
+
+def _read_clouds(name: str) -> list[Cloud]:
     ext = os.path.splitext(name)[1].lower()
     loaders = {".ply": load_ply, ".npy": load_numpy, ".npz": load_numpy, ".xyz": load_text,
                ".txt": load_text, ".csv": load_text, ".las": load_las, ".laz": load_las}

@@ -24,7 +24,7 @@ from .formats.mesh import MESH_EXTENSIONS, ply_has_faces, read_mesh
 from .formats.tfo import read_tfo
 from .pointcloud import CloudOptions
 from .pointcloud import EXTENSIONS as CLOUD_EXTENSIONS
-from .pointcloud import load_spheres as load_cloud_spheres
+from .pointcloud import load_cloud, to_spheres
 from .spheres import SphereSet
 from .spherize import SpherizeOptions, spherize_mesh, spherize_primitives, spherize_triangles
 
@@ -52,10 +52,12 @@ def load_source(path, options: SpherizeOptions | None = None, announce=None,
 
 
 def load_sources(path, options: SpherizeOptions | None = None, announce=None,
-                 cloud_options: CloudOptions | None = None) -> list[SphereSet]:
+                 cloud_options: CloudOptions | None = None,
+                 index: int | None = None) -> list[SphereSet]:
     """The sphere sets of any source file (see the module docstring): one, or one per
-    cloud of a batch. Objects are spherized with ``options``, point clouds sized and colored
-    with ``cloud_options`` (defaults when None). Raises :class:`InputError` for bad input."""
+    cloud of a batch (only cloud ``index`` when given). Objects are spherized with
+    ``options``, point clouds sized and colored with ``cloud_options`` (defaults when None).
+    Raises :class:`InputError` for bad input."""
     name = os.fspath(path)
     ext = Path(name).suffix.lower()
     if ext not in SOURCE_EXTENSIONS:
@@ -66,7 +68,9 @@ def load_sources(path, options: SpherizeOptions | None = None, announce=None,
     else:
         cloud = ext in CLOUD_EXTENSIONS
     if cloud:
-        return load_cloud_spheres(name, cloud_options, announce)
+        clouds = load_cloud(name)
+        return [to_spheres(c, cloud_options, announce)
+                for c in (clouds if index is None else clouds[index:index + 1])]
     return [_load_one(name, ext, options, announce)]
 
 
