@@ -32,6 +32,7 @@ import numpy as np
 from .atomic import atomic_write
 from .errors import InputError
 from .render import save_result
+from .render.camera import camera_pose, sensor_dict
 from .render.film import composite_background, read_exr, to_srgb8
 from .render.progress import stop_after_pass
 from .render.renderer import RenderResult, Renderer
@@ -111,8 +112,6 @@ class Turntable:
         if not math.isfinite(degrees):
             raise InputError(f"degrees must be a finite number, got {degrees!r}")
         import mitsuba as mi  # after the variant choice in Renderer
-        from .render.camera import camera_pose, sensor_dict
-        from .render.scene import _to_scene, to_y_up
 
         self.frames, self.degrees, self.spin = frames, float(degrees), spin
         self.settings = settings
@@ -120,18 +119,12 @@ class Turntable:
         start = time.perf_counter()
         self.renderer = Renderer(spheres, settings, announce)
         built = self.renderer.built
-        unit = built.unit
-        # the scene's frame, as build_scene makes it (y up, in units of the median radius)
-        self._centers = to_y_up(spheres.centers.astype(np.float64), settings.up) / unit
-        self._radii = (spheres.radii / np.float32(unit)).astype(np.float32)
-        placed = SphereSet(self._centers.astype(np.float32), self._radii, spheres.colors)
-        self.center, self.radius = placed.bounding_sphere()
-        self._view = settings.replace(
-            look_from=_to_scene(settings.look_from, settings.up, unit),
-            look_at=_to_scene(settings.look_at, settings.up, unit),
-            distance=None if settings.distance is None else settings.distance / unit)
+        # the scene's own frame, as build_scene made it (y up, in units of the median radius)
+        self._centers = built.centers.astype(np.float64)
+        self._radii = built.radii
+        self.center, self.radius, self._view = built.frame_center, built.frame_radius, built.view
         self._origin, self._target = camera_pose(self.center, self.radius, self._view)
-        self._sensor_dict, self._camera_pose, self._mi = sensor_dict, camera_pose, mi
+        self._mi = mi
         self._params = mi.traverse(built.scene)
         self._emission = spheres.colors if settings.look == "holodeck" else None
         self._colors = spheres.colors
@@ -149,8 +142,8 @@ class Turntable:
             return self._origin, self._target
         step = float(self.angles[index] - self.settings.azimuth)
         if self._view.look_from is None:
-            return self._camera_pose(self.center, self.radius,
-                                     self._view.replace(azimuth=float(self.angles[index])))
+            return camera_pose(self.center, self.radius,
+                               self._view.replace(azimuth=float(self.angles[index])))
         return self._target + _rotate_y(self._origin - self._target, step), self._target
 
     def pose(self, index: int) -> None:
@@ -160,8 +153,7 @@ class Turntable:
             self._spin_to(float(self.angles[index] - self.settings.azimuth))
             return
         origin, target = self.camera(index)
-        to_world = self._sensor_dict(mi, origin, target, self._view, {}, {},
-                                     self.radius)["to_world"]
+        to_world = sensor_dict(mi, origin, target, self._view, {}, {}, self.radius)["to_world"]
         params["camera.to_world"] = to_world
         params.update()
 

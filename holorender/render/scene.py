@@ -64,6 +64,12 @@ class BuiltScene:
     background: object         # "environment", "transparent" or an RGB triple to composite
     aov_names: list[str]       # AOV channels the integrator writes, in order
     unit: float                # one scene unit in the data's units (see scene_unit)
+    # the scene's own frame (y up, in units): the spheres, and what the camera framed
+    centers: np.ndarray        # float32 (N, 3)
+    radii: np.ndarray          # float32 (N,)
+    frame_center: np.ndarray   # (3,) the center the camera was framed on
+    frame_radius: float        # the radius it was framed to fit
+    view: object               # the settings with look_from, look_at, distance in units
 
 
 def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> BuiltScene:
@@ -140,4 +146,5 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
         shape = next(s for s in loaded.shapes() if s.id() == "spheres")
         loaded.integrator().set_spheres(shape, centers, radii, spheres.colors, emission)
         aov_names = list(loaded.integrator().aov_names())
-    return BuiltScene(loaded, has_alpha, background, aov_names, unit)
+    return BuiltScene(loaded, has_alpha, background, aov_names, unit, centers, radii, center,
+                      radius, view)
