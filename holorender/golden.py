@@ -94,21 +94,6 @@ def scene_name(scene_toml) -> str:
     return Path(scene_toml).stem
 
 
-def golden_path(scene_toml, golden_dir) -> Path:
-    """Where a scene's golden lives: ``golden_dir/<stem>.exr``, or the golden of the scene
-    its ``[golden] same_as`` names (to hold two scenes, such as one scene on both
-    backends, to one image)."""
-    return Path(golden_dir) / f"{shared_golden(scene_toml) or scene_name(scene_toml)}.exr"
-
-
-def shared_golden(scene_toml) -> str | None:
-    """The scene whose golden this one is checked against (``[golden] same_as``), or None."""
-    same_as = load_scene_toml(scene_toml)[1].get("golden", {}).get("same_as")
-    if same_as is not None and not isinstance(same_as, str):
-        raise InputError(f"{scene_toml}: [golden] same_as must name a scene, got {same_as!r}")
-    return same_as
-
-
 def find_scenes(names=(), scenes_dir="scenes") -> list[Path]:
     """The scene files: every ``scenes_dir/*.toml`` (sorted) when ``names`` is empty, else
     each name (``palm``) or path (``x/palm.toml``) in order. Unknown names raise
@@ -135,12 +120,33 @@ def find_scenes(names=(), scenes_dir="scenes") -> list[Path]:
     return out
 
 
-def golden_config(scene_toml):
-    """Read a scene for golden use: ``(sphere source, settings, spherize options, thresholds)``.
+@dataclass
+class GoldenScene:
+    """A scene read for golden use (see :func:`golden_config`)."""
+    path: Path
+    source: Path
+    settings: object
+    spherize: object
+    thresholds: dict
+    same_as: str | None  # the scene whose golden this one is checked against
+
+    @property
+    def name(self) -> str:
+        return scene_name(self.path)
+
+    def golden_path(self, golden_dir) -> Path:
+        """``golden_dir/<name>.exr``, or the golden of the scene ``same_as`` names (to hold
+        two scenes, such as one scene on both backends, to one image)."""
+        return Path(golden_dir) / f"{self.same_as or self.name}.exr"
+
+
+def golden_config(scene_toml) -> GoldenScene:
+    """Read a scene for golden use.
 
     The ``[golden]`` table's ``width height spp seed pass_spp`` override the scene's values
     (defaults :data:`GOLDEN_DEFAULTS`, ``pass_spp = spp // PASSES``); its ``flip mean_rel
-    beyond k`` override :data:`THRESHOLDS`. Raises :class:`InputError` for bad values.
+    beyond k`` override :data:`THRESHOLDS`; ``same_as`` names another scene's golden.
+    Raises :class:`InputError` for bad values.
     """
     where = str(scene_toml)
     source, values = load_scene_toml(scene_toml)
@@ -163,19 +169,23 @@ def golden_config(scene_toml):
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
                 raise InputError(f"{where}: [golden] {key} must be a number >= 0, got {value!r}")
             thresholds[key] = float(value)
+    same_as = table.get("same_as")
+    if same_as is not None and not isinstance(same_as, str):
+        raise InputError(f"{where}: [golden] same_as must name a scene, got {same_as!r}")
     options = spherize_options(values.get("spherize", {}), where)
-    return source, settings, options, thresholds
+    return GoldenScene(Path(scene_toml), source, settings, options, thresholds, same_as)
 
 
-def golden_render(scene_toml) -> RenderResult:
-    """Render a scene at its golden settings (see :func:`golden_config`), quietly.
+def golden_render(scene) -> RenderResult:
+    """Render a scene (a .toml path or a :class:`GoldenScene`) at its golden settings,
+    quietly.
 
     Returns the :class:`RenderResult`: ``rgb`` (H, W, 3) linear, ``alpha`` (H, W) or None,
     ``variance`` (H, W, 3) of each pixel's mean (None only if ``pass_spp`` leaves one pass).
     """
-    source, settings, options, _ = golden_config(scene_toml)
-    spheres = load_source(source, options, announce=lambda message: None)
-    return render(spheres, settings, progress=False, announce=lambda message: None)
+    scene = scene if isinstance(scene, GoldenScene) else golden_config(scene)
+    spheres = load_source(scene.source, scene.spherize, announce=lambda message: None)
+    return render(spheres, scene.settings, progress=False, announce=lambda message: None)
 
 
 # --------------------------------------------------------------------------- comparing
@@ -328,10 +338,10 @@ def check(scenes, golden_dir="golden", report_dir="golden-report", quiet=False, 
     started = time.perf_counter()
     failures = []  # (name, line, result, golden dict or None, comparison or None)
     for scene in scenes:
-        name = scene_name(scene)
-        _, _, _, thresholds = golden_config(scene)  # bad TOML: an error before rendering
-        result = golden_render(scene)
-        path = golden_path(scene, golden_dir)
+        config = golden_config(scene)  # bad TOML: an error before rendering
+        name, thresholds = config.name, config.thresholds
+        result = golden_render(config)
+        path = config.golden_path(golden_dir)
         if not path.is_file():
             line = (f"FAIL {name}: no golden {path}; create it with: "
                     f"holorender golden update {name}")
@@ -372,14 +382,14 @@ def update(scenes, golden_dir="golden", quiet=False, out=None) -> int:
     golden_dir = Path(golden_dir)
     golden_dir.mkdir(parents=True, exist_ok=True)
     for scene in scenes:
-        name = scene_name(scene)
-        if shared_golden(scene):
-            print(f"shared {name}: checked against {shared_golden(scene)}'s golden, "
+        config = golden_config(scene)
+        name, settings, thresholds = config.name, config.settings, config.thresholds
+        if config.same_as:
+            print(f"shared {name}: checked against {config.same_as}'s golden, "
                   "which updating that scene writes", file=out, flush=True)
             continue
-        _, settings, _, thresholds = golden_config(scene)
-        result = golden_render(scene)
-        path = golden_path(scene, golden_dir)
+        result = golden_render(config)
+        path = config.golden_path(golden_dir)
         size = f"{settings.width}x{settings.height}, {result.spp} spp"
         if path.is_file():
             try:
