@@ -9,16 +9,15 @@ import time
 from pathlib import Path
 
 from . import __version__
-from .config import parse_triple
 from .config import (BACKENDS, LIGHTINGS, LOOKS, MATERIALS, SAMPLERS, UP_AXES, load_scene_toml,
-                     settings_from)
+                     parse_triple, settings_from)
 from .errors import InputError
 from .formats import write_spheres
 from .formats.iof import mesh_to_iof_arrays, write_iof
 from .formats.mesh import read_mesh
 from .render import render, save_result
-from .render.film import check_output_path
 from .pointcloud import COLOR_BY, CloudOptions, load_cloud
+from .render.film import check_output_path
 from .sources import load_source, load_sources
 from .spherize import FILLS, MAX_SPHERES, OPTION_KEYS, SHADINGS, spherize_options
 
