@@ -247,7 +247,8 @@ def add_settings(cmd) -> None:
     g.add_argument("--look", choices=LOOKS,
                    help="shaded (default); holodeck: every sphere glows in exactly its color; "
                         "paper: the point-cloud figure (white backdrop, soft light and shadow, "
-                        "slightly glossy spheres)")
+                        "slightly glossy spheres; over a transparent or colored background "
+                        "the floor shows only its shadow)")
     g.add_argument("--background", metavar="BG",
                    help="environment (default), transparent, R,G,B in [0,1] or #rrggbb")
     g.add_argument("--ground", action=argparse.BooleanOptionalAction,

@@ -41,7 +41,9 @@ class RenderSettings:
     ``look = "paper"`` is the point-cloud figure of papers: a white backdrop (the
     ``"environment"`` background is then a white sky and a white floor), a large soft area
     light above, and the slightly glossy ``paper`` material in place of the default
-    ``matte`` (another ``material`` is kept); the ``lighting`` preset is not used.
+    ``matte`` (another ``material`` is kept); the ``lighting`` preset is not used. Over a
+    transparent or colored background its floor is a shadow catcher (fast path): only the
+    floor's shadow shows, over the background.
     ``frame_to``: a bounding sphere ``(cx, cy, cz, radius)`` in the data's axes and units
     that the automatic camera frames instead of the spheres' own, so that several sphere sets
     render with one camera (see :func:`holorender.grid.common_frame`).

@@ -13,6 +13,7 @@ from holorender.config import RenderSettings
 from holorender.errors import InputError
 from holorender.formats import write_spheres
 from holorender.grid import common_frame, save_grid, tile
+from holorender.render.integrator import catcher_alpha
 from holorender.render.renderer import render
 from holorender.spheres import SphereSet
 
@@ -47,15 +48,9 @@ def test_paper_background_is_white():
 def test_paper_shadow_under_the_sphere():
     result = rendered(one_sphere(), aovs=True, look="paper", spp=16)
     lum = result.rgb @ LUMINANCE
-    on_sphere = np.abs(result.aovs["albedo"] - RED).max(axis=-1) < 0.05
-    rows, cols = np.nonzero(on_sphere)
-    bottom = rows.max()
-    # the floor just under the sphere's silhouette, in its middle columns ...
-    middle = slice(int(np.percentile(cols, 30)), int(np.percentile(cols, 70)) + 1)
-    under = lum[bottom + 1:bottom + 4, middle]
-    assert not on_sphere[bottom + 1:bottom + 4, middle].any()
-    # ... is darker than the floor far from it (the top rows)
-    far = lum[:4]
+    top, bottom, middle = under_silhouette(result)
+    # the floor just under the sphere is darker than the floor far from it (the top rows)
+    under, far = lum[top:bottom, middle], lum[:4]
     assert np.median(under) < 0.8 * np.median(far), (np.median(under), np.median(far))
 
 
@@ -81,13 +76,52 @@ def test_paper_material_is_glossy():
     assert away > 0.05  # and a diffuse base in the sphere's color
 
 
-def test_paper_transparent_background():
-    result = rendered(one_sphere(), look="paper", background="transparent")
-    assert result.alpha is not None
-    for corner in (result.alpha[:4, :4], result.alpha[:4, -4:], result.alpha[-4:, :4],
-                   result.alpha[-4:, -4:]):
-        assert np.all(corner == 0)
-    assert result.alpha.max() == 1  # the sphere itself is opaque
+def under_silhouette(result, color=RED):
+    """The three rows of floor just under the sphere's silhouette, its middle columns."""
+    on_sphere = np.abs(result.aovs["albedo"] - color).max(axis=-1) < 0.05
+    rows, cols = np.nonzero(on_sphere)
+    bottom = rows.max()
+    middle = slice(int(np.percentile(cols, 30)), int(np.percentile(cols, 70)) + 1)
+    assert not on_sphere[bottom + 1:bottom + 4, middle].any()
+    return bottom + 1, bottom + 4, middle
+
+
+def test_paper_transparent_background_keeps_the_shadow():
+    result = rendered(one_sphere(), aovs=True, look="paper", background="transparent", spp=16)
+    alpha = result.alpha
+    assert alpha is not None
+    for corner in (alpha[:4, :4], alpha[:4, -4:], alpha[-4:, :4], alpha[-4:, -4:]):
+        assert np.all(corner == 0)  # the unshadowed floor is fully transparent
+    assert alpha.max() == 1  # the sphere itself is opaque
+    top, bottom, middle = under_silhouette(result)
+    shadow = alpha[top:bottom, middle]
+    # a soft shadow: partly opaque, black (the color is premultiplied)
+    assert 0.1 < np.median(shadow) < 1, shadow
+    assert np.median(result.rgb[top:bottom, middle]) < 0.01
+
+
+def test_paper_colored_background_keeps_the_shadow():
+    background = (0.2, 0.4, 0.6)
+    result = rendered(one_sphere(), aovs=True, look="paper", background=background, spp=16)
+    assert result.alpha is None
+    for corner in (result.rgb[:4, :4], result.rgb[-4:, -4:]):  # the unshadowed floor
+        np.testing.assert_allclose(corner, np.broadcast_to(background, (4, 4, 3)), atol=1e-6)
+    top, bottom, middle = under_silhouette(result)
+    assert np.median(result.rgb[top:bottom, middle] @ LUMINANCE) < 0.9 * (LUMINANCE @ background)
+
+
+def test_catcher_alpha():
+    cover = np.array([0.0, 1.0, 1.0, 0.5, 1.0])
+    lit = np.array([0.0, 2.0, 0.25, 0.25, 0.0])   # floor radiance 1, 2, 0.25, 0.5, 0 (lit/cover)
+    np.testing.assert_allclose(catcher_alpha(cover, lit), [0, 0, 0.75, 0.25, 1])
+
+
+def test_reference_path_says_it_has_no_catcher():
+    notices = []
+    render(one_sphere(), RenderSettings(width=32, height=24, spp=1, look="paper",
+                                                 background="transparent", backend="reference"),
+                    progress=False, announce=notices.append)
+    assert any("no floor shadow" in n and "fast path" in n for n in notices), notices
 
 
 def test_frame_to_gives_one_camera_for_two_clouds():

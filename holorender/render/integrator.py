@@ -31,6 +31,12 @@ the environment weighted too), Russian roulette, a maximum depth -- and repairs 
 * ``ellipsoids`` cannot be sampled as an area light, so self-luminous spheres (the
   holodeck look) add their emission when a path hits them, with weight one.
 
+A floor may be made a **shadow catcher** (:meth:`set_shadow_catcher`; the paper look over a
+transparent or colored background): camera rays that hit it return no radiance and alpha
+0, and write the light that reaches the floor past the spheres into two more AOVs;
+:func:`catcher_alpha` turns their pixel means into the shadow's opacity. Paths that bounce
+off the floor still see it as a floor.
+
 It also writes three AOVs from the camera ray's first hit: ``albedo`` (RGB), ``nn``
 (world-space shading normal) and ``dd`` (distance to the hit; 0 where the ray misses).
 
@@ -38,6 +44,7 @@ The sphere data comes from :meth:`set_spheres` after loading::
 
     integrator = mi.load_dict({"type": "holorender_path", "max_depth": 8})
     integrator.set_spheres(shape, centers, radii, colors, emission=None)
+    integrator.set_shadow_catcher(floor_shape)   # optional
 """
 
 from __future__ import annotations
@@ -49,6 +56,19 @@ import numpy as np
 PLUGIN = "holorender_path"
 INSIDE_SLOTS = 4  # nested (overlapping) glass spheres a path keeps track of
 AOV_NAMES = ["albedo.R", "albedo.G", "albedo.B", "nn.X", "nn.Y", "nn.Z", "dd.Y"]
+# with a shadow catcher: the samples that hit it, and the light that reaches it there
+CATCHER_AOV_NAMES = ["catcher.cover", "catcher.lit"]
+
+
+def catcher_alpha(cover, lit, white: float = 1.0):
+    """Opacity of the shadow catcher in each pixel, from the pixel means of the catcher AOVs
+    (arrays of one shape): the floor's share of the pixel times how far the light that
+    reaches it falls short of ``white`` -- the floor in shadow as the white paper figure
+    shows it, whose floor, lit beyond white, clips to the backdrop wherever no shadow
+    darkens it below."""
+    cover, lit = np.asarray(cover), np.asarray(lit)
+    radiance = lit / np.where(cover > 0, cover, 1)  # the mean over the samples on the floor
+    return cover * np.clip(1 - radiance / white, 0, 1)
 
 
 def mis_weight(pdf_a, pdf_b):
@@ -72,6 +92,7 @@ def register() -> None:
             self.rr_depth = props.get("rr_depth", 5)
             self.hide_emitters = props.get("hide_emitters", False)
             self.sphere_shape = None
+            self.catcher = None
 
         def set_spheres(self, shape, centers: np.ndarray, radii: np.ndarray,
                         colors: np.ndarray, emission: np.ndarray | None = None) -> None:
@@ -87,8 +108,13 @@ def register() -> None:
             self.colors = mi.Color3f(*_columns(colors))
             self.emission = None if emission is None else mi.Color3f(*_columns(emission))
 
+        def set_shadow_catcher(self, shape) -> None:
+            """Make ``shape`` (a floor) a shadow catcher for camera rays (see the module)."""
+            self.catcher = mi.ShapePtr(shape)
+            dr.make_opaque(self.catcher)
+
         def aov_names(self):
-            return AOV_NAMES
+            return AOV_NAMES + (CATCHER_AOV_NAMES if self.catcher is not None else [])
 
         def to_string(self):
             return f"HolorenderPathIntegrator[max_depth={self.max_depth}, rr_depth={self.rr_depth}]"
@@ -183,6 +209,36 @@ def register() -> None:
             depth = dr.select(valid, si.t, 0)
             return [albedo.x, albedo.y, albedo.z, normal.x, normal.y, normal.z, depth]
 
+        def catcher_light(self, scene, sampler, si, bsdf, caught):
+            """The catcher AOVs of camera rays that hit the catcher (``caught``): 1, and the
+            luminance of the light that reaches it past the spheres -- the environment by
+            one BSDF sample, the other emitters by one emitter sample. Only the spheres
+            block light here: the sky seen past an area light is not shadowed."""
+            ctx = mi.BSDFContext()
+
+            def past_spheres(ray, active):
+                hit = scene.ray_intersect_preliminary(ray, active=active)
+                return active & ~(hit.is_valid() & (hit.shape == self.sphere_shape))
+
+            # the environment, by BSDF sampling (for a matte floor: its cosine)
+            lit = mi.Spectrum(0)
+            environment = scene.environment()
+            if environment is not None:
+                bs, weight = bsdf.sample(ctx, si, sampler.next_1d(), sampler.next_2d(), caught)
+                sky = dr.zeros(mi.SurfaceInteraction3f)
+                sky.wi = -si.to_world(bs.wo)
+                seen = past_spheres(si.spawn_ray(-sky.wi), caught & (bs.pdf > 0))
+                lit[seen] += weight * environment.eval(sky, seen)
+
+            # area lights and the sun, by emitter sampling; a sample of the environment is
+            # left out (counted above), which the emitter choice's weight accounts for
+            ds, em_weight = scene.sample_emitter_direction(si, sampler.next_2d(), False, caught)
+            light = caught & (ds.pdf != 0) & ~mi.has_flag(ds.emitter.flags(),
+                                                          mi.EmitterFlags.Infinite)
+            light = past_spheres(si.spawn_ray_to(ds.p), light)
+            lit[light] += bsdf.eval(ctx, si, si.to_local(ds.d), light) * em_weight
+            return [dr.select(caught, mi.Float(1), 0), mi.luminance(lit)]
+
         # ------------------------------------------------------------------------------
         @dr.syntax
         def sample(self, scene, sampler, ray, medium=None, active=True):
@@ -207,6 +263,13 @@ def register() -> None:
             valid = si.is_valid()
             if not self.hide_emitters and scene.environment() is not None:
                 valid = mi.Bool(True)
+
+            # ------------- Shadow catcher: seen, it only records its light -------------
+            if self.catcher is not None:
+                caught = active & si.is_valid() & (si.shape == self.catcher)
+                aovs += self.catcher_light(scene, sampler, si, bsdf, caught)
+                active &= ~caught
+                valid &= ~caught
 
             while active:
                 # ---------------------- Direct emission ----------------------

@@ -12,6 +12,7 @@ import numpy as np
 from ..errors import to_stderr
 from ..spheres import SphereSet
 from .film import composite_background, save_image
+from .integrator import catcher_alpha
 from .progress import STOP_NOTICE, PassProgress, StopRequest, stop_after_pass
 from .scene import Z_UP_TO_Y_UP, build_scene
 from .variant import resolve_backend, use_variant
@@ -109,6 +110,11 @@ class Renderer:
                                   settings.pass_spp)
         self.built = build_scene(spheres, settings, self.backend, self.per_pass)
         self.build_seconds = time.perf_counter() - start
+        if (settings.look == "paper" and settings.background != "environment"
+                and settings.ground is not False and not self.built.shadow_catcher):
+            (announce or to_stderr)(
+                "holorender: no floor shadow: over a transparent or colored background the "
+                "paper look's shadow needs the fast path's shadow catcher")
 
     def render(self, seed: int | None = None, progress: bool | None = None, aovs: bool = False,
                announce=None, interruptible: bool = True, on_pass=None) -> RenderResult:
@@ -149,6 +155,8 @@ class Renderer:
         rgb = image[..., 0:3]
         alpha = image[..., 3] if built.has_alpha else None
         channels = 4 if built.has_alpha else 3
+        if built.shadow_catcher:  # the floor's shadow joins the alpha, as black
+            alpha = np.clip(alpha + catcher_alpha(image[..., -2], image[..., -1]), 0, 1)
         layers = {}
         if aovs and built.aov_names:
             layers = split_aovs(image[..., channels:])

@@ -63,6 +63,7 @@ class BuiltScene:
     has_alpha: bool            # the film carries an alpha channel
     background: object         # "environment", "transparent" or an RGB triple to composite
     aov_names: list[str]       # AOV channels the integrator writes, in order
+    shadow_catcher: bool       # the floor is a shadow catcher: its AOVs follow the others
     unit: float                # one scene unit in the data's units (see scene_unit)
     # the scene's own frame (y up, in units): the spheres, and what the camera framed
     centers: np.ndarray        # float32 (N, 3)
@@ -112,11 +113,15 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
     if not holodeck:
         scene.update(lighting_dicts(mi, "paper" if paper else settings.lighting, center, radius,
                                     settings.azimuth))
-    # A floor by default, except in the holodeck and behind a transparent background
+    # A floor by default, except in the holodeck and behind a transparent background. The
+    # paper look over a transparent or colored background keeps its floor as a shadow
+    # catcher, on the fast path: only the shadow shows, over the background.
+    catcher = (paper and background != "environment" and settings.ground is not False
+               and backend == "fast")
     ground = settings.ground
     if ground is None:
         ground = not holodeck and background != "transparent"
-    if ground:
+    if ground or catcher:
         scene["ground"] = ground_plane_dict(mi, float(lo[1]), center, radius)
         if paper:  # white, so that it fades into the white sky and only the shadow shows
             scene["ground"]["bsdf"] = paper_ground_dict()
@@ -145,6 +150,9 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
     if backend == "fast":
         shape = next(s for s in loaded.shapes() if s.id() == "spheres")
         loaded.integrator().set_spheres(shape, centers, radii, spheres.colors, emission)
+        if catcher:
+            loaded.integrator().set_shadow_catcher(
+                next(s for s in loaded.shapes() if s.id() == "ground"))
         aov_names = list(loaded.integrator().aov_names())
-    return BuiltScene(loaded, has_alpha, background, aov_names, unit, centers, radii, center,
-                      radius, view)
+    return BuiltScene(loaded, has_alpha, background, aov_names, catcher, unit, centers, radii,
+                      center, radius, view)
