@@ -355,7 +355,8 @@ def load_las(path) -> Cloud:
     """Read a ``.las`` / ``.laz`` lidar file with laspy: scaled ``x y z``, colors from
     ``red green blue`` (16-bit sRGB, /65535 and decoded; files whose colors all fit in 0-255
     are taken as 8-bit), ``intensity`` and ``classification`` as properties. ``.laz`` needs a
-    LAZ backend for laspy (``pip install lazrs``).
+    LAZ backend for laspy: lazrs, which holorender installs; without one, a one-line error
+    says so.
     """
     name = os.fspath(path)
     try:

@@ -183,7 +183,19 @@ def test_csv_header_and_property(tmp_path):
 
 
 def test_las(tmp_path):
-    laspy = pytest.importorskip("laspy")
+    path = tmp_path / "p.las"
+    rgb16 = write_las(path)
+    (cloud,) = load_cloud(path)
+    np.testing.assert_allclose(cloud.points, POINTS, atol=1e-3)
+    np.testing.assert_allclose(cloud.colors, srgb_to_linear(rgb16 / 65535.0), atol=1e-6)
+    np.testing.assert_array_equal(cloud.properties["intensity"], np.arange(20))
+    np.testing.assert_array_equal(cloud.properties["classification"], 2)
+
+
+def write_las(path, compressed=False):
+    """The 20 test points as a LAS (or, ``compressed``, LAZ) file with 16-bit colors, an
+    intensity and a classification; returns the colors."""
+    import laspy
     header = laspy.LasHeader(point_format=3, version="1.2")
     header.scales = np.array([0.001, 0.001, 0.001])
     header.offsets = np.zeros(3)
@@ -193,26 +205,24 @@ def test_las(tmp_path):
     las.red, las.green, las.blue = rgb16[:, 0], rgb16[:, 1], rgb16[:, 2]
     las.intensity = np.arange(20, dtype=np.uint16)
     las.classification = np.full(20, 2, dtype=np.uint8)
-    path = tmp_path / "p.las"
-    las.write(path)
+    las.write(path, do_compress=compressed)
+    return rgb16
+
+
+def test_laz(tmp_path):
+    path = tmp_path / "p.laz"
+    rgb16 = write_las(path, compressed=True)
+    assert path.read_bytes()[104] & 0x80  # really compressed
     (cloud,) = load_cloud(path)
     np.testing.assert_allclose(cloud.points, POINTS, atol=1e-3)
     np.testing.assert_allclose(cloud.colors, srgb_to_linear(rgb16 / 65535.0), atol=1e-6)
-    np.testing.assert_array_equal(cloud.properties["intensity"], np.arange(20))
-    np.testing.assert_array_equal(cloud.properties["classification"], 2)
 
 
-def test_laz_without_backend_says_what_to_install(tmp_path):
-    laspy = pytest.importorskip("laspy")
-    if laspy.LazBackend.detect_available():
-        pytest.skip("a LAZ backend is installed")
-    las = laspy.LasData(laspy.LasHeader(point_format=3, version="1.2"))
-    las.x, las.y, las.z = POINTS[:, 0], POINTS[:, 1], POINTS[:, 2]
+def test_laz_without_backend_says_what_to_install(tmp_path, monkeypatch):
+    import laspy
     path = tmp_path / "p.laz"
-    las.write(tmp_path / "p.las")
-    data = bytearray((tmp_path / "p.las").read_bytes())
-    data[104] |= 0x80  # the point format's "compressed" bit, as in a LAZ file
-    path.write_bytes(bytes(data))
+    write_las(path, compressed=True)
+    monkeypatch.setattr(laspy.LazBackend, "is_available", lambda backend: False)
     with pytest.raises(InputError) as e:
         load_cloud(path)
     one_line(e, "p.laz", "lazrs")

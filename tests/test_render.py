@@ -376,6 +376,23 @@ def test_no_aovs_unless_asked_and_none_from_a_large_reference_render(four_sphere
     assert len(notices) == 1 and "no AOV layers" in notices[0] and "4 is over 3" in notices[0]
 
 
+
+@pytest.mark.parametrize("material, look, says", [
+    ("plastic", "shaded", True), ("matte", "paper", True), ("matte", "shaded", False),
+    ("glass", "shaded", False)])
+def test_reference_path_says_when_glossy_materials_take_long(four_spheres, monkeypatch,
+                                                              material, look, says):
+    monkeypatch.setattr(renderer, "GLOSSY_NOTICE_COLORS", 2)
+    notices = []
+    render(four_spheres, RenderSettings(width=16, height=12, spp=1, backend="reference",
+                                        material=material, look=look),
+           progress=False, announce=notices.append)
+    glossy = [n for n in notices if "precomputes" in n]
+    assert bool(glossy) == says, notices
+    if says:
+        colors = len(np.unique(four_spheres.colors, axis=0))
+        assert f"each of the {colors} sphere colors" in glossy[0]
+
 # ----------------------------------------------------------------------------------------
 # 8. The LLVM check and the fallback
 # ----------------------------------------------------------------------------------------

@@ -14,12 +14,17 @@ from ..spheres import SphereSet
 from .film import composite_background, save_image
 from .integrator import catcher_alpha
 from .progress import STOP_NOTICE, PassProgress, StopRequest, stop_after_pass
-from .scene import Z_UP_TO_Y_UP, build_scene
+from .scene import Z_UP_TO_Y_UP, build_scene, sphere_material
 from .variant import resolve_backend, use_variant
 
 # Mitsuba's aov integrator, in the same channel order as holorender_path's AOVs
 REFERENCE_AOVS = {"type": "aov", "aovs": "albedo:albedo,nn:sh_normal,dd:depth"}
 REFERENCE_AOV_LIMIT = 10_000
+# Mitsuba's roughplastic tabulates its coat when it is made (~6.5 ms on this project's
+# machine), once per distinct color: the reference path's one material per sphere pays it
+GLOSSY_PRESETS = ("plastic", "paper")
+GLOSSY_BUILD_S = 0.0065
+GLOSSY_NOTICE_COLORS = 1_000
 PATHS_PER_PASS = 2_000_000  # enough work per pass to keep both cores busy, short enough for a bar
 
 
@@ -106,6 +111,13 @@ class Renderer:
         self.settings = settings
         self.backend = resolve_backend(settings.backend, announce)
         use_variant(self.backend)
+        if self.backend == "reference" and sphere_material(settings) in GLOSSY_PRESETS:
+            colors = len(np.unique(spheres.colors, axis=0))
+            if colors > GLOSSY_NOTICE_COLORS:
+                (announce or to_stderr)(
+                    f"holorender: the reference path precomputes a {sphere_material(settings)} "
+                    f"material for each of the {colors:,} sphere colors (about "
+                    f"{colors * GLOSSY_BUILD_S:.0f} s); the fast path does not")
         self.per_pass = pass_size(settings.spp, settings.width * settings.height,
                                   settings.pass_spp)
         self.built = build_scene(spheres, settings, self.backend, self.per_pass)

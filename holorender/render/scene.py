@@ -49,6 +49,16 @@ def _to_scene(point, up: str, unit: float):
     return None if point is None else tuple(to_y_up(np.asarray(point, float), up) / unit)
 
 
+def sphere_material(settings) -> str:
+    """The material preset the spheres get under ``settings``: ``black`` in the holodeck
+    (they only glow), the paper look's own ``paper`` for the default ``matte``."""
+    if settings.look == "holodeck":
+        return "black"
+    if settings.look == "paper" and settings.material == "matte":
+        return "paper"
+    return settings.material
+
+
 @functools.lru_cache(maxsize=None)
 def register_plugins(variant: str) -> None:
     """Register holorender's Python plugins once for each variant that uses them."""
@@ -126,9 +136,7 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
         if paper:  # white, so that it fades into the white sky and only the shadow shows
             scene["ground"]["bsdf"] = paper_ground_dict()
 
-    material = "black" if holodeck else settings.material
-    if paper and material == "matte":  # the default material: the paper look's own instead
-        material = "paper"
+    material = sphere_material(settings)
     emission = spheres.colors if holodeck else None
     # Hide the environment behind a background; the holodeck has none (and Mitsuba's path
     # would hide the glowing spheres too)
