@@ -212,8 +212,8 @@ def register() -> None:
         def catcher_light(self, scene, sampler, si, bsdf, caught):
             """The catcher AOVs of camera rays that hit the catcher (``caught``): 1, and the
             luminance of the light that reaches it past the spheres -- the environment by
-            one BSDF sample, the other emitters by one emitter sample. Only the spheres
-            block light here: the sky seen past an area light is not shadowed."""
+            one BSDF sample, area lights by one emitter sample. Only the spheres block
+            light here: the sky seen past an area light is not shadowed."""
             ctx = mi.BSDFContext()
 
             def past_spheres(ray, active):
@@ -230,8 +230,8 @@ def register() -> None:
                 seen = past_spheres(si.spawn_ray(-sky.wi), caught & (bs.pdf > 0))
                 lit[seen] += weight * environment.eval(sky, seen)
 
-            # area lights and the sun, by emitter sampling; a sample of the environment is
-            # left out (counted above), which the emitter choice's weight accounts for
+            # area lights, by emitter sampling; a sample of the environment is left out
+            # (counted above), which the emitter choice's weight accounts for
             ds, em_weight = scene.sample_emitter_direction(si, sampler.next_2d(), False, caught)
             light = caught & (ds.pdf != 0) & ~mi.has_flag(ds.emitter.flags(),
                                                           mi.EmitterFlags.Infinite)
