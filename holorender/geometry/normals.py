@@ -5,8 +5,8 @@
   for non-convex "dart" quads too); larger faces that are convex as a fan, non-convex ones
   (an L-shaped hexagon, say) by ear clipping in the plane of the face's Newell normal.
   Triangles and quads are whole-array operations; faces of 5 or more vertices are grouped
-  by size and checked for convexity at once, and only the non-convex ones are clipped one by
-  one (a Python loop per such face: they are rare).
+  by size and checked for convexity at once, and the non-convex ones of a size are ear-clipped
+  together (a Python loop over the ``k - 3`` clipping steps, none per face).
 * :func:`face_normals`, :func:`polygon_normals` (Newell's method), :func:`vertex_normals`
   (area-weighted). Where a normal is undefined (a zero-area face, a vertex no face uses)
   it is the unit fallback ``(0, 1, 0)``: y is up in holorender.
@@ -84,60 +84,103 @@ def _polygons(vertices, polys, faces):
     convex = (turns >= -1e-12 * scale[:, None]).all(axis=1) | ~(np.linalg.norm(n, axis=1) > 0)
     fan = np.stack([np.zeros(k - 2, np.int64), np.arange(1, k - 1), np.arange(2, k)], axis=1)
     local = np.broadcast_to(fan, (g, k - 2, 3)).copy()
-    for row in np.flatnonzero(~convex):
-        local[row] = _ear_clip(_project(p[row], n[row]))
+    bent = np.flatnonzero(~convex)
+    if len(bent):
+        local[bent] = _ear_clip(_project(p[bent], n[bent]))
     tris = np.take_along_axis(polys, local.reshape(g, -1), axis=1).reshape(g, k - 2, 3)
     return tris, np.repeat(faces, k - 2)
 
 
-def _project(points: np.ndarray, normal: np.ndarray) -> np.ndarray:
-    """2-D coordinates ``(k, 2)`` of ``points`` in the plane of ``normal``: counter-clockwise
-    around the normal is counter-clockwise in 2-D."""
-    n = normal / np.linalg.norm(normal)
-    axis = np.eye(3)[int(np.argmin(np.abs(n)))]
+def _project(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """2-D coordinates ``(G, k, 2)`` of polygons ``(G, k, 3)`` in the planes of their nonzero
+    ``normals`` ``(G, 3)``: counter-clockwise around the normal is counter-clockwise in 2-D."""
+    n = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    # the coordinate axis least along n is never parallel to it
+    axis = np.eye(3)[np.argmin(np.abs(n), axis=1)]
     u = np.cross(n, axis)
-    u /= np.linalg.norm(u)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
     v = np.cross(n, u)
-    rel = points - points.mean(axis=0)
-    return np.column_stack([rel @ u, rel @ v])
+    rel = points - points.mean(axis=1, keepdims=True)
+    return np.stack([np.einsum("gkd,gd->gk", rel, u), np.einsum("gkd,gd->gk", rel, v)], axis=2)
+
+
+# Polygons per block of _ear_clip: G * k * k of them at most, so the (G, k, k) temporaries
+# of the first point-in-triangle test stay near 16 MB each
+_EAR_BLOCK = 1 << 21
 
 
 def _ear_clip(pts: np.ndarray) -> np.ndarray:
-    """``(k - 2, 3)`` local-index triangles of the simple counter-clockwise polygon ``pts``."""
-    k = len(pts)
-    eps = 1e-12 * float(((pts.max(0) - pts.min(0)) ** 2).sum())
-    remaining = list(range(k))
-    out = []
-    while len(remaining) > 3:
-        m = len(remaining)
-        ring = np.array(remaining)
-        a, b, c = pts[np.roll(ring, 1)], pts[ring], pts[np.roll(ring, -1)]
-        cross = _cross2(b - a, c - b)
-        best = None
-        for t in np.flatnonzero(cross > eps):
-            others = np.delete(ring, [(t - 1) % m, t, (t + 1) % m])
-            q = pts[others]
-            # the others must not be in the closed triangle, unless they coincide with a corner
-            inside = ((_cross2(b[t] - a[t], q - a[t]) >= -eps)
-                      & (_cross2(c[t] - b[t], q - b[t]) >= -eps)
-                      & (_cross2(a[t] - c[t], q - c[t]) >= -eps))
-            corner = np.zeros(len(q), bool)
-            for corner_point in (a[t], b[t], c[t]):
-                corner |= (np.abs(q - corner_point) <= 1e-12).all(axis=1)
-            if not (inside & ~corner).any():
-                best = int(t)
-                break
-        if best is None:  # degenerate (self-touching or collinear): clip the most convex corner
-            best = int(np.argmax(cross))
-        m_prev, m_next = remaining[(best - 1) % m], remaining[(best + 1) % m]
-        out.append((m_prev, remaining[best], m_next))
-        del remaining[best]
-    out.append(tuple(remaining))
-    return np.array(out, dtype=np.int64)
+    """``(G, k - 2, 3)`` local-index triangles of simple counter-clockwise polygons ``pts``
+    ``(G, k, 2)``, in blocks of polygons so that memory stays bounded for large ``k``."""
+    g, k = pts.shape[:2]
+    block = max(1, _EAR_BLOCK // (k * k))
+    return np.concatenate([_ear_clip_block(pts[i:i + block]) for i in range(0, g, block)])
 
 
-def _cross2(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+def _ear_clip_block(pts: np.ndarray) -> np.ndarray:
+    """:func:`_ear_clip` of polygons ``(G, k, 2)`` all at once.
+
+    Each of the ``k - 3`` steps clips, in every polygon, the first remaining vertex (in
+    index order) that is an ear: a corner turning left by more than ``eps`` whose closed
+    triangle holds no other remaining vertex, except ones coinciding with its corners. Where
+    there is none (a degenerate polygon: self-touching or collinear) it clips the most convex
+    corner. The three vertices left make the last triangle.
+
+    The remaining vertices form a ring of ``prev``/``nxt`` links. Clipping a vertex changes
+    only its two neighbours' triangles, so only their rows of ``blocks`` (which vertices lie in
+    each corner's triangle) are recomputed; every other corner just stops counting the
+    clipped vertex: O(G * k) per step after the first O(G * k * k) test.
+    """
+    g, k = pts.shape[:2]
+    rows = np.arange(g)
+    x, y = np.ascontiguousarray(pts[..., 0]), np.ascontiguousarray(pts[..., 1])
+    eps = 1e-12 * ((pts.max(axis=1) - pts.min(axis=1)) ** 2).sum(axis=1)  # (G,)
+    ring = np.broadcast_to(np.arange(k), (g, k))
+    prev, nxt = (ring - 1) % k, (ring + 1) % k
+    alive = np.ones((g, k), bool)
+    cross, blocks = _corners(x, y, eps, ring, prev, nxt, alive)  # (G, k), (G, k, k)
+    count = blocks.sum(axis=2)  # (G, k) remaining vertices in each corner's triangle
+    out = np.empty((g, k - 2, 3), np.int64)
+    for step in range(k - 3):
+        ear = (cross > eps[:, None]) & (count == 0)
+        best = np.where(ear.any(axis=1), ear.argmax(axis=1), cross.argmax(axis=1))
+        before, after = prev[rows, best], nxt[rows, best]
+        out[:, step] = np.stack([before, best, after], axis=1)
+        alive[rows, best] = False
+        cross[rows, best] = -np.inf  # never clipped again, not even as the fallback
+        nxt[rows, before], prev[rows, after] = after, before
+        count -= blocks[rows, :, best]
+        both = np.stack([before, after], axis=1)  # (G, 2)
+        turn, new = _corners(x, y, eps, both, prev, nxt, alive)
+        cross[rows[:, None], both] = turn
+        blocks[rows[:, None], both] = new
+        count[rows[:, None], both] = new.sum(axis=2)
+    out[:, k - 3] = np.nonzero(alive)[1].reshape(g, 3)
+    return out
+
+
+def _corners(x, y, eps, corner, prev, nxt, alive):
+    """Turns ``(G, n)`` and blocking vertices ``(G, n, k)`` of the corners ``corner`` ``(G, n)``
+    of polygons with coordinates ``x``, ``y`` ``(G, k)`` and current neighbours ``prev``,
+    ``nxt`` ``(G, k)``: vertex j blocks corner t if it is remaining (``alive``), neither t nor
+    one of its neighbours, in t's closed triangle (within ``eps`` ``(G,)``) and on none of
+    the triangle's corners."""
+    rows = np.arange(len(x))[:, None]
+    before, after = prev[rows, corner], nxt[rows, corner]
+    ends = [(x[rows, i], y[rows, i]) for i in (before, corner, after)]  # a, b, c: (G, n) each
+    (ax, ay), (bx, by), (cx, cy) = ends
+    cross = (bx - ax) * (cy - by) - (by - ay) * (cx - bx)
+    j = np.arange(x.shape[1])
+    blocks = (alive[:, None, :] & (j != corner[..., None]) & (j != before[..., None])
+              & (j != after[..., None]))
+    on_corner = np.zeros_like(blocks)
+    tol = -eps[:, None, None]
+    # in the closed triangle: left of, or within eps of, each of the edges a-b, b-c, c-a
+    for (px, py), (sx, sy) in zip(ends, ends[1:] + ends[:1]):
+        dx, dy = x[:, None] - px[..., None], y[:, None] - py[..., None]
+        blocks &= (sx - px)[..., None] * dy - (sy - py)[..., None] * dx >= tol
+        on_corner |= (np.abs(dx) <= 1e-12) & (np.abs(dy) <= 1e-12)
+    return cross, blocks & ~on_corner
 
 
 def _unit(vectors: np.ndarray) -> np.ndarray:
