@@ -235,3 +235,16 @@ def test_degenerate_polygons_do_not_crash():
     clockwise = np.array([[0, 0], [0, 2], [1, 3], [3, 2.5], [2, 0]], float)
     pts = np.stack([line, clockwise])
     assert np.array_equal(_ear_clip(pts), [reference_ear_clip(p) for p in pts])
+
+
+def test_a_repeated_reflex_vertex_is_not_taken_for_convex():
+    # an L whose reflex corner (1, 1) is listed twice: the zero-length edge hides its turn,
+    # and a fan from the first vertex, (3, 0), would leave the L
+    ell = np.array([[3, 0, 0], [3, 1, 0], [1, 1, 0], [1, 1, 0], [1, 3, 0], [0, 3, 0],
+                    [0, 0, 0]], float)
+    triangles, face_of = triangulate(as_mesh([ell]))
+    a = ell[triangles[:, 0]]
+    signed = 0.5 * np.cross(ell[triangles[:, 1]] - a, ell[triangles[:, 2]] - a)[:, 2]
+    assert len(triangles) == 5
+    assert (signed >= -1e-12).all(), signed
+    assert signed.sum() == pytest.approx(5)

@@ -80,8 +80,11 @@ def _polygons(vertices, polys, faces):
     n = _newell(p)
     edges = np.roll(p, -1, axis=1) - p
     turns = (np.cross(np.roll(edges, 1, axis=1), edges) * n[:, None, :]).sum(axis=2)
-    scale = (np.linalg.norm(edges, axis=2) ** 2).max(axis=1)
-    convex = (turns >= -1e-12 * scale[:, None]).all(axis=1) | ~(np.linalg.norm(n, axis=1) > 0)
+    lengths = np.linalg.norm(edges, axis=2)
+    scale = (lengths ** 2).max(axis=1)
+    # a zero-length edge (a vertex repeated) hides the turn at that corner: clip such faces
+    convex = ((turns >= -1e-12 * scale[:, None]).all(axis=1) & (lengths > 0).all(axis=1)
+              | ~(np.linalg.norm(n, axis=1) > 0))
     fan = np.stack([np.zeros(k - 2, np.int64), np.arange(1, k - 1), np.arange(2, k)], axis=1)
     local = np.broadcast_to(fan, (g, k - 2, 3)).copy()
     bent = np.flatnonzero(~convex)
