@@ -10,13 +10,13 @@ from pathlib import Path
 
 from . import __version__
 from .config import (BACKENDS, LIGHTINGS, LOOKS, MATERIALS, SAMPLERS, UP_AXES, load_scene_toml,
-                     parse_triple, settings_from)
+                     settings_from)
 from .errors import InputError
 from .formats import write_spheres
 from .formats.iof import mesh_to_iof_arrays, write_iof
 from .formats.mesh import read_mesh
 from .render import render, save_result
-from .pointcloud import COLOR_BY, CloudOptions, load_cloud
+from .pointcloud import COLOR_BY, cloud_options, load_cloud
 from .render.film import check_output_path
 from .sources import load_source, load_sources
 from .spherize import FILLS, MAX_SPHERES, OPTION_KEYS, SHADINGS, spherize_options
@@ -172,18 +172,20 @@ def add_cloud_flags(cmd) -> None:
     g.add_argument("--property", help="the scalar property --color-by property uses")
 
 
-def cloud_from(args):
-    """Point-cloud options from the flags (``--color`` doubles as the single color)."""
-    color = getattr(args, "color", None)
-    values = {"point_radius": getattr(args, "point_radius", None),
-              "normalize": getattr(args, "normalize", False) or None,
-              "max_points": getattr(args, "max_points", None),
-              "color_by": getattr(args, "color_by", None),
-              "colormap": getattr(args, "colormap", None),
-              "property_name": getattr(args, "property", None),
-              "color": None if color is None else parse_triple(color, "--color", "--color"),
-              "seed": getattr(args, "seed", None)}
-    return CloudOptions(**{k: v for k, v in values.items() if v is not None})
+def cloud_from(table: dict, args, where: str):
+    """Point-cloud options: a scene file's ``[cloud]`` table, then the flags (``--color``
+    doubles as the single color, ``--seed`` as the subsampling seed)."""
+    values = dict(table)
+    flags = {"point_radius": getattr(args, "point_radius", None),
+             "normalize": getattr(args, "normalize", False) or None,
+             "max_points": getattr(args, "max_points", None),
+             "color_by": getattr(args, "color_by", None),
+             "colormap": getattr(args, "colormap", None),
+             "property": getattr(args, "property", None),
+             "color": getattr(args, "color", None),
+             "seed": getattr(args, "seed", None)}
+    values.update({k: v for k, v in flags.items() if v is not None})
+    return cloud_options(values, where)
 
 
 def add_spherize_flags(cmd) -> None:
@@ -247,8 +249,8 @@ def add_settings(cmd) -> None:
     g.add_argument("--look", choices=LOOKS,
                    help="shaded (default); holodeck: every sphere glows in exactly its color; "
                         "paper: the point-cloud figure (white backdrop, soft light and shadow, "
-                        "slightly glossy spheres; over a transparent or colored background "
-                        "the floor shows only its shadow)")
+                        "slightly glossy spheres; the floor shows only its shadow, also over a "
+                        "transparent or colored background)")
     g.add_argument("--background", metavar="BG",
                    help="environment (default), transparent, R,G,B in [0,1] or #rrggbb")
     g.add_argument("--ground", action=argparse.BooleanOptionalAction,
@@ -410,7 +412,8 @@ def resolve(job_, overrides: dict, args):
         sphere_file = Path(source)
     sets = load_sources(sphere_file, spherize_from(toml_values.get("spherize", {}), args, source),
                         announce=None if not args.quiet else lambda message: None,
-                        cloud_options=cloud_from(args), index=int(batch[2]) if batch else None)
+                        cloud_options=cloud_from(toml_values.get("cloud", {}), args, source),
+                        index=int(batch[2]) if batch else None)
     if len(sets) > 1 and not batch:
         raise InputError(f"{source}: holds a batch of {len(sets)} point clouds; render it "
                          "with --out-dir (one image each)")

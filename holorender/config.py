@@ -38,12 +38,13 @@ class RenderSettings:
     automatically. ``background`` is ``"environment"`` (the lighting's sky, visible),
     ``"transparent"`` (alpha in PNG and EXR) or an RGB triple in [0, 1].
 
-    ``look = "paper"`` is the point-cloud figure of papers: a white backdrop (the
-    ``"environment"`` background is then a white sky and a white floor), a large soft area
-    light above, and the slightly glossy ``paper`` material in place of the default
-    ``matte`` (another ``material`` is kept); the ``lighting`` preset is not used. Over a
-    transparent or colored background its floor is a shadow catcher (fast path): only the
-    floor's shadow shows, over the background.
+    ``look = "paper"`` is the point-cloud figure of papers: a white backdrop (for the
+    ``"environment"`` background), a soft shadow on a floor just below the spheres, a large
+    soft area light above, and the slightly glossy ``paper`` material in place of the
+    default ``matte`` (another ``material`` is kept); the ``lighting`` preset is not used.
+    On the fast path the floor is a shadow catcher: only its shadow shows, over white, a
+    color or a transparent background. The reference path has a white floor under a white
+    sky instead, and no floor over a transparent or colored background.
     ``frame_to``: a bounding sphere ``(cx, cy, cz, radius)`` in the data's axes and units
     that the automatic camera frames instead of the spheres' own, so that several sphere sets
     render with one camera (see :func:`holorender.grid.common_frame`).
@@ -174,11 +175,17 @@ def parse_background(value, where: str = "settings"):
 FIELDS = {f.name for f in dataclasses.fields(RenderSettings)}
 
 
+# a scene file's tables: how to spherize an object, how to size and color a point cloud,
+# how to check the scene's golden image
+SCENE_TABLES = ("spherize", "cloud", "golden")
+
+
 def load_scene_toml(path: str | Path) -> tuple[Path, dict]:
     """Read a scene file. Returns ``(source path, settings dict)``; raises :class:`InputError`.
 
     The dict holds only the keys the file sets; unknown keys are an error that names them.
-    Tables (``[golden]`` and such) are returned under their own names for other tools.
+    The tables of :data:`SCENE_TABLES` are returned under their own names for the tools
+    that read them; another table is an error.
     """
     path = Path(path)
     try:
@@ -193,6 +200,10 @@ def load_scene_toml(path: str | Path) -> tuple[Path, dict]:
         raise InputError(f"{path}: needs a line source = \"spheres.scf\" naming its sphere file")
     source = (path.parent / data.pop("source"))
     tables = {k: data.pop(k) for k in [k for k, v in data.items() if isinstance(v, dict)]}
+    unknown_tables = sorted(set(tables) - set(SCENE_TABLES))
+    if unknown_tables:
+        raise InputError(f"{path}: unknown table [{unknown_tables[0]}] "
+                         f"(known: {', '.join(f'[{t}]' for t in SCENE_TABLES)})")
     unknown = sorted(set(data) - FIELDS)
     if unknown:
         raise InputError(f"{path}: unknown setting {unknown[0]!r} (known: {', '.join(sorted(FIELDS))})")

@@ -48,6 +48,7 @@ from .config import load_scene_toml, settings_from
 from .errors import InputError
 from .render import render, save_image, save_result
 from .render.film import read_exr, to_srgb8
+from .pointcloud import cloud_options
 from .render.renderer import RenderResult
 from .sources import load_source
 from .spherize import spherize_options
@@ -127,6 +128,7 @@ class GoldenScene:
     source: Path
     settings: object
     spherize: object
+    cloud: object
     thresholds: dict
     same_as: str | None  # the scene whose golden this one is checked against
 
@@ -173,7 +175,8 @@ def golden_config(scene_toml) -> GoldenScene:
     if same_as is not None and not isinstance(same_as, str):
         raise InputError(f"{where}: [golden] same_as must name a scene, got {same_as!r}")
     options = spherize_options(values.get("spherize", {}), where)
-    return GoldenScene(Path(scene_toml), source, settings, options, thresholds, same_as)
+    cloud = cloud_options(values.get("cloud", {}), where)
+    return GoldenScene(Path(scene_toml), source, settings, options, cloud, thresholds, same_as)
 
 
 def golden_render(scene) -> RenderResult:
@@ -184,7 +187,8 @@ def golden_render(scene) -> RenderResult:
     ``variance`` (H, W, 3) of each pixel's mean (None only if ``pass_spp`` leaves one pass).
     """
     scene = scene if isinstance(scene, GoldenScene) else golden_config(scene)
-    spheres = load_source(scene.source, scene.spherize, announce=lambda message: None)
+    spheres = load_source(scene.source, scene.spherize, announce=lambda message: None,
+                          cloud_options=scene.cloud)
     return render(spheres, scene.settings, progress=False, announce=lambda message: None)
 
 

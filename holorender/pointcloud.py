@@ -33,6 +33,7 @@ from typing import Callable
 
 import numpy as np
 
+from .config import parse_triple
 from .errors import InputError, located
 from .formats.ply import _TYPES, _srgb_to_linear, read_vertex_columns
 from .formats.scf import _read_error, read_bytes
@@ -139,6 +140,30 @@ class CloudOptions:
         self.color = tuple(float(c) for c in color)
         if self.up not in ("y", "z"):
             raise InputError(f"up axis must be 'y' or 'z', got {self.up!r}")
+
+
+# a scene file's [cloud] table and the flags: these keys (``property`` is ``property_name``)
+CLOUD_KEYS = ("point_radius", "radius_fraction", "normalize", "max_points", "seed", "color_by",
+              "colormap", "property", "color")
+
+
+def cloud_options(values: dict, where: str = "cloud") -> CloudOptions:
+    """Options from a dict of :data:`CLOUD_KEYS` (a scene file's ``[cloud]`` table, or the
+    flags); ``color`` is three numbers or ``"r,g,b"``. None values are ignored; an unknown
+    key or a bad value is an InputError that names ``where``."""
+    values = {k: v for k, v in values.items() if v is not None}
+    unknown = sorted(set(values) - set(CLOUD_KEYS))
+    if unknown:
+        raise InputError(f"{where}: unknown cloud setting {unknown[0]!r} "
+                         f"(known: {', '.join(CLOUD_KEYS)})")
+    if "property" in values:
+        values["property_name"] = values.pop("property")
+    if "color" in values:
+        values["color"] = parse_triple(values["color"], "color", where)
+    try:
+        return CloudOptions(**values)
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
 
 
 # ---------------------------------------------------------------------------------------------

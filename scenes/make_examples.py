@@ -4,12 +4,15 @@
 * ``atoms.scf`` -- a small lattice of large spheres, for the material presets;
 * ``fig4-lines.scf``, ``fig6-triangles.scf``, ``fig7-tetrahedra.scf`` -- the thesis'
   Figures 4, 6 and 7 as sphere scenes: one line and one triangle at several qualities,
-  solid tetrahedra without and with a frame.
+  solid tetrahedra without and with a frame;
+* ``knot.ply`` -- a point cloud (x y z only) of 4,000 points on the surface of a trefoil-knot
+  tube, for the paper look.
 """
 
 from pathlib import Path
 
 import numpy as np
+import trimesh
 
 from holorender import SphereSet, save_spheres
 from holorender.formats.tfo import Primitive
@@ -87,6 +90,25 @@ def figure7() -> SphereSet:
                      np.concatenate([p.colors for p in parts]))
 
 
+def knot_cloud(rng: np.random.Generator, count: int = 4000, tube: float = 0.45) -> np.ndarray:
+    """``(count, 3)`` points scattered on a tube around a trefoil knot (z up)."""
+    t = rng.uniform(0, 2 * np.pi, count)
+    around = rng.uniform(0, 2 * np.pi, count)
+
+    def curve(t):
+        return np.stack([np.sin(t) + 2 * np.sin(2 * t), np.cos(t) - 2 * np.cos(2 * t),
+                         -np.sin(3 * t)], axis=1)
+
+    tangent = curve(t + 1e-4) - curve(t - 1e-4)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    # a frame around the tangent: any vector across it, then the third by a cross product
+    across = np.cross(tangent, [0.0, 0.0, 1.0])
+    across /= np.linalg.norm(across, axis=1, keepdims=True)
+    third = np.cross(tangent, across)
+    ring = np.cos(around)[:, None] * across + np.sin(around)[:, None] * third
+    return curve(t) + tube * ring
+
+
 if __name__ == "__main__":
     rng = np.random.default_rng(2002)
     save_spheres(HERE / "palm.scf", palm(rng))
@@ -97,3 +119,4 @@ if __name__ == "__main__":
                  side_by_side("triangle", "filled", np.array([[0, 0, 0], [1, 0, 0], [0.5, 0.9, 0]]),
                               qualities=(0.5, 1.0, 1.5, 2.0)))
     save_spheres(HERE / "fig7-tetrahedra.scf", figure7())
+    trimesh.PointCloud(knot_cloud(rng)).export(HERE / "knot.ply")

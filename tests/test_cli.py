@@ -76,15 +76,25 @@ def test_batch_skips_a_bad_file_and_reports_it(tmp_path, capsys):
     (["render", "{scf}", "--look-at", "1,2"], "look_at must be three finite numbers"),
     (["render", "{nan}"], "nan.scf:2:"),
     (["render", "{toml}"], "unknown setting 'colour'"),
+    (["render", "{table}"], "table.toml: unknown table [clod] (known: [spherize], [cloud], [golden])"),
+    (["render", "{cloud_key}"], "cloud_key.toml: unknown cloud setting 'radius'"),
+    (["render", "{cloud_value}"], "cloud_value.toml: max points must be a whole number >= 1"),
 ])
 def test_bad_input_is_one_line_and_status_2(tmp_path, args, message):
     scf = tmp_path / "ok.scf"
     scf.write_text("0 0 0 1 0.5 0.5 0.5\n")
     nan = tmp_path / "nan.scf"
     nan.write_text("0 0 0 1 0.5 0.5 0.5\n0 nan 0 1 0.5 0.5 0.5\n")
-    toml = tmp_path / "scene.toml"
-    toml.write_text('source = "ok.scf"\ncolour = "red"\n')
-    args = [a.format(scf=scf, nan=nan, toml=toml) for a in args]
+    (tmp_path / "cloud.xyz").write_text("0 0 0\n1 0 0\n0 1 0\n")
+    tomls = {"toml": 'source = "ok.scf"\ncolour = "red"\n',
+             "table": 'source = "cloud.xyz"\n[clod]\nnormalize = true\n',
+             "cloud_key": 'source = "cloud.xyz"\n[cloud]\nradius = 0.1\n',
+             "cloud_value": 'source = "cloud.xyz"\n[cloud]\nmax_points = 0\n'}
+    paths = {}
+    for name, text in tomls.items():
+        paths[name] = tmp_path / f"{name}.toml"
+        paths[name].write_text(text)
+    args = [a.format(scf=scf, nan=nan, **paths) for a in args]
     proc = run_cli(*args, cwd=tmp_path)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()

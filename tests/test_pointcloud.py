@@ -384,3 +384,27 @@ def test_not_a_numpy_file(tmp_path):
         load_cloud(path)
     message = one_line(e, "g.npy", "not a NumPy")
     assert "pickle" not in message
+
+
+# --- scene files: the [cloud] table ----------------------------------------------------------
+
+def test_scene_file_cloud_table_and_the_flags_over_it(tmp_path):
+    from holorender.cli import SETTING_FLAGS, build_parser, resolve
+
+    np.savetxt(tmp_path / "c.xyz", lattice() * 10)  # spacing 1, 5 units wide
+    toml = tmp_path / "c.toml"
+    toml.write_text('source = "c.xyz"\n[cloud]\nnormalize = true\npoint_radius = 0.05\n'
+                    'color_by = "color"\ncolor = [0.9, 0.1, 0.1]\n')
+
+    def spheres(*flags):
+        args = build_parser().parse_args(["render", str(toml), *flags])
+        overrides = {name: getattr(args, name) for name in SETTING_FLAGS}
+        return resolve((str(toml), tmp_path / "c.png"), overrides, args)[0]
+
+    table = spheres()
+    np.testing.assert_allclose(table.centers.max(axis=0) - table.centers.min(axis=0), 1, rtol=1e-6)
+    np.testing.assert_allclose(table.radii, 0.05)
+    np.testing.assert_allclose(table.colors, [[0.9, 0.1, 0.1]] * len(table), rtol=1e-6)
+    flagged = spheres("--point-radius", "0.02", "--color-by", "height")
+    np.testing.assert_allclose(flagged.radii, 0.02)
+    assert len(np.unique(flagged.colors, axis=0)) == 6  # one color per lattice layer

@@ -63,9 +63,8 @@ CATCHER_AOV_NAMES = ["catcher.cover", "catcher.lit"]
 def catcher_alpha(cover, lit, white: float = 1.0):
     """Opacity of the shadow catcher in each pixel, from the pixel means of the catcher AOVs
     (arrays of one shape): the floor's share of the pixel times how far the light that
-    reaches it falls short of ``white`` -- the floor in shadow as the white paper figure
-    shows it, whose floor, lit beyond white, clips to the backdrop wherever no shadow
-    darkens it below."""
+    reaches it falls short of ``white`` -- a white floor's shadow as an image shows it, its
+    floor lit beyond white clipping to white wherever no shadow darkens it below."""
     cover, lit = np.asarray(cover), np.asarray(lit)
     radiance = lit / np.where(cover > 0, cover, 1)  # the mean over the samples on the floor
     return cover * np.clip(1 - radiance / white, 0, 1)

@@ -4,7 +4,7 @@
   even environment that fills the shadows;
 * ``sunsky``: Mitsuba's ``sunsky`` (Hosek-Wilkie sky and sun), scaled to the same exposure;
 * ``paper`` (the paper look's own): a large square area light high above the spheres and a
-  white constant sky of radiance 1, which is also the figure's white backdrop.
+  white constant sky of radiance 1.1 (on the reference path also the white backdrop).
 
 Both aim for mid-grey on a white matte sphere at exposure 0, so presets can be swapped
 without touching the exposure.

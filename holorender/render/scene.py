@@ -105,11 +105,14 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
         radius = float(settings.frame_to[3]) / unit
     origin, target = camera_pose(center, radius, view)
 
-    # The holodeck glows in the dark: black unless a background is asked for. The film has
+    # The holodeck glows in the dark: black unless a background is asked for. The paper
+    # figure on the fast path is its shadow catcher's over white (see below). The film has
     # alpha whenever the background is not the visible environment.
     background = settings.background
     if holodeck and background == "environment":
         background = (0.0, 0.0, 0.0)
+    if paper and background == "environment" and backend == "fast":
+        background = (1.0, 1.0, 1.0)
     has_alpha = background != "environment"
     film = {"type": "hdrfilm", "width": settings.width, "height": settings.height,
             "pixel_format": "rgba" if has_alpha else "rgb", "component_format": "float32",
@@ -123,9 +126,10 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
     if not holodeck:
         scene.update(lighting_dicts(mi, "paper" if paper else settings.lighting, center, radius,
                                     settings.azimuth))
-    # A floor by default, except in the holodeck and behind a transparent background. The
-    # paper look over a transparent or colored background keeps its floor as a shadow
-    # catcher, on the fast path: only the shadow shows, over the background.
+    # A floor by default, except in the holodeck and behind a transparent background. On the
+    # fast path the paper look's floor is a shadow catcher: only its shadow shows, over
+    # white, a color or nothing. The reference path has no catcher: its white figure has a
+    # white floor under a white sky, clipping to the backdrop where no shadow darkens it.
     catcher = (paper and background != "environment" and settings.ground is not False
                and backend == "fast")
     ground = settings.ground
