@@ -130,8 +130,7 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
     # fast path the paper look's floor is a shadow catcher: only its shadow shows, over
     # white, a color or nothing. The reference path has no catcher: its white figure has a
     # white floor under a white sky, clipping to the backdrop where no shadow darkens it.
-    catcher = (paper and background != "environment" and settings.ground is not False
-               and backend == "fast")
+    catcher = paper and backend == "fast" and settings.ground is not False
     ground = settings.ground
     if ground is None:
         ground = not holodeck and background != "transparent"
