@@ -22,11 +22,15 @@ The design:
   writes each frame once. ``--resume`` skips frames already complete on disk, as locally.
 - **Determinism**: a worker renders frame ``i`` with :meth:`Turntable.render_frame`, the
   same call and the same seed derivation as the local path, so the files are the same.
+- **The same holorender everywhere**: every task carries the client's :func:`code_digest`
+  and a worker whose own differs (another version installed there) fails it with a
+  one-line message that names the worker, instead of rendering other images.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import os
@@ -76,6 +80,26 @@ def _workers_of(client) -> int:
     return len(client.scheduler_info().get("workers", {}))
 
 
+@functools.lru_cache(maxsize=1)
+def code_digest() -> str:
+    """A short hash of holorender's own source files (its ``.py`` and ``.c``): the same on
+    two machines exactly when they run the same holorender."""
+    root = Path(__file__).resolve().parent
+    h = hashlib.sha1()
+    for path in sorted([*root.rglob("*.py"), *root.rglob("*.c")]):
+        h.update(path.relative_to(root).as_posix().encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:12]
+
+
+def _check_code(expected: str) -> None:
+    """On a worker: fail the task unless it runs the client's holorender."""
+    if code_digest() != expected:
+        raise ClusterError(f"worker {_worker_name()} runs another holorender (code "
+                           f"{code_digest()}, the client's {expected}): install the same "
+                           "holorender on every worker")
+
+
 # --------------------------------------------------------------------------- jobs
 def _spheres_digest(h, spheres) -> None:
     for a in (spheres.centers, spheres.radii, spheres.colors):
@@ -99,11 +123,12 @@ class TurntableJob:
     degrees: float
     spin: bool
     aovs: bool
+    code: str  # the client's code_digest()
 
     @classmethod
     def of(cls, spheres, settings, frames, degrees, spin, aovs=False) -> "TurntableJob":
         return cls(spheres.centers, spheres.radii, spheres.colors, settings, int(frames),
-                   float(degrees), bool(spin), bool(aovs))
+                   float(degrees), bool(spin), bool(aovs), code_digest())
 
     @property
     def key(self) -> str:
@@ -142,6 +167,7 @@ def render_frame_task(job: TurntableJob, key: str, index: int) -> dict:
     first frame of a job and kept (``_TABLES``) for the next ones."""
     from .animate import Turntable
 
+    _check_code(job.code)
     with _LOCK:
         began = time.perf_counter()
         table = _TABLES.get(key)
@@ -162,11 +188,12 @@ def render_frame_task(job: TurntableJob, key: str, index: int) -> dict:
         return out
 
 
-def render_still_task(centers, radii, colors, settings, aovs: bool) -> dict:
-    """On a worker: one still, as arrays."""
+def render_still_task(centers, radii, colors, settings, aovs: bool, code: str) -> dict:
+    """On a worker: one still, as arrays (``code``: the client's :func:`code_digest`)."""
     from .render import render
     from .spheres import SphereSet
 
+    _check_code(code)
     with _LOCK:
         result = render(SphereSet(centers, radii, colors), settings, progress=False, aovs=aovs,
                         announce=lambda message: None)
@@ -300,6 +327,7 @@ def render_stills_cluster(jobs, overrides: dict, args, scheduler: str | None = N
                 continue
             future = client.submit(render_still_task, spheres.centers, spheres.radii,
                                    spheres.colors, settings, output.suffix.lower() == ".exr",
+                                   code_digest(),
                                    pure=True, key=f"holorender-still-{_still_key(spheres, settings, output)}")
             futures[future] = (source, output, settings, len(spheres))
         for future in as_completed(list(futures), loop=client.loop):

@@ -182,6 +182,24 @@ def test_a_batch_of_stills_on_the_cluster_skips_a_bad_file(local_cluster, tmp_pa
         assert (out / name).read_bytes() == (local / name).read_bytes(), name
 
 
+@pytest.mark.parametrize("command", ["turntable", "render"])
+def test_a_worker_with_another_holorender_fails_the_work_in_one_line(local_cluster, tmp_path,
+                                                                     capsys, monkeypatch,
+                                                                     command):
+    # the client's code as if it had changed since the workers started
+    monkeypatch.setattr(cluster, "code_digest", lambda: "0123456789ab")
+    target = ["--frames", "2", "--out", str(tmp_path / "f")] if command == "turntable" else \
+        ["-o", str(tmp_path / "a.png")]
+    status = main([command, str(PALM), *target, *TINY,
+                   "--scheduler", local_cluster.scheduler_address])
+    err = capsys.readouterr().err.strip()
+    assert status == 2
+    assert len(err.splitlines()) == 1, err
+    assert "runs another holorender" in err and "the client's 0123456789ab" in err
+    assert "install the same holorender on every worker" in err
+    assert not list(tmp_path.rglob("*.png"))
+
+
 def test_an_unreachable_scheduler_is_a_one_line_error_soon(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(cluster, "CONNECT_TIMEOUT", 2.0)
     started = time.perf_counter()
