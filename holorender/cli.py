@@ -8,6 +8,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 from . import __version__
 from .config import (BACKENDS, LIGHTINGS, LOOKS, MATERIALS, SAMPLERS, UP_AXES, load_scene_toml,
                      settings_from)
@@ -18,7 +20,8 @@ from .formats.mesh import read_mesh
 from .render import render, save_result
 from .pointcloud import COLOR_BY, cloud_options, load_cloud
 from .render.film import check_output_path
-from .sources import load_source, load_sources
+from .sources import is_cloud_file, load_source, load_sources
+from .spheres import SphereSet
 from .spherize import FILLS, MAX_SPHERES, OPTION_KEYS, SHADINGS, spherize_options
 
 # preview: a quick look, not a production still
@@ -332,6 +335,7 @@ def render_shared_frame(jobs, overrides: dict, args) -> int:
             failed.append(source)
     if not loaded:
         return 2
+    loaded = share_point_radius(loaded, args)
     frame = common_frame([spheres for _, spheres, _, _ in loaded])
     written = []
     for source, spheres, settings, output in loaded:
@@ -352,11 +356,40 @@ def render_shared_frame(jobs, overrides: dict, args) -> int:
     return 2 if failed else 0
 
 
+def share_point_radius(loaded: list, args) -> list:
+    """The ``(source, spheres, settings, output)`` of one figure with its point clouds
+    sized by their spacing given one radius, the median of theirs, so that they render at
+    one scale as they do with one camera. Clouds with radii of their own (in the file, a
+    point radius asked for) keep them."""
+    spaced = [i for i, (source, *_rest) in enumerate(loaded) if sized_by_spacing(source, args)]
+    if len(spaced) < 2:
+        return loaded
+    radius = float(np.median([loaded[i][1].radii[0] for i in spaced]))
+    loaded = list(loaded)
+    for i in spaced:
+        source, spheres, settings, output = loaded[i]
+        radii = np.full(len(spheres), radius, dtype=np.float32)
+        loaded[i] = (source, SphereSet(spheres.centers, radii, spheres.colors), settings, output)
+    if not args.quiet:
+        print(f"holorender: the {len(spaced)} point clouds share one radius, {radius:.6g} (the "
+              f"median of their own; --point-radius sets another)", file=sys.stderr)
+    return loaded
+
+
+def sized_by_spacing(source: str, args) -> bool:
+    """Whether :func:`resolve` sizes the points of ``source`` by their spacing: a point
+    cloud without radii in its file, and no point radius asked for."""
+    sphere_file, toml_values, index = scene_source(source)
+    if not is_cloud_file(sphere_file):
+        return False
+    if cloud_from(toml_values.get("cloud", {}), args, source).point_radius is not None:
+        return False
+    return load_cloud(sphere_file)[index or 0].radii is None
+
+
 def grid_tile(output: Path, exposure: float = 0.0):
     """A written image as 8-bit RGB(A) for the grid (EXR: tone-mapped as its PNG would be)."""
     if output.suffix.lower() == ".exr":
-        import numpy as np
-
         from .render.film import read_exr, to_srgb8, unpremultiply
         layers = read_exr(output)
         alpha = layers.get("alpha")
@@ -398,23 +431,28 @@ def job(source: str, args) -> tuple[str, Path]:
     return source, Path(args.out_dir or ".") / f"{stem}{suffix}.{args.format}"
 
 
+def scene_source(source: str):
+    """``(sphere file, scene-file values, batch index or None)`` of a source as given on
+    the command line: a file, a scene file, or ``file[b]``, one cloud of a batch."""
+    batch = BATCH.match(source)
+    if batch:
+        return Path(batch[1]), {}, int(batch[2])
+    if Path(source).suffix.lower() == ".toml":
+        sphere_file, toml_values = load_scene_toml(source)
+        return sphere_file, toml_values, None
+    return Path(source), {}, None
+
+
 def resolve(job_, overrides: dict, args):
     """Read one source (and its scene file) into ``(spheres, settings, output)``."""
     source, output = job_
     check_output_path(output)
-    toml_values = {}
-    batch = BATCH.match(source)
-    if batch:
-        sphere_file = Path(batch[1])
-    elif Path(source).suffix.lower() == ".toml":
-        sphere_file, toml_values = load_scene_toml(source)
-    else:
-        sphere_file = Path(source)
+    sphere_file, toml_values, index = scene_source(source)
     sets = load_sources(sphere_file, spherize_from(toml_values.get("spherize", {}), args, source),
                         announce=None if not args.quiet else lambda message: None,
                         cloud_options=cloud_from(toml_values.get("cloud", {}), args, source),
-                        index=int(batch[2]) if batch else None)
-    if len(sets) > 1 and not batch:
+                        index=index)
+    if len(sets) > 1 and index is None:
         raise InputError(f"{source}: holds a batch of {len(sets)} point clouds; render it "
                          "with --out-dir (one image each)")
     spheres = sets[0]

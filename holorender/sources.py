@@ -41,6 +41,14 @@ def is_object_file(path) -> bool:
     return ext in OBJECT_EXTENSIONS
 
 
+def is_cloud_file(path) -> bool:
+    """Whether ``path`` holds a point cloud (rather than spheres or objects)."""
+    ext = Path(path).suffix.lower()
+    if ext == ".ply":
+        return not is_object_file(path) and not _sphere_ply(path)
+    return ext in CLOUD_EXTENSIONS
+
+
 def load_source(path, options: SpherizeOptions | None = None, announce=None,
                 cloud_options: CloudOptions | None = None) -> SphereSet:
     """The spheres of a source file holding one set (see :func:`load_sources`)."""
@@ -63,11 +71,7 @@ def load_sources(path, options: SpherizeOptions | None = None, announce=None,
     if ext not in SOURCE_EXTENSIONS:
         raise InputError(f"{name}: unknown source type '{ext}' (expected "
                          + ", ".join(SOURCE_EXTENSIONS) + ", or a .toml scene file)")
-    if ext == ".ply":
-        cloud = not is_object_file(name) and not _sphere_ply(name)
-    else:
-        cloud = ext in CLOUD_EXTENSIONS
-    if cloud:
+    if is_cloud_file(name):
         clouds = load_cloud(name)
         return [to_spheres(c, cloud_options, announce)
                 for c in (clouds if index is None else clouds[index:index + 1])]

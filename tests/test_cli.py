@@ -161,6 +161,31 @@ def test_point_clouds_render_one_image_each_at_one_scale(tmp_path):
     assert Image.open(tmp_path / "grid.png").size[0] > 2 * 48
 
 
+def test_clouds_of_one_figure_share_one_radius(tmp_path):
+    import re
+
+    from holorender.pointcloud import Cloud, CloudOptions, to_spheres
+
+    rng = np.random.default_rng(2)
+    own = []
+    for name, count in (("sparse", 100), ("middle", 400), ("dense", 1600)):
+        points = rng.uniform(size=(count, 3))
+        np.save(tmp_path / f"{name}.npy", points)
+        own.append(to_spheres(Cloud(points), CloudOptions(normalize=True)).radii[0])
+    sources = ["sparse.npy", "middle.npy", "dense.npy"]
+    flags = ["--out-dir", "out", "--look", "paper", "--normalize", "--width", "32",
+             "--height", "24", "--spp", "2"]
+    proc = run_cli("render", *sources, *flags, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    shared = re.search(r"the 3 point clouds share one radius, ([0-9.e-]+) \(the median", proc.stderr)
+    assert shared, proc.stderr
+    assert float(shared[1]) == pytest.approx(float(np.median(own)), rel=1e-5)
+    assert len(set(own)) == 3  # each cloud alone would have had its own
+    # a radius asked for is kept: nothing to share
+    proc = run_cli("render", *sources, *flags, "--point-radius", "0.02", cwd=tmp_path)
+    assert proc.returncode == 0 and "share one radius" not in proc.stderr, proc.stderr
+
+
 def test_a_pickled_array_is_refused_not_unpickled(tmp_path):
     np.save(tmp_path / "evil.npy", np.array([{"a": 1}], dtype=object), allow_pickle=True)
     proc = run_cli("render", "evil.npy", "-o", "x.png", cwd=tmp_path)
