@@ -284,18 +284,15 @@ def run_render(args) -> int:
     grid = getattr(args, "grid", None)
     if getattr(args, "labels", False) and not grid:
         raise InputError("--labels labels the tiles of --grid: give --grid FILE.png too")
-    if grid:
-        if Path(grid).suffix.lower() != ".png":
-            raise InputError(f"{grid}: --grid writes a .png figure, not '{Path(grid).suffix}'")
-        if getattr(args, "scheduler", None):
-            raise InputError("--grid is not available with --scheduler yet: render the "
-                             "batch here, or tile the images afterwards")
-        return render_shared_frame(jobs, overrides, args)
-    if overrides["look"] == "paper" and len(jobs) > 1 and not getattr(args, "scheduler", None):
-        return render_shared_frame(jobs, overrides, args)  # paper figures: one scale and view
+    if grid and Path(grid).suffix.lower() != ".png":
+        raise InputError(f"{grid}: --grid writes a .png figure, not '{Path(grid).suffix}'")
+    # a grid, and paper figures of several clouds: one scale and view
+    figure = bool(grid) or (overrides["look"] == "paper" and len(jobs) > 1)
     if getattr(args, "scheduler", None):  # across machines; Dask only imported then
         from .cluster import render_stills_cluster
-        return render_stills_cluster(jobs, overrides, args)
+        return render_stills_cluster(jobs, overrides, args, figure=figure)
+    if figure:
+        return render_shared_frame(jobs, overrides, args)
     if len(jobs) == 1:
         # one still: any error is the run's error
         return render_one(*resolve(jobs[0], overrides, args), args)
@@ -318,13 +315,15 @@ def run_render(args) -> int:
     return 2 if failed else 0
 
 
-def render_shared_frame(jobs, overrides: dict, args) -> int:
-    """A batch rendered with one camera (the union of the sources' bounds, unless the settings
-    name a ``frame_to``), then tiled into ``args.grid`` if given; sources that fail are
-    skipped."""
-    from .grid import common_frame, save_grid
+def resolve_jobs(jobs, overrides: dict, args, figure: bool = False):
+    """Every job resolved (:func:`resolve`): ``([(source, spheres, settings, output)],
+    failed sources)``; a source that fails is reported and skipped (with one source, its
+    error is raised). ``figure``: the stills of one figure, given one camera (the union of
+    the sources' bounds, unless the settings name a ``frame_to``) and one point radius
+    (:func:`share_point_radius`)."""
+    from .grid import common_frame
 
-    failed, loaded, started = [], [], time.perf_counter()
+    failed, loaded = [], []
     for source, output in jobs:
         try:
             loaded.append((source, *resolve((source, output), overrides, args)))
@@ -333,22 +332,30 @@ def render_shared_frame(jobs, overrides: dict, args) -> int:
                 raise
             print(f"holorender: error: {exc} (skipped)", file=sys.stderr)
             failed.append(source)
+    if figure and loaded:
+        loaded = share_point_radius(loaded, args)
+        frame = common_frame([spheres for _, spheres, _, _ in loaded])
+        loaded = [(source, spheres, settings.replace(frame_to=settings.frame_to or frame), output)
+                  for source, spheres, settings, output in loaded]
+    return loaded, failed
+
+
+def render_shared_frame(jobs, overrides: dict, args) -> int:
+    """A figure (:func:`resolve_jobs`), rendered here, then tiled into ``args.grid`` if
+    given; sources that fail are skipped."""
+    started = time.perf_counter()
+    loaded, failed = resolve_jobs(jobs, overrides, args, figure=True)
     if not loaded:
         return 2
-    loaded = share_point_radius(loaded, args)
-    frame = common_frame([spheres for _, spheres, _, _ in loaded])
     written = []
     for source, spheres, settings, output in loaded:
-        settings = settings.replace(frame_to=settings.frame_to or frame)
         status = render_one(spheres, settings, output, args)
         written.append((source, output, settings.exposure))
         if status == 130:  # Ctrl-C: the current image was saved, the batch (and grid) stops
             return status
     grid = getattr(args, "grid", None)
     if grid:
-        images = [grid_tile(output, exposure) for _, output, exposure in written]
-        labels = [output.stem for _, output, _ in written] if args.labels else None
-        save_grid(grid, images, labels=labels)
+        save_figure(grid, [(output, exposure) for _, output, exposure in written], args.labels)
     if not args.quiet or failed:
         print(f"holorender: rendered {len(written)} of {len(jobs)} images in "
               f"{time.perf_counter() - started:.1f} s" + (f", tiled into {grid}" if grid else "")
@@ -385,6 +392,15 @@ def sized_by_spacing(source: str, args) -> bool:
     if cloud_from(toml_values.get("cloud", {}), args, source).point_radius is not None:
         return False
     return load_cloud(sphere_file)[index or 0].radii is None
+
+
+def save_figure(grid, written, labels: bool) -> None:
+    """Tile the images ``written`` (``[(path, exposure)]``, in order) into the PNG ``grid``,
+    each labelled with its file's stem if ``labels``."""
+    from .grid import save_grid
+
+    images = [grid_tile(output, exposure) for output, exposure in written]
+    save_grid(grid, images, labels=[output.stem for output, _ in written] if labels else None)
 
 
 def grid_tile(output: Path, exposure: float = 0.0):

@@ -302,29 +302,24 @@ def _frames_on_cluster(client, job, run, todo, settings, progress, on_frame) -> 
 
 # --------------------------------------------------------------------------- batches of stills
 def render_stills_cluster(jobs, overrides: dict, args, scheduler: str | None = None,
-                          client=None) -> int:
+                          client=None, figure: bool = False) -> int:
     """``holorender render SOURCES... --scheduler ADDRESS``: each still is resolved here
-    (files read, settings checked), rendered by a worker and written here as it arrives.
-    As the local batch: a bad input is reported and skipped, one summary line, exit status
-    2 if any failed (with one source, its error is the run's error); 130 on Ctrl-C."""
+    (files read, settings checked; ``figure``: one camera and point radius for all, see
+    :func:`~holorender.cli.resolve_jobs`), rendered by a worker and written here as it
+    arrives, then tiled into ``args.grid`` if given. As the local batch: a bad input is
+    reported and skipped, one summary line, exit status 2 if any failed (with one source,
+    its error is the run's error); 130 on Ctrl-C."""
     from distributed import as_completed
 
-    from .cli import resolve
+    from .cli import resolve_jobs, save_figure
 
     own = client is None
     if own:
         client = connect(scheduler if scheduler is not None else args.scheduler)
-    failed, started, futures = [], time.perf_counter(), {}
+    started, futures, saved = time.perf_counter(), {}, set()
     try:
-        for source, output in jobs:
-            try:
-                spheres, settings, output = resolve((source, output), overrides, args)
-            except InputError as exc:
-                if len(jobs) == 1:
-                    raise
-                print(f"holorender: error: {exc} (skipped)", file=sys.stderr)
-                failed.append(source)
-                continue
+        loaded, failed = resolve_jobs(jobs, overrides, args, figure)
+        for source, spheres, settings, output in loaded:
             future = client.submit(render_still_task, spheres.centers, spheres.radii,
                                    spheres.colors, settings, output.suffix.lower() == ".exr",
                                    code_digest(),
@@ -344,6 +339,7 @@ def render_stills_cluster(jobs, overrides: dict, args, scheduler: str | None = N
                 continue
             future.release()
             _save(output, out, settings)
+            saved.add(output)
             if not args.quiet:
                 print(f"{output}: {settings.width}x{settings.height}, {out['spp']} spp, "
                       f"{count:,} spheres, {out['backend']} path, {out['seconds']:.1f} s "
@@ -357,7 +353,11 @@ def render_stills_cluster(jobs, overrides: dict, args, scheduler: str | None = N
             client.cancel(left)
         if own:
             client.close()
-    if len(jobs) == 1:
+    grid = getattr(args, "grid", None)
+    if grid and saved:  # in the order of the sources, as locally
+        save_figure(grid, [(output, settings.exposure) for _, _, settings, output in loaded
+                           if output in saved], args.labels)
+    if len(jobs) == 1 and not grid:
         return 0
     done = len(jobs) - len(failed)
     order = {source: i for i, (source, _) in enumerate(jobs)}
@@ -365,6 +365,7 @@ def render_stills_cluster(jobs, overrides: dict, args, scheduler: str | None = N
     if not args.quiet or failed:
         print(f"holorender: rendered {done} of {len(jobs)} images in "
               f"{time.perf_counter() - started:.1f} s"
+              + (f", tiled into {grid}" if grid and saved else "")
               + (f"; failed: {', '.join(failed)}" if failed else ""), file=sys.stderr)
     return 2 if failed else 0
 

@@ -182,6 +182,29 @@ def test_a_batch_of_stills_on_the_cluster_skips_a_bad_file(local_cluster, tmp_pa
         assert (out / name).read_bytes() == (local / name).read_bytes(), name
 
 
+def test_a_paper_batch_on_the_cluster_is_the_local_figure(local_cluster, tmp_path):
+    # one camera and one point radius for the batch, and the grid, as locally: the same files
+    import numpy as np
+
+    rng = np.random.default_rng(3)
+    np.save(tmp_path / "a.npy", rng.normal(size=(150, 3)))
+    np.save(tmp_path / "b.npy", rng.normal(size=(300, 3)) + [4.0, 0, 0])
+    sources = [str(tmp_path / "a.npy"), str(tmp_path / "b.npy")]
+    flags = ["--look", "paper", *TINY]
+    assert main(["render", *sources, "--out-dir", str(tmp_path / "remote"), *flags,
+                 "--grid", str(tmp_path / "remote.png"), "--labels",
+                 "--scheduler", local_cluster.scheduler_address]) == 0
+    assert main(["render", *sources, "--out-dir", str(tmp_path / "local"), *flags,
+                 "--grid", str(tmp_path / "local.png"), "--labels"]) == 0
+    assert (tmp_path / "remote.png").read_bytes() == (tmp_path / "local.png").read_bytes()
+    alone = tmp_path / "alone"
+    assert main(["render", sources[0], "--out-dir", str(alone), *flags]) == 0
+    for name in ("a.png", "b.png"):
+        assert (tmp_path / "remote" / name).read_bytes() == (tmp_path / "local" / name).read_bytes()
+    # and the figure is not what a.npy alone gives
+    assert (alone / "a.png").read_bytes() != (tmp_path / "local" / "a.png").read_bytes()
+
+
 @pytest.mark.parametrize("command", ["turntable", "render"])
 def test_a_worker_with_another_holorender_fails_the_work_in_one_line(local_cluster, tmp_path,
                                                                      capsys, monkeypatch,
