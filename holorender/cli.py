@@ -66,7 +66,8 @@ def build_parser() -> argparse.ArgumentParser:
                                  "ADDRESS (tcp://host:8786); the images are written here")
     render_cmd.add_argument("--grid", metavar="PNG",
                             help="after rendering, tile the images into this one figure (.png); "
-                                 "the sources then share one camera: the same scale and view")
+                                 "the sources then share one camera (the same scale and view) "
+                                 "and their clouds one point radius")
     render_cmd.add_argument("--labels", action="store_true",
                             help="with --grid: write each source's name under its image")
     render_cmd.set_defaults(run=run_render, preview=False)
