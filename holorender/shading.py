@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .config import parse_numbers
 from .errors import InputError
 
 __all__ = ["PhongParams", "phong_colors", "interpolate_normals", "lerp_normals",
@@ -52,25 +53,19 @@ def normalize(v, fallback=None) -> np.ndarray:
 
 
 def _direction(x, name) -> np.ndarray:
-    try:
-        d = np.asarray(x, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        raise InputError(f"phong: {name} must be three numbers, got {x!r}")
-    if d.shape != (3,) or not np.isfinite(d).all() or not np.linalg.norm(d) > 0:
-        raise InputError(f"phong: {name} must be a finite non-zero 3-vector, got {x!r}")
+    d = np.array(parse_numbers(x, 3, name, "phong", " (a non-zero direction)"))
+    if not np.linalg.norm(d) > 0:
+        raise InputError(f"phong: {name} must be a non-zero direction, got {x!r}")
     d = d / np.linalg.norm(d)
     d.flags.writeable = False
     return d
 
 
 def _coefficients(x, name) -> np.ndarray:
-    try:
-        c = np.asarray(x, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        raise InputError(f"phong: {name} must be three numbers (ka, kd, ks), got {x!r}")
-    if c.shape != (3,) or not np.isfinite(c).all() or (c < 0).any():
-        raise InputError(f"phong: {name} must be three finite numbers >= 0 (ka, kd, ks), "
-                         f"got {x!r}")
+    what = " >= 0 (ka, kd, ks)"
+    c = np.array(parse_numbers(x, 3, name, "phong", what))
+    if (c < 0).any():
+        raise InputError(f"phong: {name} must be three finite numbers{what}, got {x!r}")
     c.flags.writeable = False
     return c
 

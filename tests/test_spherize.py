@@ -363,13 +363,18 @@ def test_every_tfo_example_spherizes(path):
     assert ((spheres.centers >= lo) & (spheres.centers <= hi)).all()
 
 
+def barycentric(tet, points):
+    """Barycentric coordinates ``(M, 4)`` of points in the tetrahedron ``(4, 3)``: solve
+    [v1-v0 v2-v0 v3-v0] w = p - v0."""
+    w = np.linalg.solve((tet[1:] - tet[0]).T, (points - tet[0]).T).T
+    return np.column_stack([1 - w.sum(axis=1), w])
+
+
 def test_solid_tetrahedron_spheres_lie_inside():
     tet = read_tfo(SCENES / "tetrahedron-solid.tfo")[0].vertices
     spheres = load_source(SCENES / "tetrahedron-solid.tfo", SpherizeOptions(radius=0.1))
     assert len(spheres) == prim.tetrahedron_count(tet, "solid", 1, 0.1)
-    # barycentric coordinates: solve [v1-v0 v2-v0 v3-v0] w = p - v0
-    w = np.linalg.solve((tet[1:] - tet[0]).T, (spheres.centers - tet[0]).T).T
-    bary = np.column_stack([1 - w.sum(axis=1), w])
+    bary = barycentric(tet, spheres.centers)
     assert (bary >= -1e-9).all()
 
 
@@ -377,13 +382,11 @@ def test_hollow_and_frame_tetrahedra_lie_on_faces_and_edges():
     tet = read_tfo(SCENES / "tetrahedron-hollow.tfo")[0].vertices
     hollow = load_source(SCENES / "tetrahedron-hollow.tfo", SpherizeOptions(radius=0.1))
     assert len(hollow) == prim.tetrahedron_count(tet, "hollow", 1, 0.1)
-    w = np.linalg.solve((tet[1:] - tet[0]).T, (hollow.centers - tet[0]).T).T
-    bary = np.column_stack([1 - w.sum(axis=1), w])
+    bary = barycentric(tet, hollow.centers)
     assert (bary >= -1e-6).all() and (np.abs(bary).min(axis=1) < 1e-6).all()  # on a face
     frame = load_source(SCENES / "tetrahedron-frame.tfo", SpherizeOptions(radius=0.1))
     assert len(frame) == prim.tetrahedron_count(tet, "frame", 1, 0.1)
-    w = np.linalg.solve((tet[1:] - tet[0]).T, (frame.centers - tet[0]).T).T
-    bary = np.column_stack([1 - w.sum(axis=1), w])
+    bary = barycentric(tet, frame.centers)
     assert ((np.abs(bary) < 1e-6).sum(axis=1) >= 2).all()  # two zero weights: on an edge
 
 

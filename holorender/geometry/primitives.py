@@ -420,21 +420,30 @@ def filled_triangle_spheres(tri, quality, radius, *, max_spheres=MAX_SPHERES):
     """
     tri = _points(tri, (3, 3), "triangles")
     k = triangle_levels(tri, quality, radius)
-    total = _exact_total(k, 4)
-    _check_limit(total, max_spheres, "triangles")
-    per = np.left_shift(np.int64(1), 2 * k)               # 4 ** k
+    return _from_templates(tri, k, 4, _triangle_template, max_spheres, "triangles")
+
+
+def _from_templates(simplices, levels, base, template, max_spheres, what):
+    """The spheres of simplices ``(K, n, 3)`` split ``levels`` ``(K,)`` times into ``base``
+    parts a level, from the template of each level (``template(level)``: ``(base ** level,
+    n)`` barycentric weights of the sphere centers). Returns ``(centers (M, 3), owner (M,)
+    int64, weights (M, n))``, grouped by simplex in input order; one array operation per
+    level, none per simplex."""
+    total = _exact_total(levels, base)
+    _check_limit(total, max_spheres, what)
+    per = np.power(np.int64(base), levels)
     start = np.cumsum(per) - per
     centers = np.empty((total, 3))
     owner = np.empty(total, np.int64)
-    bary = np.empty((total, 3))
-    for kk in np.unique(k):
-        idx = np.flatnonzero(k == kk)
-        w = _triangle_template(int(kk))                    # (s, 3)
-        pos = start[idx][:, None] + np.arange(len(w), dtype=np.int64)   # (g, s)
-        centers[pos] = w @ tri[idx]                        # (s,3) @ (g,3,3) -> (g,s,3)
-        bary[pos] = w
+    weights = np.empty((total, simplices.shape[1]))
+    for level in np.unique(levels):
+        idx = np.flatnonzero(levels == level)
+        w = template(int(level))                                     # (s, n)
+        pos = start[idx][:, None] + np.arange(len(w), dtype=np.int64)  # (g, s)
+        centers[pos] = w @ simplices[idx]                  # (s, n) @ (g, n, 3) -> (g, s, 3)
+        weights[pos] = w
         owner[pos] = idx[:, None]
-    return centers, owner, bary
+    return centers, owner, weights
 
 
 def barycentric(points, tri) -> np.ndarray:
@@ -563,21 +572,7 @@ def solid_tetrahedron_spheres(tets, quality, radius, *, max_spheres=MAX_SPHERES)
     vertices, grouped by tetrahedron in input order."""
     t = _points(tets, (4, 3), "tetrahedra")
     L = tetrahedron_levels(t, quality, radius)
-    total = _exact_total(L, 8)
-    _check_limit(total, max_spheres, "tetrahedra")
-    per = np.left_shift(np.int64(1), 3 * L)
-    start = np.cumsum(per) - per
-    centers = np.empty((total, 3))
-    owner = np.empty(total, np.int64)
-    weights = np.empty((total, 4))
-    for ll in np.unique(L):
-        idx = np.flatnonzero(L == ll)
-        w = _tet_centroid_template(int(ll))
-        pos = start[idx][:, None] + np.arange(len(w), dtype=np.int64)
-        centers[pos] = w @ t[idx]
-        weights[pos] = w
-        owner[pos] = idx[:, None]
-    return centers, owner, weights
+    return _from_templates(t, L, 8, _tet_centroid_template, max_spheres, "tetrahedra")
 
 
 @dataclass(frozen=True, eq=False)
@@ -646,18 +641,48 @@ def _local_hollow(pts, faces, q, r, max_spheres, what):
     return PrimitiveSpheres("hollow", c, own // F, own % F, bary=bary)
 
 
+# The two polyhedra: corners, edges (frame), triangles (hollow), tetrahedra (solid)
+_POLYHEDRA = {"tetrahedra": (4, TET_EDGES, TET_FACES, np.arange(4)[None]),
+              "pyramids": (5, PYRAMID_EDGES, PYRAMID_FACES, PYRAMID_TETS)}
+
+
+def _polyhedron_count(what, points, fill, quality, radius) -> int:
+    corners, edges, faces, tets = _POLYHEDRA[what]
+    fill = _normalize_fill(fill)
+    q, r = _check_qr(quality, radius)
+    p = _points(points, (corners, 3), what)
+    if fill == "frame":
+        return _local_frame_count(p, edges, q, r)
+    if fill == "hollow":
+        return filled_triangle_count(p[:, faces].reshape(-1, 3, 3), q, r)
+    return _solid_count(p[:, tets].reshape(-1, 4, 3), q, r)
+
+
+def _polyhedron_spheres(what, points, fill, quality, radius, max_spheres) -> PrimitiveSpheres:
+    corners, edges, faces, tets = _POLYHEDRA[what]
+    fill = _normalize_fill(fill)
+    q, r = _check_qr(quality, radius)
+    p = _points(points, (corners, 3), what)
+    if fill == "frame":
+        return _local_frame(p, edges, q, r, max_spheres, what)
+    if fill == "hollow":
+        return _local_hollow(p, faces, q, r, max_spheres, what)
+    try:
+        c, own, w = solid_tetrahedron_spheres(p[:, tets].reshape(-1, 4, 3), q, r,
+                                              max_spheres=max_spheres)
+    except InputError as exc:
+        raise InputError(str(exc).replace("tetrahedra:", f"{what}:", 1)) from None
+    # one tetrahedron each: skip dividing tens of millions of owners by 1
+    owner, part = ((own, np.zeros(len(own), np.int64)) if len(tets) == 1
+                   else np.divmod(own, len(tets)))
+    return PrimitiveSpheres("solid", c, owner, part, weights=w)
+
+
 def tetrahedron_count(tets, fill, quality, radius) -> int:
     """Number of spheres :func:`tetrahedron_spheres` makes: frame, 4 vertices plus the
     interior spheres of 6 lines each; hollow, ``sum 4 ** k`` over the 4 faces; solid,
     ``8 ** L`` (:func:`tetrahedron_levels`)."""
-    fill = _normalize_fill(fill)
-    q, r = _check_qr(quality, radius)
-    t = _points(tets, (4, 3), "tetrahedra")
-    if fill == "frame":
-        return _local_frame_count(t, TET_EDGES, q, r)
-    if fill == "hollow":
-        return filled_triangle_count(t[:, TET_FACES].reshape(-1, 3, 3), q, r)
-    return _solid_count(t, q, r)
+    return _polyhedron_count("tetrahedra", tets, fill, quality, radius)
 
 
 def tetrahedron_spheres(tets, fill, quality, radius, *, max_spheres=MAX_SPHERES
@@ -665,15 +690,7 @@ def tetrahedron_spheres(tets, fill, quality, radius, *, max_spheres=MAX_SPHERES
     """Tetrahedra ``(K,4,3)`` of spheres: ``fill`` ``"frame"`` (the six edges as a frame,
     one sphere per vertex), ``"hollow"`` (the four faces as filled triangles) or
     ``"solid"`` (leaf centroids of the recursive split). See :class:`PrimitiveSpheres`."""
-    fill = _normalize_fill(fill)
-    q, r = _check_qr(quality, radius)
-    t = _points(tets, (4, 3), "tetrahedra")
-    if fill == "frame":
-        return _local_frame(t, TET_EDGES, q, r, max_spheres, "tetrahedra")
-    if fill == "hollow":
-        return _local_hollow(t, TET_FACES, q, r, max_spheres, "tetrahedra")
-    c, own, w = solid_tetrahedron_spheres(t, q, r, max_spheres=max_spheres)
-    return PrimitiveSpheres("solid", c, own, np.zeros(len(own), np.int64), weights=w)
+    return _polyhedron_spheres("tetrahedra", tets, fill, quality, radius, max_spheres)
 
 
 # --------------------------------------------------------------------------- pyramids
@@ -682,14 +699,7 @@ def pyramid_count(pyr, fill, quality, radius) -> int:
     """Number of spheres :func:`pyramid_spheres` makes: frame, 5 vertices plus the interior
     spheres of 8 lines; hollow, ``sum 4 ** k`` over 6 triangles (4 sides, base as 2);
     solid, ``8 ** L1 + 8 ** L2`` for its two tetrahedra."""
-    fill = _normalize_fill(fill)
-    q, r = _check_qr(quality, radius)
-    p = _points(pyr, (5, 3), "pyramids")
-    if fill == "frame":
-        return _local_frame_count(p, PYRAMID_EDGES, q, r)
-    if fill == "hollow":
-        return filled_triangle_count(p[:, PYRAMID_FACES].reshape(-1, 3, 3), q, r)
-    return _solid_count(p[:, PYRAMID_TETS].reshape(-1, 4, 3), q, r)
+    return _polyhedron_count("pyramids", pyr, fill, quality, radius)
 
 
 def pyramid_spheres(pyr, fill, quality, radius, *, max_spheres=MAX_SPHERES
@@ -699,16 +709,4 @@ def pyramid_spheres(pyr, fill, quality, radius, *, max_spheres=MAX_SPHERES
     base as two triangles, :data:`PYRAMID_FACES`) or ``"solid"`` (split along the base
     diagonal 0-2 into two tetrahedra, :data:`PYRAMID_TETS`, each solid as in
     :func:`tetrahedron_spheres`). See :class:`PrimitiveSpheres`."""
-    fill = _normalize_fill(fill)
-    q, r = _check_qr(quality, radius)
-    p = _points(pyr, (5, 3), "pyramids")
-    if fill == "frame":
-        return _local_frame(p, PYRAMID_EDGES, q, r, max_spheres, "pyramids")
-    if fill == "hollow":
-        return _local_hollow(p, PYRAMID_FACES, q, r, max_spheres, "pyramids")
-    tets = p[:, PYRAMID_TETS].reshape(-1, 4, 3)
-    try:
-        c, own, w = solid_tetrahedron_spheres(tets, q, r, max_spheres=max_spheres)
-    except InputError as exc:
-        raise InputError(str(exc).replace("tetrahedra:", "pyramids:", 1)) from None
-    return PrimitiveSpheres("solid", c, own // 2, own % 2, weights=w)
+    return _polyhedron_spheres("pyramids", pyr, fill, quality, radius, max_spheres)
