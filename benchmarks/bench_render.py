@@ -13,7 +13,7 @@ third of the box nominally filled, the spheres overlapping somewhat -- stays ali
 N, random colors) and renders them with the fast backend (one ``ellipsoids`` shape,
 ``llvm_ad_rgb``, holorender's integrator) and, for N <= ``--reference-max``, the reference
 backend (one Mitsuba ``sphere`` per element, ``scalar_rgb``, stock ``path``). The scene is
-the renderer's own (``holorender.render.scene.build_scene``): a camera framing the cloud, the
+the renderer's own (``holorender.renderer.scene.build_scene``): a camera framing the cloud, the
 ``sunsky`` lighting and a floor by default, path depth 4, matte spheres -- the setup of the
 measurements in DESIGN.md.
 
@@ -25,7 +25,7 @@ memory high-water mark belongs to that case alone. It measures:
   so that no queued Dr.Jit work is left out; on ``llvm_ad_rgb`` with an empty kernel cache
   this includes compiling the small kernels that loading a scene launches (~0.2 s);
 * **render**: wall time of the requested spp, in the renderer's own passes (the pass size
-  of ``holorender.render.renderer.pass_size``, the seeds of ``pass_seed``, each pass copied
+  of ``holorender.renderer.passes.pass_size``, the seeds of ``pass_seed``, each pass copied
   to NumPy and accumulated as ``render()`` does). Warm-up passes of the same size are
   rendered *before* the timed passes -- two on ``llvm_ad_rgb``, because in a fresh process
   the second ``mi.render`` call of holorender's integrator compiles a second kernel, one on
@@ -126,9 +126,9 @@ def run_case(n: int, backend: str, args) -> dict:
     import numpy as np
 
     from holorender.config import RenderSettings
-    from holorender.render.renderer import pass_seed, pass_size
-    from holorender.render.scene import build_scene
-    from holorender.render.variant import resolve_backend, use_variant
+    from holorender.renderer.passes import pass_seed, pass_size
+    from holorender.renderer.scene import build_scene
+    from holorender.renderer.variant import resolve_backend, use_variant
 
     settings = RenderSettings(width=args.width, height=args.height, spp=args.spp,
                               max_depth=args.max_depth, lighting=args.lighting,
@@ -229,7 +229,7 @@ def machine_lines() -> list[str]:
     import mitsuba as mi
     import numpy as np
 
-    from holorender.render.variant import llvm_status
+    from holorender.renderer.variant import llvm_status
 
     model = "unknown"
     try:

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from holorender.formats.mesh import read_mesh
+from holorender.formats.off import read_off
 from holorender.geometry import primitives as prim
-from holorender.spherize import SpherizeOptions, spherize_mesh
+from holorender.objects import SpherizeOptions, spherize_mesh
 
 MODELS = Path(__file__).resolve().parents[2] / "shared" / "models"
 
@@ -38,14 +38,15 @@ def main() -> None:
     print(f"{'case':<44} {'spheres':>11} {'seconds':>9} {'M sph/s':>10}")
     quiet = lambda message: None
     for name in ("bunny_adaptive.off", "fandisk_quads.off", "beetle.off"):
-        mesh = read_mesh(MODELS / name)
+        mesh = read_off(MODELS / name)
         for fill, quality in (("filled", 1), ("filled", 3), ("frame", 3)):
             options = SpherizeOptions(quality=quality, fill=fill)
             seconds, spheres = best_of(3, lambda: spherize_mesh(mesh, options, name, quiet))
             row(f"{name} {fill} q={quality}", len(spheres), seconds)
     rng = np.random.default_rng(0)
     tets = rng.uniform(-1, 1, (10_000, 4, 3))
-    seconds, spheres = best_of(3, lambda: prim.tetrahedron_spheres(tets, "solid", 2, 0.05))
+    seconds, spheres = best_of(3, lambda: prim.tetrahedron_spheres(tets, "solid", 2, 0.05,
+                                                                   max_spheres=None))
     row("10,000 random tetrahedra, solid, q=2 r=0.05", len(spheres), seconds)
     a, b = rng.uniform(-1, 1, (100_000, 3)), rng.uniform(-1, 1, (100_000, 3))
     seconds, (centers, _, _) = best_of(3, lambda: prim.line_spheres(a, b, 1, 0.01))

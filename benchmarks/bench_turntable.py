@@ -55,14 +55,13 @@ def main() -> int:
     import numpy as np
     import mitsuba as mi
 
-    from holorender.animate import Turntable, render_turntable
+    from holorender.anim.frames import render_turntable
+    from holorender.anim.orbit import Turntable
+    from holorender.app.scene import load_scene
     from holorender.config import RenderSettings
-    from holorender.render.renderer import Renderer, render
-    from holorender.sources import load_source
-    from holorender.spherize import spherize_options
+    from holorender.renderer.passes import Renderer, render
 
-    spheres = load_source(Path(args.source), spherize_options({}, args.source),
-                          announce=lambda m: None)
+    spheres = load_scene(args.source).spheres(announce=lambda m: None)
     settings = RenderSettings(width=args.width, height=args.height, spp=args.spp,
                               backend=args.backend)
 

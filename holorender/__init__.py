@@ -1,19 +1,55 @@
 """holorender: path-traced images made solely of spheres.
 
     import holorender as hr
-    spheres = hr.load_spheres("scenes/palm.scf")
-    result = hr.render(spheres, hr.RenderSettings(width=800, height=600, spp=128))
-    hr.save_image("palm.png", result.rgb, result.alpha, result.aovs)
+    scene = hr.load_scene("scenes/palm.toml", spp=128)     # a source, its settings, overrides
+    result = hr.render(scene)                              # path-traced on the CPU
+    result.save("palm.exr")                                # EXR with AOV layers, or PNG
+
+Everything the ``holorender`` command does is here: :func:`load_scene`, :func:`spherize`,
+:func:`render`, :func:`render_batch` and :func:`figure`, :func:`turntable` and :func:`video`,
+:func:`convert`,
+and the :mod:`holorender.golden` checks. The names are imported when first used, so that
+``import holorender.formats`` (the file readers) does not load the renderer.
 """
 
-from .config import RenderSettings
-from .errors import InputError
-from .formats import read_spheres as load_spheres
-from .formats import write_spheres as save_spheres
-from .render import RenderResult, render, save_image
-from .spheres import SphereSet
+import importlib
 
 __version__ = "0.1.0"
 
-__all__ = ["RenderSettings", "InputError", "SphereSet", "RenderResult", "load_spheres",
-           "save_spheres", "render", "save_image", "__version__"]
+# public name -> the module that defines it
+_EXPORTS = {
+    "InputError": "errors",
+    "SphereSet": "spheres",
+    "Mesh": "mesh",
+    "RenderSettings": "config",
+    "load_spheres": "formats",
+    "save_spheres": "formats",
+    "RenderResult": "renderer.passes",
+    "save_image": "renderer.film",
+    "read_exr": "renderer.film",
+    "Scene": "app.scene",
+    "load_scene": "app.scene",
+    "spherize": "app.scene",
+    "convert": "app.scene",
+    "render": "app.stills",
+    "render_batch": "app.stills",
+    "figure": "app.stills",
+    "turntable": "app.turntable",
+    "video": "app.turntable",
+}
+
+__all__ = sorted(_EXPORTS) + ["golden", "__version__"]
+
+
+def __getattr__(name):
+    if name == "golden":
+        return importlib.import_module(".golden", __name__)
+    if name not in _EXPORTS:
+        raise AttributeError(f"module 'holorender' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+    globals()[name] = value  # the next access is a plain lookup
+    return value
+
+
+def __dir__():
+    return __all__

@@ -1,8 +1,8 @@
 """Frames and stills rendered across machines: a Dask distributed cluster does the work.
 
 ``holorender turntable ... --scheduler tcp://host:8786`` and ``holorender render a.scf b.scf
---out-dir D --scheduler tcp://host:8786`` come here; without ``--scheduler`` nothing of this
-module (nor Dask) is imported.
+--out-dir D --scheduler tcp://host:8786`` come here (through :mod:`holorender.app`); Dask is
+imported only when a scheduler is named (``pip install -e ".[cluster]"``).
 
 The design:
 
@@ -10,12 +10,13 @@ The design:
   spheres as NumPy arrays, the :class:`~holorender.config.RenderSettings`, frames, degrees,
   spin). It goes to the cluster once, as the result of a task of its own keyed by the job's
   content hash, and each frame is a task ``(job, index)`` depending on it. A worker fetches
-  the job once, builds its :class:`~holorender.animate.Turntable` once (kept in
+  the job once, builds its :class:`~holorender.anim.orbit.Turntable` once (kept in
   :data:`_TABLES` by job key) and renders whole frames with it; frame tasks return NumPy
   arrays only (rgb, alpha, AOVs, variance).
 - **Only the client writes the user's files**, each frame atomically
-  (:func:`~holorender.render.film.save_image`) as it arrives (``as_completed``), exactly once
-  (a set of written indices), then the video (the caller, as for the local path).
+  as it arrives (``as_completed``), exactly once (a set of written indices), then the video
+  (the caller, as for the local path). Stills come back to the caller
+  (:func:`render_stills`), which writes them.
 - **Faults**: the tasks are pure (their keys name the job and the frame; a frame's image is
   a function of the two), so when a worker dies the scheduler computes its frames again
   elsewhere -- the job task too, whose input the scheduler holds -- and the client still
@@ -34,7 +35,6 @@ import functools
 import hashlib
 import json
 import os
-import sys
 import threading
 import time
 from dataclasses import dataclass
@@ -42,7 +42,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .anim.frames import plan_run
+from .anim.orbit import Turntable
 from .errors import InputError, to_stderr
+from .progress import STOP_FRAME_NOTICE, FrameProgress, stop_after_pass
+from .renderer.passes import RenderResult, render
+from .spheres import SphereSet
 
 CONNECT_TIMEOUT = 5.0  # seconds to reach the scheduler before giving up
 KEEP_TABLES = 2  # Turntables a worker keeps (by job key), the newest ones
@@ -82,11 +87,11 @@ def _workers_of(client) -> int:
 
 @functools.lru_cache(maxsize=1)
 def code_digest() -> str:
-    """A short hash of holorender's own source files (its ``.py`` and ``.c``): the same on
-    two machines exactly when they run the same holorender."""
+    """A short hash of holorender's own source files: the same on two machines exactly when
+    they run the same holorender."""
     root = Path(__file__).resolve().parent
     h = hashlib.sha1()
-    for path in sorted([*root.rglob("*.py"), *root.rglob("*.c")]):
+    for path in sorted(root.rglob("*.py")):
         h.update(path.relative_to(root).as_posix().encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:12]
@@ -138,8 +143,7 @@ class TurntableJob:
         h.update(repr((self.frames, self.degrees, self.spin, self.aovs)).encode())
         return h.hexdigest()[:20]
 
-    def spheres(self):
-        from .spheres import SphereSet
+    def spheres(self) -> SphereSet:
         return SphereSet(self.centers, self.radii, self.colors)
 
 
@@ -148,7 +152,7 @@ def _job_task(job: TurntableJob) -> TurntableJob:
     return job
 
 
-def _result_arrays(result) -> dict:
+def _result_arrays(result: RenderResult) -> dict:
     return {"rgb": result.rgb, "alpha": result.alpha, "aovs": dict(result.aovs),
             "variance": result.variance, "spp": result.spp, "backend": result.backend,
             "seconds": result.seconds, "interrupted": result.interrupted}
@@ -165,8 +169,6 @@ def _worker_name() -> str:
 def render_frame_task(job: TurntableJob, key: str, index: int) -> dict:
     """On a worker: frame ``index`` of ``job`` as arrays. The Turntable is built on the
     first frame of a job and kept (``_TABLES``) for the next ones."""
-    from .animate import Turntable
-
     _check_code(job.code)
     with _LOCK:
         began = time.perf_counter()
@@ -190,9 +192,6 @@ def render_frame_task(job: TurntableJob, key: str, index: int) -> dict:
 
 def render_still_task(centers, radii, colors, settings, aovs: bool, code: str) -> dict:
     """On a worker: one still, as arrays (``code``: the client's :func:`code_digest`)."""
-    from .render import render
-    from .spheres import SphereSet
-
     _check_code(code)
     with _LOCK:
         result = render(SphereSet(centers, radii, colors), settings, progress=False, aovs=aovs,
@@ -202,11 +201,14 @@ def render_still_task(centers, radii, colors, settings, aovs: bool, code: str) -
         return out
 
 
-def _save(path: Path, out: dict, settings) -> None:
-    from .render import RenderResult, save_result
+def _result(out: dict, settings) -> RenderResult:
+    """A worker's arrays as the :class:`RenderResult` a local render gives."""
+    return RenderResult(out["rgb"], out["alpha"], out["aovs"], out["variance"], out["spp"],
+                        out["interrupted"], out["backend"], out["seconds"], settings.exposure)
 
-    save_result(path, RenderResult(out["rgb"], out["alpha"], out["aovs"], out["variance"]),
-                settings.exposure)
+
+def _save(path: Path, out: dict, settings) -> None:
+    _result(out, settings).save(path)
 
 
 def _failure(exc: BaseException) -> str:
@@ -219,17 +221,15 @@ def render_turntable_cluster(spheres, settings, out_dir, frames: int, degrees: f
                              spin: bool = False, fmt: str = "png", resume: bool = False,
                              frames_range=None, progress: bool | None = None, announce=None,
                              scheduler: str | None = None, client=None, on_frame=None):
-    """:func:`~holorender.animate.render_turntable` with the frames rendered by the Dask
+    """:func:`~holorender.anim.frames.render_turntable` with the frames rendered by the Dask
     cluster at ``scheduler`` (or on ``client``, which is left open). Returns the same
-    :class:`~holorender.animate.TurntableRun`; ``frame_seconds`` are the workers' times,
+    :class:`~holorender.anim.frames.TurntableRun`; ``frame_seconds`` are the workers' times,
     ``setup_seconds`` the longest scene build on a worker. ``on_frame(index, out)`` is
     called after each frame is written (``out``: the worker's arrays and ``worker``).
 
     Ctrl-C: the first stops taking new frames (the frames that arrived are on disk,
     ``interrupted`` set), a second abandons at once; the cluster's work is cancelled.
     """
-    from .animate import plan_run
-
     run, todo = plan_run(settings, out_dir, frames, degrees, spin, fmt, resume, frames_range)
     own = client is None
     if own:
@@ -250,9 +250,6 @@ def render_turntable_cluster(spheres, settings, out_dir, frames: int, degrees: f
 
 def _frames_on_cluster(client, job, run, todo, settings, progress, on_frame) -> None:
     from distributed import as_completed
-
-    from .animate import STOP_FRAME_NOTICE, FrameProgress
-    from .render.progress import stop_after_pass
 
     key = job.key
     job_future = client.submit(_job_task, job, key=f"holorender-job-{key}", pure=True)
@@ -300,79 +297,48 @@ def _frames_on_cluster(client, job, run, todo, settings, progress, on_frame) -> 
         run.setup_seconds = max(setups, default=0.0)
 
 
-# --------------------------------------------------------------------------- batches of stills
-def render_stills_cluster(jobs, overrides: dict, args, scheduler: str | None = None,
-                          client=None, figure: bool = False) -> int:
-    """``holorender render SOURCES... --scheduler ADDRESS``: each still is resolved here
-    (files read, settings checked; ``figure``: one camera and point radius for all, see
-    :func:`~holorender.cli.resolve_jobs`), rendered by a worker and written here as it
-    arrives, then tiled into ``args.grid`` if given. As the local batch: a bad input is
-    reported and skipped, one summary line, exit status 2 if any failed (with one source,
-    its error is the run's error); 130 on Ctrl-C."""
+# --------------------------------------------------------------------------- stills
+def render_stills(stills, scheduler: str | None = None, client=None):
+    """Render stills on the cluster at ``scheduler`` (or on ``client``, left open), each
+    by a worker: ``stills`` is a list of ``(spheres, settings, aovs)``. Yields ``(i,
+    outcome, worker)`` as the stills arrive, in any order: ``i`` the still's place in the
+    list, ``outcome`` its :class:`RenderResult` or the error it failed with (an
+    :class:`InputError`; a :class:`ClusterError` for anything that failed on the cluster).
+    Work still queued when the caller stops (or on Ctrl-C) is cancelled."""
     from distributed import as_completed
-
-    from .cli import resolve_jobs, save_figure
 
     own = client is None
     if own:
-        client = connect(scheduler if scheduler is not None else args.scheduler)
-    started, futures, saved = time.perf_counter(), {}, set()
+        client = connect(scheduler)
+    futures = {}
     try:
-        loaded, failed = resolve_jobs(jobs, overrides, args, figure)
-        for source, spheres, settings, output in loaded:
+        for i, (spheres, settings, aovs) in enumerate(stills):
             future = client.submit(render_still_task, spheres.centers, spheres.radii,
-                                   spheres.colors, settings, output.suffix.lower() == ".exr",
-                                   code_digest(),
-                                   pure=True, key=f"holorender-still-{_still_key(spheres, settings, output)}")
-            futures[future] = (source, output, settings, len(spheres))
+                                   spheres.colors, settings, aovs, code_digest(), pure=True,
+                                   key=f"holorender-still-{_still_key(spheres, settings, i)}")
+            futures[future] = i
         for future in as_completed(list(futures), loop=client.loop):
-            source, output, settings, count = futures[future]
+            i = futures[future]
+            settings = stills[i][1]
             try:
                 out = future.result()
-            except Exception as exc:  # noqa: BLE001 -- reported as the local batch does
-                message = str(exc) if isinstance(exc, InputError) else (
-                    f"{source}: failed on the cluster: {_failure(exc)}")
-                if len(jobs) == 1:
-                    raise ClusterError(message) from None
-                print(f"holorender: error: {message} (skipped)", file=sys.stderr)
-                failed.append(source)
+            except Exception as exc:  # noqa: BLE001 -- the task failed on the cluster
+                yield i, (exc if isinstance(exc, InputError) else
+                          ClusterError(f"failed on the cluster: {_failure(exc)}")), None
                 continue
             future.release()
-            _save(output, out, settings)
-            saved.add(output)
-            if not args.quiet:
-                print(f"{output}: {settings.width}x{settings.height}, {out['spp']} spp, "
-                      f"{count:,} spheres, {out['backend']} path, {out['seconds']:.1f} s "
-                      f"on {out['worker']}", file=sys.stderr)
-    except KeyboardInterrupt:
-        print("holorender: interrupted; the images that arrived are saved", file=sys.stderr)
-        return 130
+            yield i, _result(out, settings), out["worker"]
     finally:
         left = [f for f in futures if not f.done()]
         if left:
             client.cancel(left)
         if own:
             client.close()
-    grid = getattr(args, "grid", None)
-    if grid and saved:  # in the order of the sources, as locally
-        save_figure(grid, [(output, settings.exposure) for _, _, settings, output in loaded
-                           if output in saved], args.labels)
-    if len(jobs) == 1 and not grid:
-        return 0
-    done = len(jobs) - len(failed)
-    order = {source: i for i, (source, _) in enumerate(jobs)}
-    failed.sort(key=order.get)
-    if not args.quiet or failed:
-        print(f"holorender: rendered {done} of {len(jobs)} images in "
-              f"{time.perf_counter() - started:.1f} s"
-              + (f", tiled into {grid}" if grid and saved else "")
-              + (f"; failed: {', '.join(failed)}" if failed else ""), file=sys.stderr)
-    return 2 if failed else 0
 
 
-def _still_key(spheres, settings, output: Path) -> str:
+def _still_key(spheres, settings, index: int) -> str:
     h = hashlib.sha1()
     _spheres_digest(h, spheres)
     h.update(_settings_text(settings).encode())
-    h.update(str(output).encode())
+    h.update(str(index).encode())
     return h.hexdigest()[:20]

@@ -1,192 +1,456 @@
-"""Render settings: their defaults, a TOML scene file, and command-line overrides.
+"""Settings: every option of holorender with its default, its check and its help, in one place.
 
-A scene file is TOML; ``source`` names the sphere file (relative to the TOML file's folder)
-and every other top-level key is a :class:`RenderSettings` field::
+There are three groups of options, each a frozen dataclass whose fields are made by
+:func:`setting`: :class:`RenderSettings` (here), :class:`~holorender.objects.SpherizeOptions`
+and :class:`~holorender.pointcloud.CloudOptions`. A field carries its default, a check (which
+also turns accepted spellings into one value: ``"1,2,3"`` into ``(1.0, 2.0, 3.0)``) and its
+help text; the command line builds its flags and their help from these, so a default is
+written once.
+
+Values come in layers -- the defaults, a scene file (TOML), overrides -- each checked on its
+own so that an error names where the value came from: ``scenes/x.toml: spp: must be a whole
+number >= 1, got 0``, ``--spp: ...`` for a flag, ``spp: ...`` in Python::
+
+    settings = RenderSettings(width=800, material="plastic")
+    settings = settings.replace(spp=256)             # a checked copy
+
+A scene file is TOML; ``source`` names the sphere file (relative to the TOML file's folder),
+every other top-level key is a :class:`RenderSettings` field, and the tables ``[spherize]``,
+``[cloud]`` and ``[golden]`` hold the options of their tools (:func:`read_scene_file`)::
 
     source = "palm.scf"
     width = 800
     material = "plastic"
     lighting = "sunsky"
-    background = "transparent"
 
-Flags on the command line override the file, and the file overrides the defaults.
+The looks (:data:`LOOKS`) and the preview (:func:`preview_layer`) are data here too.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable, ClassVar, Mapping
 
 from .errors import InputError
 
 MATERIALS = ("matte", "plastic", "metal", "glass", "paper")
 LIGHTINGS = ("studio", "sunsky")
-LOOKS = ("shaded", "holodeck", "paper")
 BACKENDS = ("fast", "reference")
 UP_AXES = ("y", "z")
 SAMPLERS = ("multijitter", "stratified", "independent", "ldsampler")
 
 
-@dataclass
-class RenderSettings:
-    """Everything that decides what a render looks like. Angles in degrees, lengths in scene units.
+# --------------------------------------------------------------------------- checks
+class Invalid(ValueError):
+    """A value a check refuses; the message says why (``must be ..., got ...``)."""
+
+
+class Check:
+    """A check of one option's values: ``check(value)`` returns the value in its one
+    spelling or raises :class:`Invalid`; ``check.parse(text)`` does the same for a flag's
+    text. ``what`` says what is accepted (``a whole number >= 1``)."""
+
+    what = "a value"
+
+    def __call__(self, value):
+        return value
+
+    def parse(self, text: str):
+        return self(text)
+
+    def refuse(self, value):
+        shown = f"{value:g}" if isinstance(value, float) else repr(value)
+        raise Invalid(f"must be {self.what}, got {shown}")
+
+
+class Whole(Check):
+    def __init__(self, lo: int | None = None, hi: int | None = None, what: str | None = None):
+        self.lo, self.hi = lo, hi
+        self.what = what or ("a whole number" + (f" >= {lo}" if lo is not None else ""))
+
+    def __call__(self, value):
+        whole = isinstance(value, numbers.Integral) and not isinstance(value, bool)
+        if not whole or (self.lo is not None and value < self.lo) \
+                or (self.hi is not None and value >= self.hi):
+            self.refuse(value)
+        return int(value)
+
+    def parse(self, text):
+        try:
+            value = int(text)
+        except ValueError:
+            self.refuse(text)
+        return self(value)
+
+
+class Number(Check):
+    """A finite number; ``positive``: > 0; ``inside``: in the open interval ``(lo, hi)``;
+    ``at_least``, ``at_most``: bounds that are allowed; ``nonzero``: not 0."""
+
+    def __init__(self, positive: bool = False, inside: tuple[float, float] | None = None,
+                 at_least: float | None = None, at_most: float | None = None,
+                 nonzero: bool = False, what: str | None = None):
+        self.positive, self.inside, self.nonzero = positive, inside, nonzero
+        self.at_least, self.at_most = at_least, at_most
+        self.what = what or ("a number > 0" if positive else
+                             f"a number >= {at_least:g}" if at_least is not None else
+                             f"in ({inside[0]:g}, {inside[1]:g})" if inside else "a finite number")
+
+    def __call__(self, value):
+        number = isinstance(value, numbers.Real) and not isinstance(value, bool)
+        if not number or not math.isfinite(value) \
+                or (self.positive and not value > 0) or (self.nonzero and value == 0) \
+                or (self.at_least is not None and not value >= self.at_least) \
+                or (self.at_most is not None and not value <= self.at_most) \
+                or (self.inside and not self.inside[0] < value < self.inside[1]):
+            self.refuse(value)
+        return float(value)
+
+    def parse(self, text):
+        try:
+            value = float(text)
+        except ValueError:
+            self.refuse(text)
+        return self(value)
+
+
+class Choice(Check):
+    def __init__(self, options):
+        self.options = tuple(options)
+        self.what = "one of " + ", ".join(self.options)
+
+    def __call__(self, value):
+        if value not in self.options:
+            self.refuse(value)
+        return value
+
+
+class Boolean(Check):
+    what = "true or false"
+
+    def __call__(self, value):
+        if not isinstance(value, bool):
+            self.refuse(value)
+        return value
+
+
+class Text(Check):
+    what = "a name"
+
+    def __call__(self, value):
+        if not isinstance(value, str) or not value:
+            self.refuse(value)
+        return value
+
+
+class Numbers(Check):
+    """``count`` finite numbers from a sequence or an ``"x,y,z"`` / ``"x y z"`` string, as a
+    tuple of floats; ``test(values)`` adds a condition (``what`` then says it)."""
+
+    def __init__(self, count: int, what: str, test: Callable[[tuple], bool] | None = None):
+        self.count, self.what, self.test = count, what, test
+
+    def __call__(self, value):
+        words = value.replace(",", " ").split() if isinstance(value, str) else value
+        try:
+            out = tuple(float(v) for v in words)
+        except (TypeError, ValueError):
+            out = ()
+        if len(out) != self.count or not all(math.isfinite(v) for v in out) \
+                or (self.test is not None and not self.test(out)):
+            self.refuse(value)
+        return out
+
+
+TRIPLE = Numbers(3, "three finite numbers")
+RGB = Numbers(3, "three numbers in [0, 1]", lambda c: all(0 <= v <= 1 for v in c))
+DIRECTION = Numbers(3, "three finite numbers (a non-zero direction)", lambda d: any(d))
+TERMS = Numbers(3, "three finite numbers >= 0", lambda c: all(v >= 0 for v in c))
+FRAME = Numbers(4, "four finite numbers cx, cy, cz, radius with radius > 0", lambda f: f[3] > 0)
+
+
+class Background(Check):
+    """``"environment"``, ``"transparent"``, or an RGB triple from ``"r,g,b"``,
+    ``"#rrggbb"`` or a list."""
+
+    what = "environment, transparent, r,g,b in [0, 1] or #rrggbb"
+
+    def __call__(self, value):
+        if isinstance(value, str):
+            text = value.strip().lower()
+            if text in ("environment", "transparent"):
+                return text
+            if text.startswith("#") and len(text) == 7:
+                try:
+                    return tuple(int(text[i:i + 2], 16) / 255 for i in (1, 3, 5))
+                except ValueError:
+                    self.refuse(value)
+            if "," not in text and " " not in text:
+                self.refuse(value)
+        try:
+            return RGB(value)
+        except Invalid:
+            self.refuse(value)
+
+
+class Optional(Check):
+    """``None`` (automatic), or what ``inner`` accepts."""
+
+    def __init__(self, inner: Check):
+        self.inner = inner
+        self.what = inner.what
+
+    def __call__(self, value):
+        return None if value is None else self.inner(value)
+
+    def parse(self, text):
+        return self.inner.parse(text)
+
+
+# --------------------------------------------------------------------------- options
+@dataclass(frozen=True)
+class Spec:
+    """What a field of an options class knows of itself (see :func:`setting`)."""
+    check: Check
+    help: str
+    group: str
+    key: str | None = None      # its name in files and flags, if not the field's
+    flag: bool = True           # the command line has a flag for it
+    metavar: str | None = None
+    shown: str | None = None    # the default as --help shows it, if not the value
+
+
+def setting(default, check: Check, help: str, group: str, **spec):
+    """A field of an options class: its default, check and help (and :class:`Spec`'s
+    ``key``, ``flag``, ``metavar``, ``shown``)."""
+    return dataclasses.field(default=default,
+                             metadata={"spec": Spec(check, help, group, **spec)})
+
+
+def plain(key: str) -> str:
+    """How a value given in Python is named in an error: by its key."""
+    return key
+
+
+class Options:
+    """The base of the option dataclasses: checked on construction, named by key.
+
+    ``KIND`` names the group in errors (``unknown cloud setting 'x'``)."""
+
+    KIND: ClassVar[str] = ""
+
+    def __post_init__(self):
+        for key, f in self.fields().items():
+            object.__setattr__(self, f.name, _checked(f, key, getattr(self, f.name), plain))
+
+    @classmethod
+    def fields(cls) -> dict[str, dataclasses.Field]:
+        """``{key: field}`` in order."""
+        return {f.metadata["spec"].key or f.name: f for f in dataclasses.fields(cls)}
+
+    @classmethod
+    def check(cls, values: Mapping, name: Callable[[str], str] = plain,
+              where: str | None = None, ignore_unknown: bool = False) -> dict:
+        """``values`` (by key; ``None`` values dropped) checked: ``{key: value}``. A bad
+        value is an :class:`InputError` ``{name(key)}: must be ...``; an unknown key one
+        ``{where}: unknown setting 'x' (known: ...)``, unless ``ignore_unknown``."""
+        known = cls.fields()
+        out = {}
+        for key, value in values.items():
+            if value is None:
+                continue
+            if key not in known:
+                if ignore_unknown:
+                    continue
+                prefix = f"{where}: " if where else ""
+                raise InputError(f"{prefix}unknown {cls.KIND}setting {key!r} "
+                                 f"(known: {', '.join(known)})")
+            out[key] = _checked(known[key], key, value, name)
+        return out
+
+    @classmethod
+    def from_layers(cls, *layers: Mapping):
+        """Defaults, then each layer of checked ``{key: value}`` in order."""
+        known = cls.fields()
+        values = {}
+        for layer in layers:
+            values.update({known[k].name: v for k, v in layer.items()})
+        return cls(**values)
+
+    def replace(self, **changes):
+        """A checked copy with ``changes`` (by key) applied; ``None`` values are ignored."""
+        known = self.fields()
+        changes = self.check(changes)
+        return dataclasses.replace(self, **{known[k].name: v for k, v in changes.items()})
+
+    def values(self) -> dict:
+        """``{key: value}`` of every field."""
+        return {key: getattr(self, f.name) for key, f in self.fields().items()}
+
+
+def checked(check: Check, value, name: str):
+    """``check(value)``, its refusal an :class:`InputError` ``{name}: must be ...``."""
+    try:
+        return check(value)
+    except Invalid as exc:
+        raise InputError(f"{name}: {exc}") from None
+
+
+def _checked(f: dataclasses.Field, key: str, value, name: Callable[[str], str]):
+    return checked(f.metadata["spec"].check, value, name(key))
+
+
+# --------------------------------------------------------------------------- the looks
+@dataclass(frozen=True)
+class Look:
+    """What a look does to the scene around the spheres.
+
+    Attributes:
+        help: one line for ``--look``.
+        lit: the scene has lights (else only the spheres' own glow).
+        lighting: a lighting preset of the look's own (None: the ``lighting`` setting).
+        emits: every sphere emits exactly its color, with weight one.
+        materials: material presets replaced (``{"matte": "paper"}``; ``"*"``: every one).
+        backdrop: what the ``environment`` background becomes (None: the visible sky).
+        ground: a floor by default (never behind a transparent background).
+        shadow_catcher: the floor shows only its shadow (on the fast path).
+        shared_frame: the images of a batch share one camera and point radius.
+    """
+    help: str
+    lit: bool = True
+    lighting: str | None = None
+    emits: bool = False
+    materials: Mapping[str, str] = dataclasses.field(default_factory=dict)
+    backdrop: tuple | None = None
+    ground: bool = True
+    shadow_catcher: bool = False
+    shared_frame: bool = False
+
+    def material(self, preset: str) -> str:
+        """The material preset the spheres get for the ``material`` setting ``preset``."""
+        return self.materials.get(preset, self.materials.get("*", preset))
+
+
+LOOKS = {
+    "shaded": Look("path-traced spheres in their colors, under the lighting preset"),
+    "holodeck": Look("every sphere glows in exactly its color, in the dark",
+                     lit=False, emits=True, materials={"*": "black"}, backdrop=(0.0, 0.0, 0.0),
+                     ground=False),
+    "paper": Look("the point-cloud figure: white backdrop, soft light and shadow, slightly "
+                  "glossy spheres; the floor shows only its shadow, also over a transparent "
+                  "or colored background",
+                  lighting="paper", materials={"matte": "paper"}, backdrop=(1.0, 1.0, 1.0),
+                  shadow_catcher=True, shared_frame=True),
+}
+
+
+# --------------------------------------------------------------------------- render settings
+@dataclass(frozen=True)
+class RenderSettings(Options):
+    """Everything that decides what a render looks like. Angles in degrees, lengths in the
+    data's units.
 
     ``distance``, ``look_from`` and ``look_at`` left at ``None`` mean: frame the spheres
     automatically. ``background`` is ``"environment"`` (the lighting's sky, visible),
-    ``"transparent"`` (alpha in PNG and EXR) or an RGB triple in [0, 1].
-
-    ``look = "paper"`` is the point-cloud figure of papers: a white backdrop (for the
-    ``"environment"`` background), a soft shadow on a floor just below the spheres, a large
-    soft area light above, and the slightly glossy ``paper`` material in place of the
-    default ``matte`` (another ``material`` is kept); the ``lighting`` preset is not used.
-    On the fast path the floor is a shadow catcher: only its shadow shows, over white, a
-    color or a transparent background. The reference path has a white floor under a white
-    sky instead, and no floor over a transparent or colored background.
-    ``frame_to``: a bounding sphere ``(cx, cy, cz, radius)`` in the data's axes and units
-    that the automatic camera frames instead of the spheres' own, so that several sphere sets
-    render with one camera (see :func:`holorender.grid.common_frame`).
+    ``"transparent"`` (alpha in PNG and EXR) or an RGB triple in [0, 1]. ``look``: one of
+    :data:`LOOKS`. ``frame_to``: a bounding sphere ``(cx, cy, cz, radius)`` that the
+    automatic camera frames instead of the spheres' own, so that several sphere sets render
+    with one camera (see :func:`holorender.app.figure.common_frame`).
     """
 
-    width: int = 640
-    height: int = 480
-    spp: int = 64
-    seed: int = 0
-    max_depth: int = 8
-    backend: str = "fast"
-    sampler: str = "multijitter"
+    # image
+    width: int = setting(640, Whole(1), "pixels", "image")
+    height: int = setting(480, Whole(1), "pixels", "image")
+    spp: int = setting(64, Whole(1), "samples per pixel", "image")
+    seed: int = setting(0, Whole(0, 2**31, "a whole number in [0, 2^31)"),
+                        "random seed; the same seed gives the same image", "image")
+    max_depth: int = setting(8, Whole(1), "longest light path (1: emitters only, 2: direct light)",
+                             "image")
+    exposure: float = setting(0.0, Number(), "stops of exposure for PNG (EXR stays radiometric)",
+                              "image")
+    backend: str = setting("fast", Choice(BACKENDS),
+                           "fast: one ellipsoids shape, holorender's integrator; reference: one "
+                           "Mitsuba sphere per element, stock path tracer", "image")
+    sampler: str = setting("multijitter", Choice(SAMPLERS), "sample generator", "image")
+    pass_spp: int | None = setting(None, Optional(Whole(1)),
+                                   "samples per pixel per progress pass", "image",
+                                   shown="automatic")
     # camera
-    azimuth: float = 30.0
-    elevation: float = 20.0
-    distance: float | None = None
-    fov: float = 35.0
-    look_from: tuple[float, float, float] | None = None
-    look_at: tuple[float, float, float] | None = None
-    up: str = "y"
+    azimuth: float = setting(30.0, Number(), "degrees about the up axis (0: on the +z side)",
+                             "camera")
+    elevation: float = setting(20.0, Number(inside=(-90, 90), what="in (-90, 90) degrees"),
+                               "degrees above the horizon", "camera")
+    distance: float | None = setting(None, Optional(Number(positive=True)),
+                                     "from the spheres' center", "camera", shown="automatic")
+    fov: float = setting(35.0, Number(inside=(0, 180), what="in (0, 180) degrees"),
+                         "field of view of the smaller side, degrees", "camera")
+    look_from: tuple | None = setting(None, Optional(TRIPLE), "explicit camera position",
+                                      "camera", metavar="X,Y,Z", shown="framed")
+    look_at: tuple | None = setting(None, Optional(TRIPLE), "explicit point to look at", "camera",
+                                    metavar="X,Y,Z", shown="the spheres' center")
+    up: str = setting("y", Choice(UP_AXES), "the data's up axis", "camera")
     # the scene around the spheres
-    lighting: str = "studio"
-    ground: bool | None = None  # None: a floor for the shaded look, none for the holodeck
-    background: str | tuple[float, float, float] = "environment"
-    material: str = "matte"
-    look: str = "shaded"
-    exposure: float = 0.0
-    # frame this bounding sphere (cx, cy, cz, radius; data units) instead of the spheres' own
-    frame_to: tuple[float, float, float, float] | None = None
-    # passes: samples per pixel rendered between two progress updates (None: automatic)
-    pass_spp: int | None = None
+    lighting: str = setting("studio", Choice(LIGHTINGS),
+                            "studio: a soft key light and a dim even environment; sunsky: "
+                            "Mitsuba's sun and sky", "scene")
+    material: str = setting("matte", Choice(MATERIALS),
+                            "sphere material; each sphere's color is its albedo", "scene")
+    look: str = setting("shaded", Choice(LOOKS),
+                        "; ".join(f"{k}: {v.help}" for k, v in LOOKS.items()), "scene")
+    background: str | tuple = setting("environment", Background(),
+                                      "environment (the lighting's sky), transparent, R,G,B in "
+                                      "[0,1] or #rrggbb", "scene", metavar="BG")
+    ground: bool | None = setting(None, Optional(Boolean()), "a matte floor under the spheres",
+                                  "scene", shown="on, off for holodeck and transparent")
+    frame_to: tuple | None = setting(None, Optional(FRAME), "frame this bounding sphere",
+                                     "camera", flag=False)
 
-    def __post_init__(self):
-        self.validate()
-
-    def replace(self, **changes) -> "RenderSettings":
-        """A copy with ``changes`` applied (keys that are ``None`` are ignored)."""
-        return dataclasses.replace(self, **{k: v for k, v in changes.items() if v is not None})
-
-    def validate(self, where: str = "settings") -> None:
-        """Raise :class:`InputError` for the first setting out of range."""
-        def bad(name, why):
-            raise InputError(f"{where}: {name} {why}, got {getattr(self, name)!r}")
-
-        for name in ("width", "height", "spp"):
-            if not isinstance(getattr(self, name), int) or getattr(self, name) < 1:
-                bad(name, "must be a whole number >= 1")
-        if not isinstance(self.max_depth, int) or self.max_depth < 1:
-            bad("max_depth", "must be a whole number >= 1")
-        if not isinstance(self.seed, int) or not 0 <= self.seed < 2**31:
-            bad("seed", "must be a whole number in [0, 2^31)")
-        if self.pass_spp is not None and (not isinstance(self.pass_spp, int) or self.pass_spp < 1):
-            bad("pass_spp", "must be a whole number >= 1")
-        for name, allowed in (("material", MATERIALS), ("lighting", LIGHTINGS), ("look", LOOKS),
-                              ("backend", BACKENDS), ("up", UP_AXES), ("sampler", SAMPLERS)):
-            if getattr(self, name) not in allowed:
-                bad(name, f"must be one of {', '.join(allowed)}")
-        for name in ("azimuth", "elevation", "fov", "exposure"):
-            if not isinstance(getattr(self, name), (int, float)) or not math.isfinite(getattr(self, name)):
-                bad(name, "must be a finite number")
-        if not 0 < self.fov < 180:
-            bad("fov", "must be in (0, 180) degrees")
-        if not -90 < self.elevation < 90:
-            bad("elevation", "must be in (-90, 90) degrees")
-        if self.distance is not None and not (isinstance(self.distance, (int, float))
-                                              and math.isfinite(self.distance) and self.distance > 0):
-            bad("distance", "must be a number > 0")
-        for name in ("look_from", "look_at"):
-            value = getattr(self, name)
-            if value is not None:
-                setattr(self, name, parse_triple(value, name, where))
-        if self.frame_to is not None:
-            self.frame_to = parse_frame(self.frame_to, where)
-        if self.ground is not None and not isinstance(self.ground, bool):
-            bad("ground", "must be true or false")
-        self.background = parse_background(self.background, where)
+    @property
+    def look_preset(self) -> Look:
+        return LOOKS[self.look]
 
 
-def parse_numbers(value, count: int, name: str, where: str, what: str = "") -> tuple:
-    """``count`` finite numbers from a sequence or an ``"x,y,z"`` / ``"x y z"`` string."""
-    words = value.replace(",", " ").split() if isinstance(value, str) else value
-    try:
-        out = tuple(float(v) for v in words)
-    except (TypeError, ValueError):
-        out = ()
-    if len(out) != count or not all(math.isfinite(v) for v in out):
-        numbers = {3: "three", 4: "four"}.get(count, str(count))
-        raise InputError(f"{where}: {name} must be {numbers} finite numbers{what}, got {value!r}")
-    return out
+# The preview: a quick look, not a production still (flags still win)
+PREVIEW_SPP = 4
+PREVIEW_MAX_DEPTH = 3
+PREVIEW_SCALE = 0.5
 
 
-def parse_triple(value, name: str, where: str) -> tuple[float, float, float]:
-    """Three finite numbers from a sequence or an ``"x,y,z"`` / ``"x y z"`` string."""
-    return parse_numbers(value, 3, name, where)
+def preview_layer(settings: RenderSettings) -> dict:
+    """The preview's changes to ``settings``: :data:`PREVIEW_SPP` samples, at most
+    :data:`PREVIEW_MAX_DEPTH` bounces, the size scaled by :data:`PREVIEW_SCALE`."""
+    return {"spp": PREVIEW_SPP, "max_depth": min(settings.max_depth, PREVIEW_MAX_DEPTH),
+            "width": max(1, round(settings.width * PREVIEW_SCALE)),
+            "height": max(1, round(settings.height * PREVIEW_SCALE))}
 
 
-def parse_frame(value, where: str = "settings") -> tuple[float, float, float, float]:
-    """A bounding sphere ``(cx, cy, cz, radius)``: four finite numbers, the radius > 0."""
-    what = " cx, cy, cz, radius with radius > 0"
-    out = parse_numbers(value, 4, "frame_to", where, what)
-    if not out[3] > 0:
-        raise InputError(f"{where}: frame_to must be four finite numbers{what}, got {value!r}")
-    return out
-
-
-def parse_background(value, where: str = "settings"):
-    """``"environment"``, ``"transparent"``, or an RGB triple from ``"r,g,b"``, ``"#rrggbb"`` or a list."""
-    if isinstance(value, str):
-        text = value.strip().lower()
-        if text in ("environment", "transparent"):
-            return text
-        if text.startswith("#") and len(text) == 7:
-            try:
-                return tuple(int(text[i:i + 2], 16) / 255 for i in (1, 3, 5))
-            except ValueError:
-                pass
-        elif "," in text or " " in text:
-            value = text
-        else:
-            raise InputError(f"{where}: background must be environment, transparent, "
-                             f"r,g,b or #rrggbb, got {value!r}")
-    rgb = parse_triple(value, "background", where)
-    if not all(0 <= c <= 1 for c in rgb):
-        raise InputError(f"{where}: background color must be in [0, 1], got {value!r}")
-    return rgb
-
-
-FIELDS = {f.name for f in dataclasses.fields(RenderSettings)}
-
-
-# a scene file's tables: how to spherize an object, how to size and color a point cloud,
-# how to check the scene's golden image
+# --------------------------------------------------------------------------- scene files
 SCENE_TABLES = ("spherize", "cloud", "golden")
 
 
-def load_scene_toml(path: str | Path) -> tuple[Path, dict]:
-    """Read a scene file. Returns ``(source path, settings dict)``; raises :class:`InputError`.
+@dataclass(frozen=True)
+class SceneFile:
+    """A scene file read: its ``path``, the ``source`` it names (resolved against the file's
+    folder), its render ``settings`` (checked, by key) and its ``tables`` (``[spherize]``,
+    ``[cloud]``, ``[golden]``; raw, for the tools that read them)."""
+    path: Path
+    source: Path
+    settings: dict
+    tables: dict
 
-    The dict holds only the keys the file sets; unknown keys are an error that names them.
-    The tables of :data:`SCENE_TABLES` are returned under their own names for the tools
-    that read them; another table is an error.
-    """
+    def name(self, key: str, table: str | None = None) -> str:
+        """How an error names ``key`` of this file (of ``[table]``)."""
+        return f"{self.path}: [{table}] {key}" if table else f"{self.path}: {key}"
+
+
+def read_scene_file(path) -> SceneFile:
+    """Read a scene file; :class:`InputError` for a missing or malformed file, a missing
+    ``source``, an unknown key or table, or a bad value (naming the file and the key)."""
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
@@ -196,33 +460,14 @@ def load_scene_toml(path: str | Path) -> tuple[Path, dict]:
         raise InputError(f"{path}: cannot read: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{path}: not valid TOML: {exc}") from None
-    if "source" not in data or not isinstance(data["source"], str):
+    if not isinstance(data.get("source"), str):
         raise InputError(f"{path}: needs a line source = \"spheres.scf\" naming its sphere file")
-    source = (path.parent / data.pop("source"))
+    source = path.parent / data.pop("source")
     tables = {k: data.pop(k) for k in [k for k, v in data.items() if isinstance(v, dict)]}
     unknown_tables = sorted(set(tables) - set(SCENE_TABLES))
     if unknown_tables:
         raise InputError(f"{path}: unknown table [{unknown_tables[0]}] "
                          f"(known: {', '.join(f'[{t}]' for t in SCENE_TABLES)})")
-    unknown = sorted(set(data) - FIELDS)
-    if unknown:
-        raise InputError(f"{path}: unknown setting {unknown[0]!r} (known: {', '.join(sorted(FIELDS))})")
-    settings = dict(data)
-    try:
-        RenderSettings(**settings).validate(str(path))
-    except TypeError as exc:
-        raise InputError(f"{path}: {exc}") from None
-    settings.update(tables)
-    return source, settings
-
-
-def settings_from(toml_values: dict | None = None, overrides: dict | None = None,
-                  where: str = "settings") -> RenderSettings:
-    """Defaults, then the scene file's values, then the overrides (``None`` values ignored)."""
-    values = {k: v for k, v in (toml_values or {}).items() if k in FIELDS}
-    values.update({k: v for k, v in (overrides or {}).items() if v is not None})
-    settings = RenderSettings.__new__(RenderSettings)
-    for f in dataclasses.fields(RenderSettings):
-        setattr(settings, f.name, values.get(f.name, f.default))
-    settings.validate(where)
-    return settings
+    scene = SceneFile(path, source, {}, tables)
+    return dataclasses.replace(scene, settings=RenderSettings.check(
+        data, scene.name, where=str(path)))

@@ -1,5 +1,6 @@
-"""Errors that holorender reports to the user as one line (exit status 2 on the command line),
-and the default place for one-line notices."""
+"""Errors that holorender reports to the user as one line -- bad input (exit status 2 on the
+command line) and a file that could not be written (status 1) -- and the default place for
+one-line notices."""
 
 import sys
 
@@ -11,6 +12,13 @@ class InputError(ValueError):
     ``palm.scf:12: radius must be > 0, got -0.5``. The command line prints it after
     ``holorender: error:`` and exits with status 2; the Python API lets it propagate.
     """
+
+
+class OutputError(OSError):
+    """A file could not be written (a full disk, a folder removed): one line naming the file
+    and the cause, for example ``out.png: cannot write: No space left on device``. Nothing
+    partial is left behind (see :func:`holorender.atomic.atomic_write`). The command line
+    exits with status 1."""
 
 
 def located(path, line, message):

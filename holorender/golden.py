@@ -44,14 +44,12 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from .config import load_scene_toml, settings_from
+from .app.scene import Scene, load_scene
+from .atomic import atomic_write
+from .config import RenderSettings
 from .errors import InputError
-from .render import render, save_image, save_result
-from .render.film import read_exr, to_srgb8
-from .pointcloud import cloud_options
-from .render.renderer import RenderResult
-from .sources import load_source
-from .spherize import spherize_options
+from .renderer.film import read_exr, save_image, to_srgb8
+from .renderer.passes import RenderResult, render
 
 # The golden render when the scene's [golden] table does not say
 GOLDEN_DEFAULTS = {"width": 160, "height": 120, "spp": 32, "seed": 0}
@@ -123,18 +121,21 @@ def find_scenes(names=(), scenes_dir="scenes") -> list[Path]:
 
 @dataclass
 class GoldenScene:
-    """A scene read for golden use (see :func:`golden_config`)."""
+    """A scene read for golden use (see :func:`golden_config`): the
+    :class:`~holorender.app.scene.Scene` at its golden settings, the thresholds, and the
+    scene whose golden it is checked against (``same_as``)."""
     path: Path
-    source: Path
-    settings: object
-    spherize: object
-    cloud: object
+    scene: Scene
     thresholds: dict
-    same_as: str | None  # the scene whose golden this one is checked against
+    same_as: str | None
 
     @property
     def name(self) -> str:
         return scene_name(self.path)
+
+    @property
+    def settings(self) -> RenderSettings:
+        return self.scene.settings
 
     def golden_path(self, golden_dir) -> Path:
         """``golden_dir/<name>.exr``, or the golden of the scene ``same_as`` names (to hold
@@ -148,35 +149,31 @@ def golden_config(scene_toml) -> GoldenScene:
     The ``[golden]`` table's ``width height spp seed pass_spp`` override the scene's values
     (defaults :data:`GOLDEN_DEFAULTS`, ``pass_spp = spp // PASSES``); its ``flip mean_rel
     beyond k`` override :data:`THRESHOLDS`; ``same_as`` names another scene's golden.
-    Raises :class:`InputError` for bad values.
+    Raises :class:`InputError` for bad values, naming the file and the key.
     """
-    where = str(scene_toml)
-    source, values = load_scene_toml(scene_toml)
-    table = values.get("golden", {})
-    if not isinstance(table, dict):
-        raise InputError(f"{where}: [golden] must be a table")
+    scene = load_scene(scene_toml)
+    file = scene.file
+    table = file.tables.get("golden", {}) if file is not None else {}
     unknown = sorted(set(table) - set(GOLDEN_KEYS) - set(THRESHOLD_KEYS))
     if unknown:
-        raise InputError(f"{where}: unknown [golden] setting {unknown[0]!r} (known: "
+        raise InputError(f"{scene_toml}: unknown [golden] setting {unknown[0]!r} (known: "
                          f"{', '.join(GOLDEN_KEYS + THRESHOLD_KEYS)})")
-    render_values = dict(GOLDEN_DEFAULTS)
-    render_values.update({k: table[k] for k in GOLDEN_KEYS if k in table and k != "same_as"})
-    if "pass_spp" not in render_values and isinstance(render_values["spp"], int):
-        render_values["pass_spp"] = max(1, render_values["spp"] // PASSES)
-    settings = settings_from(values, render_values, where=f"{where} [golden]")
+    values = {**GOLDEN_DEFAULTS,
+              **{k: table[k] for k in GOLDEN_KEYS if k in table and k != "same_as"}}
+    values = RenderSettings.check(values, lambda key: file.name(key, "golden"))
+    values.setdefault("pass_spp", max(1, values["spp"] // PASSES))
     thresholds = dict(THRESHOLDS)
     for key in THRESHOLD_KEYS:
         if key in table:
             value = table[key]
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0:
-                raise InputError(f"{where}: [golden] {key} must be a number >= 0, got {value!r}")
+                raise InputError(f"{file.name(key, 'golden')}: must be a number >= 0, "
+                                 f"got {value!r}")
             thresholds[key] = float(value)
     same_as = table.get("same_as")
     if same_as is not None and not isinstance(same_as, str):
-        raise InputError(f"{where}: [golden] same_as must name a scene, got {same_as!r}")
-    options = spherize_options(values.get("spherize", {}), where)
-    cloud = cloud_options(values.get("cloud", {}), where)
-    return GoldenScene(Path(scene_toml), source, settings, options, cloud, thresholds, same_as)
+        raise InputError(f"{file.name('same_as', 'golden')}: must name a scene, got {same_as!r}")
+    return GoldenScene(Path(scene_toml), scene.replace(**values), thresholds, same_as)
 
 
 def golden_render(scene) -> RenderResult:
@@ -187,9 +184,8 @@ def golden_render(scene) -> RenderResult:
     ``variance`` (H, W, 3) of each pixel's mean (None only if ``pass_spp`` leaves one pass).
     """
     scene = scene if isinstance(scene, GoldenScene) else golden_config(scene)
-    spheres = load_source(scene.source, scene.spherize, announce=lambda message: None,
-                          cloud_options=scene.cloud)
-    return render(spheres, scene.settings, progress=False, announce=lambda message: None)
+    quiet = lambda message: None  # noqa: E731
+    return render(scene.scene.spheres(quiet), scene.settings, progress=False, announce=quiet)
 
 
 # --------------------------------------------------------------------------- comparing
@@ -421,7 +417,7 @@ def update(scenes, golden_dir="golden", quiet=False, out=None) -> int:
 
 def write_golden(path, result: RenderResult) -> Path:
     """Write a golden EXR atomically: rgb (H, W, 3), alpha, and the variance layer."""
-    return save_result(path, result)
+    return result.save(path)
 
 
 def _same(result: RenderResult, old: dict) -> bool:
@@ -453,14 +449,12 @@ def write_report(report_dir, failures) -> Path:
     """Write the images of the failed scenes and ``index.html`` into ``report_dir``;
     ``failures``: ``(name, verdict line, RenderResult, golden dict or None, Comparison or None)``.
     Returns the path of ``index.html``."""
-    from .atomic import atomic_write
-
     report_dir = Path(report_dir)
     report_dir.mkdir(parents=True, exist_ok=True)
     sections = []
     for name, line, result, golden, comparison in failures:
-        save_result(report_dir / f"{name}-new.exr", result)
-        save_result(report_dir / f"{name}-new.png", result)
+        result.save(report_dir / f"{name}-new.exr")
+        result.save(report_dir / f"{name}-new.png")
         cells = []
         if golden is not None:
             save_image(report_dir / f"{name}-golden.png", golden["rgb"], golden.get("alpha"))

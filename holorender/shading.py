@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import parse_numbers
+from .config import DIRECTION, TERMS, Invalid, Number
 from .errors import InputError
 
 __all__ = ["PhongParams", "phong_colors", "interpolate_normals", "lerp_normals",
@@ -52,20 +52,22 @@ def normalize(v, fallback=None) -> np.ndarray:
     return out
 
 
+def _checked(check, value, name):
+    try:
+        return check(value)
+    except Invalid as exc:
+        raise InputError(f"phong: {name}: {exc}") from None
+
+
 def _direction(x, name) -> np.ndarray:
-    d = np.array(parse_numbers(x, 3, name, "phong", " (a non-zero direction)"))
-    if not np.linalg.norm(d) > 0:
-        raise InputError(f"phong: {name} must be a non-zero direction, got {x!r}")
+    d = np.array(_checked(DIRECTION, x, name))
     d = d / np.linalg.norm(d)
     d.flags.writeable = False
     return d
 
 
 def _coefficients(x, name) -> np.ndarray:
-    what = " >= 0 (ka, kd, ks)"
-    c = np.array(parse_numbers(x, 3, name, "phong", what))
-    if (c < 0).any():
-        raise InputError(f"phong: {name} must be three finite numbers{what}, got {x!r}")
+    c = np.array(_checked(TERMS, x, name))
     c.flags.writeable = False
     return c
 
@@ -96,13 +98,8 @@ class PhongParams:
         object.__setattr__(self, "view", _direction(self.view, "view"))
         for ch in ("red", "green", "blue"):
             object.__setattr__(self, ch, _coefficients(getattr(self, ch), ch))
-        try:
-            e = float(self.exponent)
-        except (TypeError, ValueError):
-            raise InputError(f"phong: exponent must be a number, got {self.exponent!r}")
-        if not (np.isfinite(e) and e >= 0):
-            raise InputError(f"phong: exponent must be a finite number >= 0, got {e!r}")
-        object.__setattr__(self, "exponent", e)
+        object.__setattr__(self, "exponent",
+                           _checked(Number(at_least=0), self.exponent, "exponent"))
 
     @property
     def to_light(self) -> np.ndarray:

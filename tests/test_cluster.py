@@ -21,10 +21,11 @@ from PIL import Image
 distributed = pytest.importorskip("distributed")
 
 from holorender import cluster  # noqa: E402
-from holorender.animate import frame_is_complete, frames_on_disk  # noqa: E402
+from holorender.anim.frames import frame_is_complete, frames_on_disk, render_turntable  # noqa: E402
+from holorender.app.stills import render_batch  # noqa: E402
 from holorender.cli import main  # noqa: E402
 from holorender.config import RenderSettings  # noqa: E402
-from holorender.formats import read_spheres  # noqa: E402
+from holorender.formats import load_spheres as read_spheres  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PALM = ROOT / "scenes" / "palm.scf"
@@ -142,7 +143,6 @@ def test_a_worker_killed_mid_run_still_gives_every_frame_once_intact(client, tmp
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
     # and the frames are the ones a local run makes (no frame damaged by the fault)
     local = tmp_path / "local"
-    from holorender.animate import render_turntable
     render_turntable(spheres, settings, local, frames, frames_range=range(0, frames, 7),
                      progress=False)
     for i in range(0, frames, 7):
@@ -177,9 +177,16 @@ def test_a_batch_of_stills_on_the_cluster_skips_a_bad_file(local_cluster, tmp_pa
     assert "bad.scf" in err and "(skipped)" in err
     assert "rendered 2 of 3 images" in err and f"failed: {bad}" in err
     local = tmp_path / "local"
-    assert main(["render", str(PALM), str(ATOMS), "--out-dir", str(local), *TINY]) == 0
+    batch = render_batch([PALM, ATOMS], out_dir=local, width=32, height=24, spp=4,
+                         progress=False)
+    assert [still.output.name for still, _ in batch.saved] == ["palm.png", "atoms.png"]
     for name in ("palm.png", "atoms.png"):
         assert (out / name).read_bytes() == (local / name).read_bytes(), name
+    # and through the API on the cluster: the failure is in the batch, not raised
+    batch = render_batch([PALM, bad], out_dir=tmp_path / "api", width=32, height=24, spp=4,
+                         scheduler=local_cluster.scheduler_address)
+    assert [s.output.name for s, _ in batch.saved] == ["palm.png"]
+    assert [source for source, _ in batch.failed] == [str(bad)]
 
 
 def test_a_paper_batch_on_the_cluster_is_the_local_figure(local_cluster, tmp_path):

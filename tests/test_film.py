@@ -5,10 +5,10 @@ import OpenEXR
 import pytest
 from PIL import Image
 
-from holorender.errors import InputError
-from holorender.render import film
-from holorender.render.film import (check_output_path, composite_background, read_exr,
-                                    save_image, to_srgb8)
+from holorender.colors import linear_to_srgb, srgb_to_linear
+from holorender.errors import InputError, OutputError
+from holorender.renderer.film import (check_output_path, composite_background, read_exr,
+                                      save_image, to_srgb8)
 
 
 def random_image(h=5, w=7, seed=0):
@@ -73,7 +73,12 @@ def test_srgb_encoding_of_known_values(linear, code):
 
 def test_srgb_is_continuous_at_the_segment_boundary():
     below, above = np.float32(0.0031308) * np.float32([1 - 1e-6, 1 + 1e-6])
-    assert abs(film.srgb_encode(below) - film.srgb_encode(above)) < 1e-6
+    assert abs(linear_to_srgb(below) - linear_to_srgb(above)) < 1e-6
+
+
+def test_srgb_decoding_inverts_the_encoding():
+    linear = np.linspace(0, 1, 1001)
+    assert np.allclose(srgb_to_linear(linear_to_srgb(linear)), linear, atol=1e-6)
 
 
 def test_exposure_plus_one_doubles_linear():
@@ -164,7 +169,7 @@ def test_failed_write_leaves_existing_file_and_no_temp_files(tmp_path, monkeypat
     # fail in the middle of writing the image data, after the temp file was opened
     monkeypatch.setattr(Image.Image, "save", broken)
     monkeypatch.setattr(OpenEXR.File, "write", broken)
-    with pytest.raises(OSError, match="disk full"):
+    with pytest.raises(OutputError, match=f"^{path}: cannot write: disk full$"):
         save_image(path, np.ones((2, 2, 3), np.float32))
     assert path.read_bytes() == b"previous image"
     assert os.listdir(tmp_path) == [name]

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from holorender.atomic import atomic_write
-from holorender.errors import InputError
-from holorender.formats import read_spheres, write_spheres
+from holorender.errors import InputError, OutputError
+from holorender.formats import base, load_spheres, save_spheres
 from holorender.formats import scf as scf_module
+from holorender.formats.base import format_rows
 from holorender.formats.ply import read_ply_spheres, write_ply_spheres
 from holorender.formats.scf import read_scf, write_scf
 from holorender.spheres import SphereSet
@@ -41,17 +42,7 @@ def write(tmp_path, name, content):
 
 # --- .scf -----------------------------------------------------------------------------------
 
-@pytest.fixture(params=["compiled", "numpy"])
-def parser(request, monkeypatch):
-    """Run a test with the compiled parser, then again with the NumPy fallback."""
-    if request.param == "numpy":
-        monkeypatch.setattr(scf_module, "_scfparse", None)
-    elif scf_module._scfparse is None:
-        pytest.skip("holorender.formats._scfparse is not built (pip install -e . builds it)")
-    return request.param
-
-
-def test_scf_round_trip_is_exact(tmp_path, parser):
+def test_scf_round_trip_is_exact(tmp_path):
     spheres = random_spheres()
     spheres.centers[0] = [0.0, -3.4e38, 1.1754944e-38]  # float32's extremes survive too
     path = tmp_path / "s.scf"
@@ -62,7 +53,7 @@ def test_scf_round_trip_is_exact(tmp_path, parser):
     assert_same(read_scf(path), spheres)
 
 
-def test_scf_wrapped_records_comments_crlf_blank_lines(tmp_path, parser):
+def test_scf_wrapped_records_comments_crlf_blank_lines(tmp_path):
     text = ("\ufeff# a palm, as the thesis' extract lays it out\r\n"
             "\r\n"
             "0 1 2   # center\r\n"
@@ -77,7 +68,7 @@ def test_scf_wrapped_records_comments_crlf_blank_lines(tmp_path, parser):
     np.testing.assert_array_equal(spheres.colors, np.float32([[1, 0.25, 0.125], [0, 1, 0.5]]))
 
 
-def test_scf_any_wrapping_reads_the_same_stream(tmp_path, parser):
+def test_scf_any_wrapping_reads_the_same_stream(tmp_path):
     spheres = random_spheres(30)
     path = tmp_path / "one_per_line.scf"
     write_scf(path, spheres)
@@ -110,28 +101,28 @@ GOOD = "0 0 0 1 0.5 0.5 0.5\n"
     (GOOD + GOOD + "\n1 2 3\n4 # wrapped\n", 4, "record cut short: 4 of 7 numbers (x y z radius r g b)"),
     (GOOD + "1 2 3 1 0 0 0 \xe9\n", 2, "'\xe9' is not a number"),
 ])
-def test_scf_errors_name_file_line_and_problem(tmp_path, parser, text, line, problem):
+def test_scf_errors_name_file_line_and_problem(tmp_path, text, line, problem):
     message = error_of(read_scf, write(tmp_path, "palm.scf", text))
     assert message == f"{tmp_path / 'palm.scf'}:{line}: {problem}"
 
 
-def test_scf_first_bad_value_in_file_order_is_reported(tmp_path, parser):
+def test_scf_first_bad_value_in_file_order_is_reported(tmp_path):
     text = GOOD + "1 2 3 1 0 2 0\n" + "1 2 3 -1 0 0 0\n"  # the color comes first
     assert error_of(read_scf, write(tmp_path, "a.scf", text)).endswith(":2: color outside [0, 1]: g = 2")
 
 
-def test_scf_undecodable_bytes(tmp_path, parser):
+def test_scf_undecodable_bytes(tmp_path):
     path = write(tmp_path, "bin.scf", GOOD.encode() + b"\x89PNG\xff\xfe\x00\n")
     assert error_of(read_scf, path) == f"{path}:2: undecodable bytes: this is not an .scf text file"
 
 
 @pytest.mark.parametrize("text", ["", "\n\n  \r\n", "# only a comment\n# and another\n"])
-def test_scf_empty_file(tmp_path, parser, text):
+def test_scf_empty_file(tmp_path, text):
     path = write(tmp_path, "palm.scf", text)
     assert error_of(read_scf, path) == f"{path}: empty file (no sphere records)"
 
 
-def test_missing_file_and_folder(tmp_path, parser):
+def test_missing_file_and_folder(tmp_path):
     assert error_of(read_scf, tmp_path / "palm.scf") == f"{tmp_path / 'palm.scf'}: no such file"
     folder = tmp_path / "dir.scf"
     folder.mkdir()
@@ -143,223 +134,31 @@ def test_write_scf_rejects_invalid_spheres_and_missing_folder(tmp_path):
     bad = SphereSet(np.zeros((1, 3)), np.float32([-1]), np.zeros((1, 3)))
     with pytest.raises(InputError, match="sphere 0: radius must be > 0"):
         write_scf(tmp_path / "bad.scf", bad)
-    with pytest.raises(InputError, match="no/such/out.scf: cannot write"):
+    with pytest.raises(OutputError, match="no/such/out.scf: cannot write: No such file"):
         write_scf(tmp_path / "no" / "such" / "out.scf", random_spheres(3))
     assert os.listdir(tmp_path) == []
 
 
-# --- the compiled .scf parser ----------------------------------------------------------------
+# --- numbers as text ------------------------------------------------------------------------
 
-needs_parser = pytest.mark.skipif(scf_module._scfparse is None,
-                                  reason="holorender.formats._scfparse is not built")
-
-
-def parse64(text, **options):
-    """The compiled parser's float64 values and error for ``text`` (str or bytes)."""
-    raw, bad = scf_module._scfparse.parse(text.encode() if isinstance(text, str) else text,
-                                          **options)
-    return np.frombuffer(raw, dtype=np.float64), bad
-
-
-def float32_scene(n, seed=0):
-    """``n`` spheres whose float32 values have random bits: any exponent, subnormals too."""
-    rng = np.random.default_rng(seed)
-    bits = rng.integers(0, 2**32, size=(n, 7), dtype=np.uint64).astype(np.uint32)
-    values = bits.view(np.float32)
-    centers = np.where(np.isfinite(values[:, :3]), values[:, :3], np.float32(1.5))
-    radii = np.abs(values[:, 3])
-    radii[~np.isfinite(radii) | (radii == 0)] = 0.25
-    colors = (bits[:, 4:] % np.uint32(0x3F800001)).view(np.float32)  # all of [0, 1]
-    return SphereSet(centers, radii, colors)
+def test_numbers_are_written_as_the_shortest_decimal_that_reads_back_exactly():
+    rng = np.random.default_rng(5)
+    wide = (rng.standard_normal((20000, 4)) * 10.0 ** rng.integers(-38, 38, (20000, 4)))
+    for values in (wide.astype(np.float32), wide, rng.uniform(0, 1, (999, 7)).astype(np.float32)):
+        text = b"".join(format_rows(values))
+        assert text.count(b"\n") == len(values)
+        back = np.array(text.split(), dtype=values.dtype).reshape(values.shape)
+        np.testing.assert_array_equal(back, values)
+    text = b"".join(format_rows(np.array([[0.5, 0.1, 1.0, -2.5e-7]], np.float32)))
+    assert text == b"0.5 0.1 1.0 -2.5e-7\n"
 
 
-@needs_parser
-def test_parser_float32_round_trip_is_exact(tmp_path):
-    """~100k random float32 values written by write_scf (%.9g) come back bit for bit."""
-    spheres = float32_scene(14300)
-    path = tmp_path / "bits.scf"
-    write_scf(path, spheres)
-    assert_same(read_scf(path), spheres)
-    tokens = path.read_bytes().split(b"\n", 1)[1].split()
-    raw, bad = scf_module._scfparse.parse(path.read_bytes(), float32=True)
-    assert bad is None
-    expected = np.array([float(t) for t in tokens]).astype(np.float32)
-    np.testing.assert_array_equal(np.frombuffer(raw, dtype=np.float32).view(np.uint32),
-                                  expected.view(np.uint32))
-
-
-def random_decimals(n, seed=1):
-    """``n`` random decimal tokens: 1-25 digits, a point anywhere or none, exponents to +-340."""
-    rng = np.random.default_rng(seed)
-    tokens = []
-    for _ in range(n):
-        digits = "".join(rng.choice(list("0123456789"), size=int(rng.integers(1, 26))))
-        if rng.random() < 0.7:
-            at = int(rng.integers(0, len(digits) + 1))
-            digits = digits[:at] + "." + digits[at:]
-            if digits == ".":
-                digits = "0."
-        sign = rng.choice(["", "-", "+"])
-        exponent = ""
-        if rng.random() < 0.6:
-            exponent = f"{rng.choice(['e', 'E'])}{int(rng.integers(-340, 320)):+d}"
-        tokens.append(sign + digits + exponent)
-    # 9 to 17 significant digits of doubles of every magnitude, as repr and %.Ng write them
-    for value in rng.normal(size=n // 4) * 10.0 ** rng.integers(-320, 308, size=n // 4):
-        tokens.append("%.*g" % (int(rng.integers(9, 18)), value))
-    return tokens
-
-
-def significant_digits(token):
-    mantissa = token.lower().split("e")[0].lstrip("+-").replace(".", "")
-    return len(mantissa.lstrip("0"))
-
-
-@needs_parser
-def test_parser_matches_python_float():
-    """Correctly rounded, as Python's float(), whatever the count of digits or the exponent."""
-    tokens = random_decimals(20000)
-    values, bad = parse64(" \n".join(tokens))
-    assert bad is None and len(values) == len(tokens)
-    expected = np.array([float(t) for t in tokens])
-    wrong = values.view(np.uint64) != expected.view(np.uint64)  # -0.0 too
-    assert not wrong.any(), [(t, v, x) for t, v, x in zip(np.array(tokens)[wrong], values[wrong],
-                                                          expected[wrong])][:5]
-    assert sum(significant_digits(t) > 19 for t in tokens) > 1000  # the long-number path
-    # and as float32, exactly what NumPy makes of Python's double
-    raw, _ = scf_module._scfparse.parse(" ".join(tokens).encode(), float32=True)
-    with np.errstate(over="ignore"):
-        np.testing.assert_array_equal(np.frombuffer(raw, dtype=np.float32).view(np.uint32),
-                                      expected.astype(np.float32).view(np.uint32))
-
-
-@needs_parser
-@pytest.mark.parametrize("token, value", [
-    ("1e-45", np.float32(1e-45)), ("3.4028235e38", np.float32(3.4028235e38)),
-    ("-0.0", np.float32(-0.0)), (".5", 0.5), ("5.", 5), ("+1", 1), ("1E5", 1e5), ("-.25e+2", -25),
-    ("0", 0), ("007", 7), ("1.17549435e-38", np.float32(1.17549435e-38)), ("1e-46", 0),
-    ("123456789012345678901234567890", np.float32(1.2345679e29)), ("0." + "0" * 60 + "1e61", 1),
-])
-def test_parser_tricky_numbers(tmp_path, token, value):
-    raw, bad = scf_module._scfparse.parse(token.encode(), float32=True)
-    assert bad is None
-    parsed = np.frombuffer(raw, dtype=np.float32)
-    np.testing.assert_array_equal(parsed, np.float32([value]))
-    assert np.signbit(parsed[0]) == token.startswith("-")
-    record = f"1 2 {token} 1 0 0 0\n"
-    np.testing.assert_array_equal(read_scf(write(tmp_path, "t.scf", record)).centers[0, 2],
-                                  np.float32(value))
-
-
-@needs_parser
-@pytest.mark.parametrize("text, offset, length", [
-    ("nan", 0, 3), ("1 inf", 2, 3), ("-", 0, 1), (".", 0, 1), ("+.", 0, 2), ("-.e1", 0, 4),
-    ("1e", 0, 2), ("1e+", 0, 3), ("1e5x 2", 0, 4), ("1.2.3", 0, 5), ("--1", 0, 3), ("1-2", 0, 3),
-    ("0x10", 0, 4), ("1_0", 0, 3), ("1,5", 0, 3), ("2 abc#x\n", 2, 3), ("e5", 0, 2), ("1e5.", 0, 4),
-    ("0.5#c\n1 \x00 2", 8, 1), ("1 \xe9", 2, 2), ("3 " + "9" * 40 + "x", 2, 41),
-])
-def test_parser_bad_tokens(text, offset, length):
-    values, bad = parse64(text)
-    assert bad == (offset, length)
-    before = scf_module._COMMENT.sub(b"", text.encode()[:offset]).split()
-    assert len(values) == len(before)  # all the numbers before it
-
-
-@needs_parser
-@pytest.mark.parametrize("text, expected", [
-    ("", []), (" \t\r\n\v\f", []), ("# only\n#\n", []), ("#", []), ("1", [1]), ("1 2", [1, 2]),
-    ("1#c", [1]), ("0.5#c\n2", [0.5, 2]), ("1\r\n2\r\n", [1, 2]), ("1" * 100000, [np.inf]),
-    ("1" * 300, [float("1" * 300)]), ("0." + "0" * 100000 + "1", [0]),
-    ("1" * 50000 + "e-49990", [float("1" * 10 + "." + "1" * 10)]), ("1e" + "9" * 1000, [np.inf]),
-    ("-1e-" + "9" * 1000, [-0.0]), ("0" * 100000 + "1.5", [1.5]),
-])
-def test_parser_edge_inputs(text, expected):
-    values, bad = parse64(text)
-    assert bad is None
-    np.testing.assert_array_equal(values, expected)
-    np.testing.assert_array_equal(np.signbit(values), np.signbit(expected))
-
-
-@needs_parser
-def test_parser_long_tokens_are_not_misread():
-    # 16+ digits after the sign take the slow path, 16 bytes with a dot the fast one; past 800
-    # significant digits only whether one is nonzero still counts
-    halfway = "1.00000000000000011102230246251565404236316680908203125"  # 1 + 2**-53 exactly
-    for token in ["1234567890123456", "123456789012345.6", "9007199254740993", "0.1234567890123456",
-                  "12345678.12345678", "-99999999999999999999.5", halfway, halfway + "0" * 2000,
-                  halfway + "0" * 2000 + "1", halfway[:-1] + "4" + "9" * 2000 + "e0"]:
-        values, bad = parse64(token)
-        assert bad is None and values[0] == float(token), token
-
-
-def scrambled_scene_text(spheres, seed=3):
-    """The numbers of ``spheres`` wrapped 1 to 12 to a line, with comments and CRLF between."""
-    rng = np.random.default_rng(seed)
-    records = np.column_stack([spheres.centers, spheres.radii, spheres.colors]).ravel()
-    numbers = ("%.9g " * len(records) % tuple(records.tolist())).split()
-    lines, at = [], 0
-    while at < len(numbers):
-        take = int(rng.integers(1, 13))
-        line = " ".join(numbers[at:at + take])
-        at += take
-        kind = rng.integers(0, 8)
-        if kind == 0:
-            line += " # a comment 1 2 3 nan"
-        elif kind == 1:
-            line += "#tight"
-        elif kind == 2:
-            lines.append("# a line of comment 4 5 6 7")
-        lines.append(line + ("\r" if kind == 3 else ""))
-    return "\ufeff" + "\n".join(lines)  # a BOM, and no newline at the end
-
-
-@needs_parser
-def test_parser_chunks_give_the_same_numbers(tmp_path, monkeypatch):
-    """Records wrapped across chunk boundaries, comments near them: every thread count, and a
-    file large enough (> 2 MiB) to be mapped and split by itself, read as NumPy reads it."""
-    spheres = float32_scene(40000, seed=5)
-    path = write(tmp_path, "big.scf", scrambled_scene_text(spheres))
-    assert path.stat().st_size > 2 << 20
-    compiled = read_scf(path)
-    assert_same(compiled, spheres)
-    monkeypatch.setattr(scf_module, "_scfparse", None)
-    assert_same(read_scf(path), compiled)
-    monkeypatch.undo()
-    data = path.read_bytes()[3:]
-    whole, _ = parse64(data, threads=1)
-    for threads in (2, 3, 5, 8):
-        values, bad = parse64(data, threads=threads)
-        assert bad is None
-        np.testing.assert_array_equal(values, whole)
-    small = scrambled_scene_text(random_spheres(40), seed=9).encode("utf-8")[3:]
-    for threads in range(1, 9):  # chunks of a few lines each, some empty
-        np.testing.assert_array_equal(parse64(small, threads=threads)[0], parse64(small)[0])
-
-
-@needs_parser
-def test_parser_reports_the_first_bad_token_in_file_order(tmp_path):
-    line = "1 2 3 0.5 0.25 0.5 1\n"
-    text = line * 50000 + "1 2 x 0.5 0 0 0\n" + line * 50000 + "y\n" + line * 10
-    data = text.encode()
-    for threads in (1, 2, 4, 8):
-        values, bad = parse64(data, threads=threads)
-        assert bad == (len(line) * 50000 + 4, 1)
-        assert len(values) == 7 * 50000 + 2
-    path = write(tmp_path, "two_bad.scf", text)
-    assert error_of(read_scf, path) == f"{path}:50001: 'x' is not a number"
-    nan = line * 50000 + "1 2 3 nan 0 0 0 oops\n" + line
-    path = write(tmp_path, "nan.scf", nan)
-    assert error_of(read_scf, path) == f"{path}:50001: NaN or infinity in radius"
-
-
-@needs_parser
-def test_parser_takes_any_buffer():
-    data = b"1 2.5\n-3"
-    for buffer in (data, bytearray(data), memoryview(data), np.frombuffer(data, np.uint8)):
-        np.testing.assert_array_equal(parse64(buffer)[0], [1, 2.5, -3])
-    np.testing.assert_array_equal(parse64(memoryview(b"xx7 8")[2:])[0], [7, 8])
-    with pytest.raises(TypeError):
-        scf_module._scfparse.parse("1 2 3")
+def test_write_scf_splits_large_sets_into_chunks_with_no_seam(tmp_path, monkeypatch):
+    monkeypatch.setattr(base, "ROWS_PER_CHUNK", 7)
+    spheres = random_spheres(50)
+    write_scf(tmp_path / "s.scf", spheres)
+    assert_same(read_scf(tmp_path / "s.scf"), spheres)
+    assert len((tmp_path / "s.scf").read_text().splitlines()) == 51
 
 
 # --- atomic writes --------------------------------------------------------------------------
@@ -496,14 +295,17 @@ def test_ply_errors_name_file_and_header_line(tmp_path, content, problem):
 
 # --- dispatch -------------------------------------------------------------------------------
 
-def test_read_and_write_spheres_dispatch_on_extension(tmp_path):
+def test_load_and_save_spheres_dispatch_on_extension(tmp_path):
     spheres = random_spheres(5)
     for name in ("a.scf", "b.PLY"):
-        write_spheres(tmp_path / name, spheres)
-        assert_same(read_spheres(tmp_path / name), spheres)
+        save_spheres(tmp_path / name, spheres)
+        assert_same(load_spheres(tmp_path / name), spheres)
     assert (tmp_path / "b.PLY").read_bytes().startswith(b"ply\nformat binary_little_endian 1.0\n")
     with pytest.raises(InputError) as info:
-        read_spheres("palm.xyz")
-    assert str(info.value) == "palm.xyz: unknown sphere file type '.xyz' (expected .scf or .ply)"
-    with pytest.raises(InputError, match="unknown sphere file type ''"):
-        write_spheres(tmp_path / "noext", spheres)
+        load_spheres("palm.doc")
+    assert str(info.value).startswith("palm.doc: unknown file type '.doc' (expected .csv, ")
+    (tmp_path / "cloud.xyz").write_text("0 0 0\n1 0 0\n")
+    with pytest.raises(InputError, match="cloud.xyz: holds a point cloud, not spheres"):
+        load_spheres(tmp_path / "cloud.xyz")
+    with pytest.raises(InputError, match="noext: spheres are written as .scf or .ply, not ''"):
+        save_spheres(tmp_path / "noext", spheres)

@@ -13,8 +13,8 @@ import pytest
 from holorender import golden
 from holorender.cli import main
 from holorender.errors import InputError
-from holorender.formats import write_spheres
-from holorender.render.film import read_exr
+from holorender.formats import save_spheres as write_spheres
+from holorender.renderer.film import read_exr
 from holorender.spheres import SphereSet
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -185,6 +185,10 @@ def test_per_scene_thresholds_in_the_golden_table(base, tmp_path, capsys):
     bad = write_scene(tmp_path / "bad", spheres, golden_table="flips = 0.1\n")
     with pytest.raises(InputError, match=r"unknown \[golden\] setting 'flips'"):
         golden.check([bad], golden_dir, tmp_path / "report")
+    bad = write_scene(tmp_path / "bad", spheres, golden_table="seed = -1\n")
+    with pytest.raises(InputError) as info:
+        golden.check([bad], golden_dir, tmp_path / "report")
+    assert str(info.value) == f"{bad}: [golden] seed: must be a whole number in [0, 2^31), got -1"
 
 
 # --------------------------------------------------------------------------- compare itself

@@ -8,12 +8,23 @@ import numpy as np
 import pytest
 
 from holorender.errors import InputError
-from holorender.formats.iof import mesh_to_iof_arrays, read_iof, write_iof
-from holorender.formats.mesh import ply_has_faces, read_mesh
+from holorender import formats
+from holorender.formats.iof import read_iof, write_iof
+from holorender.formats.ply import ply_kind, write_ply_spheres
 from holorender.formats.off import read_off
 from holorender.geometry.normals import (face_normals, polygon_normals, triangulate,
                                          vertex_normals)
+from holorender.geometry.normals import smooth_triangles
 from holorender.mesh import Mesh
+from holorender.spheres import SphereSet
+
+
+def read_mesh(path) -> Mesh:
+    """A mesh file through the format registry (OFF by holorender's reader, the rest by
+    trimesh); an error if it holds something else."""
+    kind, mesh = formats.read(path)
+    assert kind == "mesh", kind
+    return mesh
 
 MODELS = Path(__file__).resolve().parents[2] / "shared" / "models"
 REAL = sorted(MODELS.glob("*.off")) if MODELS.is_dir() else []
@@ -383,9 +394,9 @@ def test_bad_iof_names_line(tmp_path, text, line, words):
 
 
 @needs_models
-def test_mesh_to_iof_arrays(tmp_path):
+def test_smooth_triangles_round_trip_through_iof(tmp_path):
     mesh = read_off(MODELS / "chamfer-cube.off")
-    v, n = mesh_to_iof_arrays(mesh)
+    v, n = smooth_triangles(mesh)
     assert v.shape == n.shape == (44, 3, 3)
     np.testing.assert_allclose(np.linalg.norm(n, axis=2), 1.0)
     write_iof(tmp_path / "c.iof", v, n)
@@ -415,7 +426,7 @@ def test_trimesh_formats_load(tmp_path, colored_box, ext):
     assert len(mesh) == 12 and (mesh.face_sizes == 3).all()
     np.testing.assert_allclose(np.abs(mesh.vertices).max(), 0.5)
     if ext == ".ply":
-        assert ply_has_faces(path)
+        assert ply_kind(path) == "mesh"
         assert mesh.vertex_colors is not None
         green = ((128 / 255 + 0.055) / 1.055) ** 2.4
         order = np.argsort(mesh.vertices @ [100, 10, 1])
@@ -439,15 +450,16 @@ def test_trimesh_face_colors_and_scene(tmp_path):
     assert len(read_mesh(tmp_path / "s.glb")) == 12 + 80
 
 
-def test_ply_has_faces_and_sphere_ply(tmp_path):
-    from holorender.formats.ply import write_ply_spheres
-    from holorender.spheres import SphereSet
+def test_ply_kind_tells_meshes_spheres_and_clouds(tmp_path):
     spheres = SphereSet(np.zeros((2, 3), np.float32) + [[0, 0, 0], [1, 1, 1]],
                         np.ones(2, np.float32), np.ones((2, 3), np.float32))
     write_ply_spheres(tmp_path / "s.ply", spheres)
-    assert not ply_has_faces(tmp_path / "s.ply")
+    assert ply_kind(tmp_path / "s.ply") == "spheres"
+    (tmp_path / "c.ply").write_text("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                                    "property float y\nproperty float z\nend_header\n0 0 0\n")
+    assert ply_kind(tmp_path / "c.ply") == "cloud"
     (tmp_path / "x.ply").write_text("not a ply\n")
-    assert "not a PLY" in error_of(tmp_path / "x.ply", reader=ply_has_faces)
+    assert "not a PLY" in error_of(tmp_path / "x.ply", reader=ply_kind)
 
 
 def test_trimesh_bad_files_one_line_errors(tmp_path):
@@ -457,5 +469,4 @@ def test_trimesh_bad_files_one_line_errors(tmp_path):
     (tmp_path / "bad.stl").write_bytes(b"\x00" * 10)
     error_of(tmp_path / "bad.stl", reader=read_mesh)
     assert "no such file" in error_of(tmp_path / "none.obj", reader=read_mesh)
-    (tmp_path / "x.xyz").write_text("")
-    assert "unknown mesh file type" in error_of(tmp_path / "x.xyz", reader=read_mesh)
+    assert "unknown file type '.mesh'" in error_of(tmp_path / "x.mesh", reader=formats.read)

@@ -8,13 +8,12 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from holorender.cli import main
+from holorender.app.figure import common_frame, save_grid, tile
+from holorender.app.stills import figure
 from holorender.config import RenderSettings
 from holorender.errors import InputError
-from holorender.formats import write_spheres
-from holorender.grid import common_frame, save_grid, tile
-from holorender.render.integrator import catcher_alpha
-from holorender.render.renderer import render
+from holorender.formats import save_spheres
+from holorender.renderer.passes import catcher_alpha, render
 from holorender.spheres import SphereSet
 
 LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
@@ -59,8 +58,8 @@ def test_paper_material_is_glossy():
     # away from it (a matte BSDF, over the cosine, is the same everywhere)
     import mitsuba as mi
 
-    from holorender.render.materials import material_dict
-    from holorender.render.variant import use_variant
+    from holorender.renderer.materials import material_dict
+    from holorender.renderer.variant import use_variant
 
     use_variant("reference")
     bsdf = mi.load_dict(material_dict("paper", {"type": "rgb", "value": [0.7, 0.7, 0.7]}))
@@ -185,22 +184,22 @@ def test_save_grid_is_atomic(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["g.png"]  # no temporary left
 
 
-def test_cli_render_grid(tmp_path):
+def test_figure_grid(tmp_path):
     rng = np.random.default_rng(3)
     sources = []
     for name, spread in (("a", 0.5), ("b", 1.0), ("c", 1.5)):
         centers = rng.normal(0, spread, (40, 3)).astype(np.float32)
         path = tmp_path / f"{name}.ply"
-        write_spheres(path, SphereSet(centers, np.full(40, 0.1, np.float32),
-                                      rng.uniform(0.2, 0.9, (40, 3)).astype(np.float32)))
-        sources.append(str(path))
+        save_spheres(path, SphereSet(centers, np.full(40, 0.1, np.float32),
+                                     rng.uniform(0.2, 0.9, (40, 3)).astype(np.float32)))
+        sources.append(path)
     grid = tmp_path / "g.png"
-    status = main(["render", *sources, "--out-dir", str(tmp_path / "out"), "--look", "paper",
-                   "--width", "64", "--height", "48", "--spp", "4", "--grid", str(grid),
-                   "--labels", "-q"])
-    assert status == 0
+    batch = figure(sources, out_dir=tmp_path / "out", grid=grid, labels=True, look="paper",
+                   width=64, height=48, spp=4, progress=False)
+    assert not batch.failed and batch.grid == grid
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["a.png", "b.png", "c.png"]
     width, height = Image.open(grid).size
     assert width == 2 * 64 + 3 * 8
     assert height > 2 * 48 + 3 * 8  # with the labels' rows
-    assert main(["render", *sources, "--out-dir", str(tmp_path), "--labels"]) == 2
+    with pytest.raises(InputError, match="--labels labels the tiles of --grid"):
+        figure(sources, out_dir=tmp_path, labels=True)

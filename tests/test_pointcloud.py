@@ -1,15 +1,26 @@
-"""Point clouds as sphere sets: loaders, sizing/placement and coloring (holorender.pointcloud)."""
+"""Point clouds as sphere sets: the readers (holorender.formats), sizing/placement and
+coloring (holorender.pointcloud), and a scene file's [cloud] table."""
 
 import numpy as np
 import pytest
 
+from holorender import formats
+from holorender.app.scene import Overrides, load_scene
+from holorender.colors import srgb_to_linear
 from holorender.errors import InputError
-from holorender.pointcloud import (Cloud, CloudOptions, load_cloud, load_spheres, to_spheres)
+from holorender.formats.ply import read_ply_cloud
+from holorender.pointcloud import Cloud, CloudOptions, to_spheres
 
 
-def srgb_to_linear(c):
-    c = np.asarray(c, dtype=np.float64)
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+def load_cloud(path):
+    """The clouds of a point-cloud file, through the format registry."""
+    kind, clouds = formats.read(path)
+    assert kind == "clouds", kind
+    return clouds
+
+
+def load_spheres(path, options=None):
+    return [to_spheres(c, options) for c in load_cloud(path)]
 
 
 def one_line(excinfo, *parts):
@@ -67,7 +78,7 @@ def test_ply_uchar_colors_normals_property_and_faces(tmp_path, fmt):
     cols += [(n, "f4", "float", np.full(20, 0.5)) for n in ("nx", "ny", "nz")]
     cols += [("intensity", "f4", "float", np.arange(20) * 0.25)]
     write_ply(path, cols, fmt, faces=[[0, 1, 2], [2, 3, 4]])
-    (cloud,) = load_cloud(path)
+    cloud = read_ply_cloud(path)  # a file with faces is a mesh to the registry
     assert cloud.points.dtype == np.float64 and cloud.points.shape == (20, 3)
     np.testing.assert_allclose(cloud.points, POINTS.astype(np.float32), rtol=1e-6)
     np.testing.assert_allclose(cloud.colors, srgb_to_linear(RGB8 / 255.0), atol=1e-6)
@@ -88,11 +99,12 @@ def test_ply_float_colors_and_scale(tmp_path, fmt):
                                   enumerate(("red", "green", "blue"))]
     cols += [("scale", "f4", "float", np.full(20, 0.03))]
     write_ply(path, cols, fmt)
-    (spheres,) = load_spheres(path)
+    assert formats.read(path)[0] == "spheres"  # a radius and colors: holorender's spheres
+    spheres = to_spheres(read_ply_cloud(path))
     np.testing.assert_allclose(spheres.colors, colors, atol=1e-6)
     np.testing.assert_allclose(spheres.radii, 0.03, rtol=1e-6)
     # an explicit radius wins over the file's
-    (spheres,) = load_spheres(path, CloudOptions(point_radius=0.2))
+    spheres = to_spheres(read_ply_cloud(path), CloudOptions(point_radius=0.2))
     np.testing.assert_allclose(spheres.radii, 0.2)
 
 
@@ -288,8 +300,8 @@ def test_file_colors_fall_back_to_position_and_announce():
 def test_color_by_height_matches_matplotlib(up, axis):
     import matplotlib
     points = RNG.uniform(size=(50, 3))
-    spheres = to_spheres(Cloud(points), CloudOptions(color_by="height", up=up,
-                                                     colormap="magma", point_radius=0.01))
+    spheres = to_spheres(Cloud(points), CloudOptions(color_by="height", colormap="magma",
+                                                     point_radius=0.01), up=up)
     h = points[:, axis]
     rgb = matplotlib.colormaps["magma"]((h - h.min()) / (h.max() - h.min()))[:, :3]
     np.testing.assert_allclose(spheres.colors, srgb_to_linear(rgb), atol=1e-6)
@@ -350,7 +362,7 @@ def test_bad_text_line(tmp_path):
 def test_unknown_colormap():
     with pytest.raises(InputError) as e:
         CloudOptions(colormap="not_a_map")
-    one_line(e, "not_a_map", "viridis")
+    one_line(e, "colormap: ", "not_a_map", "viridis")
 
 
 def test_unknown_property(tmp_path):
@@ -363,8 +375,7 @@ def test_unknown_property(tmp_path):
 
 @pytest.mark.parametrize("kwargs", [dict(point_radius=-1), dict(radius_fraction=0),
                                     dict(max_points=0), dict(color_by="rainbow"),
-                                    dict(color_by="property"), dict(color=(2, 0, 0)),
-                                    dict(up="x")])
+                                    dict(color_by="property"), dict(color=(2, 0, 0))])
 def test_bad_options(kwargs):
     with pytest.raises(InputError) as e:
         CloudOptions(**kwargs)
@@ -373,8 +384,8 @@ def test_bad_options(kwargs):
 
 def test_unknown_extension(tmp_path):
     with pytest.raises(InputError) as e:
-        load_cloud(tmp_path / "p.obj")
-    one_line(e, "p.obj", ".ply")
+        formats.read(tmp_path / "p.pcd")
+    one_line(e, "p.pcd", "unknown file type", ".ply", ".npy", ".las")
 
 
 def test_not_a_numpy_file(tmp_path):
@@ -388,23 +399,40 @@ def test_not_a_numpy_file(tmp_path):
 
 # --- scene files: the [cloud] table ----------------------------------------------------------
 
-def test_scene_file_cloud_table_and_the_flags_over_it(tmp_path):
-    from holorender.cli import SETTING_FLAGS, build_parser, resolve
-
+def test_scene_file_cloud_table_and_the_overrides_over_it(tmp_path):
     np.savetxt(tmp_path / "c.xyz", lattice() * 10)  # spacing 1, 5 units wide
     toml = tmp_path / "c.toml"
     toml.write_text('source = "c.xyz"\n[cloud]\nnormalize = true\npoint_radius = 0.05\n'
                     'color_by = "color"\ncolor = [0.9, 0.1, 0.1]\n')
 
-    def spheres(*flags):
-        args = build_parser().parse_args(["render", str(toml), *flags])
-        overrides = {name: getattr(args, name) for name in SETTING_FLAGS}
-        return resolve((str(toml), tmp_path / "c.png"), overrides, args)[0]
-
-    table = spheres()
+    table = load_scene(toml).spheres()
     np.testing.assert_allclose(table.centers.max(axis=0) - table.centers.min(axis=0), 1, rtol=1e-6)
     np.testing.assert_allclose(table.radii, 0.05)
     np.testing.assert_allclose(table.colors, [[0.9, 0.1, 0.1]] * len(table), rtol=1e-6)
-    flagged = spheres("--point-radius", "0.02", "--color-by", "height")
+    flagged = load_scene(toml, point_radius=0.02, color_by="height").spheres()
     np.testing.assert_allclose(flagged.radii, 0.02)
     assert len(np.unique(flagged.colors, axis=0)) == 6  # one color per lattice layer
+
+
+def test_height_coloring_follows_the_render_settings_up_axis(tmp_path):
+    points = RNG.uniform(size=(60, 3))
+    np.save(tmp_path / "p.npy", points)
+    for up, axis in (("y", 1), ("z", 2)):
+        spheres = load_scene(tmp_path / "p.npy", color_by="height", point_radius=0.01,
+                             up=up).spheres()
+        order = np.argsort(points[:, axis])
+        # viridis runs dark to bright: brightness follows the chosen axis
+        brightness = spheres.colors[order].sum(axis=1)
+        assert np.corrcoef(np.arange(60), brightness)[0, 1] > 0.9, up
+
+
+def test_cloud_table_errors_name_the_file_table_and_key(tmp_path):
+    np.savetxt(tmp_path / "c.xyz", lattice())
+    (tmp_path / "c.toml").write_text('source = "c.xyz"\n[cloud]\nmax_points = 0\n')
+    with pytest.raises(InputError) as e:
+        load_scene(tmp_path / "c.toml")
+    assert str(e.value) == (f"{tmp_path / 'c.toml'}: [cloud] max_points: must be a whole number "
+                            ">= 1, got 0")
+    with pytest.raises(InputError) as e:
+        load_scene(tmp_path / "c.xyz", Overrides({"max_points": 0}, lambda k: "--max-points"))
+    assert str(e.value) == "--max-points: must be a whole number >= 1, got 0"

@@ -20,9 +20,9 @@ import pytest
 
 from holorender.config import RenderSettings
 from holorender.errors import InputError
-from holorender.render import renderer, variant
-from holorender.render.renderer import render
-from holorender.render.variant import resolve_backend
+from holorender.renderer import passes, variant
+from holorender.renderer.passes import render
+from holorender.renderer.variant import resolve_backend
 from holorender.spheres import SphereSet
 
 
@@ -368,7 +368,7 @@ def test_aovs_albedo_normal_depth(four_spheres, backend):
 
 def test_no_aovs_unless_asked_and_none_from_a_large_reference_render(four_spheres, monkeypatch):
     assert rendered(four_spheres).aovs == {}
-    monkeypatch.setattr(renderer, "REFERENCE_AOV_LIMIT", 3)
+    monkeypatch.setattr(passes, "REFERENCE_AOV_LIMIT", 3)
     notices = []
     result = render(four_spheres, RenderSettings(width=32, height=24, spp=1, backend="reference"),
                     progress=False, aovs=True, announce=notices.append)
@@ -382,7 +382,7 @@ def test_no_aovs_unless_asked_and_none_from_a_large_reference_render(four_sphere
     ("glass", "shaded", False)])
 def test_reference_path_says_when_glossy_materials_take_long(four_spheres, monkeypatch,
                                                               material, look, says):
-    monkeypatch.setattr(renderer, "GLOSSY_NOTICE_COLORS", 2)
+    monkeypatch.setattr(passes, "GLOSSY_NOTICE_COLORS", 2)
     notices = []
     render(four_spheres, RenderSettings(width=16, height=12, spp=1, backend="reference",
                                         material=material, look=look),
@@ -446,7 +446,7 @@ def old_libllvm():
 SUBPROCESS_RENDER = """
 import json
 from holorender.config import RenderSettings
-from holorender.render.renderer import render
+from holorender.renderer.passes import render
 from holorender.spheres import SphereSet
 r = render(SphereSet([[0, 0, 0]], [1.0], [[0.8, 0.2, 0.2]]),
            RenderSettings(width=16, height=12, spp=2, backend="fast"), progress=False)
@@ -513,7 +513,7 @@ def test_ctrl_c_stops_after_the_current_pass(pile, render_calls, monkeypatch):
     def fake_stop_after_pass(notice=None):
         yield StopAfterFirstPass()
 
-    monkeypatch.setattr(renderer, "stop_after_pass", fake_stop_after_pass)
+    monkeypatch.setattr(passes, "stop_after_pass", fake_stop_after_pass)
     result = rendered(pile, spp=16, pass_spp=4, lighting="sunsky", ground=True)
     assert render_calls == [4]
     assert result.interrupted and result.spp == 4
@@ -543,9 +543,9 @@ def test_bad_spheres_raise_input_error(centers, radii, words):
     ("backend", "gpu"), ("up", "x"), ("look", "cartoon"),
 ])
 def test_bad_settings_raise_input_error_naming_the_setting(setting, value):
-    with pytest.raises(InputError, match=rf"\b{setting}\b") as info:
+    with pytest.raises(InputError, match=rf"^{setting}: must be ") as info:
         RenderSettings(**{setting: value})
-    assert repr(value) in str(info.value)
+    assert str(info.value).endswith(f"got {value!r}")
 
 
 @pytest.mark.parametrize("radius", [0.003, 0.5, 40.0])

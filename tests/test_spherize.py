@@ -1,4 +1,4 @@
-"""Objects into spheres: holorender.spherize, holorender.sources and the CLI around them.
+"""Objects into spheres: holorender.objects, the API's spherize and the CLI around them.
 
 The primitives and the shading model have their own tests (tests/test_primitives.py); here
 they are checked only as the spherizer puts them together: counts, positions, radii,
@@ -17,18 +17,31 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from holorender.app.scene import convert, spherize
 from holorender.cli import main
+from holorender.colors import srgb_to_linear
 from holorender.errors import InputError
-from holorender.formats import read_spheres
-from holorender.formats.iof import mesh_to_iof_arrays, read_iof
+from holorender.formats import load_spheres as read_spheres
+from holorender.formats.iof import read_iof
 from holorender.formats.off import read_off
 from holorender.formats.tfo import read_tfo
 from holorender.geometry import primitives as prim
+from holorender.geometry.normals import smooth_triangles
 from holorender.mesh import Mesh
+from holorender.objects import SpherizeOptions, spherize_mesh, spherize_primitives, \
+    spherize_triangles
 from holorender.shading import PhongParams
-from holorender.sources import load_source
-from holorender.spherize import (SpherizeOptions, spherize_mesh, spherize_options,
-                                 spherize_primitives, spherize_triangles)
+
+
+def load_source(path, options: SpherizeOptions | None = None, announce=None):
+    """The spheres of ``path`` spherized with ``options``, through the API."""
+    return spherize(path, announce, **(options.values() if options else {}))
+
+
+def spherize_options(values, where="scene.toml"):
+    """Options from a scene file's ``[spherize]`` table, as the scene loader checks them."""
+    return SpherizeOptions.from_layers(
+        SpherizeOptions.check(values, lambda key: f"{where}: [spherize] {key}", where))
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "scenes"
@@ -68,9 +81,6 @@ def one_error_line(proc) -> str:
     return lines[0]
 
 
-def srgb_to_linear(c):
-    c = np.asarray(c, dtype=float)
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
 # ------------------------------------------------------------------- 1. the real meshes
@@ -101,13 +111,14 @@ def test_every_model_spherizes_filled_and_frame(path):
 def test_convert_writes_an_iof_for_every_model(tmp_path, capsys):
     for path in MODEL_FILES:
         out = tmp_path / (path.stem + ".iof")
-        assert main(["convert", str(path), "-o", str(out)]) == 0
         mesh = read_off(path)
         want = int((mesh.face_sizes - 2).sum())
+        assert convert(path, out) == want
         vertices, normals = read_iof(out)
         assert vertices.shape == normals.shape == (want, 3, 3), path.name
         np.testing.assert_allclose(np.linalg.norm(normals, axis=2), 1.0, atol=1e-9)
-        assert f"{out}: {want:,} triangles from {path}" in capsys.readouterr().err
+    assert main(["convert", str(MODEL_FILES[0]), "-o", str(out)]) == 0
+    assert f"{out}: " in capsys.readouterr().err
     # and the .iof spherizes (through load_source, by extension)
     spheres = load_source(tmp_path / "chamfer-cube.iof", SpherizeOptions(radius=0.2),
                           announce=lambda m: None)
@@ -207,7 +218,7 @@ def test_iof_frame_draws_shared_edges_and_vertices_once():
     mesh = Mesh.from_triangles(SQUARE, SQUARE_TRIS)
     options = SpherizeOptions(fill="frame", radius=0.1)
     from_mesh = spherize_mesh(mesh, options)
-    from_iof = spherize_triangles(*mesh_to_iof_arrays(mesh), options)
+    from_iof = spherize_triangles(*smooth_triangles(mesh), options)
     assert len(np.unique(from_iof.centers, axis=0)) == len(from_iof)
     assert len(from_iof) == len(from_mesh)
 
@@ -465,17 +476,16 @@ def test_options_bad_values_name_the_key(key, value):
     with pytest.raises(InputError) as info:
         spherize_options({key: value}, "scene.toml")
     message = str(info.value)
-    assert message.startswith("scene.toml: ") and key in message and "\n" not in message
+    assert message.startswith(f"scene.toml: [spherize] {key}: must be ") and "\n" not in message
 
 
 @pytest.mark.parametrize("key, value", [("quality", "high"), ("radius", "0.1")])
 def test_options_non_numbers_name_the_key(key, value):
-    """BUG: a string for quality or radius (e.g. radius = "0.1" in a scene file) reaches
-    np.isfinite in SpherizeOptions.__post_init__, whose TypeError comes out as
-    "scene.toml: ufunc 'isfinite' not supported for the input types, ..." without the key."""
+    """A string for quality or radius (e.g. radius = "0.1" in a scene file) is refused by
+    the key's own check, not by whatever NumPy would say."""
     with pytest.raises(InputError) as info:
         spherize_options({key: value}, "scene.toml")
-    assert key in str(info.value)
+    assert str(info.value) == f"scene.toml: [spherize] {key}: must be a number > 0, got {value!r}"
 
 
 def test_options_unknown_key():
@@ -558,11 +568,11 @@ def test_cli_render_toml_with_spherize_table(tmp_path):
     (["spherize", "{syntax}", "-o", "m.scf"], "syntax.tfo:4:"),
     (["spherize", "{mesh}", "-o", "m.scf", "--fill", "solid"], "'filled' or 'frame', not 'solid'"),
     (["spherize", "{mesh}", "-o", "m.png"], "spheres are written as .scf or .ply"),
-    (["convert", "{tfo}", "-o", "m.iof"], "unknown mesh file type '.tfo'"),
+    (["convert", "{tfo}", "-o", "m.iof"], "x.tfo: not a mesh"),
     (["convert", "{mesh}", "-o", "m.scf"], "convert writes .iof"),
-    (["spherize", "{mesh}", "-o", "m.scf", "--quality", "0"], "quality must be a number > 0"),
-    (["render", "{mesh}", "-o", "m.png", "--quality", "0"], "quality must be a number > 0"),
-    (["spherize", "{mesh}", "-o", "m.scf", "--light", "1,2"], "light must be three"),
+    (["spherize", "{mesh}", "-o", "m.scf", "--quality", "0"], "--quality: must be a number > 0"),
+    (["render", "{mesh}", "-o", "m.png", "--quality", "0"], "--quality: must be a number > 0"),
+    (["spherize", "{mesh}", "-o", "m.scf", "--light", "1,2"], "--light: must be three"),
     (["spherize", "{mesh}", "-o", "m.scf", "--shading", "mesh", "--radius", "0.1"],
      "x.off: the mesh has no vertex or face colors"),
 ])

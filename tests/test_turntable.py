@@ -13,18 +13,21 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from holorender import animate
-from holorender.animate import (Turntable, frame_name, frame_seed, orbit_angles,
-                                ordered_frames, parse_frames_range, render_turntable,
-                                write_video)
+from holorender.anim import frames as anim_frames
+from holorender.anim.frames import frame_name, ordered_frames, parse_frames_range, \
+    render_turntable
+from holorender.anim.orbit import Turntable, frame_seed, orbit_angles
+from holorender.anim.video import write_video
+from holorender.app.turntable import turntable, video
 from holorender.cli import main
 from holorender.config import RenderSettings
 from holorender.errors import InputError
-from holorender.render.progress import StopRequest
+from holorender.progress import StopRequest
 
 ROOT = Path(__file__).resolve().parents[1]
 PALM = ROOT / "scenes" / "palm.scf"
 TINY = ["--width", "32", "--height", "24", "--spp", "4", "--quiet"]
+SMALL = dict(width=32, height=24, spp=4, progress=False)
 
 
 def settings(**changes) -> RenderSettings:
@@ -37,9 +40,10 @@ def pixels(path) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def orbit(tmp_path_factory):
-    """Six frames of a full orbit of palm.scf through the command line."""
+    """Six frames of a full orbit of palm.scf."""
     out = tmp_path_factory.mktemp("orbit")
-    assert main(["turntable", str(PALM), "--frames", "6", "--out", str(out), *TINY]) == 0
+    run = turntable(PALM, out, frames=6, **SMALL)
+    assert run.rendered == list(range(6)) and run.spheres == 1243
     return out
 
 
@@ -62,8 +66,7 @@ def test_frames_are_numbered_and_differ_as_the_camera_turns(orbit):
 
 
 def test_a_frame_rendered_alone_is_the_same_frame(orbit, tmp_path):
-    assert main(["turntable", str(PALM), "--frames", "6", "--out", str(tmp_path),
-                 "--frames-range", "3:4", *TINY]) == 0
+    assert turntable(PALM, tmp_path, frames=6, frames_range="3:4", **SMALL).rendered == [3]
     assert sorted(p.name for p in tmp_path.glob("frame_*")) == ["frame_0003.png"]
     assert (tmp_path / "frame_0003.png").read_bytes() == (orbit / "frame_0003.png").read_bytes()
 
@@ -153,7 +156,7 @@ def test_ctrl_c_finishes_the_current_frame_and_stops(tmp_path, pile, monkeypatch
             stop.requested = True  # Ctrl-C while frame 1 renders
         return result
 
-    monkeypatch.setattr(animate, "stop_after_pass", fake_stop_after_pass)
+    monkeypatch.setattr(anim_frames, "stop_after_pass", fake_stop_after_pass)
     monkeypatch.setattr(Turntable, "render_frame", render_and_press)
     status = main(["turntable", str(PALM), "--frames", "5", "--out", str(tmp_path), *TINY])
     assert status == 130
@@ -192,26 +195,26 @@ def test_frames_ranges_are_python_slices():
 
 # --------------------------------------------------------------------------- video
 def test_turntable_writes_an_mp4_and_exr_frames(tmp_path):
-    out, video = tmp_path / "frames", tmp_path / "orbit.mp4"
+    out, mp4 = tmp_path / "frames", tmp_path / "orbit.mp4"
     # odd sizes: H.264 in yuv420p needs even ones, the frames are padded
-    assert main(["turntable", str(PALM), "--frames", "4", "--out", str(out), "--format", "exr",
-                 "--video", str(video), "--width", "33", "--height", "25", "--spp", "2",
-                 "--quiet"]) == 0
+    run = turntable(PALM, out, frames=4, fmt="exr", video=mp4, width=33, height=25, spp=2,
+                    progress=False)
+    assert run.video == mp4
     assert sorted(p.name for p in out.glob("frame_*")) == [f"frame_{i:04d}.exr" for i in range(4)]
     import imageio.v3 as iio
-    frames = iio.imread(video, index=None)
+    frames = iio.imread(mp4, index=None)
     assert frames.shape[0] == 4 and frames.shape[1:3] == (26, 34)
     assert not list(tmp_path.glob(".*.tmp*"))
 
 
-def test_video_command_makes_a_looping_gif_of_frames_on_disk(orbit, tmp_path):
+def test_video_of_frames_on_disk_as_a_looping_gif_and_an_mp4(orbit, tmp_path):
     gif = tmp_path / "orbit.gif"
-    assert main(["video", str(orbit), "-o", str(gif), "--fps", "10", "--quiet"]) == 0
+    assert video(orbit, gif, fps=10) == gif
     with Image.open(gif) as image:
         assert image.n_frames == 6 and image.info.get("loop") == 0
         assert image.info.get("duration") == 100
     mp4 = tmp_path / "orbit.mp4"
-    assert main(["video", str(orbit), "-o", str(mp4), "--quiet"]) == 0
+    assert main(["video", str(orbit), "-o", str(mp4), "--quiet"]) == 0  # the command too
     import imageio.v2 as iio2
     reader = iio2.get_reader(mp4)
     assert reader.count_frames() == 6

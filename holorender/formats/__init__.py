@@ -1,38 +1,133 @@
-"""Sphere files: read and write a :class:`~holorender.spheres.SphereSet` by file extension.
+"""Every file holorender reads, by extension: one registry, :data:`FORMATS`.
 
-``.scf`` is holorender's text format (:mod:`.scf`), ``.ply`` a PLY point cloud (:mod:`.ply`).
+=========================  ============  ===============================================
+extension                  holds         reader
+=========================  ============  ===============================================
+``.scf``                   spheres       :func:`.scf.read_scf` (holorender's scene file)
+``.ply``                   by header     a mesh with faces (trimesh), holorender's spheres
+                                         (vertices with radius and colors), else a point
+                                         cloud (:func:`.ply.ply_kind` tells which)
+``.off``                   a mesh        :func:`.off.read_off` (all of Geomview's OFF)
+``.obj .stl .glb .gltf``   a mesh        :func:`.trimesh_io.read_trimesh`
+``.tfo``                   primitives    :func:`.tfo.read_tfo` (the thesis' test objects)
+``.iof``                   triangles     :func:`.iof.read_iof` (triangles with normals)
+``.npy .npz``              clouds        :func:`.npy.read_numpy` (``(B, N, 3)``: B clouds)
+``.xyz .txt .csv``         a cloud       :func:`.xyz.read_columns`
+``.las .laz``              a cloud       :func:`.las.read_las`
+=========================  ============  ===============================================
+
+:func:`read` gives ``(kind, data)``: ``"spheres"`` a :class:`~holorender.spheres.SphereSet`,
+``"mesh"`` a :class:`~holorender.mesh.Mesh`, ``"primitives"`` a list of
+:class:`~.tfo.Primitive`, ``"triangles"`` ``(vertices, normals)`` arrays ``(T, 3, 3)``,
+``"clouds"`` a list of :class:`~holorender.pointcloud.Cloud`. Sphere files are written by
+:func:`save_spheres` (``.scf`` or binary ``.ply``). Nothing here needs the renderer.
 """
 
 from __future__ import annotations
 
+import functools
 import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
 
 from ..errors import InputError
 from ..spheres import SphereSet
-from .ply import read_ply_spheres, write_ply_spheres
+from .iof import read_iof
+from .las import read_las
+from .npy import read_numpy
+from .off import read_off
+from .ply import ply_kind, read_ply_cloud, read_ply_spheres, write_ply_spheres
 from .scf import read_scf, write_scf
+from .tfo import read_tfo
+from .trimesh_io import read_trimesh
+from .xyz import read_columns
 
-_READERS = {".scf": read_scf, ".ply": read_ply_spheres}
-_WRITERS = {".scf": write_scf, ".ply": write_ply_spheres}
-
-
-def _kind(path) -> str:
-    ext = os.path.splitext(os.fspath(path))[1].lower()
-    if ext not in _READERS:
-        raise InputError(f"{os.fspath(path)}: unknown sphere file type '{ext}' "
-                         "(expected .scf or .ply)")
-    return ext
+KINDS = ("spheres", "mesh", "primitives", "triangles", "clouds")
 
 
-def read_spheres(path) -> SphereSet:
-    """Read a sphere file (.scf or .ply, by extension); :class:`InputError` on any problem."""
-    return _READERS[_kind(path)](path)
+@dataclass(frozen=True)
+class Format:
+    """A file format: what its reader gives (one of :data:`KINDS`) and the reader."""
+    kind: str
+    read: Callable
 
 
-def write_spheres(path, spheres: SphereSet) -> None:
-    """Write ``spheres`` atomically as .scf or binary .ply, chosen by the extension of ``path``."""
-    _WRITERS[_kind(path)](path, spheres)
+def _one(read):
+    return lambda path: [read(path)]
 
 
-__all__ = ["read_spheres", "write_spheres", "read_scf", "write_scf",
-           "read_ply_spheres", "write_ply_spheres"]
+FORMATS = {
+    ".scf": Format("spheres", read_scf),
+    ".off": Format("mesh", read_off),
+    **{ext: Format("mesh", read_trimesh) for ext in (".obj", ".stl", ".glb", ".gltf")},
+    ".tfo": Format("primitives", read_tfo),
+    ".iof": Format("triangles", read_iof),
+    ".npy": Format("clouds", read_numpy),
+    ".npz": Format("clouds", read_numpy),
+    **{ext: Format("clouds", _one(read_columns)) for ext in (".xyz", ".txt", ".csv")},
+    ".las": Format("clouds", _one(read_las)),
+    ".laz": Format("clouds", _one(read_las)),
+}
+# a PLY holds what its header says
+PLY_FORMATS = {"mesh": Format("mesh", read_trimesh),
+               "spheres": Format("spheres", read_ply_spheres),
+               "cloud": Format("clouds", _one(read_ply_cloud))}
+EXTENSIONS = tuple(sorted([*FORMATS, ".ply"]))
+SPHERE_WRITERS = {".scf": write_scf, ".ply": write_ply_spheres}
+
+
+def format_of(path) -> Format:
+    """The :class:`Format` of the file at ``path`` (a PLY's header is read to tell);
+    :class:`InputError` for an extension holorender does not read."""
+    name = os.fspath(path)
+    ext = Path(name).suffix.lower()
+    if ext == ".ply":
+        return PLY_FORMATS[ply_kind(name)]
+    if ext not in FORMATS:
+        raise InputError(f"{name}: unknown file type '{ext or '(none)'}' (expected "
+                         + ", ".join(EXTENSIONS) + ", or a .toml scene file)")
+    return FORMATS[ext]
+
+
+def read(path):
+    """``(kind, data)`` of the file at ``path`` (see the module docstring). Clouds are kept
+    for the last few files read (by path, size and time of change), so the clouds of one
+    batch, asked for one by one, read their file once."""
+    fmt = format_of(path)
+    if fmt.kind != "clouds":
+        return fmt.kind, fmt.read(path)
+    name = os.fspath(path)
+    try:
+        info = os.stat(name)
+    except OSError:
+        return fmt.kind, fmt.read(name)  # the reader says what is wrong
+    return fmt.kind, list(_clouds(name, info.st_size, info.st_mtime_ns))
+
+
+@functools.lru_cache(maxsize=4)
+def _clouds(name: str, size: int, mtime_ns: int) -> tuple:
+    return tuple(format_of(name).read(name))
+
+
+def load_spheres(path) -> SphereSet:
+    """Read a sphere file (``.scf``, or a ``.ply`` of spheres); :class:`InputError` on any
+    problem, also for a file that holds something else (a mesh, a point cloud)."""
+    kind, data = read(path)
+    if kind != "spheres":
+        raise InputError(f"{os.fspath(path)}: holds {_HOLDS[kind]}, not spheres (load it with "
+                         "load_scene, or spherize it)")
+    return data
+
+
+_HOLDS = {"mesh": "a mesh", "primitives": "test objects", "triangles": "triangles",
+          "clouds": "a point cloud"}
+
+
+def save_spheres(path, spheres: SphereSet) -> None:
+    """Write ``spheres`` atomically as ``.scf`` or binary ``.ply``, by the extension."""
+    name = os.fspath(path)
+    ext = Path(name).suffix.lower()
+    if ext not in SPHERE_WRITERS:
+        raise InputError(f"{name}: spheres are written as .scf or .ply, not '{ext}'")
+    SPHERE_WRITERS[ext](name, spheres)

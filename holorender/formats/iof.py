@@ -2,8 +2,8 @@
 
 Each triangle has its own three vertices with per-vertex normals (for Phong shading).
 ``#`` starts a comment that runs to the end of the line; blank lines and CRLF are harmless,
-but every vertex must be on one line of exactly six numbers. :func:`write_iof` writes 17
-significant digits, so :func:`read_iof` gives back the same float64 arrays.
+but every vertex must be on one line of exactly six numbers. :func:`write_iof` writes the
+shortest decimal of each float64, so :func:`read_iof` gives back the same arrays.
 """
 
 from __future__ import annotations
@@ -14,9 +14,8 @@ import numpy as np
 
 from ..atomic import atomic_write
 from ..errors import InputError, located
-from ..mesh import Mesh
+from .base import format_rows, read_bytes
 from .off import _Tokens
-from .scf import read_bytes
 
 HEADER = b"# holorender triangles: x y z nx ny nz, one vertex a line, three lines a triangle\n"
 _FIELDS = ("x", "y", "z", "nx", "ny", "nz")
@@ -38,15 +37,10 @@ def write_iof(path, vertices, normals) -> None:
     if not np.isfinite(rows).all():
         raise InputError(f"{name}: NaN or infinity in triangle "
                          f"{int(np.argmin(np.isfinite(rows).all(axis=1))) // 3}")
-    line = " ".join(["%.17g"] * 6) + "\n"
-    try:
-        with atomic_write(name) as f:
-            f.write(HEADER)
-            for start in range(0, len(rows), 32768):
-                block = rows[start:start + 32768]
-                f.write(((line * len(block)) % tuple(block.ravel().tolist())).encode("ascii"))
-    except OSError as e:
-        raise InputError(f"{name}: cannot write: {e.strerror or e}") from None
+    with atomic_write(name) as f:
+        f.write(HEADER)
+        for chunk in format_rows(rows):
+            f.write(chunk)
 
 
 def read_iof(path) -> tuple[np.ndarray, np.ndarray]:
@@ -80,16 +74,3 @@ def read_iof(path) -> tuple[np.ndarray, np.ndarray]:
                       f"{len(rows) % 3} of 3 vertices)")
     return (np.ascontiguousarray(rows[:, :3]).reshape(-1, 3, 3),
             np.ascontiguousarray(rows[:, 3:]).reshape(-1, 3, 3))
-
-
-def mesh_to_iof_arrays(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
-    """The triangles of ``mesh`` as .iof arrays: vertices (T, 3, 3) and smooth normals (T, 3, 3).
-
-    Faces are split by :func:`~holorender.geometry.normals.triangulate`; the normals are the
-    area-weighted :func:`~holorender.geometry.normals.vertex_normals`.
-    """
-    from ..geometry.normals import triangulate, vertex_normals
-
-    triangles, _ = triangulate(mesh)
-    normals = vertex_normals(mesh.vertices, triangles)
-    return mesh.vertices[triangles], normals[triangles]

@@ -41,10 +41,10 @@ import warnings
 
 import numpy as np
 
+from ..colors import srgb_to_linear
 from ..errors import InputError, located
 from ..mesh import Mesh
-from .ply import _srgb_to_linear
-from .scf import read_bytes
+from .base import read_bytes
 
 _BOM = b"\xef\xbb\xbf"
 _COMMENT = re.compile(rb"#[^\n]*")
@@ -283,7 +283,7 @@ def _colors(tok: _Tokens, rgb: np.ndarray, rows: np.ndarray, what: str) -> np.nd
         raise located(tok.name, tok.line(p), f"{what} color {_shown(tok, p)} out of range "
                                              f"(colors here are {scale})")
     if eight_bit:
-        return _srgb_to_linear(rgb / 255.0).astype(np.float32)
+        return srgb_to_linear(rgb / 255.0).astype(np.float32)
     return rgb.astype(np.float32)
 
 

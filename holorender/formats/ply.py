@@ -1,16 +1,20 @@
-"""PLY point clouds as spheres: vertex properties ``x y z radius red green blue``.
+"""PLY files: holorender's sphere files, point clouds, and which of those (or a mesh) a PLY is.
 
-Reading accepts ``binary_little_endian``, ``binary_big_endian`` and ``ascii`` files, ``scale``
-as another name for ``radius``, and colors either as ``uchar`` (0-255, taken as sRGB-encoded
-as 8-bit colors in PLY files are, and decoded to linear RGB) or as ``float``/``double``
-(taken as linear RGB in [0, 1], as holorender writes them). Other vertex properties and other
-elements are ignored.
+One header parser (:func:`read_header`) serves every reader. What a PLY holds is told from the
+header alone (:func:`ply_kind`): faces make a mesh (read by trimesh, see
+:mod:`.trimesh_io`); vertices with a radius and colors are holorender's spheres; any other
+vertices are a point cloud.
 
-Writing produces a standard header (``ply``, ``format binary_little_endian 1.0``,
-``element vertex N``, ``property float x`` ...) with every property a float32, colors
-included: a linear float color survives a round trip exactly, where 8 bits would not.
-Viewers that expect ``uchar`` colors may show such colors as black or grey; the geometry
-opens everywhere (MeshLab, Blender, ParaView).
+Spheres, vertex properties ``x y z radius red green blue``: reading accepts
+``binary_little_endian``, ``binary_big_endian`` and ``ascii`` files, ``scale`` as another
+name for ``radius``, and colors either as ``uchar`` (0-255, taken as sRGB-encoded as 8-bit
+colors in PLY files are, and decoded to linear RGB) or as ``float``/``double`` (taken as
+linear RGB in [0, 1], as holorender writes them). Writing produces a standard header with
+every property a float32, colors included: a linear float color survives a round trip
+exactly, where 8 bits would not. Viewers that expect ``uchar`` colors may show such colors as
+black or grey; the geometry opens everywhere (MeshLab, Blender, ParaView).
+
+Point clouds (:func:`read_ply_cloud`): ``x y z``, and whatever else the vertices have.
 """
 
 from __future__ import annotations
@@ -23,9 +27,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..atomic import atomic_write
+from ..colors import srgb_to_linear
 from ..errors import InputError, located
+from ..pointcloud import Cloud
 from ..spheres import SphereSet
-from .scf import format_rows, read_bytes
+from .base import format_rows, read_bytes, read_error
+from .points import check_finite, check_unit, float32_or_none, radii_and_normals
 
 # PLY scalar type names (both the classic and the sized spellings) -> NumPy type codes.
 _TYPES = {
@@ -40,6 +47,7 @@ _NUMBER = re.compile(rb"[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|nan|inf(?:i
                      re.IGNORECASE)
 _COLORS = ("red", "green", "blue")
 _WRITTEN = ("x", "y", "z", "radius", "red", "green", "blue")
+_HEADER_LIMIT = 1 << 16  # bytes of a file read to tell what it holds
 
 
 @dataclass
@@ -52,45 +60,140 @@ class _Element:
     props: list[tuple[str, str, int]] = field(default_factory=list)  # (name, PLY type, line)
     list_line: int | None = None  # header line of its first list property, if any
 
+    @property
+    def types(self) -> dict[str, str]:
+        """``{property: NumPy type code}``."""
+        return {p: _TYPES[kind] for p, kind, _ in self.props}
 
-def read_vertex_columns(path, check=None):
-    """A PLY file's vertex element as arrays: ``(name, header lines, format, elements,
-    vertex element, {property: (N,) array})``. ``check(name, vertex)`` runs on the header
-    before the data is read. :class:`InputError` for a file that is not PLY, has no plain
-    vertex element, or whose data is cut short or malformed."""
-    name = os.fspath(path)
-    data = read_bytes(name)
+
+@dataclass
+class PlyHeader:
+    """A parsed PLY header: ``format`` (``"<"``, ``">"`` or ``"ascii"``), the elements in
+    order, the header's line count and the byte offset where the data starts."""
+
+    format: str
+    elements: list[_Element]
+    lines: int
+    data_offset: int
+
+    def element(self, name: str) -> _Element | None:
+        return next((e for e in self.elements if e.name == name), None)
+
+
+def read_header(name: str, data: bytes) -> PlyHeader:
+    """Parse the header at the start of ``data`` (the file's bytes, or its first part).
+    :class:`InputError` naming ``name`` and the line for anything malformed."""
     if not (data.startswith(b"ply\n") or data.startswith(b"ply\r\n")):
         raise located(name, 1, "not a PLY file (it does not start with 'ply')")
     end = _END_HEADER.search(data)
     if end is None:
         raise InputError(f"{name}: PLY header has no 'end_header' line")
-    header = data[:end.start()].decode("latin-1").split("\n")
-    fmt, elements = _parse_header(name, header)
-    vertex = next((e for e in elements if e.name == "vertex"), None)
+    lines = data[:end.start()].decode("latin-1").split("\n")
+    fmt, elements = _parse_header(name, lines)
+    return PlyHeader(fmt, elements, len(lines), end.end())
+
+
+def ply_kind(path) -> str:
+    """What the PLY file at ``path`` holds, from its header: ``"mesh"`` (a non-empty
+    ``face`` or ``tristrips`` element), ``"spheres"`` (vertices with a radius and colors) or
+    ``"cloud"``. :class:`InputError` for a file that cannot be read or is not PLY."""
+    name = os.fspath(path)
+    try:
+        with open(name, "rb") as f:
+            head = f.read(_HEADER_LIMIT)
+    except OSError as e:
+        raise read_error(name, e) from None
+    header = read_header(name, head)
+    if any(e.name in ("face", "tristrips") and e.count > 0 for e in header.elements):
+        return "mesh"
+    vertex = header.element("vertex")
+    names = set(vertex.types) if vertex is not None else set()
+    return "spheres" if names & {"radius", "scale"} and set(_COLORS) <= names else "cloud"
+
+
+def read_vertex_columns(path, check=None):
+    """A PLY file's vertex element as arrays: ``(name, header, vertex element, {property:
+    (N,) array})``. ``check(name, vertex)`` runs on the header before the data is read.
+    :class:`InputError` for a file that is not PLY, has no plain vertex element, or whose
+    data is cut short or malformed."""
+    name = os.fspath(path)
+    data = read_bytes(name)
+    header = read_header(name, data)
+    vertex = header.element("vertex")
     if vertex is None:
         raise InputError(f"{name}: PLY header has no 'element vertex'")
     if vertex.list_line is not None:
         raise located(name, vertex.list_line, "list properties of vertices are not supported")
     if check is not None:
         check(name, vertex)
-    body_line = len(header) + 1  # the file line where the data starts (ascii only)
-    if fmt == "ascii":
-        columns = _read_ascii(name, data[end.end():], body_line, elements, vertex)
+    if header.format == "ascii":
+        columns = _read_ascii(name, data[header.data_offset:], header.lines + 1,
+                              header.elements, vertex)
     else:
-        columns = _read_binary(name, data, end.end(), fmt, elements, vertex)
-    return name, header, fmt, elements, vertex, columns
+        columns = _read_binary(name, data, header.data_offset, header.format,
+                               header.elements, vertex)
+    return name, header, vertex, columns
 
 
 def read_ply_spheres(path) -> SphereSet:
-    """Read the vertices of a PLY file as spheres: float32 centers (N, 3), radii (N,), colors (N, 3).
+    """Read the vertices of a PLY file as spheres: float32 centers (N, 3), radii (N,), colors
+    (N, 3).
 
     Raises :class:`InputError` naming the file and, where there is one, the header line:
     not a PLY file, an unsupported format or property type, a missing ``x``/``y``/``z``,
     ``radius`` (or ``scale``) or color property, data cut short, or invalid spheres.
     """
-    name, _, _, _, vertex, columns = read_vertex_columns(path, check=_check_vertex)
+    name, _, vertex, columns = read_vertex_columns(path, check=_check_vertex)
     return _to_spheres(name, columns, vertex, _check_vertex(name, vertex))
+
+
+def read_ply_cloud(path) -> Cloud:
+    """Read the vertices of a PLY file (binary little/big endian or ASCII) as a :class:`Cloud`.
+
+    ``x y z`` are required; ``red green blue`` (uchar 0-255 or ushort: sRGB, decoded; float:
+    linear in [0, 1]), ``radius`` (or ``scale``) and ``nx ny nz`` are used when present; every
+    other scalar vertex property is kept by name. Other elements (faces) are skipped.
+    """
+    name, header, vertex, columns = read_vertex_columns(path, check=_check_points)
+    types = vertex.types
+    lines = {p: n for p, _, n in vertex.props}
+    if header.format == "ascii":
+        body_line = header.lines + 1 + sum(
+            e.count for e in header.elements[:header.elements.index(vertex)])
+        where = lambda i: located(name, body_line + i, "")  # noqa: E731
+    else:
+        where = lambda i: InputError(f"{name}: vertex {i}: ")  # noqa: E731
+    col = {p: np.asarray(v, dtype=np.float64) for p, v in columns.items()}
+    points = np.column_stack([col["x"], col["y"], col["z"]])
+    check_finite(points, where, "point")
+    used = {"x", "y", "z"}
+    colors = None
+    if all(c in types for c in _COLORS):
+        kinds = {types[c] for c in _COLORS}
+        if len(kinds) != 1 or kinds.pop() not in ("u1", "u2", "f4", "f8"):
+            raise located(name, lines["red"], "colors 'red green blue' must all be uchar, "
+                                              "ushort or all float")
+        rgb = np.column_stack([col[c] for c in _COLORS])
+        if types["red"] == "u1":
+            colors = srgb_to_linear(rgb / 255.0)
+        elif types["red"] == "u2":
+            colors = srgb_to_linear(rgb / 65535.0)
+        else:
+            check_unit(rgb, where, "color")
+            colors = rgb
+        used |= set(_COLORS)
+    radii, normals = radii_and_normals(col, used, where)
+    properties = {p: col[p] for p, _, _ in vertex.props if p not in used}
+    return Cloud(points, float32_or_none(colors), radii, normals, properties, name)
+
+
+def _check_points(name, vertex) -> None:
+    """A point cloud's vertex element needs x, y, z and at least one point."""
+    for p in ("x", "y", "z"):
+        if p not in vertex.types:
+            raise located(name, vertex.line, f"vertex element has no '{p}' property")
+    if vertex.count == 0:
+        raise located(name, vertex.line, "no points (element vertex 0)")
 
 
 def write_ply_spheres(path, spheres: SphereSet, binary: bool = True) -> None:
@@ -112,16 +215,13 @@ def write_ply_spheres(path, spheres: SphereSet, binary: bool = True) -> None:
         "end_header",
         "",
     ]).encode("ascii")
-    try:
-        with atomic_write(name) as f:
-            f.write(header)
-            if binary:
-                f.write(records.tobytes())
-            else:
-                for chunk in format_rows(records):
-                    f.write(chunk)
-    except OSError as e:
-        raise InputError(f"{name}: cannot write: {e.strerror or e}") from None
+    with atomic_write(name) as f:
+        f.write(header)
+        if binary:
+            f.write(records.tobytes())
+        else:
+            for chunk in format_rows(records):
+                f.write(chunk)
 
 
 def _parse_header(name: str, lines: list[str]) -> tuple[str, list[_Element]]:
@@ -240,13 +340,8 @@ def _check_vertex(name: str, vertex: _Element) -> str:
 def _to_spheres(name, columns, vertex, radius) -> SphereSet:
     """The validated spheres from the vertex columns, each an (N,) array."""
     types = {p: _TYPES[kind] for p, kind, _ in vertex.props}
-    colors = [_srgb_to_linear(columns[c] / 255.0) if types[c] == "u1" else columns[c]
+    colors = [srgb_to_linear(columns[c] / 255.0) if types[c] == "u1" else columns[c]
               for c in _COLORS]
     spheres = SphereSet(np.column_stack([columns["x"], columns["y"], columns["z"]]),
                         columns[radius], np.column_stack(colors))
     return spheres.validate(name)
-
-
-def _srgb_to_linear(c: np.ndarray) -> np.ndarray:
-    """Decode sRGB-encoded values (any shape, in [0, 1]) to linear RGB."""
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)

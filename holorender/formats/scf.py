@@ -6,24 +6,17 @@ the line; blank lines and CRLF line endings are harmless. Centers and radii are 
 units, colors are linear RGB in [0, 1]. A number is a decimal such as ``-1``, ``2.5`` or
 ``1e-3``; ``nan`` and ``inf`` are rejected, and so are hexadecimal floats and ``1_000``.
 
-Reading is never a Python loop per sphere. The compiled parser :mod:`._scfparse` (built by
-setup.py) reads the whole file, mapped into memory, on every core at once (measured on 2
-cores: a 1M-sphere file parsed 10x faster than :func:`numpy.loadtxt` reads it, read_scf as a
-whole 5x). Where it could not be built, NumPy's C code does the work: a
-file with the same count of numbers on every line (what :func:`write_scf` writes) goes
-through :func:`numpy.loadtxt`; any other layout is parsed as one stream by
-:func:`numpy.fromstring`. Both read the same numbers and give the same errors. Values are
-checked with whole-array tests. Only when something is wrong is the text searched again, to
-name the line.
+Reading is never a Python loop per sphere: NumPy's C code does the work. A file with the
+same count of numbers on every line (what :func:`write_scf` writes) goes through
+:func:`numpy.loadtxt`; any other layout is parsed as one stream by :func:`numpy.fromstring`.
+Both read the same numbers and give the same errors. Values are checked with whole-array
+tests; only when something is wrong is the text searched again, to name the line.
 """
 
 from __future__ import annotations
 
-import contextlib
-import mmap
 import os
 import re
-import stat
 import warnings
 
 import numpy as np
@@ -31,11 +24,7 @@ import numpy as np
 from ..atomic import atomic_write
 from ..errors import InputError, located
 from ..spheres import SphereSet
-
-try:  # the compiled parser; without it (no C compiler at install) NumPy reads the files
-    from . import _scfparse
-except ImportError:  # pragma: no cover - depends on the install
-    _scfparse = None
+from .base import format_rows, read_bytes
 
 FIELDS = ("x", "y", "z", "radius", "r", "g", "b")
 HEADER = b"# holorender scene file: x y z radius r g b\n"
@@ -47,65 +36,6 @@ _BAD_TOKEN = re.compile(
 _NON_FINITE = re.compile(rb"[+-]?(?:nan|inf|infinity)(?:\([^)]*\))?", re.IGNORECASE)
 _TOKEN = re.compile(rb"\S+")
 _BOM = b"\xef\xbb\xbf"
-_MAP_MIN = 1 << 20  # files this large are mapped into memory, not read (a copy saved)
-
-
-def read_bytes(path) -> bytes:
-    """Return the bytes of the file at ``path``; :class:`InputError` naming it if it can't be read."""
-    try:
-        with open(path, "rb") as f:
-            return f.read()
-    except OSError as e:
-        raise _read_error(path, e) from None
-
-
-def _read_error(path, e: OSError) -> InputError:
-    """The one-line :class:`InputError` for failing to open or read ``path``."""
-    if isinstance(e, FileNotFoundError):
-        return InputError(f"{path}: no such file")
-    if isinstance(e, IsADirectoryError):
-        return InputError(f"{path}: is a folder, not a file")
-    if isinstance(e, PermissionError):
-        return InputError(f"{path}: permission denied")
-    return InputError(f"{path}: cannot read: {e.strerror or e}")
-
-
-@contextlib.contextmanager
-def _file_contents(path):
-    """The bytes of the file at ``path``: a read-only :class:`mmap.mmap` of a regular file of
-    at least 1 MiB (no copy: the page cache is read in place), else :class:`bytes`.
-
-    :class:`InputError` naming it if it can't be read. (A mapped file that is cut short by
-    another program while it is being parsed would end the process with SIGBUS: holorender
-    itself replaces files atomically, so never does that.)
-    """
-    mapped = None
-    try:
-        with open(path, "rb") as f:
-            info = os.fstat(f.fileno())
-            if stat.S_ISREG(info.st_mode) and info.st_size >= _MAP_MIN:
-                mapped = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
-            else:
-                data = f.read()
-    except OSError as e:
-        raise _read_error(path, e) from None
-    if mapped is None:
-        yield data
-        return
-    with mapped:
-        yield mapped
-
-
-def format_rows(values: np.ndarray, chunk: int = 65536):
-    """Yield ``values`` (N, K) as ASCII lines of K numbers, ``%.9g`` each, in chunks of bytes.
-
-    Nine significant digits give back every float32 exactly. Each chunk is one C-level
-    ``%`` formatting of ``chunk`` rows, so there is no Python loop per row.
-    """
-    row = " ".join(["%.9g"] * values.shape[1]) + "\n"
-    for start in range(0, len(values), chunk):
-        block = values[start:start + chunk]
-        yield ((row * len(block)) % tuple(block.ravel().tolist())).encode("ascii")
 
 
 def read_scf(path) -> SphereSet:
@@ -116,27 +46,30 @@ def read_scf(path) -> SphereSet:
     for a missing, unreadable or empty file.
     """
     name = os.fspath(path)
-    values = _read_numpy(name) if _scfparse is None else _read_compiled(name)
+    values = _load_rows(name)
+    if values is None or not _all_valid(values):
+        # Wrapped records, or something to report: parse the text as one stream of numbers.
+        data = _clean_text(read_bytes(name))
+        values = _parse_stream(name, data)
+        _check(name, data, values)
     return _spheres_of(values)
 
 
 def write_scf(path, spheres: SphereSet) -> None:
     """Write ``spheres`` to ``path`` as .scf text, one ``x y z radius r g b`` record per line.
 
-    Values are written with 9 significant digits, so :func:`read_scf` gives back the same
-    float32 arrays. The file is replaced atomically: a failed write leaves an existing file
-    as it was. Raises :class:`InputError` for invalid spheres or an unwritable path.
+    Each value is the shortest decimal that reads back as the same float32, so
+    :func:`read_scf` gives back the same arrays. The file is replaced atomically: a failed
+    write leaves an existing file as it was. Raises :class:`InputError` for invalid spheres
+    or an unwritable path.
     """
     name = os.fspath(path)
     spheres.validate(name)
     records = np.column_stack([spheres.centers, spheres.radii, spheres.colors])
-    try:
-        with atomic_write(name) as f:
-            f.write(HEADER)
-            for chunk in format_rows(records):
-                f.write(chunk)
-    except OSError as e:
-        raise InputError(f"{name}: cannot write: {e.strerror or e}") from None
+    with atomic_write(name) as f:
+        f.write(HEADER)
+        for chunk in format_rows(records):
+            f.write(chunk)
 
 
 def _spheres_of(values: np.ndarray) -> SphereSet:
@@ -153,36 +86,6 @@ def _spheres_of(values: np.ndarray) -> SphereSet:
         return items.view(np.float32).reshape(n, stop - start)
 
     return SphereSet(field(0, 3), field(3, 4).reshape(n), field(4, 7))
-
-
-def _read_compiled(name: str) -> np.ndarray:
-    """All numbers of the file, (M,) float32, checked, by the compiled parser."""
-    with _file_contents(name) as data:
-        skip = len(_BOM) if data[:len(_BOM)] == _BOM else 0
-        with memoryview(data) as view, view[skip:] as text:
-            raw, bad = _scfparse.parse(text, float32=True)
-        values = np.frombuffer(raw, dtype=np.float32)
-        if bad is None and _all_valid(values):
-            return values
-        data = bytes(data)  # something to report: the slow path from here on
-    if bad is not None:
-        start = skip + bad[0]
-        raise _token_error(name, data[start:start + bad[1]], _line_of(data, start), values.size)
-    if values.size == 0:
-        raise InputError(f"{name}: empty file (no sphere records)")
-    _check(name, _clean_text(data), values)
-    raise InputError(f"{name}: could not read the numbers")  # not reached: _check raised
-
-
-def _read_numpy(name: str) -> np.ndarray:
-    """All numbers of the file, (M,) float32, checked, by NumPy (no compiled parser)."""
-    values = _load_rows(name)
-    if values is None or not _all_valid(values):
-        # Wrapped records, or something to report: parse the text as one stream of numbers.
-        data = _clean_text(read_bytes(name))
-        values = _parse_stream(name, data)
-        _check(name, data, values)
-    return values
 
 
 def _load_rows(name: str) -> np.ndarray | None:

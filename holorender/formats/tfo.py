@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError, located
-from .scf import read_bytes
+from .base import read_bytes
 
 FLAT_KINDS = {1: "point", 2: "line", 3: "triangle"}
 VOLUME_KINDS = {4: "tetrahedron", 5: "pyramid"}

@@ -237,3 +237,11 @@ def vertex_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     total = np.column_stack([np.bincount(owners, weights=weights[:, i], minlength=len(v))
                              for i in range(3)])
     return _unit(total)
+
+
+def smooth_triangles(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
+    """The triangles of ``mesh`` with smooth normals, as an .iof file holds them: corner
+    positions ``(T, 3, 3)`` and the area-weighted vertex normals at the corners ``(T, 3, 3)``."""
+    triangles, _ = triangulate(mesh)
+    normals = vertex_normals(mesh.vertices, triangles)
+    return mesh.vertices[triangles], normals[triangles]

@@ -40,7 +40,7 @@ from ..errors import InputError
 
 __all__ = [
     "MAX_SPHERES", "TET_EDGES", "TET_FACES", "PYRAMID_EDGES", "PYRAMID_FACES", "PYRAMID_TETS",
-    "FILLS", "PrimitiveSpheres",
+    "VOLUME_FILLS", "PrimitiveSpheres",
     "point_spheres",
     "line_spheres", "line_sphere_count",
     "unique_edges", "triangle_edges", "polygon_edges", "frame_spheres", "frame_sphere_count",
@@ -52,7 +52,7 @@ __all__ = [
 ]
 
 #: Default refusal threshold of the generating functions (spheres per call).
-MAX_SPHERES = 50_000_000
+MAX_SPHERES = 20_000_000
 
 #: The six edges of a tetrahedron, as pairs of local vertex indices (0..3).
 TET_EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]], dtype=np.int64)
@@ -72,7 +72,7 @@ PYRAMID_FACES = np.array([[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4], [0, 2, 1],
 PYRAMID_TETS = np.array([[0, 1, 2, 4], [0, 2, 3, 4]], dtype=np.int64)
 
 #: Fill modes of tetrahedra and pyramids.
-FILLS = ("frame", "hollow", "solid")
+VOLUME_FILLS = ("frame", "hollow", "solid")
 
 # Relative tolerance of the floor/ceil in the count formulas, so that a length of exactly
 # 5 diameters gives 5 intervals and not 6 because 1/0.2 came out as 5.000000000000001.
@@ -156,8 +156,8 @@ def _exact_total(levels: np.ndarray, base: int) -> int:
 
 def _normalize_fill(fill) -> str:
     f = str(fill).strip().lower()
-    if f not in FILLS:
-        raise InputError(f"fill must be one of {', '.join(FILLS)}, got {fill!r}")
+    if f not in VOLUME_FILLS:
+        raise InputError(f"fill must be one of {', '.join(VOLUME_FILLS)}, got {fill!r}")
     return f
 
 

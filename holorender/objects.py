@@ -17,63 +17,87 @@ shading: ``thesis`` (per-sphere Phong, :mod:`holorender.shading`), ``flat`` (one
 
 from __future__ import annotations
 
+import functools
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from .config import parse_triple
+from .config import DIRECTION, RGB, TERMS, Choice, Number, Optional, Options, Whole, setting
 from .errors import InputError, to_stderr
 from .geometry import primitives as prim
 from .geometry.normals import polygon_normals, triangulate, vertex_normals
 from .mesh import Mesh
-from .shading import PhongParams, interpolate_normals, lerp_normals, normalize, phong_colors, radial_normals
+from .shading import (PhongParams, interpolate_normals, lerp_normals, normalize, phong_colors,
+                      radial_normals)
 from .spheres import SphereSet
 
-FILLS = ("frame", "filled", "hollow", "solid")
+FILLS = ("frame", "filled", "hollow", "solid")  # a .tfo file gives each primitive its own
 SHADINGS = ("thesis", "flat", "mesh")
-MAX_SPHERES = 20_000_000
 AUTO_RADIUS_FRACTION = 0.25  # of the median edge length
+_THESIS = PhongParams()
 
 
-@dataclass
-class SpherizeOptions:
-    """How objects become spheres.
+@dataclass(frozen=True)
+class SpherizeOptions(Options):
+    """How objects become spheres (a scene file's ``[spherize]`` table).
 
-    Attributes:
-        quality: below 1 the spheres leave gaps, at 1 neighbours touch, above 1 they overlap.
-        radius: every sphere's radius, scene units; None: a quarter of the median edge length.
-        fill: for meshes ``filled`` or ``frame``; a .tfo file gives each primitive its own.
-        shading: ``thesis`` (Phong), ``flat`` (``color``) or ``mesh`` (the file's colors).
-        color: linear RGB in [0, 1] for ``flat`` shading.
-        phong: the lighting model of ``thesis`` shading.
-        max_spheres: refuse, before allocating, to make more spheres than this.
+    ``quality``: below 1 the spheres leave gaps, at 1 neighbours touch, above 1 they overlap.
+    ``light``, ``view``, ``exponent`` and the per-channel ``(red, green, blue)`` terms
+    ``ambient``, ``diffuse``, ``specular`` make the thesis' Phong model (:attr:`phong`).
     """
-    quality: float = 1.0
-    radius: float | None = None
-    fill: str = "filled"
-    shading: str = "thesis"
-    color: tuple = (0.8, 0.8, 0.8)
-    phong: PhongParams = field(default_factory=PhongParams)
-    max_spheres: int = MAX_SPHERES
 
-    def __post_init__(self):
-        if self.fill not in FILLS:
-            raise InputError(f"fill must be one of {', '.join(FILLS)}, got {self.fill!r}")
-        if self.shading not in SHADINGS:
-            raise InputError(f"shading must be one of {', '.join(SHADINGS)}, got {self.shading!r}")
-        for name in ("quality", "radius"):
-            value = getattr(self, name)
-            if value is None and name == "radius":
-                continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not (np.isfinite(value) and value > 0):
-                raise InputError(f"{name} must be a number > 0, got {value!r}")
-        if not (isinstance(self.max_spheres, int) and self.max_spheres >= 1):
-            raise InputError(f"max_spheres must be a whole number >= 1, got {self.max_spheres!r}")
-        color = np.asarray(self.color, dtype=float)
-        if color.shape != (3,) or not ((color >= 0) & (color <= 1)).all():
-            raise InputError(f"color must be three numbers in [0, 1], got {self.color!r}")
+    KIND: ClassVar[str] = "spherize "
+
+    quality: float = setting(
+        1.0, Number(positive=True),
+        "below 1 the spheres leave gaps, at 1 they touch, above 1 they overlap", "spherize")
+    radius: float | None = setting(None, Optional(Number(positive=True)), "sphere radius",
+                                   "spherize", shown="a quarter of the median edge length, said")
+    fill: str = setting("filled", Choice(FILLS), "meshes: filled or frame", "spherize")
+    shading: str = setting("thesis", Choice(SHADINGS),
+                           "thesis: per-sphere Phong; flat: --color; mesh: the file's colors",
+                           "spherize")
+    color: tuple = setting((0.8, 0.8, 0.8), RGB,
+                           "the color of flat shading, and of point clouds' --color-by color",
+                           "spherize", metavar="R,G,B")
+    light: tuple = setting(tuple(_THESIS.light), DIRECTION,
+                           "Phong light direction (travelling into the scene)", "spherize",
+                           metavar="X,Y,Z", shown="0.1,0.2,-1")
+    view: tuple = setting(tuple(_THESIS.view), DIRECTION, "Phong view direction", "spherize",
+                          metavar="X,Y,Z", shown="0,0,-1")
+    exponent: float = setting(_THESIS.exponent, Number(at_least=0), "Phong specular exponent",
+                              "spherize")
+    ambient: tuple = setting(tuple(_THESIS.coefficients[0]), TERMS, "Phong ka per channel",
+                             "spherize", metavar="R,G,B")
+    diffuse: tuple = setting(tuple(_THESIS.coefficients[1]), TERMS, "Phong kd per channel",
+                             "spherize", metavar="R,G,B")
+    specular: tuple = setting(tuple(_THESIS.coefficients[2]), TERMS, "Phong ks per channel",
+                              "spherize", metavar="R,G,B")
+    max_spheres: int = setting(prim.MAX_SPHERES, Whole(1),
+                               "refuse to make more spheres than this", "spherize",
+                               shown=f"{prim.MAX_SPHERES:,}")
+
+    @functools.cached_property
+    def phong(self) -> PhongParams:
+        """The thesis' lighting model with these options."""
+        terms = np.array([self.ambient, self.diffuse, self.specular])  # (term, channel)
+        return PhongParams(self.light, self.view, tuple(terms[:, 0]), tuple(terms[:, 1]),
+                           tuple(terms[:, 2]), self.exponent)
+
+
+def spherize(kind: str, data, options: SpherizeOptions, source: str = "objects",
+             announce=None) -> SphereSet:
+    """The spheres of an object file's contents, as :func:`holorender.formats.read` gives
+    them: ``kind`` ``"mesh"``, ``"primitives"`` or ``"triangles"`` and its ``data``."""
+    if kind == "mesh":
+        return spherize_mesh(data, options, source, announce)
+    if kind == "primitives":
+        return spherize_primitives(data, options, source, announce)
+    if kind == "triangles":
+        return spherize_triangles(*data, options, source, announce)
+    raise InputError(f"{source}: holds {kind}, not objects to spherize")
 
 
 # ------------------------------------------------------------------------------ meshes
@@ -323,38 +347,3 @@ def _auto_radius_from(lengths, vertices, source, announce) -> float:
     (announce or to_stderr)(
         f"holorender: {os.fspath(source)}: no --radius given, using {radius:.6g} ({why})")
     return radius
-
-
-OPTION_KEYS = ("quality", "radius", "fill", "shading", "color", "light", "view", "exponent",
-               "ambient", "diffuse", "specular", "max_spheres")
-TERMS = ("ambient", "diffuse", "specular")  # ka, kd, ks: each an RGB triple
-
-
-def spherize_options(values: dict, where: str = "spherize") -> SpherizeOptions:
-    """Options from a dict of :data:`OPTION_KEYS` (a scene file's ``[spherize]`` table, or
-    flags); ``light``, ``view``, ``exponent`` and the RGB triples ``ambient``, ``diffuse``,
-    ``specular`` (three numbers or ``"r,g,b"``) go into the Phong model, the rest are
-    :class:`SpherizeOptions` fields. None values are ignored."""
-    values = {k: v for k, v in values.items() if v is not None}
-    unknown = sorted(set(values) - set(OPTION_KEYS))
-    if unknown:
-        raise InputError(f"{where}: unknown spherize setting {unknown[0]!r} "
-                         f"(known: {', '.join(OPTION_KEYS)})")
-    phong = {k: parse_triple(values.pop(k), k, where) for k in ("light", "view") if k in values}
-    if "exponent" in values:
-        phong["exponent"] = values.pop("exponent")
-    if any(term in values for term in TERMS):
-        default = PhongParams()
-        terms = np.array([default.red, default.green, default.blue], dtype=float)  # (channel, term)
-        for column, term in enumerate(TERMS):
-            if term in values:
-                terms[:, column] = parse_triple(values.pop(term), term, where)
-        phong.update(red=tuple(terms[0]), green=tuple(terms[1]), blue=tuple(terms[2]))
-    if "color" in values:
-        values["color"] = parse_triple(values["color"], "color", where)
-    try:
-        return SpherizeOptions(phong=PhongParams(**phong), **values)
-    except InputError as exc:
-        raise InputError(f"{where}: {exc}") from None
-    except TypeError as exc:
-        raise InputError(f"{where}: {exc}") from None

@@ -24,6 +24,7 @@ from PIL import Image
 from PIL.PngImagePlugin import PngInfo
 
 from ..atomic import atomic_write
+from ..colors import linear_to_srgb
 from ..errors import InputError
 
 IMAGE_TYPES = (".png", ".exr")
@@ -43,10 +44,7 @@ def check_output_path(path) -> Path:
     Checks the extension (``.png`` or ``.exr``, any case) and that the folder exists and is
     writable. Call it before rendering so that a typo costs no render time.
     """
-    path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix not in IMAGE_TYPES:
-        raise InputError(f"{path}: unknown image type '{path.suffix}' (expected .png or .exr)")
+    path = _image_path(path)
     folder = path.parent
     if not folder.is_dir():
         raise InputError(f"{path}: folder '{folder}' does not exist")
@@ -64,14 +62,23 @@ def save_image(path, rgb, alpha=None, aovs=None, exposure=0.0) -> Path:
     maps any of ``albedo``, ``normal``, ``depth`` to arrays (see the module docstring); only
     EXR stores them, PNG ignores them. ``exposure`` in stops scales PNG values by
     ``2**exposure``; EXR stays radiometric and ignores it. The file is replaced atomically, so
-    a failed write leaves an existing file as it was.
+    a failed write leaves an existing file as it was, and says why in one line
+    (:class:`~holorender.errors.OutputError`).
     """
-    path = check_output_path(path)
+    path = _image_path(path)
     rgb, alpha, aovs = _checked_arrays(rgb, alpha, aovs or {})
     if path.suffix.lower() == ".exr":
         _save_exr(path, rgb, alpha, aovs)
     else:
         _save_png(path, rgb, alpha, exposure)
+    return path
+
+
+def _image_path(path) -> Path:
+    """``path`` as a Path if its extension is an image type; else :class:`InputError`."""
+    path = Path(path)
+    if path.suffix.lower() not in IMAGE_TYPES:
+        raise InputError(f"{path}: unknown image type '{path.suffix}' (expected .png or .exr)")
     return path
 
 
@@ -108,14 +115,6 @@ def read_exr(path) -> dict[str, np.ndarray]:
     return out
 
 
-def srgb_encode(linear: np.ndarray) -> np.ndarray:
-    """The sRGB transfer function (IEC 61966-2-1 OETF) on values in [0, 1]; same shape out."""
-    linear = np.asarray(linear, dtype=np.float32)
-    return np.where(linear <= 0.0031308,
-                    12.92 * linear,
-                    1.055 * np.power(np.maximum(linear, 0.0031308), 1 / 2.4) - 0.055).astype(np.float32)
-
-
 def to_srgb8(rgb, exposure=0.0) -> np.ndarray:
     """Linear ``rgb`` (H, W, 3) -> uint8 (H, W, 3): times ``2**exposure``, sRGB-encoded, clipped.
 
@@ -124,7 +123,7 @@ def to_srgb8(rgb, exposure=0.0) -> np.ndarray:
     """
     scaled = np.asarray(rgb, dtype=np.float32) * np.float32(2.0 ** exposure)
     scaled = np.nan_to_num(np.clip(scaled, 0.0, 1.0), nan=0.0)
-    return np.round(srgb_encode(scaled) * 255).astype(np.uint8)
+    return np.round(linear_to_srgb(scaled) * 255).astype(np.uint8)
 
 
 def unpremultiply(rgb, alpha) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Progress for a render that runs in passes, and stopping cleanly on Ctrl-C after a pass."""
+"""Progress bars (a render's passes, a turntable's frames) and stopping cleanly on Ctrl-C."""
 
 from __future__ import annotations
 
@@ -56,6 +56,36 @@ class PassProgress:
         self._bar.close()
 
 
+class FrameProgress:
+    """A bar over the frames on stderr -- frame i of N, time per frame, time left -- with the
+    current frame's samples per pixel folded in as its postfix. ``enabled=None``: only on a
+    terminal; ``False``: nothing."""
+
+    def __init__(self, total: int, spp: int, enabled: bool | None = None):
+        if enabled is None:
+            enabled = sys.stderr is not None and sys.stderr.isatty()
+        self.spp, self.done_spp, self.frame = spp, 0, None
+        self._bar = tqdm(total=total, desc="turntable", unit="frame", file=sys.stderr,
+                         disable=not enabled, dynamic_ncols=True, mininterval=0, miniters=1,
+                         smoothing=0.3,
+                         bar_format="{desc}: frame {n_fmt}/{total_fmt} |{bar}| "
+                                    "[{elapsed}<{remaining}, {rate_inv_fmt}{postfix}]")
+
+    def start(self, name: str) -> None:
+        self.frame, self.done_spp = name, 0
+        self._bar.set_postfix_str(f"{name}: 0/{self.spp} spp", refresh=True)
+
+    def on_pass(self, spp: int) -> None:
+        self.done_spp += spp
+        self._bar.set_postfix_str(f"{self.frame}: {self.done_spp}/{self.spp} spp", refresh=True)
+
+    def finish(self) -> None:
+        self._bar.update(1)
+
+    def close(self) -> None:
+        self._bar.close()
+
+
 class StopRequest:
     """Set by :func:`stop_after_pass`: ``requested`` turns true on the first Ctrl-C."""
 
@@ -64,6 +94,7 @@ class StopRequest:
 
 
 STOP_NOTICE = "stopping after this pass (Ctrl-C again to quit now)"
+STOP_FRAME_NOTICE = "stopping after this frame (Ctrl-C again to abandon it)"
 
 
 @contextlib.contextmanager

@@ -40,6 +40,12 @@ def sphere_dicts(centers, radii, colors, material: str, emission=None) -> dict:
     return shapes
 
 
+def sphere_transform(mi, center, radius: float):
+    """The ``to_world`` of a reference-path ``sphere`` at ``center`` of ``radius`` (so that
+    posing a sphere is a parameter update, not a new shape)."""
+    return mi.ScalarTransform4f().translate(list(center)) @ mi.ScalarTransform4f().scale(radius)
+
+
 def ground_plane_dict(mi, height: float, center, radius: float) -> dict:
     """A matte floor at ``height`` (y), wide enough to reach the horizon in any framing."""
     size = 1e4 * radius  # so far that the horizon shows no gap below the sky

@@ -6,11 +6,19 @@ select ... fmaximum``), they do not raise. ``drjit.detail.llvm_version()`` answe
 variant is selected and before any kernel compiles, so the check happens there; below
 :data:`MIN_LLVM` holorender falls back to ``scalar_rgb`` and the reference path, and says
 once how to get the fast path.
+
+holorender's Python plugins (the ``sphere_color`` texture and the ``holorender_path``
+integrator) are classes of the fast variant, defined at module level in :mod:`.texture` and
+:mod:`.integrator` and registered there by name, as Mitsuba's own Python integrators are: like
+Mitsuba's, those modules are (re)imported whenever the fast variant is selected (a variant
+callback), since their base classes exist only then.
 """
 
 from __future__ import annotations
 
 import functools
+import importlib
+import sys
 
 import drjit as dr
 import mitsuba as mi
@@ -20,6 +28,9 @@ from ..errors import to_stderr
 FAST_VARIANT = "llvm_ad_rgb"
 REFERENCE_VARIANT = "scalar_rgb"
 MIN_LLVM = (17, 0, 0)
+PLUGIN_MODULES = ("texture", "integrator")  # in this package, for the fast variant
+TEXTURE_PLUGIN = "sphere_color"
+INTEGRATOR_PLUGIN = "holorender_path"
 
 FALLBACK_HINT = ("install Debian's libllvm19 (apt-get install -y libllvm19) or point "
                  "DRJIT_LIBLLVM_PATH at libLLVM 17 or newer to get the fast path")
@@ -64,3 +75,20 @@ def use_variant(backend: str) -> str:
     if mi.variant() != variant:
         mi.set_variant(variant)
     return variant
+
+
+def _load_plugins(old, new) -> None:
+    """Variant callback: (re)import the plugin modules for the fast variant."""
+    if new != FAST_VARIANT:
+        return
+    for name in PLUGIN_MODULES:
+        module = f"{__package__}.{name}"
+        if module in sys.modules:
+            importlib.reload(sys.modules[module])
+        else:
+            importlib.import_module(module)
+
+
+mi.detail.add_variant_callback(_load_plugins)
+if mi.variant() == FAST_VARIANT:  # selected before holorender was imported
+    _load_plugins(None, FAST_VARIANT)

@@ -3,7 +3,11 @@
 The fast path puts every sphere into one ``ellipsoids`` shape colored by the
 ``sphere_color`` texture and renders it with ``holorender_path``; the reference path
 gives each sphere its own ``sphere`` shape and renders with Mitsuba's stock ``path``.
-Everything else -- camera, lights, floor, film -- is the same dict for both.
+Everything else -- camera, lights, floor, film -- is the same dict for both; what the look
+(:data:`~holorender.config.LOOKS`) changes is read from its preset.
+
+The :class:`BuiltScene` can then be posed without building it again (a turntable's frames):
+:meth:`BuiltScene.aim_camera` moves the sensor, :meth:`BuiltScene.move_spheres` the spheres.
 """
 
 from __future__ import annotations
@@ -11,16 +15,17 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 
+import drjit as dr
 import mitsuba as mi
 import numpy as np
 
 from ..spheres import SphereSet
-from . import integrator as integrator_plugin
-from . import texture as texture_plugin
 from .camera import camera_pose, sensor_dict
 from .lights import lighting_dicts
 from .materials import material_dict, paper_ground_dict
-from .shapes import ellipsoids_dict, ground_plane_dict, sphere_dicts
+from .shapes import ellipsoids_data, ellipsoids_dict, ground_plane_dict, sphere_dicts, \
+    sphere_transform
+from .variant import INTEGRATOR_PLUGIN, TEXTURE_PLUGIN
 
 # z-up data turned into holorender's y-up frame: (x, y, z) -> (x, z, -y), a proper rotation
 Z_UP_TO_Y_UP = np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]], dtype=np.float64)
@@ -49,31 +54,15 @@ def _to_scene(point, up: str, unit: float):
     return None if point is None else tuple(to_y_up(np.asarray(point, float), up) / unit)
 
 
-def sphere_material(settings) -> str:
-    """The material preset the spheres get under ``settings``: ``black`` in the holodeck
-    (they only glow), the paper look's own ``paper`` for the default ``matte``."""
-    if settings.look == "holodeck":
-        return "black"
-    if settings.look == "paper" and settings.material == "matte":
-        return "paper"
-    return settings.material
-
-
-@functools.lru_cache(maxsize=None)
-def register_plugins(variant: str) -> None:
-    """Register holorender's Python plugins once for each variant that uses them."""
-    texture_plugin.register()
-    integrator_plugin.register()
-
-
 @dataclass
 class BuiltScene:
     """A loaded scene and what the film needs to know about it."""
     scene: "mi.Scene"
+    backend: str
     has_alpha: bool            # the film carries an alpha channel
     background: object         # "environment", "transparent" or an RGB triple to composite
-    aov_names: list[str]       # AOV channels the integrator writes, in order
-    shadow_catcher: bool       # the floor is a shadow catcher: its AOVs follow the others
+    channels: list[str]        # the film's channels, in order (R G B [A] and the AOVs)
+    shadow_catcher: bool       # the floor is a shadow catcher (its AOVs are among channels)
     unit: float                # one scene unit in the data's units (see scene_unit)
     # the scene's own frame (y up, in units): the spheres, and what the camera framed
     centers: np.ndarray        # float32 (N, 3)
@@ -82,14 +71,41 @@ class BuiltScene:
     frame_radius: float        # the radius it was framed to fit
     view: object               # the settings with look_from, look_at, distance in units
 
+    @functools.cached_property
+    def params(self):
+        """The scene's parameters (``mi.traverse``), found once."""
+        return mi.traverse(self.scene)
+
+    def aim_camera(self, origin, target) -> None:
+        """Put the camera at ``origin`` looking at ``target`` (scene frame and units)."""
+        params = self.params
+        params["camera.to_world"] = sensor_dict(mi, origin, target, self.view, {}, {},
+                                                self.frame_radius)["to_world"]
+        params.update()
+
+    def move_spheres(self, centers: np.ndarray) -> None:
+        """Move the spheres to ``centers`` ``(N, 3)`` (scene frame and units), radii kept."""
+        centers = np.ascontiguousarray(centers, dtype=np.float32)
+        params = self.params
+        if self.backend == "fast":
+            params["spheres.data"] = mi.TensorXf(ellipsoids_data(centers, self.radii).ravel())
+            params.update()
+            integrator = self.scene.integrator()
+            integrator.move_spheres(centers)
+            dr.make_opaque(integrator.centers)
+        else:  # the reference path: one sphere shape each
+            for i, (c, r) in enumerate(zip(centers.tolist(), self.radii.tolist())):
+                params[f"sphere_{i}.to_world"] = sphere_transform(mi, c, r)
+            params.update()
+        self.centers = centers
+
 
 def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> BuiltScene:
     """Load the Mitsuba scene for ``spheres`` under ``settings`` on a resolved ``backend``.
 
     The variant (``llvm_ad_rgb`` or ``scalar_rgb``) must already be selected.
     """
-    holodeck = settings.look == "holodeck"
-    paper = settings.look == "paper"
+    look = settings.look_preset
     unit = scene_unit(spheres.radii)
     centers = (to_y_up(spheres.centers.astype(np.float64), settings.up) / unit).astype(np.float32)
     radii = spheres.radii / np.float32(unit)
@@ -105,51 +121,42 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
         radius = float(settings.frame_to[3]) / unit
     origin, target = camera_pose(center, radius, view)
 
-    # The holodeck glows in the dark: black unless a background is asked for. The paper
-    # figure on the fast path is its shadow catcher's over white (see below). The film has
-    # alpha whenever the background is not the visible environment.
+    # A floor that is a shadow catcher (the paper look, fast path) shows only its shadow,
+    # over the look's backdrop, a color or nothing. The reference path has no catcher: its
+    # paper figure has a white floor in front of the backdrop, clipping to white where no
+    # shadow darkens it.
+    catcher = look.shadow_catcher and backend == "fast" and settings.ground is not False
     background = settings.background
-    if holodeck and background == "environment":
-        background = (0.0, 0.0, 0.0)
-    if paper and background == "environment" and backend == "fast":
-        background = (1.0, 1.0, 1.0)
-    has_alpha = background != "environment"
+    if background == "environment" and look.backdrop is not None:
+        background = look.backdrop
+    has_alpha = background != "environment"  # the film has alpha unless the sky is seen
     film = {"type": "hdrfilm", "width": settings.width, "height": settings.height,
             "pixel_format": "rgba" if has_alpha else "rgb", "component_format": "float32",
             "rfilter": {"type": "box"}}
     sampler = {"type": settings.sampler, "sample_count": pass_spp}
     scene = {"type": "scene",
              "camera": sensor_dict(mi, origin, target, view, film, sampler, radius)}
-
-    # Lights: none in the holodeck, where the spheres themselves glow; the paper look has its
-    # own (a big soft light above and a white sky, the figure's backdrop)
-    if not holodeck:
-        scene.update(lighting_dicts(mi, "paper" if paper else settings.lighting, center, radius,
+    if look.lit:
+        scene.update(lighting_dicts(mi, look.lighting or settings.lighting, center, radius,
                                     settings.azimuth))
-    # A floor by default, except in the holodeck and behind a transparent background. On the
-    # fast path the paper look's floor is a shadow catcher: only its shadow shows, over
-    # white, a color or nothing. The reference path has no catcher: its white figure has a
-    # white floor under a white sky, clipping to the backdrop where no shadow darkens it.
-    catcher = paper and backend == "fast" and settings.ground is not False
     ground = settings.ground
     if ground is None:
-        ground = not holodeck and background != "transparent"
+        ground = look.ground and background != "transparent"
     if ground or catcher:
         scene["ground"] = ground_plane_dict(mi, float(lo[1]), center, radius)
-        if paper:  # white, so that it fades into the white sky and only the shadow shows
+        if look.shadow_catcher:  # white, so that it fades into the white sky
             scene["ground"]["bsdf"] = paper_ground_dict()
 
-    material = sphere_material(settings)
-    emission = spheres.colors if holodeck else None
-    # Hide the environment behind a background; the holodeck has none (and Mitsuba's path
-    # would hide the glowing spheres too)
-    hide = background != "environment" and not holodeck
+    material = look.material(settings.material)
+    emission = spheres.colors if look.emits else None
+    # Hide the environment behind a background; glowing spheres keep it (Mitsuba's path
+    # would hide them too)
+    hide = background != "environment" and not look.emits
     if backend == "fast":
-        register_plugins(mi.variant())
-        albedo = mi.load_dict({"type": texture_plugin.PLUGIN})
+        albedo = mi.load_dict({"type": TEXTURE_PLUGIN})
         albedo.set_colors(spheres.colors)
         scene["spheres"] = ellipsoids_dict(mi, centers, radii, material_dict(material, albedo))
-        integrator = {"type": integrator_plugin.PLUGIN, "max_depth": settings.max_depth,
+        integrator = {"type": INTEGRATOR_PLUGIN, "max_depth": settings.max_depth,
                       "hide_emitters": hide}
     else:
         scene.update(sphere_dicts(centers, radii, spheres.colors, material, emission))
@@ -157,13 +164,13 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
     scene["integrator"] = integrator
     loaded = mi.load_dict(scene)
 
-    aov_names = []
+    channels = list("RGBA" if has_alpha else "RGB")
     if backend == "fast":
         shape = next(s for s in loaded.shapes() if s.id() == "spheres")
         loaded.integrator().set_spheres(shape, centers, radii, spheres.colors, emission)
         if catcher:
             loaded.integrator().set_shadow_catcher(
                 next(s for s in loaded.shapes() if s.id() == "ground"))
-        aov_names = list(loaded.integrator().aov_names())
-    return BuiltScene(loaded, has_alpha, background, aov_names, catcher, unit, centers, radii,
-                      center, radius, view)
+        channels += loaded.integrator().aov_names()
+    return BuiltScene(loaded, backend, has_alpha, background, channels, catcher, unit, centers,
+                      radii, center, radius, view)

@@ -2,7 +2,7 @@
 
 Angles in degrees. ``azimuth`` turns the camera about the up axis (0: on the +z side,
 looking towards -z; 90: on the +x side), ``elevation`` lifts it above the horizontal plane.
-The scene is always y-up here: :func:`holorender.render.scene.to_y_up` turns z-up data first.
+The scene is always y-up here: :func:`holorender.renderer.scene.to_y_up` turns z-up data first.
 """
 
 from __future__ import annotations

@@ -1,4 +1,10 @@
-"""Render a SphereSet: choose the backend, build the scene once, path-trace it in passes."""
+"""Render a SphereSet: choose the backend, build the scene once, path-trace it in passes.
+
+:func:`render` is the entry point; :class:`Renderer` keeps the built scene to render it again
+(another seed, a moved camera or spheres: turntables). Each pass is one ``mi.render`` call of
+:func:`pass_size` samples per pixel with its own seed (:func:`pass_seed`); the passes' means
+are accumulated, and their spread gives each pixel's variance (:func:`mean_variance`).
+"""
 
 from __future__ import annotations
 
@@ -10,15 +16,13 @@ import mitsuba as mi
 import numpy as np
 
 from ..errors import to_stderr
+from ..progress import STOP_NOTICE, PassProgress, StopRequest, stop_after_pass
 from ..spheres import SphereSet
+from . import aovs
 from .film import composite_background, save_image
-from .integrator import catcher_alpha
-from .progress import STOP_NOTICE, PassProgress, StopRequest, stop_after_pass
-from .scene import Z_UP_TO_Y_UP, build_scene, sphere_material
+from .scene import Z_UP_TO_Y_UP, build_scene
 from .variant import resolve_backend, use_variant
 
-# Mitsuba's aov integrator, in the same channel order as holorender_path's AOVs
-REFERENCE_AOVS = {"type": "aov", "aovs": "albedo:albedo,nn:sh_normal,dd:depth"}
 REFERENCE_AOV_LIMIT = 10_000
 # Mitsuba's roughplastic tabulates its coat when it is made (~6.5 ms on this project's
 # machine), once per distinct color: the reference path's one material per sphere pays it
@@ -36,14 +40,15 @@ class RenderResult:
         rgb: float32 ``(H, W, 3)`` linear radiance; premultiplied by ``alpha`` where there is one.
         alpha: float32 ``(H, W)`` coverage in [0, 1] for a transparent background, else None.
         aovs: ``albedo`` ``(H, W, 3)``, ``normal`` ``(H, W, 3)`` (world space, in the
-            data's own axes), ``depth`` ``(H, W)`` (distance along the camera ray, scene
-            units; 0 where it misses); empty unless asked for.
+            data's own axes), ``depth`` ``(H, W)`` (distance along the camera ray, the
+            data's units; 0 where it misses); empty unless asked for.
         variance: float32 ``(H, W, 3)`` variance of each pixel's mean (the square of its
             standard error), estimated from the spread of the passes; None with one pass.
         spp: samples per pixel rendered (fewer than asked when interrupted).
         interrupted: the render stopped early on Ctrl-C.
         backend: ``"fast"`` or ``"reference"``, the one that rendered.
         seconds: wall-clock time of the build and the passes.
+        exposure: stops applied when saved as PNG (the settings').
     """
     rgb: np.ndarray
     alpha: np.ndarray | None
@@ -53,6 +58,16 @@ class RenderResult:
     interrupted: bool = False
     backend: str = "fast"
     seconds: float = 0.0
+    exposure: float = 0.0
+
+    def save(self, path):
+        """Write the image atomically by the extension of ``path``: PNG (the exposure
+        applied), or EXR with the AOV layers and, when known, the variance layer (linear,
+        32-bit float). Returns the path."""
+        layers = dict(self.aovs)
+        if str(path).lower().endswith(".exr") and self.variance is not None:
+            layers["variance"] = self.variance
+        return save_image(path, self.rgb, self.alpha, layers, self.exposure)
 
 
 def pass_size(spp: int, pixels: int, requested: int | None = None) -> int:
@@ -95,13 +110,12 @@ def render(spheres: SphereSet, settings, progress: bool | None = None, aovs: boo
 
 
 class Renderer:
-    """A scene built once (:func:`~holorender.render.scene.build_scene`) and rendered in
+    """A scene built once (:func:`~holorender.renderer.scene.build_scene`) and rendered in
     passes as often as asked: ``Renderer(spheres, settings).render(seed=...)``.
 
     Attributes: ``spheres``, ``settings``, ``backend`` (resolved), ``per_pass`` (samples per
-    pixel in one pass), ``built`` (the :class:`~holorender.render.scene.BuiltScene`; its
-    Mitsuba scene may be changed between renders through ``mi.traverse``, which is how
-    :mod:`holorender.animate` moves the camera), ``build_seconds``.
+    pixel in one pass), ``built`` (the :class:`~holorender.renderer.scene.BuiltScene`, which
+    can be posed between renders: a turntable moves its camera or spheres), ``build_seconds``.
     """
 
     def __init__(self, spheres: SphereSet, settings, announce=None):
@@ -111,18 +125,20 @@ class Renderer:
         self.settings = settings
         self.backend = resolve_backend(settings.backend, announce)
         use_variant(self.backend)
-        if self.backend == "reference" and sphere_material(settings) in GLOSSY_PRESETS:
+        look = settings.look_preset
+        material = look.material(settings.material)
+        if self.backend == "reference" and material in GLOSSY_PRESETS:
             colors = len(np.unique(spheres.colors, axis=0))
             if colors > GLOSSY_NOTICE_COLORS:
                 (announce or to_stderr)(
-                    f"holorender: the reference path precomputes a {sphere_material(settings)} "
-                    f"material for each of the {colors:,} sphere colors (about "
-                    f"{colors * GLOSSY_BUILD_S:.0f} s); the fast path does not")
+                    f"holorender: the reference path precomputes a {material} material for "
+                    f"each of the {colors:,} sphere colors (about {colors * GLOSSY_BUILD_S:.0f} "
+                    "s); the fast path does not")
         self.per_pass = pass_size(settings.spp, settings.width * settings.height,
                                   settings.pass_spp)
         self.built = build_scene(spheres, settings, self.backend, self.per_pass)
         self.build_seconds = time.perf_counter() - start
-        if (settings.look == "paper" and settings.background != "environment"
+        if (look.shadow_catcher and settings.background != "environment"
                 and settings.ground is not False and not self.built.shadow_catcher):
             (announce or to_stderr)(
                 "holorender: no floor shadow: over a transparent or colored background the "
@@ -139,63 +155,85 @@ class Renderer:
         counts the passes only.
         """
         start = time.perf_counter()
-        settings, built, spheres = self.settings, self.built, self.spheres
+        settings, built = self.settings, self.built
         seed = settings.seed if seed is None else seed
         use_variant(self.backend)  # another render in between may have selected the other one
-        total = squares = 0.0
-        done = 0
+        total = final_sum = final_squares = 0.0
+        done = passes = 0
         bar = PassProgress(settings.spp, settings.width, settings.height,
                            enabled=False if on_pass is not None else progress)
         stopping = (stop_after_pass(notice=None if progress is False else STOP_NOTICE)
                     if interruptible else contextlib.nullcontext(StopRequest()))
         with bar, stopping as stop:
-            index = 0
             while done < settings.spp and not (stop.requested and done > 0):
                 n = min(self.per_pass, settings.spp - done)
-                image = np.array(mi.render(built.scene, spp=n, seed=pass_seed(seed, index)),
+                image = np.array(mi.render(built.scene, spp=n, seed=pass_seed(seed, passes)),
                                  dtype=np.float64)
                 total = total + image * n
-                squares = squares + np.square(image[..., 0:3]) * n
+                # the spread of what each pass would show, the catcher's shadow included
+                final = self._finish(image)[0]
+                final_sum = final_sum + final * n
+                final_squares = final_squares + np.square(final) * n
                 done += n
-                index += 1
+                passes += 1
                 bar.update(n)
                 if on_pass is not None:
                     on_pass(n)
 
-        image = (total / done).astype(np.float32)
-        variance = mean_variance(total[..., 0:3], squares, done, index)
+        mean = total / done
+        rgb, alpha = self._finish(mean)
+        variance = mean_variance(final_sum, final_squares, done, passes)
+        layers = self._aov_layers(mean, seed, announce) if aovs else {}
+        return RenderResult(np.ascontiguousarray(rgb, dtype=np.float32),
+                            None if alpha is None else alpha.astype(np.float32), layers,
+                            variance, done, done < settings.spp, self.backend,
+                            time.perf_counter() - start, settings.exposure)
+
+    def _finish(self, image: np.ndarray):
+        """``(rgb, alpha)`` of a film image ``(H, W, C)``: the catcher's shadow joined to
+        the alpha, the background composited (alpha None then)."""
+        built = self.built
+        channel = {name: i for i, name in enumerate(built.channels)}
         rgb = image[..., 0:3]
-        alpha = image[..., 3] if built.has_alpha else None
-        channels = 4 if built.has_alpha else 3
+        alpha = image[..., channel["A"]] if built.has_alpha else None
         if built.shadow_catcher:  # the floor's shadow joins the alpha, as black
-            alpha = np.clip(alpha + catcher_alpha(image[..., -2], image[..., -1]), 0, 1)
-        layers = {}
-        if aovs and built.aov_names:
-            layers = split_aovs(image[..., channels:])
-        elif aovs and len(spheres) > REFERENCE_AOV_LIMIT:
+            alpha = np.clip(alpha + catcher_alpha(image[..., channel[aovs.CATCHER_COVER]],
+                                                  image[..., channel[aovs.CATCHER_LIT]]), 0, 1)
+        if isinstance(built.background, tuple):
+            return composite_background(rgb, alpha, built.background), None
+        return rgb, alpha
+
+    def _aov_layers(self, mean: np.ndarray, seed: int, announce) -> dict:
+        """The AOV layers in the data's units and axes: the fast path's from the film, the
+        reference path's from a pass of Mitsuba's ``aov`` integrator (skipped, and said,
+        above :data:`REFERENCE_AOV_LIMIT` spheres)."""
+        built = self.built
+        if self.backend == "fast":
+            layers = aovs.split(mean, built.channels)
+        elif len(self.spheres) > REFERENCE_AOV_LIMIT:
             (announce or to_stderr)(
                 f"holorender: no AOV layers: the reference path's aov pass costs time per sphere "
-                f"and {len(spheres):,} is over {REFERENCE_AOV_LIMIT:,}; the fast path writes them")
-        elif aovs:
-            layers = split_aovs(np.array(mi.render(built.scene, spp=1, seed=seed,
-                                                   integrator=mi.load_dict(REFERENCE_AOVS))))
-        if layers:
-            layers["depth"] *= built.unit  # back into the data's units and axes
-            if settings.up == "z":
-                layers["normal"] = layers["normal"] @ Z_UP_TO_Y_UP
-        if isinstance(built.background, tuple):
-            rgb, alpha = composite_background(rgb, alpha, np.asarray(built.background, np.float32)), None
-        return RenderResult(np.ascontiguousarray(rgb), alpha, layers, variance, done,
-                            done < settings.spp, self.backend, time.perf_counter() - start)
+                f"and {len(self.spheres):,} is over {REFERENCE_AOV_LIMIT:,}; the fast path "
+                "writes them")
+            return {}
+        else:
+            integrator = mi.load_dict(aovs.REFERENCE_AOV_INTEGRATOR)
+            image = np.array(mi.render(built.scene, spp=1, seed=seed, integrator=integrator))
+            layers = aovs.split(image, integrator.aov_names())
+        layers["depth"] *= built.unit  # back into the data's units and axes
+        if self.settings.up == "z":
+            layers["normal"] = layers["normal"] @ Z_UP_TO_Y_UP
+        return layers
 
 
-def save_result(path, result: RenderResult, exposure: float = 0.0):
-    """Write ``result`` atomically by the extension of ``path``: PNG (``exposure`` applied),
-    or EXR with its AOV layers and, when known, the variance layer. Returns the path."""
-    layers = dict(result.aovs)
-    if str(path).lower().endswith(".exr") and result.variance is not None:
-        layers["variance"] = result.variance
-    return save_image(path, result.rgb, result.alpha, layers, exposure)
+def catcher_alpha(cover, lit, white: float = 1.0):
+    """Opacity of the shadow catcher in each pixel, from the pixel means of the catcher AOVs
+    (arrays of one shape): the floor's share of the pixel times how far the light that
+    reaches it falls short of ``white`` -- a white floor's shadow as an image shows it, its
+    floor lit beyond white clipping to white wherever no shadow darkens it below."""
+    cover, lit = np.asarray(cover), np.asarray(lit)
+    radiance = lit / np.where(cover > 0, cover, 1)  # the mean over the samples on the floor
+    return cover * np.clip(1 - radiance / white, 0, 1)
 
 
 def mean_variance(weighted_sum, weighted_squares, samples: int, passes: int):
@@ -207,9 +245,3 @@ def mean_variance(weighted_sum, weighted_squares, samples: int, passes: int):
     mean = weighted_sum / samples
     spread = np.maximum(weighted_squares / samples - np.square(mean), 0)
     return (spread / (passes - 1)).astype(np.float32)
-
-
-def split_aovs(extra: np.ndarray) -> dict:
-    """AOV channels ``(H, W, 7)`` in the order of ``integrator.AOV_NAMES`` as film layers."""
-    extra = extra.astype(np.float32)
-    return {"albedo": extra[..., 0:3], "normal": extra[..., 3:6], "depth": extra[..., 6]}

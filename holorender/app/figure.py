@@ -1,5 +1,6 @@
-"""Figures of many renders: one camera for a batch (:func:`common_frame`) and a tiled grid
-of the images with optional labels (:func:`tile`, :func:`save_grid`)."""
+"""Figures of many renders: one camera for a batch (:func:`common_frame`), one radius for its
+point clouds (:func:`share_radius`), and a tiled grid of the images with optional labels
+(:func:`tile`, :func:`save_grid`, :func:`grid_tile`)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,9 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from .atomic import atomic_write
+from ..atomic import atomic_write
+from ..renderer.film import read_exr, to_srgb8, unpremultiply
+from ..spheres import SphereSet
 
 WHITE = (255, 255, 255)
 LABEL_GAP = 4  # pixels between a tile and its label
@@ -30,6 +33,35 @@ def common_frame(sphere_sets) -> tuple[float, float, float, float]:
     radius = max(float((np.linalg.norm(s.centers.astype(np.float64) - center, axis=1)
                         + s.radii).max()) for s in sets)
     return (float(center[0]), float(center[1]), float(center[2]), radius)
+
+
+def share_radius(sphere_sets: list[SphereSet], spaced: list[bool]):
+    """The sets of one figure with the point clouds sized by their spacing (``spaced``)
+    given one radius, the median of theirs, so that they render at one scale as they do
+    with one camera. Returns ``(sets, radius)``; radius None when fewer than two clouds were
+    sized by their spacing (the sets are then as they were)."""
+    which = [i for i, s in enumerate(spaced) if s]
+    if len(which) < 2:
+        return list(sphere_sets), None
+    radius = float(np.median([sphere_sets[i].radii[0] for i in which]))
+    out = list(sphere_sets)
+    for i in which:
+        s = out[i]
+        out[i] = SphereSet(s.centers, np.full(len(s), radius, dtype=np.float32), s.colors)
+    return out, radius
+
+
+def grid_tile(path: Path, exposure: float = 0.0):
+    """A written image as a tile: 8-bit RGB(A) (an EXR tone-mapped as its PNG would be)."""
+    if path.suffix.lower() == ".exr":
+        layers = read_exr(path)
+        alpha = layers.get("alpha")
+        if alpha is None:
+            return to_srgb8(layers["rgb"], exposure)
+        rgb = to_srgb8(unpremultiply(layers["rgb"], alpha), exposure)
+        return np.dstack([rgb, np.round(np.clip(alpha, 0, 1) * 255).astype(np.uint8)])
+    with Image.open(path) as image:
+        return image.convert("RGBA")
 
 
 def _as_image(image) -> Image.Image:

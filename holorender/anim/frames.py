@@ -1,0 +1,211 @@
+"""A turntable's frames on disk: ``OUT/frame_0000.png`` ..., each written atomically, and the
+record that lets an interrupted run resume (:func:`plan_run`, :func:`render_turntable`)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import re
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from PIL import Image
+
+from ..atomic import atomic_write
+from ..errors import InputError
+from ..progress import STOP_FRAME_NOTICE, FrameProgress, stop_after_pass
+from ..renderer.film import read_exr
+from ..spheres import SphereSet
+from .orbit import Turntable
+
+FRAME_TYPES = ("png", "exr")
+FRAME_NAME = re.compile(r"^frame_(\d+)\.(png|exr)$")
+MANIFEST = ".turntable.json"  # what the frames in a folder were rendered with, for --resume
+
+
+def frame_name(index: int, fmt: str = "png", frames: int = 0) -> str:
+    """``frame_0007.png``: four digits, more when the orbit needs them."""
+    digits = max(4, len(str(max(frames - 1, 0))))
+    return f"frame_{index:0{digits}d}.{fmt}"
+
+
+def parse_frames_range(text: str, frames: int, name: str = "frames_range") -> range:
+    """``A:B`` in Python slice semantics (either end may be left out or negative) over the
+    frame indices ``0 .. frames-1``; raises InputError naming ``name`` for malformed or empty
+    ranges."""
+    parts = str(text).split(":")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        a, b = (int(p) if p.strip() else None for p in parts)
+    except ValueError:
+        raise InputError(f"{name}: must be A:B (frame indices, as a Python slice), "
+                         f"got {text!r}") from None
+    selected = range(frames)[slice(a, b)]
+    if len(selected) == 0:
+        raise InputError(f"{name}: {text} selects no frame of 0..{frames - 1}")
+    return selected
+
+
+def frame_is_complete(path: Path) -> bool:
+    """A frame file that can be read back. Frames are written atomically (a temporary file
+    renamed into place), so a present file is normally complete; this also rejects empty or
+    cut-short files that something else left under a frame's name."""
+    try:
+        if path.stat().st_size == 0:
+            return False
+        if path.suffix.lower() == ".png":
+            with Image.open(path) as image:
+                image.load()
+        else:
+            read_exr(path)
+        return True
+    except Exception:  # noqa: BLE001 -- any failure to read means: render it again
+        return False
+
+
+def frames_on_disk(folder, fmt: str | None = None) -> dict[int, Path]:
+    """``{index: path}`` of the files named ``frame_NNNN.png`` / ``.exr`` in ``folder``
+    (temporary files of interrupted writes, ``.frame_NNNN.png.*.tmp``, never match).
+    ``fmt``: only that type; ``None``: PNG if there are any, else EXR."""
+    folder = Path(folder)
+    found: dict[str, dict[int, Path]] = {"png": {}, "exr": {}}
+    if folder.is_dir():
+        for entry in folder.iterdir():
+            m = FRAME_NAME.match(entry.name)
+            if m and entry.is_file():
+                found[m.group(2)][int(m.group(1))] = entry
+    if fmt is None:
+        fmt = "png" if found["png"] else "exr"
+    return dict(sorted(found[fmt].items()))
+
+
+def ordered_frames(folder, fmt: str | None = None) -> list[Path]:
+    """The frames in ``folder`` in order; InputError if there are none or one is missing."""
+    frames = frames_on_disk(folder, fmt)
+    if not frames:
+        kind = f".{fmt}" if fmt else ".png or .exr"
+        raise InputError(f"{folder}: no frames (frame_0000{kind} ...) in this folder")
+    last = max(frames)
+    missing = [i for i in range(last + 1) if i not in frames]
+    if missing:
+        sample = next(iter(frames.values()))
+        name = frame_name(missing[0], sample.suffix[1:], last + 1)
+        more = f" and {len(missing) - 1} more" if len(missing) > 1 else ""
+        raise InputError(f"{folder}: frame {missing[0]} ({name}) is missing{more}; "
+                         f"frames must be numbered 0..{last} without gaps")
+    return list(frames.values())
+
+
+# --------------------------------------------------------------------------- a whole turntable
+@dataclass
+class TurntableRun:
+    """What :func:`render_turntable` did.
+
+    ``rendered``: frame indices rendered now, in order; ``skipped``: already complete on
+    disk (``resume``); ``interrupted``: Ctrl-C stopped the run (every frame in ``rendered``
+    is on disk; the one in progress was not written); ``setup_seconds``: the build;
+    ``frame_seconds``: each rendered frame's time (the first includes kernel compilation);
+    ``spheres``: how many; ``video``: the video written of the frames, if one was;
+    ``settings``: the render settings.
+    """
+    out_dir: Path
+    frames: int
+    selected: list[int]
+    rendered: list[int] = field(default_factory=list)
+    skipped: list[int] = field(default_factory=list)
+    interrupted: bool = False
+    setup_seconds: float = 0.0
+    frame_seconds: list[float] = field(default_factory=list)
+    backend: str = "fast"
+    fmt: str = "png"
+    spheres: int = 0
+    video: Path | None = None
+    settings: object = None
+
+    def path(self, index: int) -> Path:
+        return self.out_dir / frame_name(index, self.fmt, self.frames)
+
+
+def _manifest(settings, frames: int, degrees: float, spin: bool, fmt: str) -> dict:
+    values = dataclasses.asdict(settings)
+    values.update(frames=frames, degrees=float(degrees), spin=bool(spin), format=fmt)
+    return json.loads(json.dumps(values))  # tuples as lists, as read back
+
+
+def check_manifest(out_dir: Path, manifest: dict) -> None:
+    """InputError if ``out_dir``'s frames were rendered with other settings."""
+    path = out_dir / MANIFEST
+    try:
+        previous = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return  # no record (or an unreadable one): trust the frames
+    for key in sorted(set(manifest) | set(previous)):
+        if previous.get(key) != manifest.get(key):
+            raise InputError(f"{out_dir}: its frames were rendered with {key} = "
+                             f"{previous.get(key)!r}, not {manifest.get(key)!r}; "
+                             f"drop --resume to render them again, or use another --out")
+
+
+def plan_run(settings, out_dir, frames: int, degrees: float, spin: bool, fmt: str,
+             resume: bool, frames_range: range | None) -> tuple["TurntableRun", list[int]]:
+    """Check the request, write the run's manifest (after checking the old one when
+    resuming) and return the run and the frame indices still to render."""
+    if fmt not in FRAME_TYPES:
+        raise InputError(f"frame format must be png or exr, got {fmt!r}")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    selected = list(frames_range if frames_range is not None else range(frames))
+    run = TurntableRun(out_dir, frames, selected, fmt=fmt, settings=settings)
+    manifest = _manifest(settings, frames, degrees, spin, fmt)
+    if resume:
+        check_manifest(out_dir, manifest)
+    with atomic_write(out_dir / MANIFEST, "w") as f:
+        json.dump(manifest, f, indent=1)
+    todo = []
+    for index in selected:
+        if resume and frame_is_complete(run.path(index)):
+            run.skipped.append(index)
+        else:
+            todo.append(index)
+    return run, todo
+
+
+def render_turntable(spheres: SphereSet, settings, out_dir, frames: int, degrees: float = 360.0,
+                     spin: bool = False, fmt: str = "png", resume: bool = False,
+                     frames_range: range | None = None, progress: bool | None = None,
+                     announce=None, turntable: Turntable | None = None) -> TurntableRun:
+    """Render the frames of an orbit into ``out_dir`` as ``frame_NNNN.<fmt>``.
+
+    ``frames_range``: the frame indices to render (default all); ``resume``: skip frames
+    already complete on disk. Each frame is written atomically (``RenderResult.save``: EXR with
+    the AOV layers and the variance, like ``render``). The first Ctrl-C lets the current
+    frame finish and be written, then stops (``interrupted`` set); a second abandons the
+    current frame at once (KeyboardInterrupt propagates; nothing partial is left, every
+    finished frame stays). ``turntable``: a prepared :class:`Turntable` for these settings.
+    """
+    run, todo = plan_run(settings, out_dir, frames, degrees, spin, fmt, resume, frames_range)
+    if not todo:
+        return run
+    table = turntable or Turntable(spheres, settings, frames, degrees, spin, announce)
+    run.setup_seconds = table.setup_seconds if turntable is None else 0.0
+    run.backend = table.renderer.backend
+    bar = FrameProgress(len(todo), settings.spp, progress)
+    try:
+        with stop_after_pass(notice=None if progress is False else STOP_FRAME_NOTICE) as stop:
+            for index in todo:
+                if stop.requested:
+                    break
+                began = time.perf_counter()
+                path = run.path(index)
+                bar.start(path.name)
+                result = table.render_frame(index, aovs=fmt == "exr", on_pass=bar.on_pass)
+                result.save(path)
+                run.rendered.append(index)
+                run.frame_seconds.append(time.perf_counter() - began)
+                bar.finish()
+            run.interrupted = stop.requested and len(run.rendered) < len(todo)
+    finally:
+        bar.close()
+    return run

@@ -1,0 +1,123 @@
+"""Turntables: the camera circles the spheres (or the spheres spin), one frame at a time.
+
+The Mitsuba scene is built once (:class:`~holorender.renderer.passes.Renderer`); between
+frames only the camera moves (with ``spin``: the spheres), through the built scene's
+:meth:`~holorender.renderer.scene.BuiltScene.aim_camera` and
+:meth:`~holorender.renderer.scene.BuiltScene.move_spheres`, so the kernels compiled for the
+first frame serve the rest. :class:`Turntable` renders one frame per call of
+:meth:`Turntable.render_frame` -- the seam for rendering frames elsewhere (a cluster worker
+keeps its ``Turntable`` between frames).
+
+Angles: frame ``i`` of ``frames`` is at ``azimuth + degrees * i / frames``, so a 360-degree
+orbit ends one step before its start and the video loops without a repeated frame.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..errors import InputError
+from ..renderer.camera import camera_pose
+from ..renderer.passes import RenderResult, Renderer
+from ..spheres import SphereSet
+
+
+def orbit_angles(start: float, degrees: float, frames: int) -> np.ndarray:
+    """Azimuths (degrees) of the frames: ``start + degrees * i / frames`` for i < frames."""
+    return start + degrees * np.arange(frames, dtype=np.float64) / frames
+
+
+def frame_seed(seed: int, index: int) -> int:
+    """The seed of frame ``index`` of a turntable seeded ``seed`` (31 bits): a function of
+    the two alone, so a frame rendered by itself matches the same frame of a full run."""
+    return (seed * 0x2545F491 + (index + 1) * 0x9E3779B9 + 0x3C6EF372) & 0x7FFFFFFF
+
+
+def _rotate_y(vectors: np.ndarray, degrees: float) -> np.ndarray:
+    """Turn ``(..., 3)`` vectors about +y the way the azimuth grows (+z towards +x)."""
+    t = math.radians(degrees)
+    c, s = math.cos(t), math.sin(t)
+    v = np.asarray(vectors, dtype=np.float64)
+    out = v.copy()
+    out[..., 0] = v[..., 0] * c + v[..., 2] * s
+    out[..., 2] = -v[..., 0] * s + v[..., 2] * c
+    return out
+
+
+class Turntable:
+    """One scene, built once, rendered from the frames' angles: ``render_frame(i)``.
+
+    ``settings.azimuth`` is the start angle; ``elevation``, ``distance``, ``fov`` (or
+    ``look_from`` / ``look_at``, whose offset then turns about the vertical through the
+    target) place the camera as for a still. The auto-framed distance fits the spheres'
+    bounding sphere, which turning does not change, so every frame shows the whole object.
+    ``spin``: the camera stays at the start angle and the spheres turn about the vertical
+    axis through their bounding sphere's center by minus the frame's angle step -- the same
+    views as the orbit, with the lights and the floor staying put.
+    """
+
+    def __init__(self, spheres: SphereSet, settings, frames: int, degrees: float = 360.0,
+                 spin: bool = False, announce=None):
+        if not isinstance(frames, int) or frames < 1:
+            raise InputError(f"frames: must be a whole number >= 1, got {frames!r}")
+        if not math.isfinite(degrees):
+            raise InputError(f"degrees: must be a finite number, got {degrees!r}")
+        self.frames, self.degrees, self.spin = frames, float(degrees), spin
+        self.settings = settings
+        self.angles = orbit_angles(settings.azimuth, self.degrees, frames)
+        start = time.perf_counter()
+        self.renderer = Renderer(spheres, settings, announce)
+        built = self.renderer.built
+        # the scene's own frame, as build_scene made it (y up, in units of the median radius)
+        self._centers = built.centers.astype(np.float64)
+        self.center, self.radius, self._view = built.frame_center, built.frame_radius, built.view
+        self._origin, self._target = camera_pose(self.center, self.radius, self._view)
+        self._pose = None  # the angle step (degrees from the start) the spheres are posed at
+        if spin:
+            # pose once now: the first update of the scene's parameters changes the kernel
+            # the integrator traces (measured: one more compilation at frame 1 otherwise)
+            self._spin_to(0.0)
+        self.setup_seconds = time.perf_counter() - start
+
+    # -------------------------------------------------------------------- posing
+    def camera(self, index: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(origin, target)`` of frame ``index``'s camera in scene units (y up)."""
+        if self.spin:
+            return self._origin, self._target
+        step = float(self.angles[index] - self.settings.azimuth)
+        if self._view.look_from is None:
+            return camera_pose(self.center, self.radius,
+                               self._view.replace(azimuth=float(self.angles[index])))
+        return self._target + _rotate_y(self._origin - self._target, step), self._target
+
+    def pose(self, index: int) -> None:
+        """Put the scene into frame ``index``'s pose (the camera, or the spheres with spin)."""
+        if self.spin:
+            self._spin_to(float(self.angles[index] - self.settings.azimuth))
+        else:
+            self.renderer.built.aim_camera(*self.camera(index))
+
+    def _spin_to(self, step: float) -> None:
+        if step != self._pose:
+            self.renderer.built.move_spheres(
+                self.center + _rotate_y(self._centers - self.center, -step))
+            self._pose = step
+
+    # -------------------------------------------------------------------- rendering
+    def render_frame(self, index: int, progress: bool | None = False, aovs: bool = False,
+                     on_pass=None, interruptible: bool = False) -> RenderResult:
+        """Render frame ``index`` (0-based, of the full orbit) with its own seed.
+
+        The result depends on ``index`` and the settings alone, not on the frames rendered
+        before it. ``interruptible``: Ctrl-C stops after the current pass (a partial frame);
+        by default the caller handles Ctrl-C. ``on_pass(spp)`` is called after each pass.
+        """
+        if not 0 <= index < self.frames:
+            raise InputError(f"frame {index} is not one of 0..{self.frames - 1}")
+        self.pose(index)
+        return self.renderer.render(seed=frame_seed(self.settings.seed, index),
+                                    progress=progress, aovs=aovs, on_pass=on_pass,
+                                    interruptible=interruptible)

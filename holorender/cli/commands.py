@@ -1,0 +1,149 @@
+"""What each subcommand does: call the Python API with the flags' values, print what happened.
+
+Each function takes the parsed arguments and returns the exit status. Notices go to stderr
+(nothing but errors with ``--quiet``); errors are raised and printed by
+:func:`holorender.cli.main`.
+"""
+
+from __future__ import annotations
+
+import shlex
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .. import golden as golden_checks
+from ..anim.frames import frames_on_disk, parse_frames_range
+from ..app.scene import Overrides, convert as convert_mesh, load_scene
+from ..app.stills import render_batch
+from ..app.turntable import turntable as render_turntable
+from ..app.turntable import video as write_video
+from ..errors import InputError, to_stderr
+from ..formats import SPHERE_WRITERS, save_spheres
+from ..objects import SpherizeOptions
+from .parser import SCENE_OPTIONS, flag
+
+
+def say(*parts) -> None:
+    print(*parts, file=sys.stderr)
+
+
+def overrides(args, groups=SCENE_OPTIONS) -> Overrides:
+    """The option flags given, as overrides named by their flags in errors."""
+    keys = {key for group in groups for key in group.fields()}
+    return Overrides({key: getattr(args, key) for key in keys if hasattr(args, key)}, flag)
+
+
+def announcer(args):
+    return (lambda message: None) if args.quiet else to_stderr
+
+
+def progress(args):
+    return False if args.quiet else None
+
+
+# --------------------------------------------------------------------------- stills
+def render(args) -> int:
+    """``holorender render`` and ``holorender preview``."""
+    def saved(still, result, spheres, worker):
+        if result.interrupted:
+            say(f"holorender: interrupted after {result.spp} of {still.scene.settings.spp} "
+                f"samples per pixel; saved what was rendered to {still.output}")
+        elif not args.quiet:
+            h, w = result.rgb.shape[:2]
+            say(f"{still.output}: {w}x{h}, {result.spp} spp, {spheres:,} spheres, "
+                f"{result.backend} path, {result.seconds:.1f} s"
+                + (f" on {worker}" if worker else ""))
+
+    def failed(source, error):
+        say(f"holorender: error: {error} (skipped)")
+
+    batch = render_batch(args.sources, overrides(args), output=args.output,
+                         out_dir=args.out_dir, fmt=args.format, preview=args.preview,
+                         grid=args.grid, labels=args.labels, scheduler=args.scheduler,
+                         progress=progress(args), announce=announcer(args), on_saved=saved,
+                         on_failed=failed)
+    if batch.interrupted:
+        if args.scheduler:
+            say("holorender: interrupted; the images that arrived are saved")
+        return 130
+    if (len(batch.stills) > 1 or batch.grid is not None) and (not args.quiet or batch.failed):
+        say(f"holorender: rendered {len(batch.saved)} of {len(batch.stills)} images in "
+            f"{batch.seconds:.1f} s" + (f", tiled into {batch.grid}" if batch.grid else "")
+            + (f"; failed: {', '.join(s for s, _ in batch.failed)}" if batch.failed else ""))
+    return 2 if batch.failed else 0
+
+
+def spherize(args) -> int:
+    output = Path(args.output)
+    if output.suffix.lower() not in SPHERE_WRITERS:
+        raise InputError(f"{output}: spheres are written as .scf or .ply, not '{output.suffix}'")
+    started = time.perf_counter()
+    scene = load_scene(args.source, overrides(args, (SpherizeOptions,)))
+    spheres = scene.spheres(announcer(args))
+    save_spheres(output, spheres)
+    if not args.quiet:
+        say(f"{output}: {len(spheres):,} spheres from {args.source} "
+            f"in {time.perf_counter() - started:.1f} s")
+    return 0
+
+
+def convert(args) -> int:
+    count = convert_mesh(args.source, args.output)
+    if not args.quiet:
+        say(f"{args.output}: {count:,} triangles from {args.source}")
+    return 0
+
+
+# --------------------------------------------------------------------------- animations
+def turntable(args) -> int:
+    started = time.perf_counter()
+    frames_range = (parse_frames_range(args.frames_range, args.frames, "--frames-range")
+                    if args.frames_range is not None else None)
+    resume = "holorender " + shlex.join([a for a in args.argv if a != "--resume"] + ["--resume"])
+    try:
+        run = render_turntable(args.sources[0], args.out, frames=args.frames,
+                               degrees=args.degrees, spin=args.spin, fmt=args.format,
+                               resume=args.resume, frames_range=frames_range, video=args.video,
+                               fps=args.fps, scheduler=args.scheduler, progress=progress(args),
+                               announce=announcer(args), overrides=overrides(args))
+    except KeyboardInterrupt:
+        done = len(frames_on_disk(args.out, args.format))
+        say(f"holorender: interrupted; the frame in progress was not written, {done} of "
+            f"{args.frames} frames are in {args.out}; to go on: {resume}")
+        return 130
+    if run.interrupted:
+        left = len(run.selected) - len(run.skipped) - len(run.rendered)
+        say(f"holorender: stopped after {len(run.rendered)} frames, {left} not rendered; the "
+            f"finished frames are in {args.out}; to go on: {resume}")
+        return 130
+    if not args.quiet:
+        s = run.settings
+        per = (f", {np.mean(run.frame_seconds[1:]):.2f} s a frame after the first"
+               if len(run.frame_seconds) > 1 else "")
+        skipped = f", {len(run.skipped)} already there" if run.skipped else ""
+        say(f"{args.out}: {len(run.rendered)} frames rendered{skipped} ({s.width}x{s.height}, "
+            f"{s.spp} spp, {run.spheres:,} spheres, {run.backend} path, setup "
+            f"{run.setup_seconds:.1f} s{per}; {time.perf_counter() - started:.1f} s in all)")
+        if run.video is not None:
+            say(f"{run.video}: {args.frames} frames at {args.fps:g} fps")
+    return 0
+
+
+def video(args) -> int:
+    started = time.perf_counter()
+    path = write_video(args.folder, args.output, args.fps, args.format, args.exposure)
+    if not args.quiet:
+        say(f"{path}: {len(frames_on_disk(args.folder, args.format))} frames from "
+            f"{args.folder} at {args.fps:g} fps ({time.perf_counter() - started:.1f} s)")
+    return 0
+
+
+# --------------------------------------------------------------------------- goldens
+def golden(args) -> int:
+    scenes = golden_checks.find_scenes(args.scenes, args.scenes_dir)
+    if args.golden_command == "check":
+        return golden_checks.check(scenes, args.golden_dir, args.report_dir, quiet=args.quiet)
+    return golden_checks.update(scenes, args.golden_dir, quiet=args.quiet)

@@ -1,0 +1,336 @@
+"""The ``holorender`` command's flags: every subcommand, with an example in its ``--help``.
+
+The flags of the settings -- render settings, spherizing, point clouds -- are made from the
+option classes' fields (:mod:`holorender.config`): their help text and default come from
+there, and so does the check of a flag's text, so ``--spp 0`` and ``--spp high`` are refused
+as ``--spp: must be a whole number >= 1, got ...``. Any error in the command line is one line
+and a hint to ``--help`` (:class:`UsageError`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import textwrap
+
+from .. import __version__
+from ..anim.frames import FRAME_TYPES
+from ..anim.video import DEFAULT_FPS, FPS
+from ..app.stills import FORMATS
+from ..app.turntable import DEGREES, FRAMES
+from ..config import Boolean, Choice, Invalid, Number, Optional, RenderSettings
+from ..objects import SpherizeOptions
+from ..pointcloud import CloudOptions
+
+GROUP_TITLES = {
+    "image": "image",
+    "camera": "camera (default: framed on the spheres)",
+    "scene": "scene",
+    "spherize": "spherizing objects (meshes, .iof, .tfo)",
+    "cloud": "point clouds (.ply without radius, .npy .npz .xyz .txt .csv .las)",
+}
+SCENE_OPTIONS = (RenderSettings, SpherizeOptions, CloudOptions)
+SOURCE_HELP = ("sphere file (.scf, .ply), object file to spherize on the way (mesh, .iof, "
+               ".tfo), point cloud, or scene file (.toml naming its source)")
+
+
+class UsageError(Exception):
+    """A command line that cannot be parsed: ``(prog, message)``."""
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """Wraps the description's lines to the terminal; keeps the examples' lines (indented)
+    as they are."""
+
+    def _fill_text(self, text, width, indent):
+        return "\n".join(line if line.startswith("  ") or not line else
+                         textwrap.fill(line, width, initial_indent=indent, subsequent_indent=indent)
+                         for line in text.splitlines())
+
+
+class Parser(argparse.ArgumentParser):
+    """An argparse parser whose errors are raised (:class:`UsageError`), not printed with
+    the whole usage."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message):
+        raise UsageError(self.prog, message)
+
+
+def flag(key: str) -> str:
+    """The flag of a setting: ``max_depth`` -> ``--max-depth``."""
+    return "--" + key.replace("_", "-")
+
+
+def text_type(check):
+    """An argparse ``type`` that checks a flag's text with an option's check."""
+    def parse(text):
+        try:
+            return check.parse(text)
+        except Invalid as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    return parse
+
+
+def shown_default(f) -> str:
+    spec = f.metadata["spec"]
+    if spec.shown is not None:
+        return spec.shown
+    value = f.default
+    if isinstance(value, bool):
+        return "on" if value else "off"
+    if isinstance(value, tuple):
+        return ",".join(f"{v:g}" for v in value)
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+def add_option_flags(cmd, groups=SCENE_OPTIONS) -> None:
+    """A flag for every field (with ``flag``) of the option classes ``groups``; a key two
+    classes share (``color``, ``seed``) has one flag, which sets both."""
+    seen, argument_groups = set(), {}
+    for group in groups:
+        for key, f in group.fields().items():
+            spec = f.metadata["spec"]
+            if not spec.flag or key in seen:
+                continue
+            seen.add(key)
+            g = argument_groups.get(spec.group)
+            if g is None:
+                g = argument_groups[spec.group] = cmd.add_argument_group(GROUP_TITLES[spec.group])
+            help_ = f"{spec.help} (default {shown_default(f)})"
+            check = spec.check.inner if isinstance(spec.check, Optional) else spec.check
+            if isinstance(check, Boolean):  # --ground/--no-ground; --normalize
+                action = argparse.BooleanOptionalAction if f.default is None else "store_true"
+                g.add_argument(flag(key), dest=key, action=action, default=None, help=help_)
+                continue
+            metavar = spec.metavar or ("{" + ",".join(check.options) + "}"
+                                       if isinstance(check, Choice) else None)
+            g.add_argument(flag(key), dest=key, type=text_type(spec.check), metavar=metavar,
+                           default=None, help=help_)
+
+
+def add_sources(cmd, many: bool = True) -> None:
+    cmd.add_argument("sources", nargs="+" if many else 1, metavar="SOURCE", help=SOURCE_HELP)
+
+
+def add_quiet(cmd) -> None:
+    cmd.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+
+
+def add_outputs(cmd) -> None:
+    out = cmd.add_mutually_exclusive_group()
+    out.add_argument("-o", "--output", metavar="IMAGE",
+                     help="output image, .png or .exr (one SOURCE; default: SOURCE's name as .png)")
+    out.add_argument("--out-dir", metavar="DIR",
+                     help="folder for the images of many sources (created if missing)")
+    cmd.add_argument("--format", choices=FORMATS, default="png",
+                     help="image type with --out-dir or without -o (default: png)")
+
+
+def add_scheduler(cmd, what: str) -> None:
+    cmd.add_argument("--scheduler", metavar="ADDRESS",
+                     help=f"render {what} on the Dask distributed cluster whose scheduler is at "
+                          "ADDRESS (tcp://host:8786); the files are written here")
+
+
+def build_parser() -> Parser:
+    """The whole parser; each subcommand's ``run`` names its function in
+    :mod:`holorender.cli.commands`."""
+    parser = Parser(prog="holorender", description="Path-traced images made solely of spheres.",
+                    epilog="Run 'holorender COMMAND --help' for a command's flags and an example.")
+    parser.add_argument("--version", action="version", version=f"holorender {__version__}")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                                     parser_class=Parser)
+
+    cmd = commands.add_parser(
+        "render", help="path-trace sources into PNG or EXR stills",
+        description="Path-trace sphere files (.scf, .ply), objects (meshes, .iof, .tfo), point "
+                    "clouds or scene files (.toml) into stills. The output type follows the "
+                    "extension: .png (sRGB, 8 bit) or .exr (linear float, with albedo, normal, "
+                    "depth and variance layers).",
+        epilog="examples:\n"
+               "  holorender render scenes/palm.scf -o palm.png\n"
+               "  holorender render scenes/palm.toml --spp 256 --material plastic -o palm.exr\n"
+               "  holorender render a.scf b.scf c.ply --out-dir stills/ --format exr\n"
+               "  holorender render a.ply b.ply c.ply --out-dir figs/ --look paper --grid grid.png --labels")
+    add_sources(cmd)
+    add_outputs(cmd)
+    add_quiet(cmd)
+    add_scheduler(cmd, "the images")
+    cmd.add_argument("--grid", metavar="PNG",
+                     help="after rendering, tile the images into this one figure (.png); the "
+                          "sources then share one camera (the same scale and view) and their "
+                          "clouds one point radius")
+    cmd.add_argument("--labels", action="store_true",
+                     help="with --grid: write each source's name under its image")
+    add_option_flags(cmd)
+    cmd.set_defaults(run="render", preview=False)
+
+    cmd = commands.add_parser(
+        "preview", help="a quick low-sample look at a source",
+        description="Render a quick look: 4 samples per pixel, half resolution, at most 3 "
+                    "bounces, unless flags say otherwise. Writes SOURCE-preview.png unless -o "
+                    "says where.",
+        epilog="example:\n  holorender preview scenes/palm.scf")
+    add_sources(cmd)
+    add_outputs(cmd)
+    add_quiet(cmd)
+    add_option_flags(cmd)
+    cmd.set_defaults(run="render", preview=True, scheduler=None, grid=None, labels=False)
+
+    cmd = commands.add_parser(
+        "spherize", help="turn a mesh, .iof or .tfo into a sphere scene file",
+        description="Build objects of spheres (the thesis' CreateSceneFile): a mesh (.off .obj "
+                    ".ply .stl .glb), an .iof or a .tfo file becomes spheres, each "
+                    "Phong-shaded, written as .scf (or a .ply of spheres).",
+        epilog="examples:\n"
+               "  holorender spherize ../shared/models/bunny_adaptive.off -o bunny.scf --quality 3 --radius 0.002\n"
+               "  holorender spherize scenes/tetrahedron-solid.tfo -o tet.scf --quality 2\n"
+               "  holorender spherize model.off -o model.scf --fill frame --shading flat --color 0.9,0.5,0.1")
+    cmd.add_argument("source", metavar="SOURCE", help="mesh, .iof or .tfo file")
+    cmd.add_argument("-o", "--output", required=True, metavar="SPHERES",
+                     help="sphere file to write, .scf or .ply")
+    add_quiet(cmd)
+    add_option_flags(cmd, (SpherizeOptions,))
+    cmd.set_defaults(run="spherize")
+
+    cmd = commands.add_parser(
+        "convert", help="write a mesh's triangles with vertex normals as .iof",
+        description="The thesis' OFFConverter: read a mesh, triangulate its faces (non-convex "
+                    "ones correctly), compute area-weighted vertex normals, write .iof (three "
+                    "lines a triangle, 'x y z nx ny nz' each).",
+        epilog="example:\n  holorender convert ../shared/models/L.off -o L.iof")
+    cmd.add_argument("source", metavar="MESH", help="mesh file (.off .obj .ply .stl .glb)")
+    cmd.add_argument("-o", "--output", required=True, metavar="IOF", help=".iof file to write")
+    add_quiet(cmd)
+    cmd.set_defaults(run="convert")
+
+    cmd = commands.add_parser(
+        "turntable", help="frames of the camera circling the spheres, and a video of them",
+        description="Render an orbit: the camera circles the spheres' center at the framing "
+                    "distance (or --distance, --elevation, --fov; --azimuth is the start) in "
+                    "--frames steps over --degrees, or --spin turns the spheres in front of a "
+                    "still camera. Frames are written as OUT/frame_0000.png ... (atomically); "
+                    "--video makes an MP4 (H.264) or a looping GIF of them. Every setting of "
+                    "'render' applies. The first Ctrl-C finishes the current frame and stops; "
+                    "--resume then renders only the frames that are missing.",
+        epilog="examples:\n"
+               "  holorender turntable scenes/palm.scf --frames 120 --out frames/ --video palm.mp4\n"
+               "  holorender turntable scenes/palm.toml --frames 60 --out frames/ --spin --video palm.gif --fps 20\n"
+               "  holorender turntable scenes/palm.scf --frames 120 --out frames/ --frames-range 0:60\n"
+               "  holorender turntable scenes/palm.scf --frames 120 --out frames/ --resume --video palm.mp4")
+    add_sources(cmd, many=False)
+    g = cmd.add_argument_group("turntable")
+    g.add_argument("--frames", type=text_type(FRAMES), default=120, metavar="N",
+                   help="frames in the whole orbit (default 120)")
+    g.add_argument("--out", required=True, metavar="DIR",
+                   help="folder for the frames (created if missing)")
+    g.add_argument("--video", metavar="FILE", help="also write a video of all frames: .mp4 or .gif")
+    g.add_argument("--degrees", type=text_type(DEGREES), default=360.0,
+                   help="angle the orbit covers (default 360: the last frame is one step "
+                        "before the first, so the video loops)")
+    g.add_argument("--spin", action="store_true",
+                   help="turn the spheres instead of the camera (the lights stay put)")
+    g.add_argument("--fps", type=text_type(FPS), default=DEFAULT_FPS,
+                   help="video frame rate (default 30)")
+    g.add_argument("--format", choices=FRAME_TYPES, default="png", help="frame type (default png)")
+    g.add_argument("--resume", action="store_true",
+                   help="keep the frames already complete in DIR, render the rest")
+    g.add_argument("--frames-range", metavar="A:B",
+                   help="render only frames A..B-1 of the orbit (a Python slice: 0:60, 60:, "
+                        "--frames-range=-10: for the last ten)")
+    add_quiet(g)
+    add_scheduler(g, "the frames")
+    add_option_flags(cmd)
+    cmd.set_defaults(run="turntable")
+
+    cmd = commands.add_parser(
+        "video", help="make a video of frames already on disk",
+        description="Write the frames FRAMES_DIR/frame_0000.png, frame_0001.png, ... (or .exr) "
+                    "as an MP4 (H.264) or a looping GIF, without rendering. The frames must be "
+                    "numbered from 0 without gaps; transparent frames are put on white.",
+        epilog="examples:\n"
+               "  holorender video frames/ -o palm.mp4\n"
+               "  holorender video frames/ -o palm.gif --fps 15")
+    cmd.add_argument("folder", metavar="FRAMES_DIR", help="folder of frame_NNNN.png/.exr files")
+    cmd.add_argument("-o", "--output", required=True, metavar="VIDEO", help=".mp4 or .gif to write")
+    cmd.add_argument("--fps", type=text_type(FPS), default=DEFAULT_FPS,
+                     help="frame rate (default 30)")
+    cmd.add_argument("--format", choices=FRAME_TYPES,
+                     help="use these frames (default: png if there are any, else exr)")
+    cmd.add_argument("--exposure", type=text_type(Number()), default=0.0,
+                     help="stops of exposure for EXR frames (default 0)")
+    add_quiet(cmd)
+    cmd.set_defaults(run="video")
+
+    cmd = commands.add_parser(
+        "golden", help="golden-image regression checks of the scene catalogue",
+        description="Render the scenes of a catalogue (scenes/*.toml) small and compare each "
+                    "with its golden image golden/NAME.exr, or write the goldens.",
+        epilog="examples:\n  holorender golden check\n  holorender golden update palm")
+    actions = cmd.add_subparsers(dest="golden_command", required=True, metavar="ACTION",
+                                 parser_class=Parser)
+    for name, help_, description, example in (
+            ("check", "compare renders with the goldens",
+             "Render each SCENE at its golden settings and compare it with its golden: mean "
+             "FLIP, the relative error of the image mean, and the fraction of pixels (and "
+             "pixel blocks) beyond k standard errors. One line per scene; exit status 1 and "
+             "a report folder (index.html) when any fails.",
+             "  holorender golden check\n  holorender golden check palm atoms --report /tmp/report"),
+            ("update", "render and write goldens",
+             "Render each SCENE at its golden settings and write golden/NAME.exr atomically; "
+             "says for each whether it is new, changed (with the figures) or unchanged.",
+             "  holorender golden update palm\n  holorender golden update   # every scene")):
+        action = actions.add_parser(name, help=help_, description=description,
+                                    epilog="examples:\n" + example)
+        action.add_argument("scenes", nargs="*", metavar="SCENE",
+                            help="a scene name (palm) or .toml path (default: every "
+                                 "--scenes/*.toml)")
+        action.add_argument("--scenes", dest="scenes_dir", default="scenes", metavar="DIR",
+                            help="the catalogue folder (default: scenes)")
+        action.add_argument("--golden", dest="golden_dir", default="golden", metavar="DIR",
+                            help="the goldens' folder (default: golden)")
+        if name == "check":
+            action.add_argument("--report", dest="report_dir", default="golden-report",
+                                metavar="DIR", help="where a failure's report goes "
+                                                    "(default: golden-report)")
+        action.add_argument("-q", "--quiet", action="store_true",
+                            help="print only failures" if name == "check" else "print only changes")
+        action.set_defaults(run="golden")
+    return parser
+
+
+def usage_message(parser: Parser, argv: list[str], prog: str, message: str) -> str:
+    """One line for an error in the command line: the message (``argument --spp: X`` said
+    as ``--spp: X``; an unknown flag with the closest known one), then where help is."""
+    if message.startswith("argument "):
+        message = message[len("argument "):]
+    command = _command(parser, argv)
+    if command is not None and prog == parser.prog:
+        prog = command.prog  # an unknown flag is found by the top parser: name the command
+    if message.startswith("unrecognized arguments:") and command is not None:
+        known = [s for a in command._actions for s in a.option_strings]
+        for word in message.split(":", 1)[1].split():
+            close = difflib.get_close_matches(word.split("=")[0], known, n=1)
+            if close:
+                message += f" (did you mean {close[0]}?)"
+                break
+    return f"{message}; see '{prog} --help'"
+
+
+def _command(parser: Parser, argv: list[str]):
+    """The subcommand's parser named in ``argv`` (``golden check`` too), or None."""
+    choices = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices
+    words = [a for a in argv if not a.startswith("-")]
+    if not words or words[0] not in choices:
+        return None
+    found = choices[words[0]]
+    inner = [a for a in found._actions if isinstance(a, argparse._SubParsersAction)]
+    if inner and len(words) > 1 and words[1] in inner[0].choices:
+        found = inner[0].choices[words[1]]
+    return found

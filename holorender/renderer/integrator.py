@@ -1,0 +1,334 @@
+"""``holorender_path``: a unidirectional path tracer for scenes whose spheres sit in one
+``ellipsoids`` shape.
+
+.. pluginparameters::
+
+ * - max_depth
+   - |int|
+   - Longest path depth (1: only directly visible emitters, 2: direct lighting, ...).
+     (Default: 8)
+ * - rr_depth
+   - |int|
+   - Depth from which Russian roulette may end a path. (Default: 5)
+ * - hide_emitters
+   - |bool|
+   - Hide the environment where camera rays miss (alpha 0 there). (Default: false)
+
+It does what Mitsuba's ``path`` does -- emitter sampling and BSDF sampling combined by
+multiple importance sampling (power heuristic; BSDF-sampled hits on area emitters and on
+the environment weighted too), Russian roulette, a maximum depth -- and repairs what the
+``ellipsoids`` shape leaves out:
+
+* the shape fills only ``si.n`` and ``si.sh_frame.n`` (zero tangents, zero ``wi``), which
+  would send every bounce along the normal: hits on the spheres get ``Frame3f(n)`` and a
+  fresh ``wi``;
+* the shape culls back faces, so a ray that refracted into a glass sphere never finds its
+  way out: the integrator keeps the (up to four, overlapping) spheres a path is inside and
+  intersects their far sides itself; the nearest of those and the next scene hit wins.
+  Every sphere surface is then an air/glass interface, as on the reference path;
+* the shape's hit points stray from the sphere by up to 1e-2 of its radius, so sphere hits
+  are solved again, exactly, from the centers and radii;
+* ``ellipsoids`` cannot be sampled as an area light, so self-luminous spheres (the
+  holodeck look) add their emission when a path hits them, with weight one.
+
+A floor may be made a **shadow catcher** (:meth:`set_shadow_catcher`; the paper look over a
+transparent or colored background): camera rays that hit it return no radiance and alpha
+0, and write the light that reaches the floor past the spheres into two more AOVs;
+:func:`~holorender.renderer.passes.catcher_alpha` turns their pixel means into the shadow's
+opacity. Paths that bounce
+off the floor still see it as a floor.
+
+It also writes the AOVs of :mod:`.aovs` from the camera ray's first hit: ``albedo`` (RGB),
+``nn`` (world-space shading normal) and ``dd`` (distance to the hit; 0 where the ray misses).
+
+The sphere data comes from :meth:`~HolorenderPathIntegrator.set_spheres` after loading::
+
+    integrator = mi.load_dict({"type": "holorender_path", "max_depth": 8})
+    integrator.set_spheres(shape, centers, radii, colors, emission=None)
+    integrator.set_shadow_catcher(floor_shape)   # optional
+
+The module is imported once the fast variant is selected (see :mod:`.variant`), and
+registers the integrator by name.
+"""
+
+from __future__ import annotations
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+
+from . import aovs
+from .variant import INTEGRATOR_PLUGIN
+
+INSIDE_SLOTS = 4  # nested (overlapping) glass spheres a path keeps track of
+
+
+def mis_weight(pdf_a, pdf_b):
+    """Power heuristic for two strategies; 0 where it is undefined."""
+    a2 = dr.square(pdf_a)
+    w = a2 / (a2 + dr.square(pdf_b))
+    return dr.select(dr.isfinite(w), w, 0)
+
+
+def _columns(array: np.ndarray):
+    return [np.ascontiguousarray(array[:, i], dtype=np.float32) for i in range(array.shape[1])]
+
+
+class HolorenderPathIntegrator(mi.SamplingIntegrator):
+    """Mitsuba's ``path``, for spheres in one ``ellipsoids`` shape (see the module)."""
+
+    def __init__(self, props):
+        super().__init__(props)
+        self.max_depth = props.get("max_depth", 8)
+        self.rr_depth = props.get("rr_depth", 5)
+        self.hide_emitters = props.get("hide_emitters", False)
+        self.sphere_shape = None
+        self.catcher = None
+
+    def set_spheres(self, shape, centers: np.ndarray, radii: np.ndarray,
+                    colors: np.ndarray, emission: np.ndarray | None = None) -> None:
+        """The ``ellipsoids`` shape and its data: centers ``(N, 3)``, radii ``(N,)``,
+        colors ``(N, 3)`` (for the albedo AOV) and optional emitted radiance ``(N, 3)``,
+        linear RGB."""
+        self.sphere_shape = mi.ShapePtr(shape)
+        dr.make_opaque(self.sphere_shape)  # a literal pointer would make the 2nd pass recompile
+        # only light that enters a sphere needs its way out found
+        self.track_inside = mi.has_flag(shape.bsdf().flags(), mi.BSDFFlags.Transmission)
+        self.move_spheres(centers)
+        self.radii = mi.Float(np.ascontiguousarray(radii, dtype=np.float32))
+        self.colors = mi.Color3f(*_columns(colors))
+        self.emission = None if emission is None else mi.Color3f(*_columns(emission))
+
+    def move_spheres(self, centers: np.ndarray) -> None:
+        """New centers ``(N, 3)`` for the spheres (the shape's data is moved alike)."""
+        self.centers = mi.Point3f(*_columns(centers))
+
+    def set_shadow_catcher(self, shape) -> None:
+        """Make ``shape`` (a floor) a shadow catcher for camera rays (see the module)."""
+        self.catcher = mi.ShapePtr(shape)
+        dr.make_opaque(self.catcher)
+
+    def aov_names(self):
+        catcher = [aovs.CATCHER_COVER, aovs.CATCHER_LIT] if self.catcher is not None else []
+        return aovs.CHANNELS + catcher
+
+    def to_string(self):
+        return f"HolorenderPathIntegrator[max_depth={self.max_depth}, rr_depth={self.rr_depth}]"
+
+    # ------------------------------------------------------------------------------
+    def sphere_distance(self, ray, index, active, far):
+        """Distance along ``ray`` to the near (or ``far``) side of sphere ``index``; inf
+        where it misses. Solved from the ray's closest approach, which stays accurate
+        for spheres small against their distance."""
+        center = dr.gather(mi.Point3f, self.centers, index, active)
+        radius = dr.gather(mi.Float, self.radii, index, active)
+        oc = ray.o - center
+        b = dr.dot(oc, ray.d)
+        h = dr.square(radius) - dr.squared_norm(oc - b * ray.d)
+        root = dr.safe_sqrt(h)
+        t = -b + root if far else -b - root
+        return dr.select(active & (h >= 0), t, dr.inf)
+
+    def intersect(self, scene, ray, inside, active, coherent=False):
+        """Trace ``ray``. Returns the interaction, whether it is on a sphere, whether it
+        is the far side of a sphere the ray was inside, and that sphere's slot in
+        ``inside`` (the up to four spheres, by index, that the ray travels inside)."""
+        si = scene.ray_intersect(ray, ray_flags=mi.RayFlags.All, coherent=coherent,
+                                 active=active)
+        no = mi.Bool(False)
+        if self.sphere_shape is None:
+            return si, no, no, mi.Int32(-1)
+
+        # The shape's hit points stray from the sphere by up to 1e-2 r, more than
+        # spawn_ray's offset: refracted rays would re-enter. Solve the hit again.
+        on_sphere = si.is_valid() & (si.shape == self.sphere_shape)
+        t_front = self.sphere_distance(ray, si.prim_index, on_sphere, far=False)
+        t_hit = dr.select(on_sphere & dr.isfinite(t_front), t_front, si.t)
+
+        # The far sides of the spheres we are inside, which the culling shape never reports
+        t_exit, slot, exit_index = mi.Float(dr.inf), mi.Int32(-1), mi.UInt32(0)
+        for k in range(INSIDE_SLOTS if self.track_inside else 0):
+            held = inside[k] >= 0
+            index = mi.UInt32(dr.maximum(inside[k], 0))
+            t_k = self.sphere_distance(ray, index, held, far=True)
+            nearer = held & (t_k < t_exit)
+            t_exit[nearer] = t_k
+            slot[nearer] = k
+            exit_index[nearer] = index
+        exits = (slot >= 0) & (t_exit <= t_hit)
+
+        # Sphere hits and exits: exact point, outward normal, a full shading frame
+        hit = on_sphere | exits
+        index = dr.select(exits, exit_index, si.prim_index)
+        t = dr.select(exits, t_exit, t_hit)
+        center = dr.gather(mi.Point3f, self.centers, index, hit)
+        radius = dr.gather(mi.Float, self.radii, index, hit)
+        n = dr.normalize(ray(t) - center)
+        si.t[hit] = t
+        si.p[hit] = dr.fma(n, radius, center)
+        si.n[hit] = n
+        si.prim_index[hit] = index
+        si.shape[hit] = self.sphere_shape
+        si.sh_frame[hit] = mi.Frame3f(n)
+        si.wi[hit] = si.sh_frame.to_local(-ray.d)
+        return si, hit, exits, slot
+
+    def update_inside(self, inside, on_sphere, exits, slot, prim_index, goes_in):
+        """The spheres a new ray starts inside: leaving through a far side drops that
+        sphere, refracting in through a near side adds it (to the first free slot;
+        a fifth nested sphere is not tracked)."""
+        if not self.track_inside:
+            return inside
+        leaves = exits & ~goes_in
+        enters = on_sphere & ~exits & goes_in
+        placed = mi.Bool(False)
+        for k in range(INSIDE_SLOTS):
+            put = enters & ~placed & (inside[k] < 0)
+            inside[k] = dr.select(leaves & (slot == k), -1,
+                                  dr.select(put, mi.Int32(prim_index), inside[k]))
+            placed |= put
+        return inside
+
+    def sphere_emission(self, si, on_sphere):
+        if self.emission is None:
+            return mi.Color3f(0)
+        return dr.gather(mi.Color3f, self.emission, si.prim_index, on_sphere)
+
+    def first_hit_aovs(self, si, on_sphere, bsdf) -> dict:
+        """albedo, shading normal and distance of the camera ray's first hit, by channel."""
+        valid = si.is_valid()
+        albedo = bsdf.eval_diffuse_reflectance(si, valid)
+        if self.sphere_shape is not None:
+            # each sphere's own color, also for metal and glass (no diffuse part)
+            albedo[on_sphere] = dr.gather(mi.Color3f, self.colors, si.prim_index, on_sphere)
+        normal = dr.select(valid, si.sh_frame.n, 0)
+        depth = dr.select(valid, si.t, 0)
+        values = [albedo.x, albedo.y, albedo.z, normal.x, normal.y, normal.z, depth]
+        return dict(zip([*aovs.LAYERS["albedo"], *aovs.LAYERS["normal"], *aovs.LAYERS["depth"]],
+                        values))
+
+    def catcher_light(self, scene, sampler, si, bsdf, caught) -> dict:
+        """The catcher AOVs of camera rays that hit the catcher (``caught``): a cover of
+        1, and the luminance of the light that reaches it past the spheres -- the environment by
+        one BSDF sample, area lights by one emitter sample. Only the spheres block
+        light here: the sky seen past an area light is not shadowed."""
+        ctx = mi.BSDFContext()
+
+        def past_spheres(ray, active):
+            hit = scene.ray_intersect_preliminary(ray, active=active)
+            return active & ~(hit.is_valid() & (hit.shape == self.sphere_shape))
+
+        # the environment, by BSDF sampling (for a matte floor: its cosine)
+        lit = mi.Spectrum(0)
+        environment = scene.environment()
+        if environment is not None:
+            bs, weight = bsdf.sample(ctx, si, sampler.next_1d(), sampler.next_2d(), caught)
+            sky = dr.zeros(mi.SurfaceInteraction3f)
+            sky.wi = -si.to_world(bs.wo)
+            seen = past_spheres(si.spawn_ray(-sky.wi), caught & (bs.pdf > 0))
+            lit[seen] += weight * environment.eval(sky, seen)
+
+        # area lights, by emitter sampling; a sample of the environment is left out
+        # (counted above), which the emitter choice's weight accounts for
+        ds, em_weight = scene.sample_emitter_direction(si, sampler.next_2d(), False, caught)
+        light = caught & (ds.pdf != 0) & ~mi.has_flag(ds.emitter.flags(),
+                                                      mi.EmitterFlags.Infinite)
+        light = past_spheres(si.spawn_ray_to(ds.p), light)
+        lit[light] += bsdf.eval(ctx, si, si.to_local(ds.d), light) * em_weight
+        return {aovs.CATCHER_COVER: dr.select(caught, mi.Float(1), 0),
+                aovs.CATCHER_LIT: mi.luminance(lit)}
+
+    # ------------------------------------------------------------------------------
+    @dr.syntax
+    def sample(self, scene, sampler, ray, medium=None, active=True):
+        """Trace one path from the camera ray ``ray``.
+
+        Returns ``(L, valid, aov_values)``: the radiance along it, whether the ray counts
+        for alpha (it hit something, or sees the environment), and the values of
+        :meth:`aov_names`, in that order.
+        """
+        bsdf_ctx = mi.BSDFContext()
+
+        # --------------------------- Loop state ---------------------------
+        ray = mi.Ray3f(ray)
+        L = mi.Spectrum(0)
+        β = mi.Spectrum(1)
+        η = mi.Float(1)
+        depth = mi.UInt32(0)
+        inside = mi.Vector4i(-1)
+        active = mi.Bool(active)
+        prev_si = dr.zeros(mi.SurfaceInteraction3f)
+        prev_bsdf_pdf = mi.Float(1)
+        prev_bsdf_delta = mi.Bool(True)
+
+        # ---------------- First hit: alpha and AOVs ----------------
+        si, on_sphere, exits, slot = self.intersect(scene, ray, inside, active, coherent=True)
+        bsdf = si.bsdf(ray)
+        aov_values = self.first_hit_aovs(si, on_sphere, bsdf)
+        valid = si.is_valid()
+        if not self.hide_emitters and scene.environment() is not None:
+            valid = mi.Bool(True)
+
+        # ------------- Shadow catcher: seen, it only records its light -------------
+        if self.catcher is not None:
+            caught = active & si.is_valid() & (si.shape == self.catcher)
+            aov_values.update(self.catcher_light(scene, sampler, si, bsdf, caught))
+            active &= ~caught
+            valid &= ~caught
+
+        while active:
+            # ---------------------- Direct emission ----------------------
+            if self.hide_emitters:
+                active &= ~((depth == 0) & ~si.is_valid())
+
+            # Emitters hit by BSDF sampling, MIS-weighted against emitter sampling
+            ds = mi.DirectionSample3f(scene, si=si, ref=prev_si)
+            em_pdf = scene.pdf_emitter_direction(prev_si, ds, ~prev_bsdf_delta)
+            L += β * mis_weight(prev_bsdf_pdf, em_pdf) * ds.emitter.eval(si, active & (prev_bsdf_pdf > 0))
+
+            # Self-luminous spheres cannot be emitter-sampled: weight one
+            L += β * self.sphere_emission(si, on_sphere & active)
+
+            # Continue the path from here?
+            active_next = active & (depth + 1 < self.max_depth) & si.is_valid()
+
+            # ---------------------- Emitter sampling ----------------------
+            # (a shadow ray from inside a sphere meets its surface: always occluded)
+            active_em = active_next & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
+            active_em &= dr.all(inside < 0)
+            ds, em_weight = scene.sample_emitter_direction(si, sampler.next_2d(), True, active_em)
+            active_em &= ds.pdf != 0
+            wo = si.to_local(ds.d)
+            bsdf_value_em, bsdf_pdf_em = bsdf.eval_pdf(bsdf_ctx, si, wo, active_em)
+            mis_em = dr.select(ds.delta, 1, mis_weight(ds.pdf, bsdf_pdf_em))
+            L[active_em] += β * mis_em * bsdf_value_em * em_weight
+
+            # ----------------------- BSDF sampling ------------------------
+            bs, bsdf_weight = bsdf.sample(bsdf_ctx, si, sampler.next_1d(), sampler.next_2d(),
+                                          active_next)
+            wo_world = si.to_world(bs.wo)
+            ray = si.spawn_ray(wo_world)
+            inside = self.update_inside(inside, on_sphere, exits, slot, si.prim_index,
+                                        dr.dot(wo_world, si.n) < 0)
+            β *= bsdf_weight
+            η *= bs.eta
+            prev_si = dr.detach(si, True)
+            prev_bsdf_pdf = bs.pdf
+            prev_bsdf_delta = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
+
+            # ---------------------- Russian roulette ----------------------
+            depth += 1
+            β_max = dr.max(β)
+            rr_prob = dr.minimum(β_max * dr.square(η), 0.95)
+            rr_active = depth >= self.rr_depth
+            β[rr_active] *= dr.rcp(rr_prob)
+            rr_continue = sampler.next_1d() < rr_prob
+            active = active_next & (~rr_active | rr_continue) & (β_max != 0)
+
+            # ------------------------- Next hit ---------------------------
+            si, on_sphere, exits, slot = self.intersect(scene, ray, inside, active)
+            bsdf = si.bsdf(ray)
+
+        return L, valid, [aov_values[name] for name in self.aov_names()]
+
+mi.register_integrator(INTEGRATOR_PLUGIN, lambda props: HolorenderPathIntegrator(props))

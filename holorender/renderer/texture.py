@@ -1,0 +1,60 @@
+"""``sphere_color``: a texture that gives each sphere of an ``ellipsoids`` shape its own color.
+
+Mitsuba's stock ``mesh_attribute`` texture renders black on ``ellipsoids`` (the shape only
+implements the 1-, 3- and X-valued attribute calls, not the spectral one that texture uses),
+so this texture gathers the color array by ``si.prim_index`` itself. Any stock BSDF can
+take it as its albedo::
+
+    tex = mi.load_dict({"type": "sphere_color"})
+    tex.set_colors(colors)            # float32 (N, 3), linear RGB in [0, 1]
+    bsdf = mi.load_dict({"type": "diffuse", "reflectance": tex})
+
+The module is imported once the fast variant is selected (see :mod:`.variant`).
+"""
+
+from __future__ import annotations
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+
+from .variant import TEXTURE_PLUGIN
+
+
+class SphereColorTexture(mi.Texture):
+    """Each sphere's color, gathered by ``si.prim_index`` (see the module docstring)."""
+
+    def __init__(self, props):
+        super().__init__(props)
+        self.colors = mi.Color3f(0.5)
+        self.mean_value = 0.5
+
+    def set_colors(self, colors: np.ndarray) -> None:
+        """``colors``: float32 ``(N, 3)``, linear RGB, row i for sphere i."""
+        colors = np.ascontiguousarray(colors, dtype=np.float32)
+        self.colors = mi.Color3f(*(colors[:, c] for c in range(3)))
+        self.mean_value = float(colors.mean()) if len(colors) else 0.0
+
+    def eval(self, si, active=True):
+        return dr.gather(mi.Color3f, self.colors, si.prim_index, active)
+
+    def eval_3(self, si, active=True):
+        return self.eval(si, active)
+
+    def eval_1(self, si, active=True):
+        return mi.luminance(self.eval(si, active))
+
+    def mean(self):
+        return self.mean_value
+
+    def max(self):
+        return 1.0
+
+    def is_spatially_varying(self):
+        return True
+
+    def to_string(self):
+        return f"SphereColorTexture[{dr.width(self.colors)} colors]"
+
+
+mi.register_texture(TEXTURE_PLUGIN, SphereColorTexture)
