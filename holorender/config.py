@@ -39,7 +39,7 @@ from typing import Callable, ClassVar, Mapping
 from .errors import InputError
 
 MATERIALS = ("matte", "plastic", "metal", "glass", "paper")
-LIGHTINGS = ("studio", "sunsky")
+LIGHTINGS = ("studio", "sun", "sunsky")
 BACKENDS = ("fast", "reference")
 UP_AXES = ("y", "z")
 SAMPLERS = ("multijitter", "stratified", "independent", "ldsampler")
@@ -376,10 +376,24 @@ class RenderSettings(Options):
     backend: str = setting("fast", Choice(BACKENDS),
                            "fast: one ellipsoids shape, holorender's integrator; reference: one "
                            "Mitsuba sphere per element, stock path tracer", "image")
-    sampler: str = setting("multijitter", Choice(SAMPLERS), "sample generator", "image")
+    sampler: str = setting("multijitter", Choice(SAMPLERS),
+                           "sample generator (the fast path: one stratified pattern per "
+                           "pixel for all passes, or independent samples)", "image")
     pass_spp: int | None = setting(None, Optional(Whole(1)),
                                    "samples per pixel per progress pass", "image",
                                    shown="automatic")
+    noise_threshold: float | None = setting(
+        None, Optional(Number(positive=True)),
+        "adaptive sampling: stop sampling a pixel once its relative standard error is below "
+        "this (0.02: 2 %); --spp is then the most a pixel gets", "image", shown="off")
+    min_spp: int = setting(16, Whole(1), "with --noise-threshold: samples every pixel gets "
+                           "before it may stop", "image")
+    time_limit: float | None = setting(None, Optional(Number(positive=True)),
+                                       "stop after the pass that reaches this many seconds, "
+                                       "and save what was rendered", "image", shown="none")
+    clamp: float = setting(0.0, Number(at_least=0),
+                           "bound on the largest channel of each indirect contribution: "
+                           "removes fireflies, biased (0: off)", "image")
     # camera
     azimuth: float = setting(30.0, Number(), "degrees about the up axis (0: on the +z side)",
                              "camera")
@@ -396,8 +410,8 @@ class RenderSettings(Options):
     up: str = setting("y", Choice(UP_AXES), "the data's up axis", "camera")
     # the scene around the spheres
     lighting: str = setting("studio", Choice(LIGHTINGS),
-                            "studio: a soft key light and a dim even environment; sunsky: "
-                            "Mitsuba's sun and sky", "scene")
+                            "studio: a soft key light and a dim even environment; sun: a sun "
+                            "and an even sky; sunsky: Mitsuba's sun and sky", "scene")
     material: str = setting("matte", Choice(MATERIALS),
                             "sphere material; each sphere's color is its albedo", "scene")
     look: str = setting("shaded", Choice(LOOKS),

@@ -43,13 +43,18 @@ class PassProgress:
         self._last = time.perf_counter()
         return self
 
-    def update(self, spp: int) -> None:
-        """Record a finished pass of ``spp`` samples per pixel."""
+    def update(self, spp: int, pixels: int | None = None, converged: float | None = None) -> None:
+        """Record a finished pass of ``spp`` samples per pixel in ``pixels`` of the image's
+        pixels (default: all); ``converged``: the share of pixels done (adaptive sampling)."""
         now = time.perf_counter()
         seconds, self._last = now - self._last, now
+        parts = []
+        if converged is not None:
+            parts.append(f"{100 * converged:.0f} % converged")
         if seconds > 0:
-            self._bar.set_postfix_str(f"{spp * self.pixels / seconds / 1e6:.2f} M paths/s",
-                                      refresh=False)
+            paths = spp * (self.pixels if pixels is None else pixels)
+            parts.append(f"{paths / seconds / 1e6:.2f} M paths/s")
+        self._bar.set_postfix_str(", ".join(parts), refresh=False)
         self._bar.update(spp)
 
     def __exit__(self, *exc) -> None:

@@ -479,15 +479,21 @@ def test_old_libllvm_in_a_real_process_falls_back_instead_of_aborting():
 
 @pytest.fixture
 def render_calls(monkeypatch):
-    """Record the spp of every mi.render call (one per pass)."""
+    """Record the samples per pixel of every pass: the fast path's traces, the reference
+    path's mi.render calls."""
     calls = []
-    real = mi.render
+    real_trace, real_render = passes.Renderer.trace, mi.render
 
-    def counting(*args, **kwargs):
+    def counting_trace(self, pixels, first, count, seed):
+        calls.append(count)
+        return real_trace(self, pixels, first, count, seed)
+
+    def counting_render(*args, **kwargs):
         calls.append(kwargs.get("spp"))
-        return real(*args, **kwargs)
+        return real_render(*args, **kwargs)
 
-    monkeypatch.setattr(mi, "render", counting)
+    monkeypatch.setattr(passes.Renderer, "trace", counting_trace)
+    monkeypatch.setattr(mi, "render", counting_render)
     return calls
 
 
@@ -500,6 +506,10 @@ def test_passes_add_up_to_the_requested_spp(pile, render_calls):
     result = rendered(pile, spp=16, pass_spp=5)
     assert render_calls == [5, 5, 5, 1]
     assert result.spp == 16 and not result.interrupted
+    # on the reference path too
+    render_calls.clear()
+    result = rendered(pile, spp=8, pass_spp=4, backend="reference")
+    assert render_calls == [4, 4] and result.spp == 8
 
 
 def test_ctrl_c_stops_after_the_current_pass(pile, render_calls, monkeypatch):

@@ -102,7 +102,7 @@ def add_option_flags(cmd, groups=SCENE_OPTIONS) -> None:
             g = argument_groups.get(spec.group)
             if g is None:
                 g = argument_groups[spec.group] = cmd.add_argument_group(GROUP_TITLES[spec.group])
-            help_ = f"{spec.help} (default {shown_default(f)})"
+            help_ = f"{spec.help} (default {shown_default(f)})".replace("%", "%%")
             check = spec.check.inner if isinstance(spec.check, Optional) else spec.check
             if isinstance(check, Boolean):  # --ground/--no-ground; --normalize
                 action = argparse.BooleanOptionalAction if f.default is None else "store_true"

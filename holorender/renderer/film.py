@@ -1,4 +1,5 @@
-"""Image output: linear OpenEXR with AOV layers, and sRGB PNG for viewing.
+"""The film: what a render's samples add up to (:class:`Accumulator`), and the images written
+of it -- linear OpenEXR with AOV layers, and sRGB PNG for viewing.
 
 Arrays are float32 NumPy arrays with rows top to bottom:
 
@@ -35,7 +36,63 @@ AOV_CHANNELS = {
     "normal": ("normal.X", "normal.Y", "normal.Z"),
     "depth": ("depth.Z",),
     "variance": ("variance.R", "variance.G", "variance.B"),  # of each pixel's mean
+    "spp": ("spp.Y",),  # samples each pixel got (adaptive sampling gives them unequally)
 }
+
+LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
+
+
+class Accumulator:
+    """Per-pixel sums over the passes of a render, for ``pixels`` pixels of ``channels``
+    channels: of each channel, weighted by the pass's samples; and of each pass's finished
+    color (what the pass alone would show) and of its luminance, and their squares, which
+    give each pixel's variance from the spread of its passes.
+
+    :meth:`add` takes a pass over some of the pixels; a pixel's passes need not be those of
+    the others (adaptive sampling stops pixels early).
+    """
+
+    def __init__(self, pixels: int, channels: int):
+        self.sums = np.zeros((pixels, channels))
+        self.samples = np.zeros(pixels, dtype=np.int64)
+        self.passes = np.zeros(pixels, dtype=np.int64)
+        self.color = np.zeros((pixels, 4))          # rgb and luminance, weighted by samples
+        self.color_squares = np.zeros((pixels, 4))
+
+    def add(self, pixels: np.ndarray, sums: np.ndarray, count: int, color: np.ndarray) -> None:
+        """A pass of ``count`` samples in each of ``pixels`` (indices): their channel sums
+        ``(P, C)`` and the pass's finished color ``(P, 3)``."""
+        color = np.concatenate([color, (color @ LUMINANCE)[:, None]], axis=1)
+        self.sums[pixels] += sums
+        self.samples[pixels] += count
+        self.passes[pixels] += 1
+        self.color[pixels] += color * count
+        self.color_squares[pixels] += np.square(color) * count
+
+    def mean(self) -> np.ndarray:
+        """Each pixel's mean of each channel ``(pixels, C)``."""
+        return self.sums / np.maximum(self.samples, 1)[:, None]
+
+    def variance(self, pixels=slice(None)) -> np.ndarray | None:
+        """Variance of each pixel's mean ``(P, 4)`` (rgb and luminance): the spread of its
+        passes around the mean, weighted by their samples, over ``passes - 1``, divided by
+        its passes. None while any of them has fewer than two passes."""
+        passes = self.passes[pixels]
+        if passes.size == 0 or passes.min() < 2:
+            return None
+        samples = self.samples[pixels][:, None]
+        mean = self.color[pixels] / samples
+        spread = np.maximum(self.color_squares[pixels] / samples - np.square(mean), 0)
+        return spread / (passes - 1)[:, None]
+
+    def relative_error(self, pixels: np.ndarray, floor: float) -> np.ndarray | None:
+        """Relative standard error of the luminance of each of ``pixels``: its standard error
+        over its mean, or over ``floor`` where the mean is darker; None while unknown."""
+        variance = self.variance(pixels)
+        if variance is None:
+            return None
+        mean = self.color[pixels, 3] / self.samples[pixels]
+        return np.sqrt(variance[:, 3]) / np.maximum(mean, floor)
 
 
 def check_output_path(path) -> Path:

@@ -13,6 +13,11 @@
  * - hide_emitters
    - |bool|
    - Hide the environment where camera rays miss (alpha 0 there). (Default: false)
+ * - clamp
+   - |float|
+   - Upper bound on the largest channel of each indirect contribution (light reaching a
+     path after its first bounce), as Cycles' "clamp indirect": removes fireflies, biased.
+     0: no clamping. (Default: 0)
 
 It does what Mitsuba's ``path`` does -- emitter sampling and BSDF sampling combined by
 multiple importance sampling (power heuristic; BSDF-sampled hits on area emitters and on
@@ -43,9 +48,14 @@ It also writes the AOVs of :mod:`.aovs` from the camera ray's first hit: ``albed
 
 The sphere data comes from :meth:`~HolorenderPathIntegrator.set_spheres` after loading::
 
-    integrator = mi.load_dict({"type": "holorender_path", "max_depth": 8})
+    integrator = mi.load_dict({"type": "holorender_path", "max_depth": 8, "clamp": 10})
     integrator.set_spheres(shape, centers, radii, colors, emission=None)
     integrator.set_shadow_catcher(floor_shape)   # optional
+    sums = integrator.trace(scene, pixels, first=0, count=16, pattern=64, seed=0)
+
+:meth:`~HolorenderPathIntegrator.trace` renders any set of pixels, a range of their
+samples at a time, from the patterns of :mod:`.sampler` (``mi.render`` would render every
+pixel, each pass with a pattern of its own), and returns each pixel's sums of its channels.
 
 The module is imported once the fast variant is selected (see :mod:`.variant`), and
 registers the integrator by name.
@@ -58,6 +68,7 @@ import mitsuba as mi
 import numpy as np
 
 from . import aovs
+from .sampler import PatternSampler
 from .variant import INTEGRATOR_PLUGIN
 
 INSIDE_SLOTS = 4  # nested (overlapping) glass spheres a path keeps track of
@@ -82,6 +93,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         self.max_depth = props.get("max_depth", 8)
         self.rr_depth = props.get("rr_depth", 5)
         self.hide_emitters = props.get("hide_emitters", False)
+        self.clamp = props.get("clamp", 0.0)
         self.sphere_shape = None
         self.catcher = None
 
@@ -112,8 +124,58 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         catcher = [aovs.CATCHER_COVER, aovs.CATCHER_LIT] if self.catcher is not None else []
         return aovs.CHANNELS + catcher
 
+    def channels(self) -> list[str]:
+        """What :meth:`trace` sums per pixel, in order: R G B, alpha, then the AOVs."""
+        return ["R", "G", "B", "A", *self.aov_names()]
+
     def to_string(self):
-        return f"HolorenderPathIntegrator[max_depth={self.max_depth}, rr_depth={self.rr_depth}]"
+        return (f"HolorenderPathIntegrator[max_depth={self.max_depth}, rr_depth={self.rr_depth}, "
+                f"clamp={self.clamp}]")
+
+    # ------------------------------------------------------------------------------
+    def trace(self, scene, pixels: np.ndarray, first: int, count: int, pattern: int,
+              seed: int) -> np.ndarray:
+        """Samples ``first .. first + count - 1`` of each pixel's pattern of ``pattern``
+        samples (:class:`~.sampler.PatternSampler`) in the pixels ``pixels`` (uint32 ids,
+        row by row from the top left). Returns float32 ``(len(pixels), C)``: each pixel's
+        sums over its samples of :meth:`channels` -- radiance, alpha (the share of samples
+        that hit something, or see the environment), AOVs. A pixel's sums depend on the
+        pixel, the samples and the seed alone, not on the other pixels traced with it.
+        """
+        sensor = scene.sensors()[0]
+        width, height = (int(v) for v in sensor.film().crop_size())
+        per_pixel = dr.opaque(mi.UInt32, count)
+        lane = dr.arange(mi.UInt32, len(pixels) * count)
+        slot = lane // per_pixel
+        pixel = dr.gather(mi.UInt32, mi.UInt32(np.ascontiguousarray(pixels, np.uint32)), slot)
+        sampler = PatternSampler(pixel, dr.opaque(mi.UInt32, first) + lane - slot * per_pixel,
+                                 pattern, seed)
+
+        # --------------------- Camera ray through the pixel ---------------------
+        row = pixel // width
+        position = mi.Vector2f(mi.Float(pixel - row * width), mi.Float(row)) + sampler.next_2d()
+        ray, weight = sensor.sample_ray(0.0, 0.0, position * mi.ScalarVector2f(1 / width,
+                                                                             1 / height),
+                                        mi.Point2f(0.5))
+
+        # --------------------- The path, then each pixel's sums ---------------------
+        L, valid, aov_values = self.sample(scene, sampler, ray, None, mi.Bool(True))
+        L = L * weight
+        lanes = dr.zeros(mi.Float, dr.width(lane))  # a constant (alpha 1: the sky) as wide
+        values = [lanes + v for v in (L.x, L.y, L.z, dr.select(valid, mi.Float(1), 0),
+                                      *aov_values)]
+        dr.eval(values)  # one kernel for the paths: reductions of unevaluated outputs would
+        sums = [dr.block_sum(v, count) for v in values]  # each run the paths again
+        dr.eval(sums)
+        return np.stack([np.asarray(s, dtype=np.float32) for s in sums], axis=1)
+
+    def clamped(self, contribution, bounce):
+        """``contribution`` (light reaching a path's ``bounce``-th hit, 0 the first) with its
+        largest channel held to :attr:`clamp` where ``bounce >= 1``."""
+        if not self.clamp > 0:
+            return contribution
+        peak = dr.max(contribution)
+        return contribution * dr.select((bounce >= 1) & (peak > self.clamp), self.clamp / peak, 1)
 
     # ------------------------------------------------------------------------------
     def sphere_distance(self, ray, index, active, far):
@@ -284,10 +346,12 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
             # Emitters hit by BSDF sampling, MIS-weighted against emitter sampling
             ds = mi.DirectionSample3f(scene, si=si, ref=prev_si)
             em_pdf = scene.pdf_emitter_direction(prev_si, ds, ~prev_bsdf_delta)
-            L += β * mis_weight(prev_bsdf_pdf, em_pdf) * ds.emitter.eval(si, active & (prev_bsdf_pdf > 0))
+            # (light found at the hit after bounce d lit the path's hit d - 1)
+            L += self.clamped(β * mis_weight(prev_bsdf_pdf, em_pdf)
+                              * ds.emitter.eval(si, active & (prev_bsdf_pdf > 0)), mi.Int32(depth) - 1)
 
             # Self-luminous spheres cannot be emitter-sampled: weight one
-            L += β * self.sphere_emission(si, on_sphere & active)
+            L += self.clamped(β * self.sphere_emission(si, on_sphere & active), mi.Int32(depth) - 1)
 
             # Continue the path from here?
             active_next = active & (depth + 1 < self.max_depth) & si.is_valid()
@@ -301,7 +365,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
             wo = si.to_local(ds.d)
             bsdf_value_em, bsdf_pdf_em = bsdf.eval_pdf(bsdf_ctx, si, wo, active_em)
             mis_em = dr.select(ds.delta, 1, mis_weight(ds.pdf, bsdf_pdf_em))
-            L[active_em] += β * mis_em * bsdf_value_em * em_weight
+            L[active_em] += self.clamped(β * mis_em * bsdf_value_em * em_weight, depth)
 
             # ----------------------- BSDF sampling ------------------------
             bs, bsdf_weight = bsdf.sample(bsdf_ctx, si, sampler.next_1d(), sampler.next_2d(),

@@ -1,9 +1,22 @@
 """Render a SphereSet: choose the backend, build the scene once, path-trace it in passes.
 
 :func:`render` is the entry point; :class:`Renderer` keeps the built scene to render it again
-(another seed, a moved camera or spheres: turntables). Each pass is one ``mi.render`` call of
-:func:`pass_size` samples per pixel with its own seed (:func:`pass_seed`); the passes' means
-are accumulated, and their spread gives each pixel's variance (:func:`mean_variance`).
+(another seed, a moved camera or spheres: turntables). A render is a series of passes, each
+``count`` more samples in every pixel still rendering; the film (:class:`~.film.Accumulator`)
+adds them up, and the spread of the passes gives each pixel's variance.
+
+* The fast path traces the pixels itself (:meth:`~.integrator.HolorenderPathIntegrator.trace`):
+  every pixel draws from one stratified pattern of samples for the whole render, the passes
+  taking its samples in turn (:mod:`.sampler`), and a pass may trace only some pixels.
+* The reference path renders each pass with ``mi.render`` (a pattern of its own per pass,
+  every pixel).
+
+Adaptive sampling (``noise_threshold``): once every pixel has ``min_spp`` samples in
+:data:`ADAPTIVE_MIN_PASSES` passes or more, a pixel whose relative standard error (of its
+luminance, from the spread of its passes) is below the threshold stops; the fast path's
+later passes trace only the others, the reference path stops when all are done. A time limit
+stops after the pass that reaches it, and Ctrl-C after the current pass; the result holds
+what was rendered.
 """
 
 from __future__ import annotations
@@ -19,7 +32,7 @@ from ..errors import to_stderr
 from ..progress import STOP_NOTICE, PassProgress, StopRequest, stop_after_pass
 from ..spheres import SphereSet
 from . import aovs
-from .film import composite_background, save_image
+from .film import Accumulator, composite_background, save_image
 from .scene import Z_UP_TO_Y_UP, build_scene
 from .variant import resolve_backend, use_variant
 
@@ -30,6 +43,9 @@ GLOSSY_PRESETS = ("plastic", "paper")
 GLOSSY_BUILD_S = 0.0065
 GLOSSY_NOTICE_COLORS = 1_000
 PATHS_PER_PASS = 2_000_000  # enough work per pass to keep both cores busy, short enough for a bar
+MIN_PASSES = 4              # passes of a render at least: its variance is known
+ADAPTIVE_MIN_PASSES = 8     # passes before a pixel may stop: its variance is known well enough
+RELATIVE_FLOOR = 0.05       # pixels darker than this are judged against it, not their mean
 
 
 @dataclass
@@ -44,8 +60,11 @@ class RenderResult:
             data's units; 0 where it misses); empty unless asked for.
         variance: float32 ``(H, W, 3)`` variance of each pixel's mean (the square of its
             standard error), estimated from the spread of the passes; None with one pass.
-        spp: samples per pixel rendered (fewer than asked when interrupted).
+        samples: float32 ``(H, W)`` samples each pixel got (fewer than ``spp`` where
+            adaptive sampling stopped it).
+        spp: the most samples any pixel got (fewer than asked when stopped early).
         interrupted: the render stopped early on Ctrl-C.
+        time_limited: the render stopped at its time limit.
         backend: ``"fast"`` or ``"reference"``, the one that rendered.
         seconds: wall-clock time of the build and the passes.
         exposure: stops applied when saved as PNG (the settings').
@@ -59,24 +78,31 @@ class RenderResult:
     backend: str = "fast"
     seconds: float = 0.0
     exposure: float = 0.0
+    samples: np.ndarray | None = None
+    time_limited: bool = False
 
     def save(self, path):
         """Write the image atomically by the extension of ``path``: PNG (the exposure
-        applied), or EXR with the AOV layers and, when known, the variance layer (linear,
-        32-bit float). Returns the path."""
+        applied), or EXR with the AOV layers and, when known, the variance and sample-count
+        layers (linear, 32-bit float). Returns the path."""
         layers = dict(self.aovs)
-        if str(path).lower().endswith(".exr") and self.variance is not None:
-            layers["variance"] = self.variance
+        if str(path).lower().endswith(".exr"):
+            if self.variance is not None:
+                layers["variance"] = self.variance
+            if self.samples is not None:
+                layers["spp"] = self.samples
         return save_image(path, self.rgb, self.alpha, layers, self.exposure)
 
 
-def pass_size(spp: int, pixels: int, requested: int | None = None) -> int:
-    """Samples per pixel in one pass: the requested size, or the largest divisor of ``spp``
-    that keeps a pass near :data:`PATHS_PER_PASS` (equal passes reuse one compiled kernel)."""
+def pass_size(spp_left: int, pixels: int, spp: int, requested: int | None = None) -> int:
+    """Samples per pixel in the next pass, of ``spp_left`` still to render in ``pixels``
+    pixels (of ``spp`` in all): the requested size, or the largest power of two that keeps
+    a pass near :data:`PATHS_PER_PASS` paths, short enough that a render has
+    :data:`MIN_PASSES` passes."""
     if requested is not None:
-        return min(requested, spp)
-    target = max(1, PATHS_PER_PASS // max(pixels, 1))
-    return max(d for d in range(1, min(spp, target) + 1) if spp % d == 0)
+        return min(requested, spp_left)
+    target = min(max(1, PATHS_PER_PASS // max(pixels, 1)), max(1, spp // MIN_PASSES))
+    return min(1 << (target.bit_length() - 1), spp_left)
 
 
 def pass_seed(seed: int, index: int) -> int:
@@ -113,9 +139,9 @@ class Renderer:
     """A scene built once (:func:`~holorender.renderer.scene.build_scene`) and rendered in
     passes as often as asked: ``Renderer(spheres, settings).render(seed=...)``.
 
-    Attributes: ``spheres``, ``settings``, ``backend`` (resolved), ``per_pass`` (samples per
-    pixel in one pass), ``built`` (the :class:`~holorender.renderer.scene.BuiltScene`, which
-    can be posed between renders: a turntable moves its camera or spheres), ``build_seconds``.
+    Attributes: ``spheres``, ``settings``, ``backend`` (resolved), ``built`` (the
+    :class:`~holorender.renderer.scene.BuiltScene`, which can be posed between renders: a
+    turntable moves its camera or spheres), ``build_seconds``.
     """
 
     def __init__(self, spheres: SphereSet, settings, announce=None):
@@ -134,9 +160,9 @@ class Renderer:
                     f"holorender: the reference path precomputes a {material} material for "
                     f"each of the {colors:,} sphere colors (about {colors * GLOSSY_BUILD_S:.0f} "
                     "s); the fast path does not")
-        self.per_pass = pass_size(settings.spp, settings.width * settings.height,
-                                  settings.pass_spp)
-        self.built = build_scene(spheres, settings, self.backend, self.per_pass)
+        pixels = settings.width * settings.height
+        self.built = build_scene(spheres, settings, self.backend,
+                                 pass_size(settings.spp, pixels, settings.spp, settings.pass_spp))
         self.build_seconds = time.perf_counter() - start
         if (look.shadow_catcher and settings.background != "environment"
                 and settings.ground is not False and not self.built.shadow_catcher):
@@ -144,53 +170,100 @@ class Renderer:
                 "holorender: no floor shadow: over a transparent or colored background the "
                 "paper look's shadow needs the fast path's shadow catcher")
 
+    def trace(self, pixels: np.ndarray, first: int, count: int, seed: int) -> np.ndarray:
+        """The fast path's pass: samples ``first .. first + count - 1`` of ``pixels``
+        (indices), each pixel's sums of the film's channels ``(P, C)`` -- what a cluster
+        worker computes for its share of a pass."""
+        use_variant(self.backend)
+        scene = self.built.scene
+        return scene.integrator().trace(scene, pixels, first, count, self.pattern, seed)
+
+    @property
+    def pattern(self) -> int:
+        """The samples of each pixel's pattern (see :mod:`.sampler`): ``spp`` rounded up to a
+        power of two, or 1 (independent samples)."""
+        if self.settings.sampler == "independent":
+            return 1
+        return 1 << max(0, int(self.settings.spp - 1).bit_length())
+
     def render(self, seed: int | None = None, progress: bool | None = None, aovs: bool = False,
-               announce=None, interruptible: bool = True, on_pass=None) -> RenderResult:
+               announce=None, interruptible: bool = True, on_pass=None,
+               tracer=None) -> RenderResult:
         """Path-trace the built scene; ``seed`` defaults to ``settings.seed``.
 
         ``progress``, ``aovs``, ``announce``: as for :func:`render`. ``interruptible``:
         Ctrl-C stops after the current pass (False: no handler is installed, the caller
         deals with Ctrl-C). ``on_pass(spp)``: called after each pass instead of drawing a
-        bar of its own (a caller's bar folds the samples in). ``seconds`` of the result
-        counts the passes only.
+        bar of its own (a caller's bar folds the samples in). ``tracer(pixels, first,
+        count, seed)``: renders a fast-path pass in place of :meth:`trace` (a cluster's
+        workers). ``seconds`` of the result counts the passes only.
         """
         start = time.perf_counter()
         settings, built = self.settings, self.built
         seed = settings.seed if seed is None else seed
         use_variant(self.backend)  # another render in between may have selected the other one
-        total = final_sum = final_squares = 0.0
+        fast = self.backend == "fast"
+        tracer = tracer or self.trace
+        pixels = settings.width * settings.height
+        film = Accumulator(pixels, len(built.channels))
+        active = np.arange(pixels, dtype=np.uint32)
         done = passes = 0
+        time_limited = False
         bar = PassProgress(settings.spp, settings.width, settings.height,
                            enabled=False if on_pass is not None else progress)
         stopping = (stop_after_pass(notice=None if progress is False else STOP_NOTICE)
                     if interruptible else contextlib.nullcontext(StopRequest()))
         with bar, stopping as stop:
-            while done < settings.spp and not (stop.requested and done > 0):
-                n = min(self.per_pass, settings.spp - done)
-                image = np.array(mi.render(built.scene, spp=n, seed=pass_seed(seed, passes)),
-                                 dtype=np.float64)
-                total = total + image * n
-                # the spread of what each pass would show, the catcher's shadow included
-                final = self._finish(image)[0]
-                final_sum = final_sum + final * n
-                final_squares = final_squares + np.square(final) * n
+            while len(active) and done < settings.spp and not (stop.requested and done > 0):
+                n = pass_size(settings.spp - done, len(active), settings.spp, settings.pass_spp)
+                traced = len(active)
+                if fast:
+                    sums = tracer(active, done, n, seed)
+                else:  # every pixel, a pattern of its own
+                    image = mi.render(built.scene, spp=n, seed=pass_seed(seed, passes))
+                    sums = np.array(image, dtype=np.float64).reshape(pixels, -1) * n
+                film.add(active, sums, n, self._finish(sums / n)[0])
                 done += n
                 passes += 1
-                bar.update(n)
+                active = self._unconverged(film, active, done, passes)
+                bar.update(n, traced,
+                           1 - len(active) / pixels if settings.noise_threshold else None)
                 if on_pass is not None:
                     on_pass(n)
+                if settings.time_limit is not None and \
+                        time.perf_counter() - start >= settings.time_limit and done < settings.spp:
+                    time_limited = bool(len(active))
+                    break
 
-        mean = total / done
+        shape = (settings.height, settings.width)
+        mean = film.mean().reshape(*shape, -1)
         rgb, alpha = self._finish(mean)
-        variance = mean_variance(final_sum, final_squares, done, passes)
+        variance = film.variance()
         layers = self._aov_layers(mean, seed, announce) if aovs else {}
-        return RenderResult(np.ascontiguousarray(rgb, dtype=np.float32),
-                            None if alpha is None else alpha.astype(np.float32), layers,
-                            variance, done, done < settings.spp, self.backend,
-                            time.perf_counter() - start, settings.exposure)
+        return RenderResult(
+            np.ascontiguousarray(rgb, dtype=np.float32),
+            None if alpha is None else alpha.astype(np.float32), layers,
+            None if variance is None else variance[:, :3].reshape(*shape, 3).astype(np.float32),
+            done, stop.requested and done < settings.spp, self.backend,
+            time.perf_counter() - start, settings.exposure,
+            film.samples.reshape(shape).astype(np.float32), time_limited)
+
+    def _unconverged(self, film: Accumulator, active, done: int, passes: int):
+        """The pixels still rendering after a pass: those above the noise threshold once
+        adaptive sampling may stop pixels (the reference path renders all or none)."""
+        threshold = self.settings.noise_threshold
+        if threshold is None or done < self.settings.min_spp or passes < ADAPTIVE_MIN_PASSES:
+            return active
+        error = film.relative_error(active, RELATIVE_FLOOR)
+        if error is None:
+            return active
+        above = error >= threshold
+        if self.backend == "fast":
+            return active[above]
+        return active if above.any() else active[:0]
 
     def _finish(self, image: np.ndarray):
-        """``(rgb, alpha)`` of a film image ``(H, W, C)``: the catcher's shadow joined to
+        """``(rgb, alpha)`` of film channels ``(..., C)``: the catcher's shadow joined to
         the alpha, the background composited (alpha None then)."""
         built = self.built
         channel = {name: i for i, name in enumerate(built.channels)}
@@ -234,14 +307,3 @@ def catcher_alpha(cover, lit, white: float = 1.0):
     cover, lit = np.asarray(cover), np.asarray(lit)
     radiance = lit / np.where(cover > 0, cover, 1)  # the mean over the samples on the floor
     return cover * np.clip(1 - radiance / white, 0, 1)
-
-
-def mean_variance(weighted_sum, weighted_squares, samples: int, passes: int):
-    """Variance of each pixel's mean from ``passes`` pass means weighted by their samples:
-    the weighted spread of the passes around the mean, over ``passes - 1``, divided by
-    the passes. None for one pass, where there is no spread to see."""
-    if passes < 2:
-        return None
-    mean = weighted_sum / samples
-    spread = np.maximum(weighted_squares / samples - np.square(mean), 0)
-    return (spread / (passes - 1)).astype(np.float32)

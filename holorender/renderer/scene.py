@@ -61,7 +61,7 @@ class BuiltScene:
     backend: str
     has_alpha: bool            # the film carries an alpha channel
     background: object         # "environment", "transparent" or an RGB triple to composite
-    channels: list[str]        # the film's channels, in order (R G B [A] and the AOVs)
+    channels: list[str]        # the film's channels, in order (R G B [A], the fast path's AOVs)
     shadow_catcher: bool       # the floor is a shadow catcher (its AOVs are among channels)
     unit: float                # one scene unit in the data's units (see scene_unit)
     # the scene's own frame (y up, in units): the spheres, and what the camera framed
@@ -157,20 +157,20 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
         albedo.set_colors(spheres.colors)
         scene["spheres"] = ellipsoids_dict(mi, centers, radii, material_dict(material, albedo))
         integrator = {"type": INTEGRATOR_PLUGIN, "max_depth": settings.max_depth,
-                      "hide_emitters": hide}
+                      "hide_emitters": hide, "clamp": settings.clamp}
     else:
         scene.update(sphere_dicts(centers, radii, spheres.colors, material, emission))
         integrator = {"type": "path", "max_depth": settings.max_depth, "hide_emitters": hide}
     scene["integrator"] = integrator
     loaded = mi.load_dict(scene)
 
-    channels = list("RGBA" if has_alpha else "RGB")
+    channels = list("RGBA" if has_alpha else "RGB")  # mi.render's
     if backend == "fast":
         shape = next(s for s in loaded.shapes() if s.id() == "spheres")
         loaded.integrator().set_spheres(shape, centers, radii, spheres.colors, emission)
         if catcher:
             loaded.integrator().set_shadow_catcher(
                 next(s for s in loaded.shapes() if s.id() == "ground"))
-        channels += loaded.integrator().aov_names()
+        channels = loaded.integrator().channels()  # what its trace() sums
     return BuiltScene(loaded, backend, has_alpha, background, channels, catcher, unit, centers,
                       radii, center, radius, view)
