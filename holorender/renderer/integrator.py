@@ -94,6 +94,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         self.rr_depth = props.get("rr_depth", 5)
         self.hide_emitters = props.get("hide_emitters", False)
         self.clamp = props.get("clamp", 0.0)
+        self.write_aovs = True  # the first hit's albedo, normal and depth (4 % of a sample)
         self.sphere_shape = None
         self.catcher = None
 
@@ -122,7 +123,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
 
     def aov_names(self):
         catcher = [aovs.CATCHER_COVER, aovs.CATCHER_LIT] if self.catcher is not None else []
-        return aovs.CHANNELS + catcher
+        return (aovs.CHANNELS if self.write_aovs else []) + catcher
 
     def channels(self) -> list[str]:
         """What :meth:`trace` sums per pixel, in order: R G B, alpha, then the AOVs."""
@@ -326,7 +327,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         # ---------------- First hit: alpha and AOVs ----------------
         si, on_sphere, exits, slot = self.intersect(scene, ray, inside, active, coherent=True)
         bsdf = si.bsdf(ray)
-        aov_values = self.first_hit_aovs(si, on_sphere, bsdf)
+        aov_values = self.first_hit_aovs(si, on_sphere, bsdf) if self.write_aovs else {}
         valid = si.is_valid()
         if not self.hide_emitters and scene.environment() is not None:
             valid = mi.Bool(True)

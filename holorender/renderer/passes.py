@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import mitsuba as mi
 import numpy as np
+from scipy.ndimage import maximum_filter
 
 from ..errors import to_stderr
 from ..progress import STOP_NOTICE, PassProgress, StopRequest, stop_after_pass
@@ -94,14 +95,15 @@ class RenderResult:
         return save_image(path, self.rgb, self.alpha, layers, self.exposure)
 
 
-def pass_size(spp_left: int, pixels: int, spp: int, requested: int | None = None) -> int:
+def pass_size(spp_left: int, pixels: int, spp: int, requested: int | None = None,
+              passes: int = MIN_PASSES) -> int:
     """Samples per pixel in the next pass, of ``spp_left`` still to render in ``pixels``
     pixels (of ``spp`` in all): the requested size, or the largest power of two that keeps
-    a pass near :data:`PATHS_PER_PASS` paths, short enough that a render has
-    :data:`MIN_PASSES` passes."""
+    a pass near :data:`PATHS_PER_PASS` paths, short enough that ``spp`` takes ``passes``
+    passes at least."""
     if requested is not None:
         return min(requested, spp_left)
-    target = min(max(1, PATHS_PER_PASS // max(pixels, 1)), max(1, spp // MIN_PASSES))
+    target = min(max(1, PATHS_PER_PASS // max(pixels, 1)), max(1, spp // passes))
     return min(1 << (target.bit_length() - 1), spp_left)
 
 
@@ -204,8 +206,11 @@ class Renderer:
         use_variant(self.backend)  # another render in between may have selected the other one
         fast = self.backend == "fast"
         tracer = tracer or self.trace
+        if fast:  # its AOVs cost time, the reference path's a pass of their own
+            built.scene.integrator().write_aovs = aovs
+        channels = self.channels()
         pixels = settings.width * settings.height
-        film = Accumulator(pixels, len(built.channels))
+        film = Accumulator(pixels, len(channels))
         active = np.arange(pixels, dtype=np.uint32)
         done = passes = 0
         time_limited = False
@@ -215,14 +220,20 @@ class Renderer:
                     if interruptible else contextlib.nullcontext(StopRequest()))
         with bar, stopping as stop:
             while len(active) and done < settings.spp and not (stop.requested and done > 0):
-                n = pass_size(settings.spp - done, len(active), settings.spp, settings.pass_spp)
+                if settings.noise_threshold is not None and done < settings.min_spp:
+                    # the samples before a pixel may stop, in enough passes to judge it
+                    n = pass_size(min(settings.min_spp, settings.spp) - done, len(active),
+                                  settings.min_spp, settings.pass_spp, ADAPTIVE_MIN_PASSES)
+                else:
+                    n = pass_size(settings.spp - done, len(active), settings.spp,
+                                  settings.pass_spp)
                 traced = len(active)
                 if fast:
                     sums = tracer(active, done, n, seed)
                 else:  # every pixel, a pattern of its own
                     image = mi.render(built.scene, spp=n, seed=pass_seed(seed, passes))
                     sums = np.array(image, dtype=np.float64).reshape(pixels, -1) * n
-                film.add(active, sums, n, self._finish(sums / n)[0])
+                film.add(active, sums, n, self._finish(sums / n, channels)[0])
                 done += n
                 passes += 1
                 active = self._unconverged(film, active, done, passes)
@@ -237,9 +248,9 @@ class Renderer:
 
         shape = (settings.height, settings.width)
         mean = film.mean().reshape(*shape, -1)
-        rgb, alpha = self._finish(mean)
+        rgb, alpha = self._finish(mean, channels)
         variance = film.variance()
-        layers = self._aov_layers(mean, seed, announce) if aovs else {}
+        layers = self._aov_layers(mean, channels, seed, announce) if aovs else {}
         return RenderResult(
             np.ascontiguousarray(rgb, dtype=np.float32),
             None if alpha is None else alpha.astype(np.float32), layers,
@@ -254,19 +265,29 @@ class Renderer:
         threshold = self.settings.noise_threshold
         if threshold is None or done < self.settings.min_spp or passes < ADAPTIVE_MIN_PASSES:
             return active
-        error = film.relative_error(active, RELATIVE_FLOOR)
+        error = film.relative_error(np.arange(len(film.samples)), RELATIVE_FLOOR)
         if error is None:
             return active
-        above = error >= threshold
+        # a pixel stops once it and its neighbours are below the threshold: each one's error
+        # is an estimate from a few passes, and the largest of nine is a safe one
+        error = maximum_filter(error.reshape(self.settings.height, self.settings.width), 3)
+        above = error.ravel()[active] >= threshold
         if self.backend == "fast":
             return active[above]
         return active if above.any() else active[:0]
 
-    def _finish(self, image: np.ndarray):
+    def channels(self) -> list[str]:
+        """What the film sums, in order: the fast path's :meth:`trace` (R G B A, AOVs), or
+        the reference path's ``mi.render`` (R G B, A for a transparent background)."""
+        if self.backend == "fast":
+            return self.built.scene.integrator().channels()
+        return list("RGBA" if self.built.has_alpha else "RGB")
+
+    def _finish(self, image: np.ndarray, channels: list[str]):
         """``(rgb, alpha)`` of film channels ``(..., C)``: the catcher's shadow joined to
         the alpha, the background composited (alpha None then)."""
         built = self.built
-        channel = {name: i for i, name in enumerate(built.channels)}
+        channel = {name: i for i, name in enumerate(channels)}
         rgb = image[..., 0:3]
         alpha = image[..., channel["A"]] if built.has_alpha else None
         if built.shadow_catcher:  # the floor's shadow joins the alpha, as black
@@ -276,13 +297,13 @@ class Renderer:
             return composite_background(rgb, alpha, built.background), None
         return rgb, alpha
 
-    def _aov_layers(self, mean: np.ndarray, seed: int, announce) -> dict:
+    def _aov_layers(self, mean: np.ndarray, channels: list[str], seed: int, announce) -> dict:
         """The AOV layers in the data's units and axes: the fast path's from the film, the
         reference path's from a pass of Mitsuba's ``aov`` integrator (skipped, and said,
         above :data:`REFERENCE_AOV_LIMIT` spheres)."""
         built = self.built
         if self.backend == "fast":
-            layers = aovs.split(mean, built.channels)
+            layers = aovs.split(mean, channels)
         elif len(self.spheres) > REFERENCE_AOV_LIMIT:
             (announce or to_stderr)(
                 f"holorender: no AOV layers: the reference path's aov pass costs time per sphere "

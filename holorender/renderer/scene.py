@@ -1,7 +1,8 @@
 """SphereSet + RenderSettings -> a loaded Mitsuba scene, for either backend.
 
-The fast path puts every sphere into one ``ellipsoids`` shape colored by the
-``sphere_color`` texture and renders it with ``holorender_path``; the reference path
+The fast path puts every sphere into one ``linearcurve`` shape (one tiny round segment per
+sphere, see :mod:`.shapes`) colored by the ``sphere_color`` texture and renders it with
+``holorender_path``; the reference path
 gives each sphere its own ``sphere`` shape and renders with Mitsuba's stock ``path``.
 Everything else -- camera, lights, floor, film -- is the same dict for both; what the look
 (:data:`~holorender.config.LOOKS`) changes is read from its preset.
@@ -23,7 +24,7 @@ from ..spheres import SphereSet
 from .camera import camera_pose, sensor_dict
 from .lights import lighting_dicts
 from .materials import material_dict, paper_ground_dict
-from .shapes import ellipsoids_data, ellipsoids_dict, ground_plane_dict, sphere_dicts, \
+from .shapes import ground_plane_dict, set_sphere_curves, sphere_curves_dict, sphere_dicts, \
     sphere_transform
 from .variant import INTEGRATOR_PLUGIN, TEXTURE_PLUGIN
 
@@ -39,12 +40,11 @@ def to_y_up(points: np.ndarray, up: str) -> np.ndarray:
 def scene_unit(radii: np.ndarray) -> float:
     """The length that becomes 1 in the Mitsuba scene: the median radius.
 
-    Mitsuba's ``ellipsoids`` shape solves its ray-sphere quadratic from a point it means to
-    be the ray's closest approach to the center, but it divides by ``|d|`` where
-    ``|d|^2`` is due (``d``: the direction in the unit-sphere frame, of length 1 / radius).
-    The point is right only for radius 1; elsewhere float32 cancellation shifts hits and
-    loses small spheres seen from afar. In units of the median radius every sphere of a
-    one-radius set is exact, and mixed radii stay near 1.
+    In units of the median radius the numbers of a hit (the float32 ray-sphere solutions of
+    Embree and of the integrator's re-solve) stay near 1 whatever the data's units, so small
+    spheres seen from afar keep their size. (Mitsuba's ``ellipsoids`` shape, used before,
+    solved its quadratic exactly only for radius 1: a sphere of radius 0.01 seen from 5
+    units drew ten times too large.)
     """
     return float(np.median(radii))
 
@@ -61,8 +61,7 @@ class BuiltScene:
     backend: str
     has_alpha: bool            # the film carries an alpha channel
     background: object         # "environment", "transparent" or an RGB triple to composite
-    channels: list[str]        # the film's channels, in order (R G B [A], the fast path's AOVs)
-    shadow_catcher: bool       # the floor is a shadow catcher (its AOVs are among channels)
+    shadow_catcher: bool       # the floor is a shadow catcher (with AOVs of its own)
     unit: float                # one scene unit in the data's units (see scene_unit)
     # the scene's own frame (y up, in units): the spheres, and what the camera framed
     centers: np.ndarray        # float32 (N, 3)
@@ -88,8 +87,7 @@ class BuiltScene:
         centers = np.ascontiguousarray(centers, dtype=np.float32)
         params = self.params
         if self.backend == "fast":
-            params["spheres.data"] = mi.TensorXf(ellipsoids_data(centers, self.radii).ravel())
-            params.update()
+            set_sphere_curves(params, centers, self.radii)
             integrator = self.scene.integrator()
             integrator.move_spheres(centers)
             dr.make_opaque(integrator.centers)
@@ -155,22 +153,24 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
     if backend == "fast":
         albedo = mi.load_dict({"type": TEXTURE_PLUGIN})
         albedo.set_colors(spheres.colors)
-        scene["spheres"] = ellipsoids_dict(mi, centers, radii, material_dict(material, albedo))
         integrator = {"type": INTEGRATOR_PLUGIN, "max_depth": settings.max_depth,
                       "hide_emitters": hide, "clamp": settings.clamp}
     else:
         scene.update(sphere_dicts(centers, radii, spheres.colors, material, emission))
         integrator = {"type": "path", "max_depth": settings.max_depth, "hide_emitters": hide}
     scene["integrator"] = integrator
-    loaded = mi.load_dict(scene)
+    if backend == "fast":
+        with sphere_curves_dict(material_dict(material, albedo)) as curves:
+            loaded = mi.load_dict({**scene, "spheres": curves})
+        set_sphere_curves(mi.traverse(loaded), centers, radii)
+    else:
+        loaded = mi.load_dict(scene)
 
-    channels = list("RGBA" if has_alpha else "RGB")  # mi.render's
     if backend == "fast":
         shape = next(s for s in loaded.shapes() if s.id() == "spheres")
         loaded.integrator().set_spheres(shape, centers, radii, spheres.colors, emission)
         if catcher:
             loaded.integrator().set_shadow_catcher(
                 next(s for s in loaded.shapes() if s.id() == "ground"))
-        channels = loaded.integrator().channels()  # what its trace() sums
-    return BuiltScene(loaded, backend, has_alpha, background, channels, catcher, unit, centers,
+    return BuiltScene(loaded, backend, has_alpha, background, catcher, unit, centers,
                       radii, center, radius, view)

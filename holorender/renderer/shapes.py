@@ -1,28 +1,55 @@
-"""Shapes: the spheres (one ``ellipsoids`` shape, or one ``sphere`` per element) and the floor."""
+"""Shapes: the spheres (one ``linearcurve`` shape, or one ``sphere`` per element) and the floor.
+
+The fast path's spheres are Embree's round linear curves: one segment per sphere, both its
+control points at the sphere's center (``SEGMENT`` radii apart: Embree drops segments of
+length zero) and of its radius -- a capsule that holds the sphere, which the integrator's
+exact re-solve of each hit makes a sphere. Embree intersects curves natively, where
+Mitsuba's ``ellipsoids`` (the shape before) is a user geometry called back per candidate:
+measured, 10 % less time per sample at 100k spheres, 15 % at 1M. ``linearcurve`` loads only
+from a file, so the shape is loaded from a file of one segment and its data then replaced
+(:func:`set_sphere_curves`), which costs no parsing.
+"""
 
 from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
 
 import numpy as np
 
 from .materials import ground_dict, material_dict
 
-
-def ellipsoids_data(centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
-    """float32 ``(N, 10)`` rows for Mitsuba's ``ellipsoids``: center (3), scale (3, all the
-    radius), quaternion (4, stored x y z w; identity 0 0 0 1)."""
-    data = np.zeros((len(radii), 10), dtype=np.float32)
-    data[:, 0:3] = centers
-    data[:, 3:6] = radii[:, None]
-    data[:, 9] = 1.0
-    return data
+SEGMENT = 1e-3  # a sphere's segment length, in radii
+ONE_SEGMENT = "0 0 0 1\n0.001 0 0 1\n"  # the file the shape is loaded from
 
 
-def ellipsoids_dict(mi, centers, radii, bsdf) -> dict:
-    """All spheres as one ``ellipsoids`` shape (``extent`` 1: its default 3 triples every radius)."""
-    return {"type": "ellipsoids", "id": "spheres",
-            # flat (N * 10): a (3, 10) tensor would be mistaken for a 3-vector by load_dict
-            "data": mi.TensorXf(ellipsoids_data(centers, radii).ravel()),
-            "extent": 1.0, "bsdf": bsdf}
+@contextlib.contextmanager
+def sphere_curves_dict(bsdf):
+    """Yield the dict of the spheres' shape (of one placeholder segment, read from a file
+    that lasts as long as the context): load it, then :func:`set_sphere_curves`."""
+    fd, path = tempfile.mkstemp(suffix=".txt", prefix="holorender-curve-")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(ONE_SEGMENT)
+        yield {"type": "linearcurve", "id": "spheres", "filename": path, "bsdf": bsdf}
+    finally:
+        os.unlink(path)
+
+
+def set_sphere_curves(params, centers: np.ndarray, radii: np.ndarray) -> None:
+    """Make the loaded shape's segments the spheres ``centers (N, 3)``, ``radii (N,)``
+    (``params``: the scene's ``mi.traverse``; the shape's id is ``spheres``)."""
+    offset = np.zeros((len(radii), 3), np.float32)
+    offset[:, 0] = 0.5 * SEGMENT * radii
+    points = np.empty((len(radii), 2, 4), np.float32)
+    points[:, 0, :3], points[:, 1, :3] = centers - offset, centers + offset
+    points[:, :, 3] = radii[:, None]
+    params["spheres.control_point_count"] = 2 * len(radii)
+    params["spheres.control_points"] = type(params["spheres.control_points"])(points.ravel())
+    params["spheres.segment_indices"] = type(params["spheres.segment_indices"])(
+        np.arange(0, 2 * len(radii), 2, dtype=np.uint32))
+    params.update()
 
 
 def sphere_dicts(centers, radii, colors, material: str, emission=None) -> dict:
