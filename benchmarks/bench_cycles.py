@@ -31,6 +31,8 @@ virtual environment of its own and name its Python::
 
 Without ``--bpy`` (or ``$HOLORENDER_BPY``) it prints holorender's side alone. Reference
 renders are kept in ``--cache`` (a temporary folder by default) by their settings.
+``--profile`` prints instead where the time of one of holorender's passes goes, and
+``--ablations`` what each of its choices gives (each undone in turn, in the same run).
 """
 
 from __future__ import annotations
@@ -227,7 +229,8 @@ def cached(cache: Path, key: dict, make):
     """``make()`` (an image array), kept in ``cache`` by ``key``."""
     import numpy as np
 
-    path = cache / (hashlib.sha1(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16] + ".npy")
+    digest = hashlib.sha1(json.dumps(key, sort_keys=True).encode()).hexdigest()[:16]
+    path = cache / f"{digest}.npy"
     if path.is_file():
         return np.load(path)
     image = make()
@@ -235,15 +238,24 @@ def cached(cache: Path, key: dict, make):
     return image
 
 
+def reference_render(args, n: int, spheres, settings):
+    """holorender's own ``--reference-spp`` render of the scene (kept in ``--cache``)."""
+    import holorender
+    from holorender.renderer.passes import Renderer
+
+    renderer = Renderer(spheres, settings.replace(spp=args.reference_spp))
+    return cached(Path(args.cache), {"engine": "holorender", "n": n, "w": args.width,
+                                     "h": args.height, "spp": args.reference_spp,
+                                     "version": holorender.__version__, "code": code_key()},
+                  lambda: renderer.render(seed=12345, progress=False).rgb)
+
+
 def measure(args) -> None:
     import numpy as np
 
-    import holorender
     from holorender.renderer.film import read_exr
     from holorender.renderer.passes import Renderer
 
-    cache = Path(args.cache or tempfile.mkdtemp(prefix="bench_cycles_"))
-    cache.mkdir(parents=True, exist_ok=True)
     cases = [(spp, None) for spp in args.spp] + [(args.adaptive_spp, t) for t in args.thresholds]
     rows = []
     for n in args.sizes:
@@ -253,11 +265,7 @@ def measure(args) -> None:
         start = time.perf_counter()
         Renderer(spheres, settings).render(progress=False)
         e2e = time.perf_counter() - start
-        renderer = Renderer(spheres, settings.replace(spp=args.reference_spp))
-        reference = cached(cache, {"engine": "holorender", "n": n, "w": args.width,
-                                   "h": args.height, "spp": args.reference_spp,
-                                   "version": holorender.__version__, "code": code_key()},
-                           lambda: renderer.render(seed=12345, progress=False).rgb)
+        reference = reference_render(args, n, spheres, settings)
         ours = {}
         for spp, threshold in cases:
             changes = {"spp": spp, "noise_threshold": threshold}
@@ -267,14 +275,16 @@ def measure(args) -> None:
             for seed in range(1, args.seeds + 1):
                 result = renderer.render(seed=seed, progress=False)
                 runs.append((result.seconds, relative_mse(result.rgb, reference),
-                             relative_error_p95(result.rgb, reference), float(result.samples.mean())))
+                             relative_error_p95(result.rgb, reference),
+                             float(result.samples.mean())))
             ours[spp, threshold] = np.mean(runs, axis=0)
         theirs = {}
         cycles_e2e = None
         if args.bpy:
             with tempfile.TemporaryDirectory(prefix="bench_cycles_exr_") as folder:
                 renders = [{"spp": 64, "seed": 0, "path": f"{folder}/e2e.exr"}]  # builds the BVH
-                renders.append({"spp": args.reference_spp, "seed": 12345, "path": f"{folder}/ref.exr"})
+                renders.append({"spp": args.reference_spp, "seed": 12345,
+                                "path": f"{folder}/ref.exr"})
                 for spp, threshold in cases:
                     for seed in range(1, args.seeds + 1):
                         renders.append({"spp": spp, "seed": seed, "threshold": threshold,
@@ -285,10 +295,11 @@ def measure(args) -> None:
                 cycles_reference = read_exr(done[1]["path"])["rgb"]
                 for spp, threshold in cases:
                     runs = [r for r in done[2:] if r["spp"] == spp and r["threshold"] == threshold]
+                    images = [(r["seconds"], read_exr(r["path"])["rgb"]) for r in runs]
                     theirs[spp, threshold] = np.mean(
-                        [(r["seconds"], relative_mse(read_exr(r["path"])["rgb"], cycles_reference),
-                          relative_error_p95(read_exr(r["path"])["rgb"], cycles_reference), spp)
-                         for r in runs], axis=0)
+                        [(seconds, relative_mse(image, cycles_reference),
+                          relative_error_p95(image, cycles_reference), spp)
+                         for seconds, image in images], axis=0)
         rows.append((n, e2e, cycles_e2e, ours, theirs))
         report(args, rows)
 
@@ -327,6 +338,92 @@ def report(args, rows) -> None:
     sys.stdout.flush()
 
 
+def profile(args) -> None:
+    """Where a pass's time goes (holorender alone): one pass of 16 spp over every pixel,
+    warm, best of 3, for paths cut shorter and shorter, with and without the AOVs; and the
+    share of the wall time the kernels themselves ran (the rest: Python, tracing the
+    kernel, launching it)."""
+    import drjit as dr
+    import numpy as np
+
+    from holorender.renderer.passes import Pass, Renderer
+
+    count = 16
+    print(f"\nwhere a pass goes: {args.width}x{args.height}, {count} spp, best of 3, seconds "
+          "per sample per pixel")
+    print(f"{'N':>9} {'case':>34} | {'s/spp':>7} {'kernels':>7}")
+    for n in args.sizes:
+        spheres = holorender_spheres(n)
+        pixels = np.arange(args.width * args.height, dtype=np.uint32)
+        cases = [(f"max_depth {d}" + (" (as benchmarked)" if d == MAX_DEPTH else ""), d, False)
+                 for d in (MAX_DEPTH, 3, 2, 1)] + [(f"max_depth {MAX_DEPTH} with AOVs",
+                                                    MAX_DEPTH, True)]
+        for label, depth, aovs in cases:
+            renderer = Renderer(spheres, holorender_settings(args.width, args.height, spp=count,
+                                                             max_depth=depth))
+            renderer.trace(Pass(0, 0, count, 1, pixels), aovs)  # compiles
+            best = (math.inf, 0.0)
+            dr.set_flag(dr.JitFlag.KernelHistory, True)
+            for seed in range(2, 5):
+                dr.kernel_history()
+                start = time.perf_counter()
+                renderer.trace(Pass(0, 0, count, seed, pixels), aovs)
+                wall = time.perf_counter() - start
+                ran = sum(k.get("execution_time", 0.0) for k in dr.kernel_history()) / 1000
+                best = min(best, (wall, ran))
+            dr.set_flag(dr.JitFlag.KernelHistory, False)
+            print(f"{n:>9,} {label:>34} | {best[0] / count:7.4f} {best[1] / best[0]:7.0%}")
+        sys.stdout.flush()
+
+
+def ablations(args) -> None:
+    """What each of holorender's choices gives (holorender alone): at ``--spp``'s first
+    count, time per sample, relMSE against holorender's reference render (as in the main
+    table) and efficiency, with each choice undone in turn, all in this run."""
+    import numpy as np
+
+    from holorender.renderer import lights
+    from holorender.renderer.passes import Renderer
+
+    spp = args.spp[0]
+    undo = {
+        "as it ships": {},
+        "every light 1 shadow-ray share": {"weights": 1.0},
+        "independent samples": {"sampler": "independent"},
+        "AOVs written": {"aovs": True},
+        "Russian roulette from depth 1": {"rr_depth": 1},
+        "Russian roulette from depth 2": {"rr_depth": 2},
+    }
+    print(f"\nwhat each choice gives: {args.width}x{args.height}, {spp} spp, mean of "
+          f"{args.seeds} seeds, relMSE against holorender's {args.reference_spp}-spp render")
+    print(f"{'N':>9} {'case':>34} | {'s/spp':>7} {'relMSE':>9} {'eff':>7}")
+    real_sky, real_weight = lights._sky, lights.sampling_weight
+    for n in args.sizes:
+        spheres = holorender_spheres(n)
+        settings = holorender_settings(args.width, args.height, spp=spp)
+        reference = reference_render(args, n, spheres, settings)
+        for label, change in undo.items():
+            if "weights" in change:  # Mitsuba's default: one share each
+                lights._sky = lambda radiance: (real_sky(radiance)[0], change["weights"])
+                lights.sampling_weight = lambda *a: change["weights"]
+            try:
+                renderer = Renderer(spheres, settings.replace(
+                    sampler=change.get("sampler", settings.sampler)))
+            finally:
+                lights._sky, lights.sampling_weight = real_sky, real_weight
+            if "rr_depth" in change:
+                renderer.built.scene.integrator().rr_depth = change["rr_depth"]
+            aovs = change.get("aovs", False)
+            renderer.render(seed=99, progress=False, aovs=aovs)  # warm
+            runs = [renderer.render(seed=seed, progress=False, aovs=aovs)
+                    for seed in range(1, args.seeds + 1)]
+            seconds = float(np.mean([r.seconds for r in runs]))
+            error = float(np.mean([relative_mse(r.rgb, reference) for r in runs]))
+            print(f"{n:>9,} {label:>34} | {seconds / spp:7.4f} {error:9.3e} "
+                  f"{1 / (error * seconds):7.1f}")
+        sys.stdout.flush()
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[100_000, 1_000_000])
@@ -343,6 +440,11 @@ def main(argv=None) -> int:
     parser.add_argument("--bpy", default=os.environ.get("HOLORENDER_BPY"),
                         help="Python of a virtual environment with bpy (Blender as a module)")
     parser.add_argument("--cache", help="folder for the reference renders (kept between runs)")
+    parser.add_argument("--profile", action="store_true",
+                        help="instead: where a pass's time goes, holorender alone")
+    parser.add_argument("--ablations", action="store_true",
+                        help="instead: what each of holorender's choices gives, holorender "
+                             "alone, at the first --spp")
     parser.add_argument("--cycles-worker", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.cycles_worker:
@@ -350,7 +452,9 @@ def main(argv=None) -> int:
         return 0
     os.environ["HOME"] = tempfile.mkdtemp(prefix="bench_cycles_home_")  # an empty kernel cache
     sys.path.insert(0, str(ROOT))
-    measure(args)
+    args.cache = args.cache or tempfile.mkdtemp(prefix="bench_cycles_")
+    Path(args.cache).mkdir(parents=True, exist_ok=True)
+    (profile if args.profile else ablations if args.ablations else measure)(args)
     return 0
 
 

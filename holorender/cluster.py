@@ -1,8 +1,10 @@
 """Frames and stills rendered across machines: a Dask distributed cluster does the work.
 
-``holorender turntable ... --scheduler tcp://host:8786`` and ``holorender render a.scf b.scf
---out-dir D --scheduler tcp://host:8786`` come here (through :mod:`holorender.app`); Dask is
-imported only when a scheduler is named (``pip install -e ".[cluster]"``).
+``holorender turntable ... --scheduler tcp://host:8786``, ``holorender render a.scf b.scf
+--out-dir D --scheduler tcp://host:8786`` (each still on a worker) and ``holorender render
+big.toml --scheduler tcp://host:8786`` (one still, its passes shared out over the workers)
+come here (through :mod:`holorender.app`); Dask is imported only when a scheduler is named
+(``pip install -e ".[cluster]"``).
 
 The design:
 
@@ -11,7 +13,7 @@ The design:
   spin). It goes to the cluster once, as the result of a task of its own keyed by the job's
   content hash, and each frame is a task ``(job, index)`` depending on it. A worker fetches
   the job once, builds its :class:`~holorender.anim.orbit.Turntable` once (kept in
-  :data:`_TABLES` by job key) and renders whole frames with it; frame tasks return NumPy
+  :data:`_BUILT` by job key) and renders whole frames with it; frame tasks return NumPy
   arrays only (rgb, alpha, AOVs, variance).
 - **Only the client writes the user's files**, each frame atomically
   as it arrives (``as_completed``), exactly once (a set of written indices), then the video
@@ -23,6 +25,14 @@ The design:
   writes each frame once. ``--resume`` skips frames already complete on disk, as locally.
 - **Determinism**: a worker renders frame ``i`` with :meth:`Turntable.render_frame`, the
   same call and the same seed derivation as the local path, so the files are the same.
+- **One still, split** (:func:`render_split`): the client runs the render loop of
+  :class:`~holorender.renderer.passes.Renderer` -- passes, the film and its variance,
+  adaptive sampling, the progress bar, the time limit, Ctrl-C -- and a
+  :class:`SplitTracer` has the workers trace each pass: the fast path's pixels in chunks
+  (a pixel's sums depend on the pixel, its samples and the seed alone), the reference path's
+  passes whole, one per worker. Passes whose pixels are known before the current one ends
+  (all of them without adaptive sampling) are queued ahead, so the workers do not wait for
+  the client. The image is the local render's, bit for bit.
 - **The same holorender everywhere**: every task carries the client's :func:`code_digest`
   and a worker whose own differs (another version installed there) fails it with a
   one-line message that names the worker, instead of rendering other images.
@@ -33,6 +43,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import hashlib
+import itertools
 import json
 import os
 import threading
@@ -46,14 +57,16 @@ from .anim.frames import plan_run
 from .anim.orbit import Turntable
 from .errors import InputError, to_stderr
 from .progress import STOP_FRAME_NOTICE, FrameProgress, stop_after_pass
-from .renderer.passes import RenderResult, render
+from .renderer.passes import Pass, Renderer, RenderResult, render
 from .spheres import SphereSet
 
 CONNECT_TIMEOUT = 5.0  # seconds to reach the scheduler before giving up
-KEEP_TABLES = 2  # Turntables a worker keeps (by job key), the newest ones
+KEEP_BUILT = 2  # built scenes a worker keeps (by job key), the newest ones
+CHUNKS_PER_WORKER = 2  # a split still's pass: chunks of pixels per worker, for balance
+MIN_CHUNK_PIXELS = 256
 
-# on a worker: job key -> Turntable, so the scene is built once for all its frames
-_TABLES: dict[str, object] = {}
+# on a worker: job key -> Turntable or Renderer, so a scene is built once for all its work
+_BUILT: dict[str, object] = {}
 _LOCK = threading.Lock()  # one render at a time in a worker process (Dr.Jit uses every core)
 
 
@@ -155,7 +168,8 @@ def _job_task(job: TurntableJob) -> TurntableJob:
 def _result_arrays(result: RenderResult) -> dict:
     return {"rgb": result.rgb, "alpha": result.alpha, "aovs": dict(result.aovs),
             "variance": result.variance, "spp": result.spp, "backend": result.backend,
-            "seconds": result.seconds, "interrupted": result.interrupted}
+            "seconds": result.seconds, "interrupted": result.interrupted,
+            "samples": result.samples, "time_limited": result.time_limited}
 
 
 def _worker_name() -> str:
@@ -166,22 +180,28 @@ def _worker_name() -> str:
         return f"pid {os.getpid()}"
 
 
+def _built(key: str, build):
+    """On a worker, holding ``_LOCK``: ``(scene, new)``, the scene (Turntable, Renderer)
+    of job ``key``, built by ``build()`` the first time and kept in ``_BUILT``."""
+    scene = _BUILT.pop(key, None)
+    new = scene is None
+    if new:
+        scene = build()
+    _BUILT[key] = scene  # the newest last, for the eviction
+    while len(_BUILT) > KEEP_BUILT:
+        _BUILT.pop(next(iter(_BUILT)))
+    return scene, new
+
+
 def render_frame_task(job: TurntableJob, key: str, index: int) -> dict:
     """On a worker: frame ``index`` of ``job`` as arrays. The Turntable is built on the
-    first frame of a job and kept (``_TABLES``) for the next ones."""
+    first frame of a job and kept (``_BUILT``) for the next ones."""
     _check_code(job.code)
     with _LOCK:
         began = time.perf_counter()
-        table = _TABLES.get(key)
-        built = table is None
-        if built:
-            table = Turntable(job.spheres(), job.settings, job.frames, job.degrees, job.spin,
-                              announce=lambda message: None)
-            _TABLES[key] = table
-            while len(_TABLES) > KEEP_TABLES:
-                _TABLES.pop(next(iter(_TABLES)))
-        else:  # the newest last, for the eviction above
-            _TABLES[key] = _TABLES.pop(key)
+        table, built = _built(key, lambda: Turntable(
+            job.spheres(), job.settings, job.frames, job.degrees, job.spin,
+            announce=lambda message: None))
         result = table.render_frame(index, aovs=job.aovs)
         out = _result_arrays(result)
         out.update(index=index, built=built, setup_seconds=table.setup_seconds if built else 0.0,
@@ -204,7 +224,8 @@ def render_still_task(centers, radii, colors, settings, aovs: bool, code: str) -
 def _result(out: dict, settings) -> RenderResult:
     """A worker's arrays as the :class:`RenderResult` a local render gives."""
     return RenderResult(out["rgb"], out["alpha"], out["aovs"], out["variance"], out["spp"],
-                        out["interrupted"], out["backend"], out["seconds"], settings.exposure)
+                        out["interrupted"], out["backend"], out["seconds"], settings.exposure,
+                        out["samples"], out["time_limited"])
 
 
 def _save(path: Path, out: dict, settings) -> None:
@@ -342,3 +363,127 @@ def _still_key(spheres, settings, index: int) -> str:
     h.update(_settings_text(settings).encode())
     h.update(str(index).encode())
     return h.hexdigest()[:20]
+
+
+# --------------------------------------------------------------------------- one still, split
+@dataclass(frozen=True)
+class StillJob:
+    """Everything a worker needs to trace any pass of one still."""
+    centers: np.ndarray
+    radii: np.ndarray
+    colors: np.ndarray
+    settings: object  # with the backend the client resolved
+    aovs: bool
+    code: str  # the client's code_digest()
+
+    @property
+    def key(self) -> str:
+        h = hashlib.sha1()
+        _spheres_digest(h, self)
+        h.update(_settings_text(self.settings).encode())
+        h.update(repr(self.aovs).encode())
+        return h.hexdigest()[:20]
+
+    def spheres(self) -> SphereSet:
+        return SphereSet(self.centers, self.radii, self.colors)
+
+
+def trace_task(job: StillJob, key: str, work: Pass) -> np.ndarray:
+    """On a worker: the sums of ``work`` (a pass, or a chunk of its pixels) of ``job``.
+    The scene is built for the job's first task here and kept (``_BUILT``)."""
+    _check_code(job.code)
+    with _LOCK:
+        renderer, _ = _built(key, lambda: Renderer(job.spheres(), job.settings,
+                                                   announce=lambda message: None))
+        return renderer.trace(work, job.aovs)
+
+
+class SplitTracer:
+    """A :class:`~holorender.renderer.passes.Renderer`'s tracer that has the cluster's
+    workers trace the passes: ``tracer(work)`` returns the pass's sums, as
+    :meth:`Renderer.trace` does; ``tracer.ahead(works)`` queues the passes that follow.
+    Tasks are pure and keyed by the job, seed, pass and chunk, so the work of a lost worker
+    is done again elsewhere. :meth:`close` cancels what is still queued.
+
+    ``on_pass(work, futures)``, if given, is called once a pass's chunks are queued.
+    """
+
+    def __init__(self, client, job: StillJob, workers: int, on_pass=None):
+        self.client, self.key, self.on_pass = client, job.key, on_pass
+        self.job = client.submit(_job_task, job, key=f"holorender-job-{self.key}", pure=True)
+        fast = job.settings.backend == "fast"
+        self.chunks = max(1, CHUNKS_PER_WORKER * workers) if fast else 1
+        self.window = 1 if fast else max(1, workers)  # passes queued ahead
+        self.queued: dict[int, list] = {}  # pass index -> its chunks' futures
+
+    def ahead(self, works) -> None:
+        """Queue ``works`` (the pass about to be traced, then those after it) up to the
+        window."""
+        for work in itertools.islice(works, 1 + self.window):
+            self._submit(work)
+
+    def __call__(self, work: Pass) -> np.ndarray:
+        futures = self._submit(work)
+        try:
+            parts = self.client.gather(futures)
+        except InputError:
+            raise
+        except Exception as exc:  # noqa: BLE001 -- the task failed on the cluster
+            raise ClusterError(f"failed on the cluster: {_failure(exc)}") from None
+        del self.queued[work.index]
+        for future in futures:  # the sums are here
+            future.release()
+        return np.concatenate(parts)
+
+    def _submit(self, work: Pass) -> list:
+        if work.index not in self.queued:
+            count = min(self.chunks, max(1, len(work.pixels) // MIN_CHUNK_PIXELS))
+            self.queued[work.index] = [
+                self.client.submit(trace_task, self.job, self.key,
+                                   dataclasses.replace(work, pixels=pixels), pure=True,
+                                   key=f"holorender-trace-{self.key}-{work.seed}-"
+                                       f"{work.index}-{i}-of-{count}")
+                for i, pixels in enumerate(np.array_split(work.pixels, count))]
+            if self.on_pass is not None:
+                self.on_pass(work, self.queued[work.index])
+        return self.queued[work.index]
+
+    def close(self) -> None:
+        left = [f for futures in self.queued.values() for f in futures]
+        if left:
+            self.client.cancel(left)
+        self.queued.clear()
+        self.job.release()
+
+
+def render_split(spheres, settings, aovs: bool = False, progress: bool | None = None,
+                 announce=None, scheduler: str | None = None, client=None, on_pass=None):
+    """One still, its passes traced by the workers of the cluster at ``scheduler`` (or of
+    ``client``, left open). Returns ``(result, workers)``: the :class:`RenderResult` that
+    a local :func:`~holorender.renderer.passes.render` of the same settings gives, and how
+    many workers there were. The scene is built here too (the client needs its channels
+    and backdrop), and once on each worker. ``on_pass``: see :class:`SplitTracer`."""
+    start = time.perf_counter()
+    own = client is None
+    if own:
+        client = connect(scheduler)
+    try:
+        renderer = Renderer(spheres, settings, announce)
+        if _workers_of(client) == 0:
+            (announce or to_stderr)(f"holorender: the scheduler at {client.scheduler.address} "
+                                    f"has no workers yet; waiting for some")
+            client.wait_for_workers(1)
+        workers = _workers_of(client)
+        job = StillJob(spheres.centers, spheres.radii, spheres.colors,
+                       settings.replace(backend=renderer.backend), bool(aovs), code_digest())
+        tracer = SplitTracer(client, job, workers, on_pass)
+        try:
+            result = renderer.render(progress=progress, aovs=aovs, announce=announce,
+                                     tracer=tracer)
+        finally:
+            tracer.close()
+    finally:
+        if own:
+            client.close()
+    result.seconds = time.perf_counter() - start
+    return result, workers

@@ -43,6 +43,13 @@ LIGHTINGS = ("studio", "sun", "sunsky")
 BACKENDS = ("fast", "reference")
 UP_AXES = ("y", "z")
 SAMPLERS = ("multijitter", "stratified", "independent", "ldsampler")
+# The clamp on indirect light: above every preset's brightest area light (the studio key,
+# radiance 10; skies and emitting spheres are 1 or less), so it holds only what finds the
+# sunsky sun's disc (radiance ~2e4) after a bounce -- the sun's caustics through glass and
+# off metal, the fireflies. Measured at 200x150, 64 spp: the catalogue's scenes unchanged
+# against clamp 0 but for 0.13 % of atoms.toml's pixels (by 0.008 at most) and one of
+# palm.toml's (by 0.08); atoms.toml under sunsky: brightest pixel 35.6 -> 0.18.
+CLAMP_DEFAULT = 10.0
 
 
 # --------------------------------------------------------------------------- checks
@@ -374,8 +381,9 @@ class RenderSettings(Options):
     exposure: float = setting(0.0, Number(), "stops of exposure for PNG (EXR stays radiometric)",
                               "image")
     backend: str = setting("fast", Choice(BACKENDS),
-                           "fast: one ellipsoids shape, holorender's integrator; reference: one "
-                           "Mitsuba sphere per element, stock path tracer", "image")
+                           "fast: one shape of all spheres, holorender's integrator; "
+                           "reference: one Mitsuba sphere per element, stock path tracer",
+                           "image")
     sampler: str = setting("multijitter", Choice(SAMPLERS),
                            "sample generator (the fast path: one stratified pattern per "
                            "pixel for all passes, or independent samples)", "image")
@@ -391,9 +399,10 @@ class RenderSettings(Options):
     time_limit: float | None = setting(None, Optional(Number(positive=True)),
                                        "stop after the pass that reaches this many seconds, "
                                        "and save what was rendered", "image", shown="none")
-    clamp: float = setting(0.0, Number(at_least=0),
+    clamp: float = setting(CLAMP_DEFAULT, Number(at_least=0),
                            "bound on the largest channel of each indirect contribution: "
-                           "removes fireflies, biased (0: off)", "image")
+                           "removes fireflies, biased (0: off; the reference path is never "
+                           "clamped)", "image")
     # camera
     azimuth: float = setting(30.0, Number(), "degrees about the up axis (0: on the +z side)",
                              "camera")

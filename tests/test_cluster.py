@@ -15,6 +15,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from PIL import Image
 
@@ -26,6 +27,7 @@ from holorender.app.stills import render_batch  # noqa: E402
 from holorender.cli import main  # noqa: E402
 from holorender.config import RenderSettings  # noqa: E402
 from holorender.formats import load_spheres as read_spheres  # noqa: E402
+from holorender.renderer import passes  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PALM = ROOT / "scenes" / "palm.scf"
@@ -191,7 +193,6 @@ def test_a_batch_of_stills_on_the_cluster_skips_a_bad_file(local_cluster, tmp_pa
 
 def test_a_paper_batch_on_the_cluster_is_the_local_figure(local_cluster, tmp_path):
     # one camera and one point radius for the batch, and the grid, as locally: the same files
-    import numpy as np
 
     rng = np.random.default_rng(3)
     np.save(tmp_path / "a.npy", rng.normal(size=(150, 3)))
@@ -210,6 +211,77 @@ def test_a_paper_batch_on_the_cluster_is_the_local_figure(local_cluster, tmp_pat
         assert (tmp_path / "remote" / name).read_bytes() == (tmp_path / "local" / name).read_bytes()
     # and the figure is not what a.npy alone gives
     assert (alone / "a.png").read_bytes() != (tmp_path / "local" / "a.png").read_bytes()
+
+
+# --------------------------------------------------------------------------- one still, split
+def assert_same_result(remote, local):
+    assert (remote.spp, remote.backend, remote.time_limited) == \
+        (local.spp, local.backend, local.time_limited)
+    for name in ("rgb", "alpha", "variance", "samples"):
+        a, b = getattr(remote, name), getattr(local, name)
+        assert (a is None) == (b is None), name
+        if a is not None:
+            np.testing.assert_array_equal(a, b, err_msg=name)
+    assert remote.aovs.keys() == local.aovs.keys()
+    for name in local.aovs:
+        np.testing.assert_array_equal(remote.aovs[name], local.aovs[name], err_msg=name)
+
+
+@pytest.mark.parametrize("changes", [
+    dict(width=64, height=48, spp=16, pass_spp=4, seed=5),
+    dict(width=64, height=48, spp=32, noise_threshold=0.05, min_spp=8, seed=2),
+    dict(width=32, height=24, spp=8, pass_spp=2, backend="reference", background="transparent"),
+], ids=["fast", "adaptive", "reference"])
+def test_one_still_split_over_the_workers_is_the_local_render(client, changes):
+    spheres = read_spheres(PALM)
+    settings = tiny_settings(**changes)
+    queued = []
+    remote, workers = cluster.render_split(spheres, settings, aovs=True, progress=False,
+                                           client=client,
+                                           on_pass=lambda work, futures: queued.append(
+                                               (work.index, len(futures))))
+    local = passes.render(spheres, settings, progress=False, aovs=True)
+    assert workers == 2
+    assert_same_result(remote, local)
+    assert [index for index, _ in queued] == list(range(len(queued)))  # each pass once
+    if settings.backend == "fast":  # every pass in chunks, for both workers
+        assert all(chunks >= 2 for _, chunks in queued)
+    if settings.noise_threshold is not None:  # adaptive: some pixels stopped early
+        assert remote.samples.min() < settings.spp
+
+
+def test_a_worker_killed_mid_still_still_gives_the_local_image(client):
+    spheres = read_spheres(PALM)
+    settings = tiny_settings(width=96, height=72, spp=32, pass_spp=2, seed=9)
+    pids = client.run(os.getpid)
+    killed = []
+
+    def kill_a_busy_worker(work, futures):
+        if work.index == 3 and not killed:
+            deadline = time.monotonic() + 30
+            while not killed and time.monotonic() < deadline:  # one that is tracing now
+                busy = [w for w, keys in client.processing().items() if keys]
+                if busy:
+                    os.kill(pids[busy[0]], signal.SIGKILL)
+                    killed.append(pids[busy[0]])
+                time.sleep(0.01)
+
+    remote, _ = cluster.render_split(spheres, settings, progress=False, client=client,
+                                     on_pass=kill_a_busy_worker)
+    assert killed
+    with pytest.raises(ProcessLookupError):
+        os.kill(killed[0], 0)
+    assert_same_result(remote, passes.render(spheres, settings, progress=False))
+    client.wait_for_workers(2, timeout=60)
+
+
+def test_render_of_one_still_with_a_scheduler_splits_it(local_cluster, tmp_path, capsys):
+    remote, local = tmp_path / "remote.exr", tmp_path / "local.exr"
+    args = ["render", str(PALM), "--width", "48", "--height", "36", "--spp", "8"]
+    assert main([*args, "-o", str(remote), "--scheduler", local_cluster.scheduler_address]) == 0
+    assert "on 2 workers" in capsys.readouterr().err
+    assert main([*args, "-o", str(local)]) == 0
+    assert remote.read_bytes() == local.read_bytes()
 
 
 @pytest.mark.parametrize("command", ["turntable", "render"])

@@ -6,6 +6,7 @@ minutes on two cores; every test asserts on pixel statistics, none on time.
 """
 
 import contextlib
+import dataclasses
 import glob
 import json
 import math
@@ -14,11 +15,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-import mitsuba as mi
 import numpy as np
 import pytest
 
-from holorender.config import RenderSettings
+from holorender.config import MATERIALS, RenderSettings
 from holorender.errors import InputError
 from holorender.renderer import passes, variant
 from holorender.renderer.passes import render
@@ -86,58 +86,71 @@ def report(label, stats):
 # 1. The fast path and the reference path agree
 # ----------------------------------------------------------------------------------------
 
-# Bounds for the agreement tests (160x120, 256 spp, the 300-sphere pile on the floor).
-# The block bound is set from measured noise: each backend at three seeds, 160x120, 256 spp
-# (6 same-backend pairs, 9 fast/reference pairs), fireflies clamped as above:
-#
-#   case            same-backend block, max    fast vs reference block, max   (lum, channel max)
-#   matte  sunsky   0.0042                     0.0048                         (0.0003, 0.0003)
-#   plastic sunsky  0.0071                     0.0082                         (0.0003, 0.0004)
-#   matte  studio   0.0103                     0.0095                         (0.0002, 0.0004)
-#   glass  sunsky   0.0085                     0.0083 (seed 1)                (0.0001, 0.0002)
-#
-# BLOCK_BOUND is about 2.4x the worst same-backend figure; the fast image against the
-# mirrored reference scores 0.45 (glass) .. 1.5 (studio) on the same statistic.
-# (Glass once scored 0.042 here: the fast path's sphere hits strayed from the surface and
-# refracted rays re-entered. test_glass_image_does_not_depend_on_scene_units guards that.)
-AGREE_SIZE = (160, 120)
+# The agreement statistic: each pixel's difference against its standard error, from the
+# variance of the passes both renders keep (16 passes of 16 samples), and the same for 4x4
+# blocks of pixels. Measured on the pile at 96x72, 256 spp, seed 1, for the 15 cases below:
+# no block beyond 4 sigma in any (largest block |z| 2.1 .. 2.9), at most 0.01 % of the pixels;
+# the fast image against the mirrored reference: 23 .. 84 % of the pixels and 36 .. 91 %
+# of the blocks. The reference made 1 % brighter passes, 2 % brighter fails the luminance
+# bound, 5 % brighter puts 72 .. 93 % of the blocks beyond 4 sigma.
+AGREE_SIZE = (96, 72)
 AGREE_SPP = 256
+AGREE_PASS_SPP = 16
+SIGMAS = 4.0
+PIXELS_BEYOND_BOUND = 0.005   # share of pixels (any channel) beyond 4 sigma
+BLOCKS_BEYOND_BOUND = 0.01    # share of 4x4 blocks (any channel) beyond 4 sigma
 LUMINANCE_BOUND = 0.01
 CHANNEL_BOUND = 0.02
-BLOCK_BOUND = 0.025
+BLOCK_BOUND = 0.025           # image_stats' block figure (the same-backend units test)
+
+
+def sigma_stats(test, ref) -> dict:
+    """How much of ``test`` differs from ``ref`` (two RenderResults with variance) by more
+    than SIGMAS standard errors: the share of pixels, and of 4x4 blocks (their means'
+    variance is the pixels' summed over 256), where any channel does."""
+    diff = test.rgb.astype(np.float64) - ref.rgb
+    var = test.variance.astype(np.float64) + ref.variance
+    h, w = diff.shape[:2]
+    block_diff = diff.reshape(h // 4, 4, w // 4, 4, 3).mean(axis=(1, 3))
+    block_var = var.reshape(h // 4, 4, w // 4, 4, 3).sum(axis=(1, 3)) / 256
+
+    def beyond(d, v):
+        return float(np.mean(np.any(np.abs(d) > SIGMAS * np.sqrt(np.maximum(v, 1e-12)), axis=2)))
+
+    return {"pixels": beyond(diff, var), "blocks": beyond(block_diff, block_var)}
 
 
 def assert_backends_agree(spheres, label, power_check=False, **settings):
-    """Render ``spheres`` on both backends and check the three statistics of image_stats.
-    ``power_check``: also check that the statistic tells the image from its mirror image."""
+    """Render ``spheres`` on both backends, unclamped, and check the means (image_stats)
+    and the shares beyond 4 sigma (sigma_stats). ``power_check``: also check that the
+    statistic tells the image from its mirror image."""
     width, height = AGREE_SIZE
-    kwargs = dict(width=width, height=height, spp=AGREE_SPP, seed=1) | settings
+    kwargs = dict(width=width, height=height, spp=AGREE_SPP, pass_spp=AGREE_PASS_SPP, seed=1,
+                  clamp=0) | settings
     fast = rendered(spheres, backend="fast", **kwargs)
     ref = rendered(spheres, backend="reference", **kwargs)
-    assert (fast.backend, ref.backend) == ("fast", "reference"), "the fast path is not available here"
-    stats = image_stats(fast.rgb, ref.rgb)
-    report(label, stats)
-    if power_check:  # the block statistic can see a wrong image with the right means
-        mirrored = image_stats(fast.rgb, ref.rgb[:, ::-1])
-        report(f"{label} (mirrored)", mirrored)
-        assert mirrored["block"] > 10 * BLOCK_BOUND
-    assert stats["luminance"] < LUMINANCE_BOUND, stats
-    assert stats["channel"] < CHANNEL_BOUND, stats
-    assert stats["block"] < BLOCK_BOUND, stats
+    assert (fast.backend, ref.backend) == ("fast", "reference"), \
+        "the fast path is not available here"
+    means, sigmas = image_stats(fast.rgb, ref.rgb), sigma_stats(fast, ref)
+    report(label, means | sigmas)
+    if power_check:
+        mirrored = dataclasses.replace(ref, rgb=ref.rgb[:, ::-1], variance=ref.variance[:, ::-1])
+        report(f"{label} (mirrored)", sigma_stats(fast, mirrored))
+        assert sigma_stats(fast, mirrored)["blocks"] > 0.2
+    assert means["luminance"] < LUMINANCE_BOUND, means
+    assert means["channel"] < CHANNEL_BOUND, means
+    assert sigmas["pixels"] < PIXELS_BEYOND_BOUND, sigmas
+    assert sigmas["blocks"] < BLOCKS_BEYOND_BOUND, sigmas
 
 
-@pytest.mark.parametrize("material, lighting", [
-    ("matte", "sunsky"),
-    pytest.param("plastic", "sunsky", marks=pytest.mark.slow),
-    pytest.param("glass", "sunsky", marks=pytest.mark.slow),
-    ("matte", "studio"),
-])
+@pytest.mark.parametrize("lighting", ["sunsky", "studio", "sun"])
+@pytest.mark.parametrize("material", list(MATERIALS))
 def test_fast_and_reference_agree(pile, material, lighting):
     """The 300-sphere pile (overlapping, 4 sizes, 5 colors, on the floor) rendered on both
-    backends at 160x120 and 256 spp agrees within Monte Carlo noise. Statistic (fireflies
-    clamped, see FIREFLY_CLAMP): mean luminance within 1 %, each channel's mean within 2 %,
-    and each of the 8x6 block means of each channel within 2.5 % of that channel's image
-    mean (BLOCK_BOUND, from the measured noise in the table above)."""
+    backends, unclamped, at 96x72 and 256 spp agrees within Monte Carlo noise, for every
+    material preset under each lighting: mean luminance within 1 % and each channel's mean
+    within 2 % (fireflies clamped, see FIREFLY_CLAMP), under 0.5 % of the pixels and 1 %
+    of the 4x4 blocks beyond 4 standard errors (see sigma_stats)."""
     assert_backends_agree(pile, f"{material}/{lighting}", power_check=True, material=material,
                           lighting=lighting, ground=True)
 
@@ -176,10 +189,10 @@ def test_glass_image_does_not_depend_on_scene_units(backend):
 
 def test_overlapping_glass_spheres_agree():
     """Two large glass spheres (r = 1, large enough that precision is no issue) that overlap
-    by half their radius, both backends; same statistic and bounds as the agreement test,
-    64 spp. One of them alone agrees (the control); the pair measured: mean luminance 2.9 %,
-    a channel 4.2 %, block 0.37 -- the backends treat the nested interfaces differently."""
-    kwargs = dict(material="glass", lighting="sunsky", ground=True, spp=64)
+    by half their radius, both backends; the statistic and bounds of the agreement test.
+    One of them alone agrees (the control); the pair once measured a mean luminance 2.9 %,
+    a channel 4.2 % apart, before the fast path kept the spheres a path is inside."""
+    kwargs = dict(material="glass", lighting="sunsky", ground=True)
     single = SphereSet([[0.0, 1, 0]], [1.0], [[0.9, 0.9, 0.9]])
     assert_backends_agree(single, "one glass sphere", **kwargs)
     pair = SphereSet([[-0.5, 1, 0], [0.5, 1, 0]], [1.0, 1.0], [[0.9, 0.9, 0.9]] * 2)
@@ -479,21 +492,15 @@ def test_old_libllvm_in_a_real_process_falls_back_instead_of_aborting():
 
 @pytest.fixture
 def render_calls(monkeypatch):
-    """Record the samples per pixel of every pass: the fast path's traces, the reference
-    path's mi.render calls."""
+    """Record the samples per pixel of every pass, on either path."""
     calls = []
-    real_trace, real_render = passes.Renderer.trace, mi.render
+    real_trace = passes.Renderer.trace
 
-    def counting_trace(self, pixels, first, count, seed):
-        calls.append(count)
-        return real_trace(self, pixels, first, count, seed)
-
-    def counting_render(*args, **kwargs):
-        calls.append(kwargs.get("spp"))
-        return real_render(*args, **kwargs)
+    def counting_trace(self, work, aovs=False):
+        calls.append(work.count)
+        return real_trace(self, work, aovs)
 
     monkeypatch.setattr(passes.Renderer, "trace", counting_trace)
-    monkeypatch.setattr(mi, "render", counting_render)
     return calls
 
 

@@ -35,26 +35,31 @@ FORMATS = tuple(t.lstrip(".") for t in IMAGE_TYPES)
 
 
 def render(scene, settings: RenderSettings | None = None, *, progress: bool | None = None,
-           aovs: bool = True, announce=None, **overrides) -> RenderResult:
+           aovs: bool = True, announce=None, scheduler: str | None = None,
+           **overrides) -> RenderResult:
     """Path-trace a scene: a :class:`~holorender.app.scene.Scene`, a source file (loaded
     with :func:`~holorender.app.scene.load_scene` and ``overrides``), or a
     :class:`~holorender.spheres.SphereSet` (with ``settings``, default
     :class:`~holorender.config.RenderSettings`). ``overrides`` of a Scene or SphereSet are
     render settings.
 
-    ``aovs``: the result carries the albedo, normal and depth layers that an EXR stores (free
-    on the fast path; the reference path renders them in a pass of their own). ``progress``:
-    None shows a bar on a terminal, False nothing. See
-    :func:`holorender.renderer.passes.render` for Ctrl-C and the notices.
+    ``aovs``: the result carries the albedo, normal and depth layers that an EXR stores (4 %
+    of a sample's time on the fast path; the reference path renders them in a pass of their
+    own). ``progress``: None shows a bar on a terminal, False nothing. ``scheduler``
+    (``tcp://host:8786``): the workers of that Dask cluster trace the passes, the same image.
+    See :func:`holorender.renderer.passes.render` for Ctrl-C and the notices.
     """
     if isinstance(scene, SphereSet):
-        return render_spheres(scene, (settings or RenderSettings()).replace(**overrides),
-                              progress, aovs, announce)
-    if not isinstance(scene, Scene):
-        scene = load_scene(scene, **overrides)
-    elif overrides:
-        scene = scene.replace(**overrides)
-    return render_spheres(scene.spheres(announce), scene.settings, progress, aovs, announce)
+        spheres, settings = scene, (settings or RenderSettings()).replace(**overrides)
+    else:
+        if not isinstance(scene, Scene):
+            scene = load_scene(scene, **overrides)
+        elif overrides:
+            scene = scene.replace(**overrides)
+        spheres, settings = scene.spheres(announce), scene.settings
+    if scheduler:
+        return cluster.render_split(spheres, settings, aovs, progress, announce, scheduler)[0]
+    return render_spheres(spheres, settings, progress, aovs, announce)
 
 
 @dataclass(frozen=True, eq=False)
@@ -171,7 +176,7 @@ def render_batch(sources, overrides: Overrides | Mapping | None = None, *, outpu
     loaded = _load_figure(work, batch, failed, announce) if figure else None
     if loaded is not None:
         work = [s for s in work if s in loaded]
-    outcomes = (_on_cluster(work, loaded, scheduler, announce) if scheduler else
+    outcomes = (_on_cluster(work, loaded, scheduler, progress, announce) if scheduler else
                 _here(work, loaded, progress, announce))
     try:
         with contextlib.closing(outcomes):
@@ -268,9 +273,21 @@ def _here(stills, loaded, progress, announce):
         yield still, result, len(spheres), None
 
 
-def _on_cluster(stills, loaded, scheduler, announce):
+def _on_cluster(stills, loaded, scheduler, progress, announce):
     """Render the stills on the cluster at ``scheduler``, loaded here first:
-    ``(still, result or error, spheres, worker)`` as they arrive."""
+    ``(still, result or error, spheres, worker)`` as they arrive. Several stills go to a
+    worker each; one still has its passes shared out over the workers."""
+    if len(stills) == 1:
+        still = stills[0]
+        try:
+            spheres, settings = _resolved(still, loaded, announce)
+            result, workers = cluster.render_split(spheres, settings, _aovs(still), progress,
+                                                   announce, scheduler)
+        except InputError as exc:
+            yield still, exc, 0, None
+            return
+        yield still, result, len(spheres), f"{workers} worker{'s' * (workers != 1)}"
+        return
     jobs, ready = [], []
     for still in stills:
         try:

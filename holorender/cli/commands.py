@@ -45,16 +45,29 @@ def progress(args):
 
 
 # --------------------------------------------------------------------------- stills
+def samples_said(result, settings) -> str:
+    """The samples of a render in words: adaptive sampling's mean, the time limit's stop."""
+    if settings.noise_threshold is not None and result.samples is not None:
+        said = (f"{result.samples.mean():.1f} spp on average ({result.samples.min():.0f} .. "
+                f"{result.samples.max():.0f})")
+    else:
+        said = f"{result.spp} spp"
+    if result.time_limited:
+        said += f" of {settings.spp}, stopped at the time limit of {settings.time_limit:g} s"
+    return said
+
+
 def render(args) -> int:
     """``holorender render`` and ``holorender preview``."""
     def saved(still, result, spheres, worker):
+        settings = still.scene.settings
         if result.interrupted:
-            say(f"holorender: interrupted after {result.spp} of {still.scene.settings.spp} "
+            say(f"holorender: interrupted after {result.spp} of {settings.spp} "
                 f"samples per pixel; saved what was rendered to {still.output}")
         elif not args.quiet:
             h, w = result.rgb.shape[:2]
-            say(f"{still.output}: {w}x{h}, {result.spp} spp, {spheres:,} spheres, "
-                f"{result.backend} path, {result.seconds:.1f} s"
+            say(f"{still.output}: {w}x{h}, {samples_said(result, settings)}, {spheres:,} "
+                f"spheres, {result.backend} path, {result.seconds:.1f} s"
                 + (f" on {worker}" if worker else ""))
 
     def failed(source, error):

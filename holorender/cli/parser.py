@@ -152,16 +152,20 @@ def build_parser() -> Parser:
         description="Path-trace sphere files (.scf, .ply), objects (meshes, .iof, .tfo), point "
                     "clouds or scene files (.toml) into stills. The output type follows the "
                     "extension: .png (sRGB, 8 bit) or .exr (linear float, with albedo, normal, "
-                    "depth and variance layers).",
+                    "depth, variance and samples-per-pixel layers).",
         epilog="examples:\n"
                "  holorender render scenes/palm.scf -o palm.png\n"
                "  holorender render scenes/palm.toml --spp 256 --material plastic -o palm.exr\n"
+               "  holorender render scenes/palm.toml --spp 1024 --noise-threshold 0.02\n"
+               "  holorender render scenes/palm.toml --spp 4096 --time-limit 60\n"
                "  holorender render a.scf b.scf c.ply --out-dir stills/ --format exr\n"
-               "  holorender render a.ply b.ply c.ply --out-dir figs/ --look paper --grid grid.png --labels")
+               "  holorender render a.ply b.ply c.ply --out-dir figs/ --look paper "
+               "--grid grid.png --labels\n"
+               "  holorender render big.toml -o big.exr --scheduler tcp://HOST:8786")
     add_sources(cmd)
     add_outputs(cmd)
     add_quiet(cmd)
-    add_scheduler(cmd, "the images")
+    add_scheduler(cmd, "the images (one image: its passes shared out over the workers)")
     cmd.add_argument("--grid", metavar="PNG",
                      help="after rendering, tile the images into this one figure (.png); the "
                           "sources then share one camera (the same scale and view) and their "

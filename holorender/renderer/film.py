@@ -192,7 +192,8 @@ def unpremultiply(rgb, alpha) -> np.ndarray:
 
 
 def composite_background(rgb, alpha, color) -> np.ndarray:
-    """Put a solid ``color`` (3,) linear RGB behind premultiplied ``rgb`` (H, W, 3) with ``alpha`` (H, W)."""
+    """Put a solid ``color`` (3,) linear RGB behind premultiplied ``rgb`` (H, W, 3) with
+    ``alpha`` (H, W)."""
     color = np.asarray(color, dtype=np.float32).reshape(3)
     alpha = np.asarray(alpha, dtype=np.float32)
     return (np.asarray(rgb, dtype=np.float32) + (1 - alpha)[..., None] * color).astype(np.float32)

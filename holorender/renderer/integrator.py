@@ -1,5 +1,5 @@
 """``holorender_path``: a unidirectional path tracer for scenes whose spheres sit in one
-``ellipsoids`` shape.
+shape (Embree's round linear curves, one short segment per sphere: see :mod:`.shapes`).
 
 .. pluginparameters::
 
@@ -17,24 +17,23 @@
    - |float|
    - Upper bound on the largest channel of each indirect contribution (light reaching a
      path after its first bounce), as Cycles' "clamp indirect": removes fireflies, biased.
-     0: no clamping. (Default: 0)
+     0: no clamping. (holorender's setting defaults to 10, see
+     :data:`holorender.config.CLAMP_DEFAULT`; here: 0)
 
 It does what Mitsuba's ``path`` does -- emitter sampling and BSDF sampling combined by
 multiple importance sampling (power heuristic; BSDF-sampled hits on area emitters and on
-the environment weighted too), Russian roulette, a maximum depth -- and repairs what the
-``ellipsoids`` shape leaves out:
+the environment weighted too), Russian roulette, a maximum depth -- and makes the
+spheres' shape a set of spheres:
 
-* the shape fills only ``si.n`` and ``si.sh_frame.n`` (zero tangents, zero ``wi``), which
-  would send every bounce along the normal: hits on the spheres get ``Frame3f(n)`` and a
-  fresh ``wi``;
-* the shape culls back faces, so a ray that refracted into a glass sphere never finds its
-  way out: the integrator keeps the (up to four, overlapping) spheres a path is inside and
-  intersects their far sides itself; the nearest of those and the next scene hit wins.
-  Every sphere surface is then an air/glass interface, as on the reference path;
-* the shape's hit points stray from the sphere by up to 1e-2 of its radius, so sphere hits
-  are solved again, exactly, from the centers and radii;
-* ``ellipsoids`` cannot be sampled as an area light, so self-luminous spheres (the
-  holodeck look) add their emission when a path hits them, with weight one.
+* the shape's hit is on a capsule around the sphere (its segment is 1e-3 r long) and in
+  float32, so sphere hits are solved again, exactly, from the centers and radii, with the
+  sphere's normal, ``Frame3f(n)`` and a fresh ``wi``;
+* the shape reports no hit from inside, so a ray that refracted into a glass sphere would
+  never find its way out: the integrator keeps the (up to four, overlapping) spheres a path
+  is inside and intersects their far sides itself; the nearest of those and the next scene
+  hit wins. Every sphere surface is then an air/glass interface, as on the reference path;
+* the shape cannot be sampled as an area light, so self-luminous spheres (the holodeck
+  look) add their emission when a path hits them, with weight one.
 
 A floor may be made a **shadow catcher** (:meth:`set_shadow_catcher`; the paper look over a
 transparent or colored background): camera rays that hit it return no radiance and alpha
@@ -51,7 +50,8 @@ The sphere data comes from :meth:`~HolorenderPathIntegrator.set_spheres` after l
     integrator = mi.load_dict({"type": "holorender_path", "max_depth": 8, "clamp": 10})
     integrator.set_spheres(shape, centers, radii, colors, emission=None)
     integrator.set_shadow_catcher(floor_shape)   # optional
-    sums = integrator.trace(scene, pixels, first=0, count=16, pattern=64, seed=0)
+    sums = integrator.trace(scene, pixels, first=0, count=16, pattern=64, seed=0,
+                            write_aovs=True)
 
 :meth:`~HolorenderPathIntegrator.trace` renders any set of pixels, a range of their
 samples at a time, from the patterns of :mod:`.sampler` (``mi.render`` would render every
@@ -86,7 +86,7 @@ def _columns(array: np.ndarray):
 
 
 class HolorenderPathIntegrator(mi.SamplingIntegrator):
-    """Mitsuba's ``path``, for spheres in one ``ellipsoids`` shape (see the module)."""
+    """Mitsuba's ``path``, for spheres in one shape (see the module)."""
 
     def __init__(self, props):
         super().__init__(props)
@@ -94,13 +94,14 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         self.rr_depth = props.get("rr_depth", 5)
         self.hide_emitters = props.get("hide_emitters", False)
         self.clamp = props.get("clamp", 0.0)
-        self.write_aovs = True  # the first hit's albedo, normal and depth (4 % of a sample)
+        self.write_aovs = True  # the first hit's albedo, normal and depth (4 % of a sample);
+                                # trace() sets it as asked
         self.sphere_shape = None
         self.catcher = None
 
     def set_spheres(self, shape, centers: np.ndarray, radii: np.ndarray,
                     colors: np.ndarray, emission: np.ndarray | None = None) -> None:
-        """The ``ellipsoids`` shape and its data: centers ``(N, 3)``, radii ``(N,)``,
+        """The spheres' shape and its data: centers ``(N, 3)``, radii ``(N,)``,
         colors ``(N, 3)`` (for the albedo AOV) and optional emitted radiance ``(N, 3)``,
         linear RGB."""
         self.sphere_shape = mi.ShapePtr(shape)
@@ -121,13 +122,16 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         self.catcher = mi.ShapePtr(shape)
         dr.make_opaque(self.catcher)
 
-    def aov_names(self):
+    def aov_names(self, write_aovs: bool | None = None):
+        """The AOVs :meth:`sample` returns: the first hit's (if ``write_aovs``, default:
+        :attr:`write_aovs`), then the shadow catcher's."""
+        write_aovs = self.write_aovs if write_aovs is None else write_aovs
         catcher = [aovs.CATCHER_COVER, aovs.CATCHER_LIT] if self.catcher is not None else []
-        return (aovs.CHANNELS if self.write_aovs else []) + catcher
+        return (aovs.CHANNELS if write_aovs else []) + catcher
 
-    def channels(self) -> list[str]:
+    def channels(self, write_aovs: bool = False) -> list[str]:
         """What :meth:`trace` sums per pixel, in order: R G B, alpha, then the AOVs."""
-        return ["R", "G", "B", "A", *self.aov_names()]
+        return ["R", "G", "B", "A", *self.aov_names(write_aovs)]
 
     def to_string(self):
         return (f"HolorenderPathIntegrator[max_depth={self.max_depth}, rr_depth={self.rr_depth}, "
@@ -135,14 +139,16 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
 
     # ------------------------------------------------------------------------------
     def trace(self, scene, pixels: np.ndarray, first: int, count: int, pattern: int,
-              seed: int) -> np.ndarray:
+              seed: int, write_aovs: bool = False) -> np.ndarray:
         """Samples ``first .. first + count - 1`` of each pixel's pattern of ``pattern``
         samples (:class:`~.sampler.PatternSampler`) in the pixels ``pixels`` (uint32 ids,
         row by row from the top left). Returns float32 ``(len(pixels), C)``: each pixel's
         sums over its samples of :meth:`channels` -- radiance, alpha (the share of samples
-        that hit something, or see the environment), AOVs. A pixel's sums depend on the
-        pixel, the samples and the seed alone, not on the other pixels traced with it.
+        that hit something, or see the environment), AOVs (the first hit's if
+        ``write_aovs``). A pixel's sums depend on the pixel, the samples and the seed alone,
+        not on the other pixels traced with it.
         """
+        self.write_aovs = write_aovs
         sensor = scene.sensors()[0]
         width, height = (int(v) for v in sensor.film().crop_size())
         per_pixel = dr.opaque(mi.UInt32, count)
@@ -348,11 +354,12 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
             ds = mi.DirectionSample3f(scene, si=si, ref=prev_si)
             em_pdf = scene.pdf_emitter_direction(prev_si, ds, ~prev_bsdf_delta)
             # (light found at the hit after bounce d lit the path's hit d - 1)
+            found_at = mi.Int32(depth) - 1
             L += self.clamped(β * mis_weight(prev_bsdf_pdf, em_pdf)
-                              * ds.emitter.eval(si, active & (prev_bsdf_pdf > 0)), mi.Int32(depth) - 1)
+                              * ds.emitter.eval(si, active & (prev_bsdf_pdf > 0)), found_at)
 
             # Self-luminous spheres cannot be emitter-sampled: weight one
-            L += self.clamped(β * self.sphere_emission(si, on_sphere & active), mi.Int32(depth) - 1)
+            L += self.clamped(β * self.sphere_emission(si, on_sphere & active), found_at)
 
             # Continue the path from here?
             active_next = active & (depth + 1 < self.max_depth) & si.is_valid()

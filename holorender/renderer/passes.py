@@ -22,6 +22,8 @@ what was rendered.
 from __future__ import annotations
 
 import contextlib
+import functools
+import itertools
 import time
 from dataclasses import dataclass, field
 
@@ -93,6 +95,18 @@ class RenderResult:
             if self.samples is not None:
                 layers["spp"] = self.samples
         return save_image(path, self.rgb, self.alpha, layers, self.exposure)
+
+
+@dataclass(frozen=True)
+class Pass:
+    """One pass of a render: samples ``first .. first + count - 1`` of each of ``pixels``
+    (uint32 ids, row by row; the reference path renders them all), the ``index``-th pass of
+    the render seeded ``seed``."""
+    index: int
+    first: int
+    count: int
+    seed: int
+    pixels: np.ndarray
 
 
 def pass_size(spp_left: int, pixels: int, spp: int, requested: int | None = None,
@@ -172,13 +186,19 @@ class Renderer:
                 "holorender: no floor shadow: over a transparent or colored background the "
                 "paper look's shadow needs the fast path's shadow catcher")
 
-    def trace(self, pixels: np.ndarray, first: int, count: int, seed: int) -> np.ndarray:
-        """The fast path's pass: samples ``first .. first + count - 1`` of ``pixels``
-        (indices), each pixel's sums of the film's channels ``(P, C)`` -- what a cluster
-        worker computes for its share of a pass."""
-        use_variant(self.backend)
+    def trace(self, work: Pass, aovs: bool = False) -> np.ndarray:
+        """Render one pass: each pixel's sums of :meth:`channels` ``(P, C)`` -- the fast
+        path's traced pixels, the reference path's every pixel. What a cluster worker
+        computes for its share of a render; ``aovs``: the fast path writes its AOVs (they
+        cost time when not asked for)."""
+        use_variant(self.backend)  # another render in between may have selected the other one
         scene = self.built.scene
-        return scene.integrator().trace(scene, pixels, first, count, self.pattern, seed)
+        if self.backend == "fast":
+            return scene.integrator().trace(scene, work.pixels, work.first, work.count,
+                                            self.pattern, work.seed, write_aovs=aovs)
+        # every pixel, a pattern of its own per pass
+        image = mi.render(scene, spp=work.count, seed=pass_seed(work.seed, work.index))
+        return np.array(image, dtype=np.float64).reshape(len(work.pixels), -1) * work.count
 
     @property
     def pattern(self) -> int:
@@ -196,19 +216,19 @@ class Renderer:
         ``progress``, ``aovs``, ``announce``: as for :func:`render`. ``interruptible``:
         Ctrl-C stops after the current pass (False: no handler is installed, the caller
         deals with Ctrl-C). ``on_pass(spp)``: called after each pass instead of drawing a
-        bar of its own (a caller's bar folds the samples in). ``tracer(pixels, first,
-        count, seed)``: renders a fast-path pass in place of :meth:`trace` (a cluster's
-        workers). ``seconds`` of the result counts the passes only.
+        bar of its own (a caller's bar folds the samples in). ``tracer``: renders the passes
+        in place of :meth:`trace` (a cluster's workers): ``tracer(work)`` returns the
+        pass's sums, and ``tracer.ahead(works)``, if it has one, is first handed this pass
+        and those that will follow whatever it gives (their pixels are known), to start
+        them early.
+        ``seconds`` of the result counts the passes only.
         """
         start = time.perf_counter()
-        settings, built = self.settings, self.built
+        settings = self.settings
         seed = settings.seed if seed is None else seed
-        use_variant(self.backend)  # another render in between may have selected the other one
-        fast = self.backend == "fast"
-        tracer = tracer or self.trace
-        if fast:  # its AOVs cost time, the reference path's a pass of their own
-            built.scene.integrator().write_aovs = aovs
-        channels = self.channels()
+        tracer = tracer or functools.partial(self.trace, aovs=aovs)
+        ahead = getattr(tracer, "ahead", None)
+        channels = self.channels(aovs)
         pixels = settings.width * settings.height
         film = Accumulator(pixels, len(channels))
         active = np.arange(pixels, dtype=np.uint32)
@@ -220,27 +240,18 @@ class Renderer:
                     if interruptible else contextlib.nullcontext(StopRequest()))
         with bar, stopping as stop:
             while len(active) and done < settings.spp and not (stop.requested and done > 0):
-                if settings.noise_threshold is not None and done < settings.min_spp:
-                    # the samples before a pixel may stop, in enough passes to judge it
-                    n = pass_size(min(settings.min_spp, settings.spp) - done, len(active),
-                                  settings.min_spp, settings.pass_spp, ADAPTIVE_MIN_PASSES)
-                else:
-                    n = pass_size(settings.spp - done, len(active), settings.spp,
-                                  settings.pass_spp)
-                traced = len(active)
-                if fast:
-                    sums = tracer(active, done, n, seed)
-                else:  # every pixel, a pattern of its own
-                    image = mi.render(built.scene, spp=n, seed=pass_seed(seed, passes))
-                    sums = np.array(image, dtype=np.float64).reshape(pixels, -1) * n
-                film.add(active, sums, n, self._finish(sums / n, channels)[0])
-                done += n
+                work = Pass(passes, done, self._pass_size(done, len(active)), seed, active)
+                if ahead is not None:
+                    ahead(itertools.chain([work], self._passes_after(work)))
+                sums = tracer(work)
+                film.add(active, sums, work.count, self._finish(sums / work.count, channels)[0])
+                done += work.count
                 passes += 1
                 active = self._unconverged(film, active, done, passes)
-                bar.update(n, traced,
+                bar.update(work.count, len(work.pixels),
                            1 - len(active) / pixels if settings.noise_threshold else None)
                 if on_pass is not None:
-                    on_pass(n)
+                    on_pass(work.count)
                 if settings.time_limit is not None and \
                         time.perf_counter() - start >= settings.time_limit and done < settings.spp:
                     time_limited = bool(len(active))
@@ -259,12 +270,39 @@ class Renderer:
             time.perf_counter() - start, settings.exposure,
             film.samples.reshape(shape).astype(np.float32), time_limited)
 
+    def _pass_size(self, done: int, pixels: int) -> int:
+        """Samples per pixel of the pass after ``done``, in ``pixels`` pixels."""
+        settings = self.settings
+        if settings.noise_threshold is not None and done < settings.min_spp:
+            # the samples before a pixel may stop, in enough passes to judge it
+            return pass_size(min(settings.min_spp, settings.spp) - done, pixels,
+                             settings.min_spp, settings.pass_spp, ADAPTIVE_MIN_PASSES)
+        return pass_size(settings.spp - done, pixels, settings.spp, settings.pass_spp)
+
+    def _passes_after(self, work: Pass):
+        """The passes that follow ``work`` whatever it and they give: while adaptive
+        sampling cannot stop a pixel (see :meth:`_unconverged`), each one's pixels are
+        ``work``'s. A generator; the time limit and Ctrl-C may still end the render first."""
+        settings = self.settings
+        done, index = work.first + work.count, work.index + 1
+        while done < settings.spp and not self._may_stop(done, index):
+            count = self._pass_size(done, len(work.pixels))
+            yield Pass(index, done, count, work.seed, work.pixels)
+            done, index = done + count, index + 1
+
+    def _may_stop(self, done: int, passes: int) -> bool:
+        """Whether adaptive sampling may stop pixels after ``passes`` passes of ``done``
+        samples."""
+        settings = self.settings
+        return (settings.noise_threshold is not None and done >= settings.min_spp
+                and passes >= ADAPTIVE_MIN_PASSES)
+
     def _unconverged(self, film: Accumulator, active, done: int, passes: int):
         """The pixels still rendering after a pass: those above the noise threshold once
         adaptive sampling may stop pixels (the reference path renders all or none)."""
-        threshold = self.settings.noise_threshold
-        if threshold is None or done < self.settings.min_spp or passes < ADAPTIVE_MIN_PASSES:
+        if not self._may_stop(done, passes):
             return active
+        threshold = self.settings.noise_threshold
         error = film.relative_error(np.arange(len(film.samples)), RELATIVE_FLOOR)
         if error is None:
             return active
@@ -276,11 +314,12 @@ class Renderer:
             return active[above]
         return active if above.any() else active[:0]
 
-    def channels(self) -> list[str]:
-        """What the film sums, in order: the fast path's :meth:`trace` (R G B A, AOVs), or
-        the reference path's ``mi.render`` (R G B, A for a transparent background)."""
+    def channels(self, aovs: bool = False) -> list[str]:
+        """What :meth:`trace` sums, in order: the fast path's R G B A and AOVs (those of
+        ``aovs`` too, if asked for), or the reference path's R G B (A for a transparent
+        background)."""
         if self.backend == "fast":
-            return self.built.scene.integrator().channels()
+            return self.built.scene.integrator().channels(aovs)
         return list("RGBA" if self.built.has_alpha else "RGB")
 
     def _finish(self, image: np.ndarray, channels: list[str]):

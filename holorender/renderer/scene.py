@@ -131,7 +131,9 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
     film = {"type": "hdrfilm", "width": settings.width, "height": settings.height,
             "pixel_format": "rgba" if has_alpha else "rgb", "component_format": "float32",
             "rfilter": {"type": "box"}}
-    sampler = {"type": settings.sampler, "sample_count": pass_spp}
+    # (the fast path brings its own sampler, see .sampler; Mitsuba's is never drawn from)
+    sampler = {"type": settings.sampler if backend == "reference" else "independent",
+               "sample_count": pass_spp}
     scene = {"type": "scene",
              "camera": sensor_dict(mi, origin, target, view, film, sampler, radius)}
     if look.lit:
@@ -153,24 +155,20 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
     if backend == "fast":
         albedo = mi.load_dict({"type": TEXTURE_PLUGIN})
         albedo.set_colors(spheres.colors)
-        integrator = {"type": INTEGRATOR_PLUGIN, "max_depth": settings.max_depth,
-                      "hide_emitters": hide, "clamp": settings.clamp}
-    else:
-        scene.update(sphere_dicts(centers, radii, spheres.colors, material, emission))
-        integrator = {"type": "path", "max_depth": settings.max_depth, "hide_emitters": hide}
-    scene["integrator"] = integrator
-    if backend == "fast":
+        scene["integrator"] = {"type": INTEGRATOR_PLUGIN, "max_depth": settings.max_depth,
+                               "hide_emitters": hide, "clamp": settings.clamp}
         with sphere_curves_dict(material_dict(material, albedo)) as curves:
             loaded = mi.load_dict({**scene, "spheres": curves})
         set_sphere_curves(mi.traverse(loaded), centers, radii)
-    else:
-        loaded = mi.load_dict(scene)
-
-    if backend == "fast":
         shape = next(s for s in loaded.shapes() if s.id() == "spheres")
         loaded.integrator().set_spheres(shape, centers, radii, spheres.colors, emission)
         if catcher:
             loaded.integrator().set_shadow_catcher(
                 next(s for s in loaded.shapes() if s.id() == "ground"))
+    else:
+        scene.update(sphere_dicts(centers, radii, spheres.colors, material, emission))
+        scene["integrator"] = {"type": "path", "max_depth": settings.max_depth,
+                               "hide_emitters": hide}
+        loaded = mi.load_dict(scene)
     return BuiltScene(loaded, backend, has_alpha, background, catcher, unit, centers,
                       radii, center, radius, view)

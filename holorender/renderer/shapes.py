@@ -5,7 +5,7 @@ control points at the sphere's center (``SEGMENT`` radii apart: Embree drops seg
 length zero) and of its radius -- a capsule that holds the sphere, which the integrator's
 exact re-solve of each hit makes a sphere. Embree intersects curves natively, where
 Mitsuba's ``ellipsoids`` (the shape before) is a user geometry called back per candidate:
-measured, 10 % less time per sample at 100k spheres, 15 % at 1M. ``linearcurve`` loads only
+measured, 2 % less time per sample at 100k spheres, 14 % at 1M. ``linearcurve`` loads only
 from a file, so the shape is loaded from a file of one segment and its data then replaced
 (:func:`set_sphere_curves`), which costs no parsing.
 """
@@ -77,6 +77,7 @@ def ground_plane_dict(mi, height: float, center, radius: float) -> dict:
     """A matte floor at ``height`` (y), wide enough to reach the horizon in any framing."""
     size = 1e4 * radius  # so far that the horizon shows no gap below the sky
     return {"type": "rectangle",
-            "to_world": mi.ScalarTransform4f().translate([float(center[0]), height, float(center[2])])
+            "to_world": mi.ScalarTransform4f().translate(
+                [float(center[0]), height, float(center[2])])
             @ mi.ScalarTransform4f().rotate([1, 0, 0], -90) @ mi.ScalarTransform4f().scale(size),
             "bsdf": ground_dict()}

@@ -1,9 +1,10 @@
-"""``sphere_color``: a texture that gives each sphere of an ``ellipsoids`` shape its own color.
+"""``sphere_color``: a texture that gives each sphere of the fast path's one shape its own
+color.
 
-Mitsuba's stock ``mesh_attribute`` texture renders black on ``ellipsoids`` (the shape only
-implements the 1-, 3- and X-valued attribute calls, not the spectral one that texture uses),
-so this texture gathers the color array by ``si.prim_index`` itself. Any stock BSDF can
-take it as its albedo::
+The spheres' shape holds no colors (Mitsuba's ``mesh_attribute`` texture rendered black on
+the ``ellipsoids`` shape used before, and curves carry no attributes), so this texture
+gathers the color array by ``si.prim_index`` -- the sphere's index -- itself. Any stock
+BSDF can take it as its albedo::
 
     tex = mi.load_dict({"type": "sphere_color"})
     tex.set_colors(colors)            # float32 (N, 3), linear RGB in [0, 1]

@@ -1,0 +1,229 @@
+"""Less noise per second: the per-pixel sample patterns, the lights' shares of the shadow
+rays, the clamp, adaptive sampling and the time limit.
+
+Small images of the 300-sphere pile (conftest) and few samples; each test well under
+ten seconds on two cores.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import mitsuba as mi
+import numpy as np
+import pytest
+
+from holorender.cli import main
+from holorender.config import RenderSettings
+from holorender.formats import load_spheres
+from holorender.renderer import lights, passes
+from holorender.renderer.film import read_exr
+from holorender.renderer.passes import Pass, Renderer, render
+from holorender.renderer.variant import use_variant
+from holorender.spheres import SphereSet
+
+LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
+SCENES = Path(__file__).resolve().parents[1] / "scenes"
+PALM = SCENES / "palm.toml"
+
+
+def settings(**changes) -> RenderSettings:
+    return RenderSettings(width=48, height=36, spp=16, lighting="studio", ground=True,
+                          clamp=0).replace(**changes)
+
+
+def luminance(result) -> float:
+    return float((result.rgb @ LUMINANCE).mean())
+
+
+# ----------------------------------------------------------------------------------------
+# Sample patterns
+# ----------------------------------------------------------------------------------------
+
+def test_each_pixels_pattern_is_stratified_in_every_dimension():
+    use_variant("fast")
+    from holorender.renderer.sampler import PatternSampler
+
+    pixels, pattern = np.array([0, 7, 12345], np.uint32), 16
+    key = mi.UInt32(np.repeat(pixels, pattern))
+    index = mi.UInt32(np.tile(np.arange(pattern, dtype=np.uint32), len(pixels)))
+    sampler = PatternSampler(key, index, pattern, seed=3)
+    for dimension in range(3):
+        p = sampler.next_2d()
+        u = sampler.next_1d()
+        x, y, u = (np.asarray(v).reshape(len(pixels), pattern) for v in (p.x, p.y, u))
+        for i in range(len(pixels)):
+            # a sample in each of the 16 columns, each of the 16 rows, each 4x4 cell
+            assert sorted((x[i] * 16).astype(int)) == list(range(16)), dimension
+            assert sorted((y[i] * 16).astype(int)) == list(range(16)), dimension
+            cells = (x[i] * 4).astype(int) * 4 + (y[i] * 4).astype(int)
+            assert sorted(cells) == list(range(16)), dimension
+            assert sorted((u[i] * 16).astype(int)) == list(range(16)), dimension
+    # another pixel or seed: another pattern
+    again = PatternSampler(key, index, pattern, seed=4).next_2d()
+    assert not np.allclose(np.asarray(again.x), np.asarray(PatternSampler(
+        key, index, pattern, seed=3).next_2d().x))
+
+
+def test_a_pixels_sums_do_not_depend_on_the_other_pixels_or_the_pass_split(pile):
+    renderer = Renderer(pile, settings(spp=16))
+    everything = np.arange(48 * 36, dtype=np.uint32)
+    whole = renderer.trace(Pass(0, 0, 16, 7, everything))
+    some = everything[::5]
+    np.testing.assert_array_equal(renderer.trace(Pass(0, 0, 16, 7, some)), whole[::5])
+    halves = renderer.trace(Pass(0, 0, 8, 7, everything)) + \
+        renderer.trace(Pass(1, 8, 8, 7, everything))
+    np.testing.assert_allclose(halves, whole, rtol=1e-5, atol=1e-5)
+    assert not np.allclose(renderer.trace(Pass(0, 0, 16, 8, everything)), whole)
+
+
+def test_a_pattern_across_passes_has_less_error_than_independent_samples(pile):
+    """Four passes of 4 samples from one 16-sample pattern against four independent
+    samples per pass: the mean squared error against a 512-sample render, over 4 seeds
+    (measured: 0.72 of the independent sampler's)."""
+    reference = render(pile, settings(spp=512, seed=100), progress=False).rgb
+    errors = {}
+    for sampler in ("multijitter", "independent"):
+        errors[sampler] = np.mean([
+            np.mean((render(pile, settings(sampler=sampler, pass_spp=4, seed=seed),
+                            progress=False).rgb - reference) ** 2) for seed in range(4)])
+    assert errors["multijitter"] < 0.85 * errors["independent"], errors
+
+
+def test_the_aovs_cost_nothing_to_the_image(pile):
+    plain = render(pile, settings(), progress=False, aovs=False)
+    layered = render(pile, settings(), progress=False, aovs=True)
+    np.testing.assert_array_equal(plain.rgb, layered.rgb)
+    assert plain.aovs == {} and set(layered.aovs) == {"albedo", "normal", "depth"}
+
+
+# ----------------------------------------------------------------------------------------
+# Which light a shadow ray goes to
+# ----------------------------------------------------------------------------------------
+
+def test_each_light_gets_shadow_rays_by_the_irradiance_bsdf_sampling_misses():
+    use_variant("fast")
+    center, radius = [0.0, 0.0, 0.0], 1.0
+
+    def weights(preset):
+        found = lights.lighting_dicts(mi, preset, center, radius, 30.0)
+        return {name: (d["emitter"] if "emitter" in d else d)["sampling_weight"]
+                for name, d in found.items()}
+
+    assert weights("sun") == {"sun": lights.SUN_IRRADIANCE, "sky": 0.0}
+    studio = weights("studio")
+    omega = lights.square_projected_solid_angle(radius, lights.STUDIO_KEY_DISTANCE * radius)
+    assert studio["fill_light"] == 0.0
+    assert studio["key_light"] == pytest.approx(
+        lights.STUDIO_KEY_RADIANCE * omega * (1 - omega / math.pi))
+    assert 0 < weights("paper")["paper_light"] and weights("paper")["paper_sky"] == 0.0
+    assert weights("sunsky") == {"sun_and_sky": 1.0}  # one emitter: nothing to share
+
+
+def test_square_projected_solid_angle_limits():
+    # far away: area over distance squared; infinitely large: the whole hemisphere, pi
+    assert lights.square_projected_solid_angle(0.01, 10.0) == pytest.approx(4e-4 / 100, rel=1e-3)
+    assert lights.square_projected_solid_angle(1e6, 1.0) == pytest.approx(math.pi, rel=1e-4)
+
+
+def test_the_sun_lights_what_faces_it():
+    # one sphere under the sun preset: the sun is 45 degrees to the camera's right and 35
+    # up, so the upper right of the sphere is sunlit and its lower left sees only the sky
+    ball = SphereSet([[0.0, 0, 0]], [1.0], [[0.8, 0.8, 0.8]])
+    image = render(ball, settings(lighting="sun", ground=False, azimuth=0, elevation=0,
+                                  width=64, height=64, spp=16), progress=False).rgb @ LUMINANCE
+    sunlit, skylit = image[8:16, 44:52].mean(), image[44:52, 8:16].mean()
+    assert sunlit > 2.5 * skylit
+    # the sky alone: its radiance times the albedo, on every side turned from the sun
+    assert skylit == pytest.approx(lights.SUN_SKY_RADIANCE * 0.8, rel=0.05)
+
+
+# ----------------------------------------------------------------------------------------
+# The clamp
+# ----------------------------------------------------------------------------------------
+
+def test_the_clamp_holds_indirect_light_only(pile):
+    unclamped = render(pile, settings(), progress=False)
+    # a clamp above every contribution changes nothing
+    np.testing.assert_array_equal(render(pile, settings(clamp=1e6), progress=False).rgb,
+                                  unclamped.rgb)
+    # a clamp near zero removes the indirect light (a tenth of this image's): about the
+    # direct-light image (max_depth 2)
+    held = luminance(render(pile, settings(clamp=1e-6), progress=False))
+    direct = luminance(render(pile, settings(max_depth=2), progress=False))
+    assert held == pytest.approx(direct, rel=0.02)
+    assert held < 0.95 * luminance(unclamped)
+
+
+def test_the_default_clamp_removes_the_sun_caustics():
+    # atoms.scf's glass spheres under the sunsky: a path from the floor that finds the sun
+    # through a sphere is a firefly hundreds of times brighter than the image (measured: one
+    # of 64.8 against a 99.9th percentile of 0.2 in one of three seeds at 64x48, 64 spp)
+    atoms = load_spheres(SCENES / "atoms.scf")
+    kwargs = dict(material="glass", lighting="sunsky", width=64, height=48, spp=64,
+                  ground=None)
+    peaks = {}
+    for clamp in (0, RenderSettings().clamp):
+        images = [render(atoms, settings(**kwargs, seed=seed, clamp=clamp), progress=False).rgb
+                  for seed in range(4)]
+        peaks[clamp] = max(img.max() / np.percentile(img, 99.9) for img in images)
+    assert peaks[0] > 30 and peaks[RenderSettings().clamp] < 3, peaks
+
+
+# ----------------------------------------------------------------------------------------
+# Adaptive sampling and the time limit
+# ----------------------------------------------------------------------------------------
+
+def test_adaptive_sampling_stops_converged_pixels_and_stays_unbiased(pile, monkeypatch,
+                                                                      tmp_path):
+    traced = []
+    real_trace = passes.Renderer.trace
+
+    def counting_trace(self, work, aovs=False):
+        traced.append(len(work.pixels))
+        return real_trace(self, work, aovs)
+
+    monkeypatch.setattr(passes.Renderer, "trace", counting_trace)
+    adaptive = render(pile, settings(spp=128, noise_threshold=0.03, min_spp=16),
+                      progress=False)
+    samples = adaptive.samples
+    # the even sky converges at once: its pixels stop at min_spp; the noisiest go on
+    assert samples.min() == 16 and samples.max() == 128
+    assert samples[0, 0] == 16  # the top-left corner sees the sky
+    assert samples.mean() < 0.8 * 128
+    # the early passes trace every pixel, the later ones fewer and fewer
+    assert traced[0] == 48 * 36 and traced[-1] < traced[0]
+    assert traced == sorted(traced, reverse=True)
+    # unbiased: against a uniform 128-sample render, within noise
+    uniform = render(pile, settings(spp=128, seed=9), progress=False)
+    z = np.abs(adaptive.rgb - uniform.rgb) / np.sqrt(adaptive.variance + uniform.variance + 1e-12)
+    assert np.mean(np.any(z > 4, axis=2)) < 0.005
+    assert luminance(adaptive) == pytest.approx(luminance(uniform), rel=0.01)
+    # the EXR carries the samples per pixel
+    adaptive.save(tmp_path / "a.exr")
+    layers = read_exr(tmp_path / "a.exr")
+    np.testing.assert_array_equal(layers["spp"], samples)
+
+
+def test_the_time_limit_stops_after_the_pass_that_reaches_it(pile, tmp_path, capsys):
+    result = render(pile, settings(spp=64, pass_spp=4, time_limit=1e-6), progress=False)
+    assert result.time_limited and not result.interrupted
+    assert result.spp == 4 and np.isfinite(result.rgb).all()
+    status = main(["render", str(PALM), "-o", str(tmp_path / "palm.png"), "--width", "32",
+                   "--height", "24", "--spp", "4096", "--pass-spp", "4",
+                   "--time-limit", "0.000001"])
+    err = capsys.readouterr().err
+    assert status == 0 and (tmp_path / "palm.png").exists()
+    assert "4 spp of 4096, stopped at the time limit of 1e-06 s" in err
+
+
+def test_adaptive_and_time_limit_flags_are_checked(tmp_path, capsys):
+    for flags, message in ((["--noise-threshold", "0"], "--noise-threshold"),
+                           (["--time-limit", "-1"], "--time-limit"),
+                           (["--clamp", "-2"], "--clamp"),
+                           (["--min-spp", "0"], "--min-spp")):
+        status = main(["render", str(PALM), "-o", str(tmp_path / "a.png"), *flags])
+        err = capsys.readouterr().err.strip()
+        assert status == 2 and message in err and len(err.splitlines()) <= 2, err
+        assert not (tmp_path / "a.png").exists()
