@@ -7,7 +7,7 @@ horizontal field of view; a sun of irradiance 2 shining along (-1, -1, -1) and a
 radiance 0.3 (holorender's ``sun`` lighting); a diffuse floor of albedo 0.5 under the lowest
 sphere. holorender ``max_depth`` 4 = Cycles ``max_bounces`` 2 (both: direct light at three
 path vertices). Cycles: CPU, points from geometry nodes' Mesh to Points, a box pixel filter
-(as holorender's), denoising off.
+(as holorender's), denoising off. Both clamp indirect light at 10, each engine's default.
 
 Quality is the relative MSE, ``mean((x - r)^2 / (r^2 + 0.01))`` over pixels and channels,
 against each engine's own render at ``--reference-spp`` (1024); efficiency is
@@ -20,7 +20,7 @@ per-pixel relative error, which adaptive sampling evens out and an MSE does not 
 
 Run from the repository root::
 
-    python benchmarks/bench_cycles.py                          # 100k and 1M spheres
+    python benchmarks/bench_cycles.py          # 100k and 1M spheres, ~30 min on 2 cores
     python benchmarks/bench_cycles.py --sizes 100000 --spp 16 64 --reference-spp 256
 
 Cycles comes from Blender's ``bpy`` wheel, which pins its own NumPy: install it in a
@@ -38,6 +38,7 @@ renders are kept in ``--cache`` (a temporary folder by default) by their setting
 from __future__ import annotations
 
 import argparse
+import functools
 import hashlib
 import json
 import math
@@ -383,13 +384,14 @@ def ablations(args) -> None:
     import numpy as np
 
     from holorender.renderer import lights
-    from holorender.renderer.passes import Renderer
+    from holorender.renderer.passes import Renderer, pass_seed
 
     spp = args.spp[0]
     undo = {
         "as it ships": {},
         "every light 1 shadow-ray share": {"weights": 1.0},
         "independent samples": {"sampler": "independent"},
+        "a fresh pattern each pass": {"fresh_pattern": True},
         "AOVs written": {"aovs": True},
         "Russian roulette from depth 1": {"rr_depth": 1},
         "Russian roulette from depth 2": {"rr_depth": 2},
@@ -414,14 +416,24 @@ def ablations(args) -> None:
             if "rr_depth" in change:
                 renderer.built.scene.integrator().rr_depth = change["rr_depth"]
             aovs = change.get("aovs", False)
-            renderer.render(seed=99, progress=False, aovs=aovs)  # warm
-            runs = [renderer.render(seed=seed, progress=False, aovs=aovs)
+            tracer = None
+            if change.get("fresh_pattern"):  # each pass a pattern of its own samples
+                tracer = functools.partial(fresh_pattern_pass, renderer.built.scene, pass_seed)
+            renderer.render(seed=99, progress=False, aovs=aovs, tracer=tracer)  # warm
+            runs = [renderer.render(seed=seed, progress=False, aovs=aovs, tracer=tracer)
                     for seed in range(1, args.seeds + 1)]
             seconds = float(np.mean([r.seconds for r in runs]))
             error = float(np.mean([relative_mse(r.rgb, reference) for r in runs]))
             print(f"{n:>9,} {label:>34} | {seconds / spp:7.4f} {error:9.3e} "
                   f"{1 / (error * seconds):7.1f}")
         sys.stdout.flush()
+
+
+def fresh_pattern_pass(scene, pass_seed, work):
+    """A pass's sums, its samples drawn from a pattern of their own, seeded by the pass (the
+    pattern stops at the pass, as Mitsuba's samplers' do)."""
+    return scene.integrator().trace(scene, work.pixels, 0, work.count, work.count,
+                                    pass_seed(work.seed, work.index))
 
 
 def main(argv=None) -> int:
@@ -432,9 +444,9 @@ def main(argv=None) -> int:
     parser.add_argument("--spp", type=int, nargs="+", default=[16, 64, 256])
     parser.add_argument("--reference-spp", type=int, default=1024)
     parser.add_argument("--seeds", type=int, default=2)
-    parser.add_argument("--thresholds", type=float, nargs="*", default=[0.02],
+    parser.add_argument("--thresholds", type=float, nargs="*", default=[0.05, 0.02],
                         help="noise thresholds of the adaptive cases")
-    parser.add_argument("--adaptive-spp", type=int, default=1024,
+    parser.add_argument("--adaptive-spp", type=int, default=512,
                         help="the most samples a pixel gets in the adaptive cases")
     parser.add_argument("--min-spp", type=int, default=16)
     parser.add_argument("--bpy", default=os.environ.get("HOLORENDER_BPY"),

@@ -10,9 +10,10 @@ when ``holorender`` is not importable)::
 For each size N it makes N random spheres (seeded NumPy: centers uniform in the box
 [-1, 1]^3, radii uniform in [0.5, 1.5] x ``0.8 N^(-1/3)`` so the cloud's density -- about a
 third of the box nominally filled, the spheres overlapping somewhat -- stays alike for every
-N, random colors) and renders them with the fast backend (one ``ellipsoids`` shape,
-``llvm_ad_rgb``, holorender's integrator) and, for N <= ``--reference-max``, the reference
-backend (one Mitsuba ``sphere`` per element, ``scalar_rgb``, stock ``path``). The scene is
+N, random colors) and renders them with the fast backend (one ``linearcurve`` shape,
+``llvm_ad_rgb``, holorender's integrator tracing the pixels itself) and, for N <=
+``--reference-max``, the reference backend (one Mitsuba ``sphere`` per element,
+``scalar_rgb``, stock ``path``). The scene is
 the renderer's own (``holorender.renderer.scene.build_scene``): a camera framing the cloud, the
 ``sunsky`` lighting and a floor by default, path depth 4, matte spheres -- the setup of the
 measurements in DESIGN.md.
@@ -20,17 +21,17 @@ measurements in DESIGN.md.
 Each (N, backend) case runs in a fresh Python process (this script with ``--case``), so the
 memory high-water mark belongs to that case alone. It measures:
 
-* **build**: wall time of ``build_scene`` (the scene dict, ``mi.load_dict`` with the
-  acceleration structure, the integrator's sphere data), followed by a ``dr.sync_thread()``
-  so that no queued Dr.Jit work is left out; on ``llvm_ad_rgb`` with an empty kernel cache
-  this includes compiling the small kernels that loading a scene launches (~0.2 s);
-* **render**: wall time of the requested spp, in the renderer's own passes (the pass size
-  of ``holorender.renderer.passes.pass_size``, the seeds of ``pass_seed``, each pass copied
-  to NumPy and accumulated as ``render()`` does). Warm-up passes of the same size are
-  rendered *before* the timed passes -- two on ``llvm_ad_rgb``, because in a fresh process
-  the second ``mi.render`` call of holorender's integrator compiles a second kernel, one on
-  ``scalar_rgb`` -- so the render time and the throughput (M paths/s, paths = width x height
-  x spp) exclude the kernel compilation;
+* **build**: wall time of ``Renderer(...)``, that is ``build_scene`` (the scene dict,
+  ``mi.load_dict`` with the acceleration structure, the integrator's sphere data), followed
+  by a ``dr.sync_thread()`` so that no queued Dr.Jit work is left out; on ``llvm_ad_rgb``
+  with an empty kernel cache this includes compiling the small kernels that loading a scene
+  launches (~0.2 s);
+* **render**: wall time of the requested spp, in the renderer's own passes
+  (``Renderer.trace`` of the passes ``render()`` runs: the pass size of
+  ``holorender.renderer.passes.pass_size``, each pass's sums copied to NumPy and added up).
+  Warm-up passes of the same size are rendered *before* the timed passes -- two on
+  ``llvm_ad_rgb`` (see ``WARMUP_PASSES``), one on ``scalar_rgb`` -- so the render time and
+  the throughput (M paths/s, paths = width x height x spp) exclude the kernel compilation;
 * **compile**: the warm-up passes' time less what they cost once compiled -- Dr.Jit's
   tracing and LLVM compilation (about 0 on ``scalar_rgb``). Dr.Jit keeps compiled kernels on
   disk in ``$HOME/.drjit``; each run gets an empty one (``HOME`` pointed at a temporary
@@ -84,9 +85,9 @@ if importlib.util.find_spec("holorender") is None:
 BOX_HALF = 1.0          # centers uniform in [-BOX_HALF, BOX_HALF]^3
 RADIUS_SCALE = 0.8      # mean radius = RADIUS_SCALE * BOX_HALF * N^(-1/3)
 RESULT_TAG = "BENCH_RESULT "
-# In a fresh process holorender_path's first two render() calls trace kernels that differ
-# (the same code, one literal placed elsewhere in the IR), so both compile when Dr.Jit's
-# kernel cache does not hold them yet; from the third call on the second one is reused.
+# In a fresh process the first two passes may trace kernels that differ (the same code, one
+# literal placed elsewhere in the IR), so both compile when Dr.Jit's kernel cache does not
+# hold them yet; from the third pass on the second one is reused.
 WARMUP_PASSES = 2
 TARGET_BUILD_S = 2.0
 TARGET_PEAK_MIB = 1024.0
@@ -122,31 +123,34 @@ def maxrss_mib() -> float:
 def run_case(n: int, backend: str, args) -> dict:
     """Build and render one (N, backend) case in this process; returns its figures."""
     import drjit as dr
-    import mitsuba as mi
     import numpy as np
 
     from holorender.config import RenderSettings
-    from holorender.renderer.passes import pass_seed, pass_size
-    from holorender.renderer.scene import build_scene
+    from holorender.renderer.passes import Pass, Renderer, pass_size
     from holorender.renderer.variant import resolve_backend, use_variant
 
     settings = RenderSettings(width=args.width, height=args.height, spp=args.spp,
                               max_depth=args.max_depth, lighting=args.lighting,
                               seed=args.seed, backend=backend)
     spheres = random_spheres(n, args.seed).validate()
-    resolved = resolve_backend(backend)
-    variant = use_variant(resolved)
+    variant = use_variant(resolve_backend(backend))
     jit = variant.startswith(("llvm", "cuda"))
-    pixels = settings.width * settings.height
-    per_pass = pass_size(settings.spp, pixels, settings.pass_spp)
+    pixels = np.arange(settings.width * settings.height, dtype=np.uint32)
     rss_base = maxrss_mib()
 
     start = time.perf_counter()
-    built = build_scene(spheres, settings, resolved, per_pass)
+    renderer = Renderer(spheres, settings)
     if jit:
         dr.sync_thread()
     build_s = time.perf_counter() - start
     rss_build = maxrss_mib()
+
+    # The passes render() would run: their sizes, samples and seeds.
+    works, done = [], 0
+    while done < settings.spp:
+        count = pass_size(settings.spp - done, len(pixels), settings.spp, settings.pass_spp)
+        works.append(Pass(len(works), done, count, settings.seed, pixels))
+        done += count
 
     # Warm-up passes of the timed passes' size (the same kernels), seeds they do not use:
     # two on a JIT variant (see WARMUP_PASSES). Their time beyond what the passes cost once
@@ -154,33 +158,28 @@ def run_case(n: int, backend: str, args) -> dict:
     warmup = WARMUP_PASSES if jit else 1
     start = time.perf_counter()
     for index in range(warmup):
-        np.array(mi.render(built.scene, spp=per_pass, seed=pass_seed(settings.seed + 1, index)))
+        renderer.trace(Pass(index, 0, works[0].count, settings.seed + 1, pixels))
     warmup_s = time.perf_counter() - start
 
     cpu_start = cpu_seconds()
-    total, done, index, passes = None, 0, 0, []
-    while done < settings.spp:
-        count = min(per_pass, settings.spp - done)
+    total, passes = 0.0, []
+    for work in works:
         start = time.perf_counter()
-        image = np.array(mi.render(built.scene, spp=count, seed=pass_seed(settings.seed, index)),
-                         dtype=np.float64)
-        total = image * count if total is None else total + image * count
+        total = total + renderer.trace(work).astype(np.float64)
         passes.append(time.perf_counter() - start)
-        done += count
-        index += 1
     render_s = sum(passes)
     render_cpu = (cpu_seconds() - cpu_start) / render_s
-    compile_s = max(0.0, warmup_s - warmup * render_s * per_pass / settings.spp)
-    image = total / done
+    compile_s = max(0.0, warmup_s - warmup * render_s * works[0].count / settings.spp)
+    image = total / settings.spp
 
     return {
-        "n": n, "backend": backend, "resolved": resolved, "variant": variant,
+        "n": n, "backend": backend, "resolved": renderer.backend, "variant": variant,
         "build_s": build_s, "warmup_passes": warmup, "warmup_s": warmup_s, "compile_s": compile_s,
-        "render_s": render_s, "passes": len(passes), "pass_spp": per_pass,
-        "mpaths_s": pixels * settings.spp / render_s / 1e6,
+        "render_s": render_s, "passes": len(passes), "pass_spp": works[0].count,
+        "mpaths_s": len(pixels) * settings.spp / render_s / 1e6,
         "end_to_end_s": build_s + compile_s + render_s,
         "rss_base_mib": rss_base, "rss_build_mib": rss_build, "rss_peak_mib": maxrss_mib(),
-        "render_cpu": render_cpu, "mean_rgb": float(image[..., 0:3].mean()),
+        "render_cpu": render_cpu, "mean_rgb": float(image[:, 0:3].mean()),
         "threads": dr.thread_count(),
     }
 
@@ -289,7 +288,7 @@ def report(results: dict, args, load_before: str, load_after: str) -> None:
           "(+ increase over the process before building)")
     print()
 
-    head1 = f"{'':>9} | {'fast (ellipsoids, llvm_ad_rgb)':^49} | {'reference (sphere per element, scalar_rgb)':^49} | {'speed-up':>8}"
+    head1 = f"{'':>9} | {'fast (linearcurve, llvm_ad_rgb)':^49} | {'reference (sphere per element, scalar_rgb)':^49} | {'speed-up':>8}"
     cols = f"{'build':>7} {'render':>7} {'Mpath/s':>7} {'e2e':>7} {'peak (+inc)':>17}"
     head2 = f"{'N':>9} | {cols} | {cols} | {'e2e':>8}"
     print(head1)

@@ -170,11 +170,11 @@ def test_glass_image_does_not_depend_on_scene_units(backend):
 
     Measured (block / mean luminance vs scale 10): reference 0.0023 / 0.01 % at scale 1 and
     0.0047 / 0.01 % at scale 0.1; fast path 0.059 / 0.6 % at scale 1 and 0.21 / 2.5 % at
-    scale 0.1. Cause: the ``ellipsoids`` shape's hit points lie off the sphere by up to
-    ~1e-3 r (r = 0.2 seen from 5 units) .. 1e-2 r (r = 0.1), more than spawn_ray's offset
-    of ~1e-4 (1 + |p|), so a ray refracted into a sphere can hit the same sphere's front
-    face again right at its entry point (11 % of them for r = 0.2 at the origin seen from 5
-    units) and refract a second time."""
+    scale 0.1. Cause (with the ``ellipsoids`` shape used before): its hit points lie off the
+    sphere by up to ~1e-3 r (r = 0.2 seen from 5 units) .. 1e-2 r (r = 0.1), more than
+    spawn_ray's offset of ~1e-4 (1 + |p|), so a ray refracted into a sphere can hit the same
+    sphere's front face again right at its entry point (11 % of them for r = 0.2 at the
+    origin seen from 5 units) and refract a second time."""
     width, height = AGREE_SIZE
     kwargs = dict(width=width, height=height, spp=64, seed=1, backend=backend, material="glass",
                   lighting="sunsky", ground=True)
@@ -567,10 +567,11 @@ def test_bad_settings_raise_input_error_naming_the_setting(setting, value):
 
 @pytest.mark.parametrize("radius", [0.003, 0.5, 40.0])
 def test_small_and_large_spheres_seen_from_afar_have_their_true_size(radius):
-    """Mitsuba's ellipsoids shape mis-solves its quadratic for radii far from 1 (a sphere of
-    radius 0.01 seen from 5 units drew as radius 0.1, smaller ones vanished); scenes are
-    therefore built in units of the median radius. Two spheres of the same radius, side by
-    side, seen from 200 radii away, must cover the pixels the exact projection predicts."""
+    """Mitsuba's ellipsoids shape (used before) mis-solves its quadratic for radii far from 1
+    (a sphere of radius 0.01 seen from 5 units drew as radius 0.1, smaller ones vanished);
+    scenes are therefore built in units of the median radius. Two spheres of the same
+    radius, side by side, seen from 200 radii away, must cover the pixels the exact
+    projection predicts."""
     spheres = SphereSet(np.array([[-1.5, 0, 0], [1.5, 0, 0]]) * radius, np.full(2, radius),
                         np.full((2, 3), 0.5))
     width = height = 96

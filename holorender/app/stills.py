@@ -43,8 +43,8 @@ def render(scene, settings: RenderSettings | None = None, *, progress: bool | No
     :class:`~holorender.config.RenderSettings`). ``overrides`` of a Scene or SphereSet are
     render settings.
 
-    ``aovs``: the result carries the albedo, normal and depth layers that an EXR stores (4 %
-    of a sample's time on the fast path; the reference path renders them in a pass of their
+    ``aovs``: the result carries the albedo, normal and depth layers that an EXR stores (up
+    to 7 % of a sample's time on the fast path; the reference path renders them in a pass of their
     own). ``progress``: None shows a bar on a terminal, False nothing. ``scheduler``
     (``tcp://host:8786``): the workers of that Dask cluster trace the passes, the same image.
     See :func:`holorender.renderer.passes.render` for Ctrl-C and the notices.

@@ -94,7 +94,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         self.rr_depth = props.get("rr_depth", 5)
         self.hide_emitters = props.get("hide_emitters", False)
         self.clamp = props.get("clamp", 0.0)
-        self.write_aovs = True  # the first hit's albedo, normal and depth (4 % of a sample);
+        self.write_aovs = True  # the first hit's albedo, normal and depth (up to 7 % of a sample);
                                 # trace() sets it as asked
         self.sphere_shape = None
         self.catcher = None

@@ -2,8 +2,8 @@
 
 The fast path puts every sphere into one ``linearcurve`` shape (one tiny round segment per
 sphere, see :mod:`.shapes`) colored by the ``sphere_color`` texture and renders it with
-``holorender_path``; the reference path
-gives each sphere its own ``sphere`` shape and renders with Mitsuba's stock ``path``.
+``holorender_path``; the reference path gives each sphere its own ``sphere`` shape and
+renders with Mitsuba's stock ``path``.
 Everything else -- camera, lights, floor, film -- is the same dict for both; what the look
 (:data:`~holorender.config.LOOKS`) changes is read from its preset.
 
