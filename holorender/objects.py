@@ -163,6 +163,11 @@ def spherize_primitives(primitives, options: SpherizeOptions, source: str = "pri
     """
     if options.shading == "mesh":
         raise InputError(f"{source}: a .tfo file has no colors for --shading mesh")
+    notes = [p.note for p in primitives if p.note]
+    if notes:  # once, however many lines the letters contradict
+        (announce or to_stderr)(f"holorender: {notes[0]}" + (
+            f" (and {len(notes) - 1} more such line{'s' * (len(notes) > 2)})"
+            if len(notes) > 1 else ""))
     lengths = np.concatenate([np.linalg.norm(p.vertices[e[:, 0]] - p.vertices[e[:, 1]], axis=1)
                               for p in primitives for e in [_local_edges(p)]])
     everything = np.concatenate([p.vertices for p in primitives])

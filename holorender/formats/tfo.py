@@ -13,6 +13,12 @@ defining them. holorender reads them as true/false answers:
   ``pyramid``).
 * ``fill``: is it filled? ``f``: a frame (its edges only); ``t``: filled (flat) or solid
   (volume). Words: ``frame``, ``filled``, ``hollow`` (a volume's faces only), ``solid``.
+
+Where the letter ``t`` contradicts the vertex count -- the thesis' own extract writes a
+three-vertex primitive as ``3 t f`` -- the primitive is the one that count allows (three
+vertices: a triangle; a frame stays a frame, anything else is filled), and its
+:attr:`Primitive.note` says so, naming the line. Words are taken at their word: ``3 volume
+solid`` is an error.
 """
 
 from __future__ import annotations
@@ -37,10 +43,12 @@ FILL_WORDS = {"f": "frame", "frame": "frame", "t": "filled", "filled": "filled",
 @dataclass(frozen=True)
 class Primitive:
     """One test object: ``kind`` (point, line, triangle, polygon, tetrahedron, pyramid),
-    ``fill`` (frame, filled, hollow, solid) and its vertices, float64 ``(nverts, 3)``."""
+    ``fill`` (frame, filled, hollow, solid) and its vertices, float64 ``(nverts, 3)``.
+    ``note``: how it was read against its letters (``"x.tfo:2: ..."``), or ``""``."""
     kind: str
     fill: str
     vertices: np.ndarray
+    note: str = ""
 
 
 def read_tfo(path) -> list[Primitive]:
@@ -66,7 +74,7 @@ def read_tfo(path) -> list[Primitive]:
         except StopIteration:
             raise InputError(f"{name}: {count} primitives announced, "
                              f"the file ends after {index}") from None
-        nverts, kind, fill = _header(name, number, words)
+        nverts, kind, fill, note = _header(name, number, words)
         vertices = np.empty((nverts, 3))
         for v in range(nverts):
             try:
@@ -75,7 +83,7 @@ def read_tfo(path) -> list[Primitive]:
                 raise located(name, number, f"primitive {index + 1} announces {nverts} "
                               f"vertices, the file ends after {v}") from None
             vertices[v] = _xyz(name, vnumber, vwords)
-        primitives.append(Primitive(kind, fill, vertices))
+        primitives.append(Primitive(kind, fill, vertices, note))
     extra = next(rows, None)
     if extra is not None:
         raise located(name, extra[0], f"more lines than the {count} primitives announced")
@@ -88,8 +96,9 @@ def _count(name, number, words) -> int:
     return int(words[0])
 
 
-def _header(name, number, words) -> tuple[int, str, str]:
-    """``nverts type fill`` -> (nverts, kind, fill), with the letters and words resolved."""
+def _header(name, number, words) -> tuple[int, str, str, str]:
+    """``nverts type fill`` -> (nverts, kind, fill, note), with the letters and words
+    resolved (``note``: see the module docstring)."""
     if len(words) != 3 or not words[0].isdigit():
         raise located(name, number, f"expected 'nverts type fill', got {' '.join(words)!r}")
     nverts, type_word, fill_word = int(words[0]), words[1].lower(), words[2].lower()
@@ -100,6 +109,10 @@ def _header(name, number, words) -> tuple[int, str, str]:
                       f"unknown fill {words[2]!r} (f or frame, t or filled, hollow, solid)")
     volume = TYPE_WORDS[type_word] == "volume"
     fill = FILL_WORDS[fill_word]
+    contradicted = volume and type_word == "t" and nverts not in VOLUME_KINDS and nverts >= 1
+    if contradicted:  # the letter against the count: the count wins
+        volume = False
+        fill = "frame" if fill == "frame" else "filled"
     if volume:
         if nverts not in VOLUME_KINDS:
             raise located(name, number, f"a volume has 4 vertices (tetrahedron) or 5 "
@@ -115,7 +128,9 @@ def _header(name, number, words) -> tuple[int, str, str]:
     named = type_word not in ("t", "f", "flat", "volume")  # "tetrahedron", "line", ...
     if named and type_word != kind:
         raise located(name, number, f"a {type_word} cannot have {nverts} vertices")
-    return nverts, kind, fill
+    note = (f"{name}:{number}: {' '.join(words)!r} says a volume, which has 4 or 5 vertices; "
+            f"read as the {kind} ({fill}) its {nverts} make" if contradicted else "")
+    return nverts, kind, fill, note
 
 
 def _xyz(name, number, words) -> np.ndarray:
