@@ -10,6 +10,7 @@ from __future__ import annotations
 import shlex
 import sys
 import time
+import webbrowser
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,7 @@ from ..app.scene import Overrides, convert as convert_mesh, load_scene
 from ..app.stills import render_batch
 from ..app.turntable import turntable as render_turntable
 from ..app.turntable import video as write_video
+from ..app.view import Viewer
 from ..errors import InputError, to_stderr
 from ..formats import SPHERE_WRITERS, save_spheres
 from ..objects import SpherizeOptions
@@ -151,6 +153,26 @@ def video(args) -> int:
     if not args.quiet:
         say(f"{path}: {len(frames_on_disk(args.folder, args.format))} frames from "
             f"{args.folder} at {args.fps:g} fps ({time.perf_counter() - started:.1f} s)")
+    return 0
+
+
+# --------------------------------------------------------------------------- the viewer
+def view(args) -> int:
+    """``holorender view``: serve the page until Ctrl-C."""
+    from ..view.server import ViewServer, listen  # aiohttp is loaded for this command alone
+
+    sock = listen(args.port)  # a port in use says so before the scene is built
+    announce = announcer(args)
+    server = ViewServer(Viewer(load_scene(args.sources[0], overrides(args)), announce))
+
+    def ready(url):
+        say(f"holorender view: {url} (Ctrl-C stops)")
+        if args.browser:
+            webbrowser.open(url)
+
+    server.serve_forever(sock, ready)
+    if not args.quiet:
+        say("holorender view: stopped")
     return 0
 
 

@@ -18,7 +18,7 @@ from ..anim.frames import FRAME_TYPES
 from ..anim.video import DEFAULT_FPS, FPS
 from ..app.stills import FORMATS
 from ..app.turntable import DEGREES, FRAMES
-from ..config import Boolean, Choice, Invalid, Number, Optional, RenderSettings
+from ..config import Boolean, Choice, Invalid, Number, Optional, RenderSettings, Whole
 from ..objects import SpherizeOptions
 from ..pointcloud import CloudOptions
 
@@ -252,6 +252,30 @@ def build_parser() -> Parser:
     add_scheduler(g, "the frames")
     add_option_flags(cmd)
     cmd.set_defaults(run="turntable")
+
+    cmd = commands.add_parser(
+        "view", help="an interactive, path-traced viewer in the browser",
+        description="Serve a page on 127.0.0.1 that shows the source path-traced by the fast "
+                    "path and follows the mouse: drag to orbit, shift-drag or right-drag to "
+                    "pan, the wheel to zoom, double-click to center on a point. While the "
+                    "camera moves, quick frames follow it; when it stops, samples gather up "
+                    "to --spp. Pickers change the look, material, lighting and background; "
+                    "'Save view' writes a .toml scene file that 'holorender render' renders "
+                    "as seen, 'Render' renders the still from the page. The render flags set "
+                    "the image size, the samples and the rest; Ctrl-C stops the server.",
+        epilog="examples:\n"
+               "  holorender view scenes/palm.toml\n"
+               "  holorender view scenes/atoms.scf --width 480 --height 360 --spp 256 "
+               "--port 8800 --no-browser\n"
+               "  holorender view ../shared/models/bunny_adaptive.off --quality 2")
+    add_sources(cmd, many=False)
+    cmd.add_argument("--port", type=text_type(Whole(0, 65536, "a port, 0 .. 65535")), default=0,
+                     help="port on 127.0.0.1 (default: a free one)")
+    cmd.add_argument("--browser", action=argparse.BooleanOptionalAction, default=True,
+                     help="open the page in the default browser (default: on)")
+    add_quiet(cmd)
+    add_option_flags(cmd)
+    cmd.set_defaults(run="view")
 
     cmd = commands.add_parser(
         "video", help="make a video of frames already on disk",

@@ -239,15 +239,19 @@ def _save_exr(path, rgb, alpha, aovs):
         exr.write(f)
 
 
-def _save_png(path, rgb, alpha, exposure):
+def display_image(rgb, alpha=None, exposure=0.0) -> Image.Image:
+    """The 8-bit image a PNG holds: sRGB, ``exposure`` applied; RGBA of straight color
+    where there is an ``alpha``."""
     if alpha is None:
-        image = Image.fromarray(to_srgb8(rgb, exposure))
-    else:
-        # PNG stores straight (not premultiplied) colour; alpha itself is linear, not sRGB.
-        color = to_srgb8(unpremultiply(rgb, alpha), exposure)
-        a8 = np.round(np.clip(alpha, 0.0, 1.0) * 255).astype(np.uint8)
-        image = Image.fromarray(np.dstack([color, a8]))
+        return Image.fromarray(to_srgb8(rgb, exposure))
+    # PNG stores straight (not premultiplied) colour; alpha itself is linear, not sRGB.
+    color = to_srgb8(unpremultiply(rgb, alpha), exposure)
+    a8 = np.round(np.clip(alpha, 0.0, 1.0) * 255).astype(np.uint8)
+    return Image.fromarray(np.dstack([color, a8]))
+
+
+def _save_png(path, rgb, alpha, exposure):
     info = PngInfo()
     info.add_text("Software", "holorender")
     with atomic_write(path) as f:
-        image.save(f, format="PNG", pnginfo=info)
+        display_image(rgb, alpha, exposure).save(f, format="PNG", pnginfo=info)

@@ -244,7 +244,7 @@ class Renderer:
                 if ahead is not None:
                     ahead(itertools.chain([work], self._passes_after(work)))
                 sums = tracer(work)
-                film.add(active, sums, work.count, self._finish(sums / work.count, channels)[0])
+                film.add(active, sums, work.count, self.finish(sums / work.count, channels)[0])
                 done += work.count
                 passes += 1
                 active = self._unconverged(film, active, done, passes)
@@ -259,7 +259,7 @@ class Renderer:
 
         shape = (settings.height, settings.width)
         mean = film.mean().reshape(*shape, -1)
-        rgb, alpha = self._finish(mean, channels)
+        rgb, alpha = self.finish(mean, channels)
         variance = film.variance()
         layers = self._aov_layers(mean, channels, seed, announce) if aovs else {}
         return RenderResult(
@@ -322,7 +322,7 @@ class Renderer:
             return self.built.scene.integrator().channels(aovs)
         return list("RGBA" if self.built.has_alpha else "RGB")
 
-    def _finish(self, image: np.ndarray, channels: list[str]):
+    def finish(self, image: np.ndarray, channels: list[str]):
         """``(rgb, alpha)`` of film channels ``(..., C)``: the catcher's shadow joined to
         the alpha, the background composited (alpha None then)."""
         built = self.built

@@ -1,0 +1,394 @@
+"""``holorender view``: the viewer's model, its server, and the page in a real browser.
+
+The model and the server run in this process on small images (48x36 .. 96x72, a few
+samples); the browser tests drive Debian's Chromium (installed by ``.ci/run``) with
+Playwright and skip, saying why, where either is missing.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import re
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import urllib.request
+from pathlib import Path
+
+import drjit as dr
+import numpy as np
+import pytest
+
+from holorender.app.scene import load_scene
+from holorender.app.view import Viewer
+from holorender.cli import main
+from holorender.errors import InputError
+from holorender.formats import save_spheres
+from holorender.renderer.film import read_exr
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update",
+                 "--disable-sync"]
+SETTINGS = dict(width=48, height=36, spp=8, lighting="studio", max_depth=4)
+
+
+@pytest.fixture(scope="module")
+def pile_file(tmp_path_factory, pile):
+    path = tmp_path_factory.mktemp("view") / "pile.scf"
+    save_spheres(path, pile)
+    return path
+
+
+@pytest.fixture(scope="module")
+def viewer(pile_file):
+    return Viewer(load_scene(pile_file, **SETTINGS), announce=lambda message: None)
+
+
+def converge(viewer, view):
+    """Step ``view`` until it has every sample; its last frame."""
+    frame = viewer.step(view, moving=False)
+    while viewer.needs_work(view):
+        frame = viewer.step(view, moving=False)
+    return frame
+
+
+def luminance(image) -> np.ndarray:
+    return np.asarray(image.convert("L"), dtype=np.float64)
+
+
+def assert_agrees(still_exr: Path, rgb: np.ndarray) -> None:
+    """A still (an EXR with its variance layer) and a converged frame agree within noise:
+    the same samples but for a camera re-derived from the saved numbers (sphere edges may
+    flip a sample). Measured: 0.05 % mean difference, 1.4 % of pixels above 1e-3."""
+    still = read_exr(still_exr)
+    difference = np.abs(still["rgb"] - rgb)
+    sigma = np.sqrt(np.maximum(still["variance"], 1e-12))
+    assert difference.mean() < 0.005 * rgb.mean()
+    assert (difference > 4 * sigma + 1e-4).any(axis=-1).mean() < 0.01
+
+
+# ----------------------------------------------------------------------------------------
+# The model
+# ----------------------------------------------------------------------------------------
+
+def test_the_camera_orbits_zooms_pans_and_resets(viewer):
+    view = viewer.new_view()
+    start = view.camera()
+    view.orbit(30, 10)
+    assert view.camera()["azimuth"] == pytest.approx(start["azimuth"] + 30)
+    assert view.camera()["elevation"] == pytest.approx(start["elevation"] + 10)
+    assert view.camera()["look_at"] == pytest.approx(start["look_at"])
+    view.zoom(0.5)
+    assert view.camera()["distance"] == pytest.approx(start["distance"] / 2)
+    view.pan(0.1, 0.0)  # along the view's right: the target moves, so does the camera
+    moved = np.subtract(view.camera()["look_at"], start["look_at"])
+    assert np.linalg.norm(moved) == pytest.approx(0.1 * start["distance"] / 2)
+    assert abs(moved[1]) < 1e-9  # sideways in a level view
+    view.orbit(0, 500)
+    assert view.camera()["elevation"] == 89.0  # never over the pole
+    view.reset()
+    assert view.camera() == pytest.approx(start)
+
+
+def test_moving_frames_are_quarter_frames_and_compile_nothing(viewer):
+    view = viewer.new_view()
+    converge(viewer, view)
+    dr.set_flag(dr.JitFlag.KernelHistory, True)
+    try:
+        dr.kernel_history()
+        frames = []
+        for _ in range(3):
+            view.orbit(7, 2)
+            frames.append(viewer.step(view, moving=True))
+        view.zoom(0.9)
+        still = converge(viewer, view)
+        compiled = [k for k in dr.kernel_history() if k["type"] == dr.KernelType.JIT
+                    and not k.get("cache_hit")]
+    finally:
+        dr.set_flag(dr.JitFlag.KernelHistory, False)
+    assert compiled == []
+    assert all(f.moving and f.spp == 1 for f in frames) and still.spp == SETTINGS["spp"]
+    quick = np.asarray(frames[-1].image)
+    # a quarter of the pixels, each shown 2x2
+    np.testing.assert_array_equal(quick[0::2, 0::2], quick[1::2, 1::2])
+    assert not np.array_equal(luminance(frames[0].image), luminance(frames[-1].image))
+
+
+def test_a_saved_view_renders_as_the_converged_frame(viewer, pile_file, tmp_path):
+    view = viewer.new_view()
+    view.orbit(-40, 15)
+    view.zoom(0.8)
+    view.pan(0.05, -0.03)
+    converge(viewer, view)
+    rgb, alpha = viewer.converged(view)
+    saved = viewer.save_view(view, tmp_path / "shot.toml")
+    text = saved.read_text()
+    assert "look_from = [" in text and "look_at = [" in text and "spp = 8" in text
+    assert load_scene(saved).source.resolve() == pile_file.resolve()  # relative to the file
+    assert main(["render", str(saved), "-o", str(tmp_path / "shot.exr"), "--quiet"]) == 0
+    assert alpha is None
+    assert_agrees(tmp_path / "shot.exr", rgb)
+    # and not the scene's default camera
+    assert main(["render", str(pile_file), "-o", str(tmp_path / "default.exr"), "--quiet",
+                 *[f"--{k.replace('_', '-')}={v}" for k, v in SETTINGS.items()]]) == 0
+    assert np.abs(read_exr(tmp_path / "default.exr")["rgb"] - rgb).mean() > 0.01
+
+
+def test_double_click_centers_on_the_sphere_under_the_cursor(viewer, pile):
+    view = viewer.new_view()
+    converge(viewer, view)
+    origin = view.camera()["look_from"]
+    # the pixel at the image center sees the pile; a corner above it sees the sky
+    point = viewer.pick(view, 24, 18)
+    distance_to_surface = np.abs(np.linalg.norm(pile.centers - viewer.to_data(point), axis=1)
+                                 - pile.radii)
+    assert distance_to_surface.min() < 1e-3
+    assert viewer.recenter(view, 24, 18)
+    assert view.camera()["look_at"] == pytest.approx(viewer.to_data(point))
+    assert view.camera()["look_from"] == pytest.approx(origin)
+    sky = viewer.new_view()
+    sky.orbit(0, -25)  # from a little below the pile's center: the top left sees the sky
+    assert viewer.pick(sky, 0, 0) is None and not viewer.recenter(sky, 0, 0)
+    with pytest.raises(InputError, match=r"outside the 48x36 image"):
+        viewer.pick(view, 60, 5)
+
+
+def test_the_pickers_rebuild_and_refuse_bad_values(pile_file):
+    viewer = Viewer(load_scene(pile_file, **SETTINGS), announce=lambda message: None)
+    view = viewer.new_view()
+    shaded = converge(viewer, view)
+    viewer.set_option("look", "paper")
+    assert viewer.options()["look"][1] == "paper" and viewer.needs_work(view)
+    paper = converge(viewer, view)
+    assert luminance(paper.image).mean() > luminance(shaded.image).mean() + 20  # white
+    viewer.set_option("background", "black")
+    assert viewer.settings.background == (0.0, 0.0, 0.0)
+    assert viewer.options()["background"][1] == "black"
+    with pytest.raises(InputError, match=r"material: must be one of .*got 'wood'"):
+        viewer.set_option("material", "wood")
+    with pytest.raises(InputError, match=r"spp: not a setting the viewer changes"):
+        viewer.set_option("spp", "4")
+    with pytest.raises(InputError, match=r"x\.png: a view is saved as a \.toml scene file"):
+        viewer.save_view(view, "x.png")
+
+
+# ----------------------------------------------------------------------------------------
+# The server, in this process
+# ----------------------------------------------------------------------------------------
+
+@pytest.fixture
+def served(viewer, tmp_path):
+    """``(server, url)``: a ViewServer over ``viewer`` on a free port, its loop on a
+    thread; stopped afterwards."""
+    from holorender.view.server import ViewServer, listen
+
+    server = ViewServer(viewer, folder=tmp_path)
+    loop = asyncio.new_event_loop()
+    url = loop.run_until_complete(server.start(listen(0)))
+    thread = threading.Thread(target=loop.run_forever, daemon=True)
+    thread.start()
+    yield server, url
+    asyncio.run_coroutine_threadsafe(server.stop(), loop).result(30)
+    loop.call_soon_threadsafe(loop.stop)
+    thread.join(10)
+
+
+def talk(url, script):
+    """Open a WebSocket to the server at ``url`` and run ``script(ws)`` (a coroutine
+    function) against it; its result."""
+    import aiohttp
+
+    async def run():
+        async with aiohttp.ClientSession() as session:
+            async with session.ws_connect(url + "ws") as ws:
+                return await script(ws)
+    return asyncio.run(run())
+
+
+async def next_message(ws, kind):
+    while True:
+        message = await asyncio.wait_for(ws.receive(), 30)
+        if message.type.name == "TEXT" and json.loads(message.data)["type"] == kind:
+            return json.loads(message.data)
+
+
+def test_the_server_listens_on_loopback_and_answers_bad_requests_with_errors(served):
+    server, url = served
+    assert url.startswith("http://127.0.0.1:")
+
+    async def script(ws):
+        hello = await next_message(ws, "hello")
+        replies = []
+        for bad in ["not json", json.dumps([1]), json.dumps({"op": "fly"}),
+                    json.dumps({"op": "orbit", "azimuth": "left", "elevation": 0}),
+                    json.dumps({"op": "zoom", "factor": -1}),
+                    json.dumps({"op": "set", "key": "look", "value": "sepia"}),
+                    json.dumps({"op": "recenter", "x": 1e6, "y": 0}),
+                    json.dumps({"op": "save", "path": ""})]:
+            await ws.send_str(bad)
+            replies.append((await next_message(ws, "error"))["message"])
+        await ws.send_str(json.dumps({"op": "orbit", "azimuth": 10, "elevation": 0}))
+        frame = await next_message(ws, "frame")  # still serving
+        return hello, replies, frame
+
+    hello, replies, frame = talk(url, script)
+    assert (hello["width"], hello["height"]) == (48, 36)
+    assert hello["options"]["look"] == [["shaded", "holodeck", "paper"], "shaded"]
+    assert "Expecting value" in replies[0]
+    assert replies[1] == "a message is a JSON object with an 'op'"
+    assert replies[2].startswith("unknown op 'fly' (one of orbit, zoom, pan, reset")
+    assert replies[3] == "orbit: azimuth must be a finite number, got 'left'"
+    assert replies[4] == "zoom: factor must be > 0, got -1"
+    assert replies[5].startswith("look: must be one of")
+    assert "outside the 48x36 image" in replies[6]
+    assert replies[7] == "save: needs a file name"
+    assert frame["spp"] >= 1 and len(frame["camera"]["look_from"]) == 3
+
+
+def test_two_tabs_see_one_scene_and_a_closed_tab_is_dropped(served):
+    server, url = served
+
+    async def script(ws):
+        await next_message(ws, "frame")
+        import aiohttp
+        async with aiohttp.ClientSession() as session:
+            async with session.ws_connect(url + "ws") as other:
+                await next_message(other, "frame")
+                tabs = len(server.tabs)
+                await other.send_str(json.dumps({"op": "set", "key": "lighting",
+                                                 "value": "sun"}))
+                changed = [(await next_message(w, "options"))["options"]["lighting"][1]
+                           for w in (other, ws)]
+        for _ in range(100):
+            if len(server.tabs) == 1:
+                break
+            await asyncio.sleep(0.05)
+        return tabs, changed, len(server.tabs)
+
+    tabs, changed, left = talk(url, script)
+    assert tabs == 2 and changed == ["sun", "sun"] and left == 1
+    server.viewer.set_option("lighting", "studio")
+
+
+# ----------------------------------------------------------------------------------------
+# The page, in Chromium
+# ----------------------------------------------------------------------------------------
+
+@pytest.fixture
+def browser():
+    sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright is not installed")
+    if not Path(CHROMIUM).exists():
+        pytest.skip("Debian's chromium is not installed (.ci/run installs it)")
+    with sync_api.sync_playwright() as playwright:
+        launched = playwright.chromium.launch(executable_path=CHROMIUM, headless=True,
+                                              args=CHROMIUM_ARGS)
+        yield launched
+        launched.close()
+
+
+def wait_converged(page, spp=SETTINGS["spp"]):
+    page.wait_for_function(f"document.getElementById('status').dataset.spp === '{spp}'",
+                           timeout=60_000)
+
+
+def shown(page) -> np.ndarray:
+    """The frame the page shows, as luminance."""
+    from io import BytesIO
+
+    from PIL import Image
+
+    data = page.evaluate("""async () => {
+        const blob = await (await fetch(document.getElementById('frame').src)).blob();
+        return Array.from(new Uint8Array(await blob.arrayBuffer()));
+    }""")
+    return luminance(Image.open(BytesIO(bytes(data))))
+
+
+def test_the_page_follows_a_drag_and_the_pickers_and_saves_the_view(served, browser,
+                                                                   tmp_path):
+    server, url = served
+    page = browser.new_page(viewport={"width": 900, "height": 600})
+    errors = []
+    page.on("pageerror", lambda error: errors.append(str(error)))
+    page.goto(url)
+    wait_converged(page)
+    first, camera = shown(page), page.inner_text("#camera")
+    assert "look_from" in camera and page.inner_text("#title").endswith("300 spheres")
+
+    box = page.locator("#frame").bounding_box()
+    page.mouse.move(box["x"] + 50, box["y"] + 50)
+    page.mouse.down()
+    for step in range(1, 8):
+        page.mouse.move(box["x"] + 50 + 12 * step, box["y"] + 50 + 4 * step)
+        page.wait_for_timeout(20)
+    page.mouse.up()
+    page.wait_for_function(f"document.getElementById('camera').textContent !== {camera!r}")
+    wait_converged(page)
+    dragged = shown(page)
+    assert page.inner_text("#camera") != camera
+    assert np.abs(dragged - first).mean() > 2
+
+    page.select_option("#pick-look", "paper")
+    page.wait_for_function("document.getElementById('status').dataset.spp !== '8'")
+    wait_converged(page)
+    assert shown(page).mean() > dragged.mean() + 20  # the white paper look
+
+    page.fill("#save-path", "dragged.toml")
+    page.click("#save")
+    page.wait_for_function("document.getElementById('job').textContent.startsWith('saved')")
+    saved = tmp_path / "dragged.toml"
+    assert 'look = "paper"' in saved.read_text()
+    (tab,) = server.tabs
+    rgb, alpha = server.viewer.converged(tab.view)
+    assert main(["render", str(saved), "-o", str(tmp_path / "dragged.exr"), "--quiet"]) == 0
+    assert_agrees(tmp_path / "dragged.exr", rgb)
+
+    page.fill("#still-path", "still.png")
+    page.click("#render")
+    page.wait_for_function("document.getElementById('job').textContent.startsWith('rendered')",
+                           timeout=60_000)
+    assert (tmp_path / "still.png").stat().st_size > 0
+    assert errors == []
+    server.viewer.set_option("look", "shaded")
+
+
+# ----------------------------------------------------------------------------------------
+# The command
+# ----------------------------------------------------------------------------------------
+
+def test_the_command_prints_the_url_serves_the_page_and_stops_on_ctrl_c(pile_file):
+    command = [sys.executable, "-c", "import sys; from holorender.cli import main; "
+               "sys.exit(main(sys.argv[1:]))", "view", str(pile_file), "--no-browser",
+               *[f"--{k.replace('_', '-')}={v}" for k, v in SETTINGS.items()]]
+    process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
+    try:
+        line = process.stderr.readline()
+        url = re.fullmatch(r"holorender view: (http://127\.0\.0\.1:\d+/) \(Ctrl-C stops\)\n",
+                           line)[1]
+        with urllib.request.urlopen(url, timeout=30) as response:
+            page = response.read().decode()
+        assert "<title>holorender view</title>" in page
+        process.send_signal(signal.SIGINT)
+        assert process.wait(30) == 0
+        assert process.stderr.read() == "holorender view: stopped\n"
+    finally:
+        process.kill()
+
+
+def test_the_command_refuses_a_bad_port_and_a_missing_source(pile_file, capsys):
+    assert main(["view", str(pile_file), "--port", "70000", "--no-browser"]) == 2
+    assert capsys.readouterr().err == ("holorender: error: --port: must be a port, 0 .. 65535, "
+                                       "got 70000; see 'holorender view --help'\n")
+    assert main(["view", "missing.scf", "--no-browser"]) == 2
+    assert "missing.scf: no such file" in capsys.readouterr().err
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        port = taken.getsockname()[1]
+        assert main(["view", str(pile_file), "--port", str(port), "--no-browser"]) == 2
+    assert capsys.readouterr().err.startswith(
+        f"holorender: error: --port {port}: cannot listen on 127.0.0.1:{port} (")
