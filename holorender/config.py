@@ -430,6 +430,10 @@ class RenderSettings(Options):
                                       "[0,1] or #rrggbb", "scene", metavar="BG")
     ground: bool | None = setting(None, Optional(Boolean()), "a matte floor under the spheres",
                                   "scene", shown="on, off for holodeck and transparent")
+    as_mesh: bool = setting(False, Boolean(),
+                            "render a mesh source's own triangles (smooth normals, the "
+                            "spheres' camera, lights and colors) in place of its spheres: "
+                            "the thesis' standard image", "scene")
     frame_to: tuple | None = setting(None, Optional(FRAME), "frame this bounding sphere",
                                      "camera", flag=False)
 

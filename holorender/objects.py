@@ -27,7 +27,7 @@ import numpy as np
 from .config import DIRECTION, RGB, TERMS, Choice, Number, Optional, Options, Whole, setting
 from .errors import InputError, to_stderr
 from .geometry import primitives as prim
-from .geometry.normals import polygon_normals, triangulate, vertex_normals
+from .geometry.normals import corner_normals, polygon_normals, triangulate, vertex_normals
 from .mesh import Mesh
 from .shading import (PhongParams, interpolate_normals, lerp_normals, normalize, phong_colors,
                       radial_normals)
@@ -149,6 +149,46 @@ def spherize_triangles(vertices: np.ndarray, normals: np.ndarray, options: Spher
         point_normals[corner.ravel()] = normals.reshape(-1, 3)  # one of each vertex's corners
         return _frame(points, point_normals, None, edges, radius, options, source)
     return _filled(vertices, normals, None, radius, options, source)
+
+
+# ------------------------------------------------------------------------------ surfaces
+@dataclass(frozen=True, eq=False)
+class Surface:
+    """An object's own triangles, to render in place of its spheres (``--as-mesh``, the
+    thesis' "standard image"): ``vertices`` float64 ``(V, 3)``, ``triangles`` int64
+    ``(T, 3)``, smooth unit ``normals`` ``(V, 3)`` (split at creases, see
+    :func:`~holorender.geometry.normals.corner_normals`) and linear RGB ``colors``
+    ``(V, 3)``, shaded as the spheres are (thesis Phong at each vertex, ``--color``, or the
+    file's colors)."""
+    vertices: np.ndarray
+    triangles: np.ndarray
+    normals: np.ndarray
+    colors: np.ndarray
+
+
+def surface(kind: str, data, options: SpherizeOptions, source: str = "objects") -> Surface:
+    """The :class:`Surface` of a mesh or an .iof file's triangles (``kind``, ``data`` as
+    :func:`holorender.formats.read` gives them); InputError for anything else."""
+    mesh_colors = None
+    if kind == "mesh":  # each triangle its own corners: a crease splits its vertices
+        triangles, face_of = triangulate(data)
+        if len(triangles) == 0:
+            raise InputError(f"{source}: the mesh has no faces")
+        vertices = data.vertices[triangles].reshape(-1, 3)
+        normals = corner_normals(data.vertices, triangles).reshape(-1, 3)
+        if options.shading == "mesh":
+            vertex_colors, face_colors = _mesh_colors(data, source)
+            mesh_colors = (vertex_colors[triangles] if vertex_colors is not None
+                           else np.repeat(face_colors[face_of], 3, axis=0)).reshape(-1, 3)
+    elif kind == "triangles":
+        if options.shading == "mesh":
+            raise InputError(f"{source}: an .iof file has no colors for --shading mesh")
+        vertices, normals = data[0].reshape(-1, 3), normalize(data[1].reshape(-1, 3))
+    else:
+        raise InputError(f"{source}: --as-mesh renders a mesh or an .iof file, and this holds "
+                         f"{'spheres' if kind == 'spheres' else kind}")
+    return Surface(np.asarray(vertices, np.float64), np.arange(len(vertices)).reshape(-1, 3),
+                   normals, _shade(normals, mesh_colors, options))
 
 
 # ------------------------------------------------------------------------------ .tfo

@@ -175,7 +175,8 @@ def plan_run(settings, out_dir, frames: int, degrees: float, spin: bool, fmt: st
 def render_turntable(spheres: SphereSet, settings, out_dir, frames: int, degrees: float = 360.0,
                      spin: bool = False, fmt: str = "png", resume: bool = False,
                      frames_range: range | None = None, progress: bool | None = None,
-                     announce=None, turntable: Turntable | None = None) -> TurntableRun:
+                     announce=None, turntable: Turntable | None = None,
+                     surface=None) -> TurntableRun:
     """Render the frames of an orbit into ``out_dir`` as ``frame_NNNN.<fmt>``.
 
     ``frames_range``: the frame indices to render (default all); ``resume``: skip frames
@@ -183,12 +184,13 @@ def render_turntable(spheres: SphereSet, settings, out_dir, frames: int, degrees
     the AOV layers and the variance, like ``render``). The first Ctrl-C lets the current
     frame finish and be written, then stops (``interrupted`` set); a second abandons the
     current frame at once (KeyboardInterrupt propagates; nothing partial is left, every
-    finished frame stays). ``turntable``: a prepared :class:`Turntable` for these settings.
+    finished frame stays). ``turntable``: a prepared :class:`Turntable` for these settings;
+    ``surface``: the object's own triangles in place of its spheres (``--as-mesh``).
     """
     run, todo = plan_run(settings, out_dir, frames, degrees, spin, fmt, resume, frames_range)
     if not todo:
         return run
-    table = turntable or Turntable(spheres, settings, frames, degrees, spin, announce)
+    table = turntable or Turntable(spheres, settings, frames, degrees, spin, announce, surface)
     run.setup_seconds = table.setup_seconds if turntable is None else 0.0
     run.backend = table.renderer.backend
     bar = FrameProgress(len(todo), settings.spp, progress)

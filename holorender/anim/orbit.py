@@ -56,11 +56,12 @@ class Turntable:
     bounding sphere, which turning does not change, so every frame shows the whole object.
     ``spin``: the camera stays at the start angle and the spheres turn about the vertical
     axis through their bounding sphere's center by minus the frame's angle step -- the same
-    views as the orbit, with the lights and the floor staying put.
+    views as the orbit, with the lights and the floor staying put. ``surface``: the object's
+    own triangles in place of its spheres (``--as-mesh``; not with ``spin``).
     """
 
     def __init__(self, spheres: SphereSet, settings, frames: int, degrees: float = 360.0,
-                 spin: bool = False, announce=None):
+                 spin: bool = False, announce=None, surface=None):
         if not isinstance(frames, int) or frames < 1:
             raise InputError(f"frames: must be a whole number >= 1, got {frames!r}")
         if not math.isfinite(degrees):
@@ -69,7 +70,7 @@ class Turntable:
         self.settings = settings
         self.angles = orbit_angles(settings.azimuth, self.degrees, frames)
         start = time.perf_counter()
-        self.renderer = Renderer(spheres, settings, announce)
+        self.renderer = Renderer(spheres, settings, announce, surface)
         built = self.renderer.built
         # the scene's own frame, as build_scene made it (y up, in units of the median radius)
         self._centers = built.centers.astype(np.float64)

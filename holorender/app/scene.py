@@ -28,8 +28,9 @@ from ..config import RenderSettings, SceneFile, plain, preview_layer, read_scene
 from ..errors import InputError
 from ..geometry.normals import smooth_triangles
 from ..formats.iof import write_iof
-from ..objects import SpherizeOptions
+from ..objects import SpherizeOptions, Surface
 from ..objects import spherize as spherize_object
+from ..objects import surface as object_surface
 from ..pointcloud import CloudOptions, sized_by_spacing, to_spheres
 from ..spheres import SphereSet
 
@@ -117,6 +118,14 @@ class Scene:
         cloud = data[self.index or 0]
         return (to_spheres(cloud, self.cloud, announce, self.settings.up),
                 sized_by_spacing(cloud, self.cloud))
+
+    def surface(self) -> Surface | None:
+        """The source's own triangles when ``settings.as_mesh`` asks for them (a mesh or an
+        .iof file, shaded as its spheres are), else None."""
+        if not self.settings.as_mesh:
+            return None
+        kind, data = formats.read(self.source)
+        return object_surface(kind, data, self.spherize, self.given or os.fspath(self.source))
 
     def replace(self, **settings) -> "Scene":
         """The scene with these render settings changed (by key, checked)."""

@@ -6,6 +6,7 @@ and one point radius, tiled into a grid (:func:`figure`).
     result.save("palm.png")
     batch = render_batch(["a.scf", "b.ply"], out_dir="stills")   # a.png, b.png
     figure(["a.ply", "b.ply"], out_dir="figs", grid="grid.png", look="paper")
+    compare("bunny.off", "fig15.png", quality=2)                 # the mesh beside its spheres
 
 A batch reports a source that fails and goes on with the others (:class:`Batch` lists both);
 a batch of one source raises its error instead.
@@ -24,7 +25,7 @@ from typing import Callable, Mapping
 from .. import cluster
 from ..config import RenderSettings, preview_layer
 from ..errors import InputError, to_stderr
-from ..renderer.film import IMAGE_TYPES, check_output_path
+from ..renderer.film import IMAGE_TYPES, check_output_path, display_image
 from ..renderer.passes import RenderResult
 from ..renderer.passes import render as render_spheres
 from ..spheres import SphereSet
@@ -51,15 +52,20 @@ def render(scene, settings: RenderSettings | None = None, *, progress: bool | No
     """
     if isinstance(scene, SphereSet):
         spheres, settings = scene, (settings or RenderSettings()).replace(**overrides)
+        if settings.as_mesh:
+            raise InputError("as_mesh: renders a mesh source's own triangles; a SphereSet "
+                             "has none")
     else:
         if not isinstance(scene, Scene):
             scene = load_scene(scene, **overrides)
         elif overrides:
             scene = scene.replace(**overrides)
         spheres, settings = scene.spheres(announce), scene.settings
+    surface = None if isinstance(scene, SphereSet) else scene.surface()
     if scheduler:
+        _local_only(surface)
         return cluster.render_split(spheres, settings, aovs, progress, announce, scheduler)[0]
-    return render_spheres(spheres, settings, progress, aovs, announce)
+    return render_spheres(spheres, settings, progress, aovs, announce, surface)
 
 
 @dataclass(frozen=True, eq=False)
@@ -216,6 +222,33 @@ def figure(sources, overrides: Overrides | Mapping | None = None, *, out_dir=Non
                         figure=True, **kwargs)
 
 
+def compare(scene, output=None, overrides: Overrides | Mapping | None = None, *,
+            progress: bool | None = None, announce=None, **values) -> Path:
+    """The thesis' Figure 15: a mesh source rendered as itself (``as_mesh``) and as its
+    spheres, under one camera, lights and colors, side by side in one image (``output``,
+    default ``NAME-compare.png``), labelled. ``scene``: a :class:`Scene` or a source, with
+    ``overrides`` and keyword ``values``. Returns the figure's path."""
+    if not isinstance(scene, Scene):
+        scene = load_scene(scene, Overrides.of(overrides, values))
+    elif values:
+        scene = scene.replace(**values)
+    output = Path(output or f"{scene.name}-compare.png")
+    if output.suffix.lower() == ".exr":
+        raise InputError(f"{output}: a comparison is a figure: .png or .jpg")
+    check_output_path(output)
+    announce = announce or to_stderr
+    mesh = scene.replace(as_mesh=True)
+    surface = mesh.surface()  # a source that is no mesh says so before anything renders
+    spheres = scene.spheres(announce)
+    images = []
+    for settings, shape in ((mesh.settings, surface), (scene.settings.replace(as_mesh=False),
+                                                         None)):
+        result = render_spheres(spheres, settings, progress, False, announce, shape)
+        images.append(display_image(result.rgb, result.alpha, settings.exposure))
+    return save_grid(output, images, columns=2,
+                     labels=["the mesh", f"{len(spheres):,} spheres"])
+
+
 def _load_figure(stills, batch: Batch, failed, announce) -> dict:
     """``{still: (spheres, settings)}`` for the stills of a figure, loaded (a source that
     fails is reported and left out), its clouds sized by their spacing given one radius and
@@ -250,10 +283,15 @@ def _writable(still: Still) -> Still:
 
 
 def _resolved(still: Still, loaded, announce):
-    """``(spheres, settings)`` of a still: the figure's, or its scene's."""
+    """``(spheres, settings, surface)`` of a still: the figure's, or its scene's."""
     if loaded is not None:
-        return loaded[still]
-    return still.scene.spheres(announce), still.scene.settings
+        return (*loaded[still], still.scene.surface())
+    return still.scene.spheres(announce), still.scene.settings, still.scene.surface()
+
+
+def _local_only(surface) -> None:
+    if surface is not None:
+        raise InputError("--as-mesh renders here, not on a cluster (leave out --scheduler)")
 
 
 def _aovs(still: Still) -> bool:
@@ -265,8 +303,9 @@ def _here(stills, loaded, progress, announce):
     ``(still, result or error, spheres, None)``."""
     for still in stills:
         try:
-            spheres, settings = _resolved(still, loaded, announce)
-            result = render_spheres(spheres, settings, progress, _aovs(still), announce)
+            spheres, settings, surface = _resolved(still, loaded, announce)
+            result = render_spheres(spheres, settings, progress, _aovs(still), announce,
+                                    surface)
         except InputError as exc:
             yield still, exc, 0, None
             continue
@@ -280,7 +319,8 @@ def _on_cluster(stills, loaded, scheduler, progress, announce):
     if len(stills) == 1:
         still = stills[0]
         try:
-            spheres, settings = _resolved(still, loaded, announce)
+            spheres, settings, surface = _resolved(still, loaded, announce)
+            _local_only(surface)
             result, workers = cluster.render_split(spheres, settings, _aovs(still), progress,
                                                    announce, scheduler)
         except InputError as exc:
@@ -291,7 +331,8 @@ def _on_cluster(stills, loaded, scheduler, progress, announce):
     jobs, ready = [], []
     for still in stills:
         try:
-            spheres, settings = _resolved(still, loaded, announce)
+            spheres, settings, surface = _resolved(still, loaded, announce)
+            _local_only(surface)
         except InputError as exc:
             yield still, exc, 0, None
             continue

@@ -60,6 +60,9 @@ def turntable(scene, out_dir, *, frames: int = 120, degrees: float = 360.0, spin
         scene = load_scene(scene, Overrides.of(overrides, values))
     elif values:
         scene = scene.replace(**values)
+    surface = scene.surface()
+    if surface is not None and scheduler:
+        raise InputError("--as-mesh renders here, not on a cluster (leave out --scheduler)")
     out_dir.mkdir(exist_ok=True)
     spheres = scene.spheres(announce)
     if scheduler:
@@ -68,7 +71,8 @@ def turntable(scene, out_dir, *, frames: int = 120, degrees: float = 360.0, spin
             progress=progress, announce=announce, scheduler=scheduler)
     else:
         run = render_turntable(spheres, scene.settings, out_dir, frames, degrees, spin, fmt,
-                               resume, frames_range, progress=progress, announce=announce)
+                               resume, frames_range, progress=progress, announce=announce,
+                               surface=surface)
     run.spheres = len(spheres)
     if video is not None and not run.interrupted:
         on_disk = frames_on_disk(out_dir, fmt)

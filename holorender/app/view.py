@@ -148,12 +148,13 @@ class Viewer:
         self.announce = announce or to_stderr
         self.scene = scene
         self.spheres = scene.spheres(self.announce)
+        self.surface = scene.surface()
         self.moving_for = moving_for  # seconds after a camera change that frames stay quick
         self.generation = -1
         self._build(scene.settings)
 
     def _build(self, settings: RenderSettings) -> None:
-        renderer = Renderer(self.spheres, settings, self.announce)
+        renderer = Renderer(self.spheres, settings, self.announce, self.surface)
         if renderer.backend != "fast":
             raise InputError("holorender view needs the fast path (Dr.Jit with LLVM 17 or "
                              "newer); 'render' still works on the reference path")

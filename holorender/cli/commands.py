@@ -18,6 +18,7 @@ import numpy as np
 from .. import golden as golden_checks
 from ..anim.frames import frames_on_disk, parse_frames_range
 from ..app.scene import Overrides, convert as convert_mesh, load_scene
+from ..app.stills import compare as compare_mesh
 from ..app.stills import render_batch
 from ..app.turntable import turntable as render_turntable
 from ..app.turntable import video as write_video
@@ -68,12 +69,24 @@ def render(args) -> int:
                 f"samples per pixel; saved what was rendered to {still.output}")
         elif not args.quiet:
             h, w = result.rgb.shape[:2]
-            say(f"{still.output}: {w}x{h}, {samples_said(result, settings)}, {spheres:,} "
-                f"spheres, {result.backend} path, {result.seconds:.1f} s"
+            what = "the mesh itself" if settings.as_mesh else f"{spheres:,} spheres"
+            say(f"{still.output}: {w}x{h}, {samples_said(result, settings)}, {what}, "
+                f"{result.backend} path, {result.seconds:.1f} s"
                 + (f" on {worker}" if worker else ""))
 
     def failed(source, error):
         say(f"holorender: error: {error} (skipped)")
+
+    if args.compare:
+        if len(args.sources) > 1 or args.out_dir or args.grid or args.scheduler:
+            raise InputError("--compare: one source, an -o image, rendered here")
+        started = time.perf_counter()
+        path = compare_mesh(args.sources[0], args.output, overrides(args),
+                            progress=progress(args), announce=announcer(args))
+        if not args.quiet:
+            say(f"{path}: the mesh and its spheres, side by side "
+                f"({time.perf_counter() - started:.1f} s)")
+        return 0
 
     batch = render_batch(args.sources, overrides(args), output=args.output,
                          out_dir=args.out_dir, fmt=args.format, preview=args.preview,

@@ -161,7 +161,9 @@ def build_parser() -> Parser:
                "  holorender render a.scf b.scf c.ply --out-dir stills/ --format exr\n"
                "  holorender render a.ply b.ply c.ply --out-dir figs/ --look paper "
                "--grid grid.png --labels\n"
-               "  holorender render big.toml -o big.exr --scheduler tcp://HOST:8786")
+               "  holorender render big.toml -o big.exr --scheduler tcp://HOST:8786\n"
+               "  holorender render scenes/fig15-mesh-filled.toml --as-mesh -o mesh.png\n"
+               "  holorender render scenes/fig15-mesh-filled.toml --compare -o fig15.png")
     add_sources(cmd)
     add_outputs(cmd)
     add_quiet(cmd)
@@ -172,6 +174,9 @@ def build_parser() -> Parser:
                           "clouds one point radius")
     cmd.add_argument("--labels", action="store_true",
                      help="with --grid: write each source's name under its image")
+    cmd.add_argument("--compare", action="store_true",
+                     help="a mesh source as itself and as its spheres, side by side in one "
+                          "figure (-o, default SOURCE-compare.png): the thesis' Figure 15")
     add_option_flags(cmd)
     cmd.set_defaults(run="render", preview=False)
 
@@ -185,7 +190,8 @@ def build_parser() -> Parser:
     add_outputs(cmd)
     add_quiet(cmd)
     add_option_flags(cmd)
-    cmd.set_defaults(run="render", preview=True, scheduler=None, grid=None, labels=False)
+    cmd.set_defaults(run="render", preview=True, scheduler=None, grid=None, labels=False,
+                     compare=False)
 
     cmd = commands.add_parser(
         "spherize", help="turn a mesh, .iof or .tfo into a sphere scene file",

@@ -239,6 +239,37 @@ def vertex_normals(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     return _unit(total)
 
 
+def corner_normals(vertices: np.ndarray, triangles: np.ndarray,
+                   crease_degrees: float = 60.0) -> np.ndarray:
+    """float64 ``(T, 3, 3)`` unit normals at each triangle's corners, smooth but for creases:
+    a corner's normal is the area-weighted sum over the triangles at its vertex whose face
+    normals are within ``crease_degrees`` of its own triangle's, so that a cube's edge stays
+    an edge (with plain vertex normals its faces would shade as if bent round it, and dark
+    where the camera sees a face past its bent normal). A degenerate triangle's corners get
+    ``(0, 1, 0)``."""
+    v = np.asarray(vertices, dtype=np.float64)
+    t = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    cross = np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])  # 2 area x normal
+    unit = _unit(cross)
+    corner_vertex = t.ravel()
+    corner_face = np.repeat(np.arange(len(t)), 3)
+    # the faces at each vertex, as runs of corners sorted by vertex
+    order = np.argsort(corner_vertex, kind="stable")
+    counts = np.bincount(corner_vertex, minlength=len(v))
+    starts = np.cumsum(counts) - counts
+    # every (corner, face at the corner's vertex) pair
+    degree = counts[corner_vertex]
+    pair_corner = np.repeat(np.arange(len(corner_vertex)), degree)
+    step = np.arange(len(pair_corner)) - np.repeat(np.cumsum(degree) - degree, degree)
+    pair_face = corner_face[order[starts[corner_vertex[pair_corner]] + step]]
+    near = np.einsum("ij,ij->i", unit[corner_face[pair_corner]], unit[pair_face]) \
+        >= np.cos(np.radians(crease_degrees))
+    weights = cross[pair_face] * near[:, None]
+    total = np.column_stack([np.bincount(pair_corner, weights=weights[:, i],
+                                         minlength=len(corner_vertex)) for i in range(3)])
+    return _unit(total).reshape(-1, 3, 3)
+
+
 def smooth_triangles(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
     """The triangles of ``mesh`` with smooth normals, as an .iof file holds them: corner
     positions ``(T, 3, 3)`` and the area-weighted vertex normals at the corners ``(T, 3, 3)``."""

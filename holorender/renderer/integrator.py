@@ -97,6 +97,9 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         self.write_aovs = True  # the first hit's albedo, normal and depth (up to 7 % of a sample);
                                 # trace() sets it as asked
         self.sphere_shape = None
+        self.object_shape = None  # what a shadow catcher's light must pass: spheres or surface
+        self.emission = None
+        self.track_inside = False
         self.catcher = None
 
     def set_spheres(self, shape, centers: np.ndarray, radii: np.ndarray,
@@ -106,6 +109,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         linear RGB."""
         self.sphere_shape = mi.ShapePtr(shape)
         dr.make_opaque(self.sphere_shape)  # a literal pointer would make the 2nd pass recompile
+        self.object_shape = self.sphere_shape
         # only light that enters a sphere needs its way out found
         self.track_inside = mi.has_flag(shape.bsdf().flags(), mi.BSDFFlags.Transmission)
         self.move_spheres(centers)
@@ -116,6 +120,12 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
     def move_spheres(self, centers: np.ndarray) -> None:
         """New centers ``(N, 3)`` for the spheres (the shape's data is moved alike)."""
         self.centers = mi.Point3f(*_columns(centers))
+
+    def set_surface(self, shape) -> None:
+        """A surface (``--as-mesh``) in place of the spheres: an ordinary shape, which a
+        shadow catcher's light must pass."""
+        self.object_shape = mi.ShapePtr(shape)
+        dr.make_opaque(self.object_shape)
 
     def set_shadow_catcher(self, shape) -> None:
         """Make ``shape`` (a floor) a shadow catcher for camera rays (see the module)."""
@@ -285,7 +295,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
 
         def past_spheres(ray, active):
             hit = scene.ray_intersect_preliminary(ray, active=active)
-            return active & ~(hit.is_valid() & (hit.shape == self.sphere_shape))
+            return active & ~(hit.is_valid() & (hit.shape == self.object_shape))
 
         # the environment, by BSDF sampling (for a matte floor: its cosine)
         lit = mi.Spectrum(0)

@@ -128,7 +128,7 @@ def pass_seed(seed: int, index: int) -> int:
 
 
 def render(spheres: SphereSet, settings, progress: bool | None = None, aovs: bool = False,
-           announce=None) -> RenderResult:
+           announce=None, surface=None) -> RenderResult:
     """Path-trace ``spheres`` under ``settings`` (a :class:`~holorender.config.RenderSettings`).
 
     ``progress``: ``None`` shows a bar when stderr is a terminal, ``False`` stays quiet.
@@ -138,6 +138,8 @@ def render(spheres: SphereSet, settings, progress: bool | None = None, aovs: boo
     64x48 pixels at 3,000 spheres), so above :data:`REFERENCE_AOV_LIMIT` spheres it skips
     them and says so.
     ``announce``: where one-line notices go (the LLVM fallback, skipped AOVs; default: stderr).
+    ``surface``: render the object's own triangles in their place (see
+    :func:`~holorender.renderer.scene.build_scene`).
     Ctrl-C stops after the current pass; the result then holds what was accumulated and
     ``interrupted`` is set. The same inputs and ``settings.seed`` give the same image.
 
@@ -145,8 +147,8 @@ def render(spheres: SphereSet, settings, progress: bool | None = None, aovs: boo
     render the same scene again (another seed, a moved camera) without building it anew.
     """
     start = time.perf_counter()
-    result = Renderer(spheres, settings, announce).render(progress=progress, aovs=aovs,
-                                                          announce=announce)
+    result = Renderer(spheres, settings, announce, surface).render(progress=progress, aovs=aovs,
+                                                                   announce=announce)
     result.seconds = time.perf_counter() - start
     return result
 
@@ -160,7 +162,7 @@ class Renderer:
     turntable moves its camera or spheres), ``build_seconds``.
     """
 
-    def __init__(self, spheres: SphereSet, settings, announce=None):
+    def __init__(self, spheres: SphereSet, settings, announce=None, surface=None):
         start = time.perf_counter()
         spheres.validate()
         self.spheres = spheres
@@ -169,7 +171,7 @@ class Renderer:
         use_variant(self.backend)
         look = settings.look_preset
         material = look.material(settings.material)
-        if self.backend == "reference" and material in GLOSSY_PRESETS:
+        if self.backend == "reference" and material in GLOSSY_PRESETS and surface is None:
             colors = len(np.unique(spheres.colors, axis=0))
             if colors > GLOSSY_NOTICE_COLORS:
                 (announce or to_stderr)(
@@ -178,7 +180,8 @@ class Renderer:
                     "s); the fast path does not")
         pixels = settings.width * settings.height
         self.built = build_scene(spheres, settings, self.backend,
-                                 pass_size(settings.spp, pixels, settings.spp, settings.pass_spp))
+                                 pass_size(settings.spp, pixels, settings.spp, settings.pass_spp),
+                                 surface)
         self.build_seconds = time.perf_counter() - start
         if (look.shadow_catcher and settings.background != "environment"
                 and settings.ground is not False and not self.built.shadow_catcher):

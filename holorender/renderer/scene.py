@@ -20,13 +20,14 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
+from ..errors import InputError
 from ..spheres import SphereSet
 from .camera import camera_pose, sensor_dict
 from .lights import lighting_dicts
 from .materials import material_dict, paper_ground_dict
-from .shapes import ground_plane_dict, set_sphere_curves, sphere_curves_dict, sphere_dicts, \
-    sphere_transform
-from .variant import INTEGRATOR_PLUGIN, TEXTURE_PLUGIN
+from .shapes import VERTEX_COLOR, ground_plane_dict, set_sphere_curves, sphere_curves_dict, \
+    sphere_dicts, sphere_transform, surface_mesh
+from .variant import INTEGRATOR_PLUGIN, SURFACE_TEXTURE_PLUGIN, TEXTURE_PLUGIN
 
 # z-up data turned into holorender's y-up frame: (x, y, z) -> (x, z, -y), a proper rotation
 Z_UP_TO_Y_UP = np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]], dtype=np.float64)
@@ -69,6 +70,7 @@ class BuiltScene:
     frame_center: np.ndarray   # (3,) the center the camera was framed on
     frame_radius: float        # the radius it was framed to fit
     view: object               # the settings with look_from, look_at, distance in units
+    surface: bool = False      # the object's triangles are rendered, not its spheres
 
     @functools.cached_property
     def params(self):
@@ -84,6 +86,9 @@ class BuiltScene:
 
     def move_spheres(self, centers: np.ndarray) -> None:
         """Move the spheres to ``centers`` ``(N, 3)`` (scene frame and units), radii kept."""
+        if self.surface:
+            raise InputError("--spin turns the spheres, and --as-mesh renders the mesh in "
+                             "their place: orbit the camera instead")
         centers = np.ascontiguousarray(centers, dtype=np.float32)
         params = self.params
         if self.backend == "fast":
@@ -98,10 +103,34 @@ class BuiltScene:
         self.centers = centers
 
 
-def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> BuiltScene:
+def _surface_bsdf(bsdf: dict) -> dict:
+    """A surface's BSDF, the same on both sides (meshes in the wild mix their faces'
+    windings, and a one-sided BSDF renders a face seen from behind black); glass has two
+    sides of its own."""
+    return bsdf if bsdf["type"] == "dielectric" else {"type": "twosided", "bsdf": bsdf}
+
+
+def _surface_albedo(surface, backend: str, material: str):
+    """The texture of a surface's colors: the fast path's ``surface_color``; on the
+    reference path Mitsuba's ``mesh_attribute``, which the glossy materials cannot take."""
+    if backend == "fast":
+        albedo = mi.load_dict({"type": SURFACE_TEXTURE_PLUGIN})
+        albedo.set_colors(surface.colors)
+        return albedo
+    if material in ("plastic", "paper"):
+        raise InputError(f"--as-mesh with the {material} material needs the fast path "
+                         "(Mitsuba's mesh_attribute texture has no mean for its coat)")
+    return VERTEX_COLOR
+
+
+def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
+                surface=None) -> BuiltScene:
     """Load the Mitsuba scene for ``spheres`` under ``settings`` on a resolved ``backend``.
 
-    The variant (``llvm_ad_rgb`` or ``scalar_rgb``) must already be selected.
+    ``surface`` (a :class:`~holorender.objects.Surface`, in the data's units and axes):
+    render these triangles in place of the spheres, under the camera, lights and floor the
+    spheres would have (``--as-mesh``). The variant (``llvm_ad_rgb`` or ``scalar_rgb``) must
+    already be selected.
     """
     look = settings.look_preset
     unit = scene_unit(spheres.radii)
@@ -152,23 +181,34 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int) -> Bu
     # Hide the environment behind a background; glowing spheres keep it (Mitsuba's path
     # would hide them too)
     hide = background != "environment" and not look.emits
-    if backend == "fast":
+    scene["integrator"] = ({"type": INTEGRATOR_PLUGIN, "max_depth": settings.max_depth,
+                            "hide_emitters": hide, "clamp": settings.clamp}
+                           if backend == "fast" else
+                           {"type": "path", "max_depth": settings.max_depth,
+                            "hide_emitters": hide})
+    if surface is not None:  # the object's own triangles in place of its spheres
+        scene["surface"] = surface_mesh(
+            mi, to_y_up(surface.vertices, settings.up) / unit, surface.triangles,
+            to_y_up(surface.normals, settings.up), surface.colors,
+            _surface_bsdf(material_dict(material, _surface_albedo(surface, backend, material))),
+            emits=look.emits)
+        loaded = mi.load_dict(scene)
+        if backend == "fast":
+            loaded.integrator().set_surface(
+                next(s for s in loaded.shapes() if s.id() == "surface"))
+    elif backend == "fast":
         albedo = mi.load_dict({"type": TEXTURE_PLUGIN})
         albedo.set_colors(spheres.colors)
-        scene["integrator"] = {"type": INTEGRATOR_PLUGIN, "max_depth": settings.max_depth,
-                               "hide_emitters": hide, "clamp": settings.clamp}
         with sphere_curves_dict(material_dict(material, albedo)) as curves:
             loaded = mi.load_dict({**scene, "spheres": curves})
         set_sphere_curves(mi.traverse(loaded), centers, radii)
         shape = next(s for s in loaded.shapes() if s.id() == "spheres")
         loaded.integrator().set_spheres(shape, centers, radii, spheres.colors, emission)
-        if catcher:
-            loaded.integrator().set_shadow_catcher(
-                next(s for s in loaded.shapes() if s.id() == "ground"))
     else:
         scene.update(sphere_dicts(centers, radii, spheres.colors, material, emission))
-        scene["integrator"] = {"type": "path", "max_depth": settings.max_depth,
-                               "hide_emitters": hide}
         loaded = mi.load_dict(scene)
+    if backend == "fast" and catcher:
+        loaded.integrator().set_shadow_catcher(
+            next(s for s in loaded.shapes() if s.id() == "ground"))
     return BuiltScene(loaded, backend, has_alpha, background, catcher, unit, centers,
-                      radii, center, radius, view)
+                      radii, center, radius, view, surface is not None)

@@ -21,6 +21,8 @@ import numpy as np
 from .materials import ground_dict, material_dict
 
 SEGMENT = 1e-3  # a sphere's segment length, in radii
+VERTEX_COLOR_ATTRIBUTE = "vertex_color"  # a surface's own colors, per vertex
+VERTEX_COLOR = {"type": "mesh_attribute", "name": VERTEX_COLOR_ATTRIBUTE}
 ONE_SEGMENT = "0 0 0 1\n0.001 0 0 1\n"  # the file the shape is loaded from
 
 
@@ -50,6 +52,29 @@ def set_sphere_curves(params, centers: np.ndarray, radii: np.ndarray) -> None:
     params["spheres.segment_indices"] = type(params["spheres.segment_indices"])(
         np.arange(0, 2 * len(radii), 2, dtype=np.uint32))
     params.update()
+
+
+def surface_mesh(mi, vertices, triangles, normals, colors, bsdf, emits: bool = False):
+    """A Mitsuba mesh (loaded) of ``triangles (T, 3)`` between ``vertices (V, 3)`` with
+    smooth ``normals (V, 3)`` and a ``vertex_color`` attribute ``colors (V, 3)`` (linear
+    RGB), which ``bsdf`` (a dict or a loaded BSDF; with ``emits``, an area emitter too)
+    reads: an object's own surface, in the scene's frame and units, as its spheres are."""
+    props = mi.Properties()
+    props["bsdf"] = mi.load_dict(bsdf) if isinstance(bsdf, dict) else bsdf
+    if emits:
+        props["emitter"] = mi.load_dict({"type": "area", "radiance": VERTEX_COLOR})
+    mesh = mi.Mesh("surface", len(vertices), len(triangles), props=props,
+                   has_vertex_normals=True)
+    params = mi.traverse(mesh)
+    floats, indices = type(params["vertex_positions"]), type(params["faces"])  # the variant's
+    params["vertex_positions"] = floats(np.ascontiguousarray(vertices, np.float32).ravel())
+    params["vertex_normals"] = floats(np.ascontiguousarray(normals, np.float32).ravel())
+    params["faces"] = indices(np.ascontiguousarray(triangles, np.uint32).ravel())
+    mesh.add_attribute(VERTEX_COLOR_ATTRIBUTE, 3,
+                       floats(np.ascontiguousarray(colors, np.float32).ravel()))
+    params.update()
+    return mesh
+
 
 
 def sphere_dicts(centers, radii, colors, material: str, emission=None) -> dict:

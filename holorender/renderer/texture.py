@@ -10,7 +10,9 @@ BSDF can take it as its albedo::
     tex.set_colors(colors)            # float32 (N, 3), linear RGB in [0, 1]
     bsdf = mi.load_dict({"type": "diffuse", "reflectance": tex})
 
-The module is imported once the fast variant is selected (see :mod:`.variant`).
+``surface_color`` does the same for an object's own triangles (``--as-mesh``), from their
+mesh's vertex colors. The module is imported once the fast variant is selected (see
+:mod:`.variant`).
 """
 
 from __future__ import annotations
@@ -19,7 +21,8 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from .variant import TEXTURE_PLUGIN
+from .shapes import VERTEX_COLOR_ATTRIBUTE
+from .variant import SURFACE_TEXTURE_PLUGIN, TEXTURE_PLUGIN
 
 
 class SphereColorTexture(mi.Texture):
@@ -58,4 +61,17 @@ class SphereColorTexture(mi.Texture):
         return f"SphereColorTexture[{dr.width(self.colors)} colors]"
 
 
+class SurfaceColorTexture(SphereColorTexture):
+    """A surface's colors (``--as-mesh``): its mesh's ``vertex_color`` attribute,
+    interpolated across each triangle. Mitsuba's ``mesh_attribute`` does the same but has no
+    ``mean()``, which the glossy BSDFs ask of their albedo to weigh their lobes."""
+
+    def eval(self, si, active=True):
+        return mi.Color3f(si.shape.eval_attribute_3(VERTEX_COLOR_ATTRIBUTE, si, active))
+
+    def to_string(self):
+        return f"SurfaceColorTexture[mean {self.mean_value:.3f}]"
+
+
 mi.register_texture(TEXTURE_PLUGIN, SphereColorTexture)
+mi.register_texture(SURFACE_TEXTURE_PLUGIN, SurfaceColorTexture)
