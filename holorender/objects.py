@@ -34,7 +34,7 @@ from .shading import (PhongParams, interpolate_normals, lerp_normals, normalize,
 from .spheres import SphereSet
 
 FILLS = ("frame", "filled", "hollow", "solid")  # a .tfo file gives each primitive its own
-SHADINGS = ("thesis", "flat", "mesh")
+SHADINGS = ("auto", "thesis", "flat", "mesh")
 AUTO_RADIUS_FRACTION = 0.25  # of the median edge length
 _THESIS = PhongParams()
 
@@ -56,9 +56,10 @@ class SpherizeOptions(Options):
     radius: float | None = setting(None, Optional(Number(positive=True)), "sphere radius",
                                    "spherize", shown="a quarter of the median edge length, said")
     fill: str = setting("filled", Choice(FILLS), "meshes: filled or frame", "spherize")
-    shading: str = setting("thesis", Choice(SHADINGS),
-                           "thesis: per-sphere Phong; flat: --color; mesh: the file's colors",
-                           "spherize")
+    shading: str = setting("auto", Choice(SHADINGS),
+                           "thesis: per-sphere Phong; flat: --color; mesh: the file's colors; "
+                           "auto: thesis for sphere files (spherize) and the holodeck look, "
+                           "else the file's colors if it has any, else flat", "spherize")
     color: tuple = setting((0.8, 0.8, 0.8), RGB,
                            "the color of flat shading, and of point clouds' --color-by color",
                            "spherize", metavar="R,G,B")
@@ -87,10 +88,30 @@ class SpherizeOptions(Options):
                            tuple(terms[:, 2]), self.exponent)
 
 
+def resolved_shading(options: SpherizeOptions, kind: str, data,
+                     baked: bool) -> SpherizeOptions:
+    """``options`` with ``shading = "auto"`` made what it means for this object: ``thesis``
+    where the spheres' colors are the image (``baked``: a sphere file written by
+    ``spherize``, the holodeck look), else under path-traced light -- which shades the
+    spheres itself -- the file's own colors (``mesh``) if it has any, else ``flat``
+    (``--color``, a light grey). Any other shading is kept."""
+    if options.shading != "auto":
+        return options
+    if baked:
+        shading = "thesis"
+    elif kind == "mesh" and (data.vertex_colors is not None or data.face_colors is not None):
+        shading = "mesh"
+    else:
+        shading = "flat"
+    return options.replace(shading=shading)
+
+
 def spherize(kind: str, data, options: SpherizeOptions, source: str = "objects",
              announce=None) -> SphereSet:
     """The spheres of an object file's contents, as :func:`holorender.formats.read` gives
-    them: ``kind`` ``"mesh"``, ``"primitives"`` or ``"triangles"`` and its ``data``."""
+    them: ``kind`` ``"mesh"``, ``"primitives"`` or ``"triangles"`` and its ``data``. The
+    spherize functions read ``auto`` shading as ``thesis`` (see :func:`resolved_shading`
+    for what a render makes of it)."""
     if kind == "mesh":
         return spherize_mesh(data, options, source, announce)
     if kind == "primitives":
@@ -168,7 +189,8 @@ class Surface:
 
 def surface(kind: str, data, options: SpherizeOptions, source: str = "objects") -> Surface:
     """The :class:`Surface` of a mesh or an .iof file's triangles (``kind``, ``data`` as
-    :func:`holorender.formats.read` gives them); InputError for anything else."""
+    :func:`holorender.formats.read` gives them); InputError for anything else.
+    ``options.shading`` must be resolved (:func:`resolved_shading`)."""
     mesh_colors = None
     if kind == "mesh":  # each triangle its own corners: a crease splits its vertices
         triangles, face_of = triangulate(data)
@@ -339,8 +361,8 @@ def _frame(vertices, normals, vertex_colors, edges, radius, options, source) -> 
 
 
 def _shade(normals, mesh_colors, options) -> np.ndarray:
-    """Per-sphere colors ``(M, 3)`` for the chosen shading."""
-    if options.shading == "thesis":
+    """Per-sphere colors ``(M, 3)`` for the chosen shading (``auto``: ``thesis``)."""
+    if options.shading in ("thesis", "auto"):
         return phong_colors(normals, options.phong)
     if options.shading == "flat":
         return np.tile(np.asarray(options.color, np.float32), (len(normals), 1))

@@ -586,3 +586,36 @@ def test_cli_bad_input_one_line_status_2_no_output(tmp_path, args, message):
     line = one_error_line(run_cli(*args, cwd=tmp_path))
     assert message in line
     assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
+
+
+# --------------------------------------------------------------------------- auto shading
+CUBE = Path(__file__).resolve().parents[1] / "scenes" / "chamfer-cube.off"
+
+
+def test_auto_shading_bakes_phong_only_where_the_colors_are_the_image(tmp_path):
+    import holorender as hr
+
+    small = dict(quality=1, radius=0.1)
+    thesis = hr.load_scene(CUBE, shading="thesis", **small).spheres(lambda m: None).colors
+    assert len(np.unique(thesis, axis=0)) > 10  # Phong: light and shade baked in
+    # under path-traced light, a mesh without colors is a neutral --color ...
+    shaded = hr.load_scene(CUBE, **small).spheres(lambda m: None).colors
+    np.testing.assert_allclose(np.unique(shaded, axis=0), [[0.8, 0.8, 0.8]], atol=1e-7)
+    # ... and one with colors keeps them
+    colored = tmp_path / "colored.off"
+    colored.write_text("COFF\n4 2 0\n0 0 0 1 0 0 1\n1 0 0 1 0 0 1\n1 1 0 1 0 0 1\n"
+                       "0 1 0 1 0 0 1\n3 0 1 2\n3 0 2 3\n")
+    red = hr.load_scene(colored, quality=1, radius=0.05).spheres(lambda m: None).colors
+    np.testing.assert_allclose(np.unique(red, axis=0), [[1, 0, 0]])
+    # the holodeck look shows the spheres' own colors: the thesis' Phong
+    holodeck = hr.load_scene(CUBE, look="holodeck", **small).spheres(lambda m: None).colors
+    np.testing.assert_array_equal(holodeck, thesis)
+    # so do sphere files: spherize, in Python and on the command line
+    np.testing.assert_array_equal(hr.spherize(CUBE, lambda m: None, **small).colors, thesis)
+    assert main(["spherize", str(CUBE), "-o", str(tmp_path / "cube.scf"), "--quiet",
+                 "--quality", "1", "--radius", "0.1"]) == 0
+    np.testing.assert_allclose(read_spheres(tmp_path / "cube.scf").colors, thesis, atol=1e-6)
+    # and a shading given is the shading used
+    flat = hr.load_scene(CUBE, look="holodeck", shading="flat", color=(0.1, 0.2, 0.3),
+                         **small).spheres(lambda m: None).colors
+    np.testing.assert_allclose(np.unique(flat, axis=0), [[0.1, 0.2, 0.3]], atol=1e-7)

@@ -30,6 +30,7 @@ from ..geometry.normals import smooth_triangles
 from ..formats.iof import write_iof
 from ..objects import SpherizeOptions, Surface
 from ..objects import spherize as spherize_object
+from ..objects import resolved_shading
 from ..objects import surface as object_surface
 from ..pointcloud import CloudOptions, sized_by_spacing, to_spheres
 from ..spheres import SphereSet
@@ -108,7 +109,8 @@ class Scene:
         if kind == "spheres":
             return data, False
         if kind != "clouds":
-            return spherize_object(kind, data, self.spherize, name, announce), False
+            return spherize_object(kind, data, self._shading(kind, data), name,
+                                   announce), False
         if self.index is None and len(data) > 1:
             raise InputError(f"{self.given or name}: holds a batch of {len(data)} point "
                              "clouds; render it with --out-dir (one image each)")
@@ -125,7 +127,15 @@ class Scene:
         if not self.settings.as_mesh:
             return None
         kind, data = formats.read(self.source)
-        return object_surface(kind, data, self.spherize, self.given or os.fspath(self.source))
+        return object_surface(kind, data, self._shading(kind, data),
+                              self.given or os.fspath(self.source))
+
+    def _shading(self, kind: str, data) -> SpherizeOptions:
+        """The spherize options with ``auto`` shading resolved for this render: the
+        thesis' Phong under the holodeck look (the spheres' colors are the image), the
+        file's colors or ``--color`` under path-traced light."""
+        return resolved_shading(self.spherize, kind, data,
+                                baked=self.settings.look_preset.emits)
 
     def replace(self, **settings) -> "Scene":
         """The scene with these render settings changed (by key, checked)."""
@@ -190,15 +200,21 @@ def expand(sources) -> list[str]:
     return out
 
 
-def spherize(source, announce=None, **options) -> SphereSet:
+def spherize(source, announce=None, overrides: Overrides | Mapping | None = None,
+             **options) -> SphereSet:
     """The spheres of an object file (a mesh, ``.iof`` or ``.tfo``), or of a sphere file or
     point cloud as they are, under the spherize ``options`` (``quality``, ``radius``,
-    ``fill``, ``shading``, ... see :class:`~holorender.objects.SpherizeOptions`)::
+    ``fill``, ``shading``, ... see :class:`~holorender.objects.SpherizeOptions`; over
+    ``overrides``). ``auto`` shading is the thesis' Phong here: the colors of a sphere file
+    are its image::
 
         spheres = spherize("bunny.off", quality=3, radius=0.002)
         save_spheres("bunny.scf", spheres)
     """
-    return load_scene(source, **options).spheres(announce)
+    scene = load_scene(source, overrides, **options)
+    if scene.spherize.shading == "auto":
+        scene = dataclasses.replace(scene, spherize=scene.spherize.replace(shading="thesis"))
+    return scene.spheres(announce)
 
 
 def convert(source, output) -> int:

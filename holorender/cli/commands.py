@@ -18,6 +18,7 @@ import numpy as np
 from .. import golden as golden_checks
 from ..anim.frames import frames_on_disk, parse_frames_range
 from ..app.scene import Overrides, convert as convert_mesh, load_scene
+from ..app.scene import spherize as spherize_source
 from ..app.stills import compare as compare_mesh
 from ..app.stills import render_batch
 from ..app.turntable import turntable as render_turntable
@@ -109,8 +110,8 @@ def spherize(args) -> int:
     if output.suffix.lower() not in SPHERE_WRITERS:
         raise InputError(f"{output}: spheres are written as .scf or .ply, not '{output.suffix}'")
     started = time.perf_counter()
-    scene = load_scene(args.source, overrides(args, (SpherizeOptions,)))
-    spheres = scene.spheres(announcer(args))
+    spheres = spherize_source(args.source, announcer(args),
+                              overrides(args, (SpherizeOptions,)))
     save_spheres(output, spheres)
     if not args.quiet:
         say(f"{output}: {len(spheres):,} spheres from {args.source} "
