@@ -291,6 +291,10 @@ def browser():
         launched.close()
 
 
+def _distance(camera_text: str) -> float:
+    return float(re.search(r"distance\s+([\d.]+)", camera_text)[1])
+
+
 def wait_converged(page, spp=SETTINGS["spp"]):
     page.wait_for_function(f"document.getElementById('status').dataset.spp === '{spp}'",
                            timeout=60_000)
@@ -332,6 +336,22 @@ def test_the_page_follows_a_drag_and_the_pickers_and_saves_the_view(served, brow
     dragged = shown(page)
     assert page.inner_text("#camera") != camera
     assert np.abs(dragged - first).mean() > 2
+
+    # two fingers moving apart: closer to the target
+    distance = page.evaluate("document.getElementById('camera').textContent")
+    page.evaluate("""() => {
+        const frame = document.getElementById('frame'), box = frame.getBoundingClientRect();
+        const at = (id, x, type) => frame.dispatchEvent(new PointerEvent(type, {
+            pointerId: id, pointerType: 'touch', isPrimary: id === 1, bubbles: true,
+            clientX: box.left + x, clientY: box.top + 40}));
+        at(1, 100, 'pointerdown'); at(2, 140, 'pointerdown');
+        at(2, 200, 'pointermove'); at(1, 60, 'pointermove');
+        at(1, 60, 'pointerup'); at(2, 200, 'pointerup');
+    }""")
+    page.wait_for_function(f"document.getElementById('camera').textContent !== {distance!r}")
+    zoomed = page.inner_text("#camera")
+    assert _distance(zoomed) < 0.5 * _distance(distance)  # the fingers spread 40 -> 140 px
+    wait_converged(page)
 
     page.select_option("#pick-look", "paper")
     page.wait_for_function("document.getElementById('status').dataset.spp !== '8'")

@@ -263,7 +263,7 @@ def build_parser() -> Parser:
         "view", help="an interactive, path-traced viewer in the browser",
         description="Serve a page on 127.0.0.1 that shows the source path-traced by the fast "
                     "path and follows the mouse: drag to orbit, shift-drag or right-drag to "
-                    "pan, the wheel to zoom, double-click to center on a point. While the "
+                    "pan, the wheel or a pinch to zoom, double-click to center on a point. While the "
                     "camera moves, quick frames follow it; when it stops, samples gather up "
                     "to --spp. Pickers change the look, material, lighting and background; "
                     "'Save view' writes a .toml scene file that 'holorender render' renders "
