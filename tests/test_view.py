@@ -250,6 +250,28 @@ def test_the_server_listens_on_loopback_and_answers_bad_requests_with_errors(ser
     assert frame["spp"] >= 1 and len(frame["camera"]["look_from"]) == 3
 
 
+def test_a_frame_that_fails_is_said_and_the_next_change_renders_again(served, monkeypatch):
+    server, url = served
+    step, failures = server.viewer.step, []
+
+    def failing_once(view, moving=None):
+        if not failures:
+            failures.append(1)
+            raise RuntimeError("out of memory")
+        return step(view, moving)
+
+    monkeypatch.setattr(server.viewer, "step", failing_once)
+
+    async def script(ws):
+        error = await next_message(ws, "error")
+        await ws.send_str(json.dumps({"op": "orbit", "azimuth": 5, "elevation": 0}))
+        return error, await next_message(ws, "frame")
+
+    error, frame = talk(url, script)
+    assert error["message"] == "rendering failed: out of memory"
+    assert frame["spp"] >= 1
+
+
 def test_two_tabs_see_one_scene_and_a_closed_tab_is_dropped(served):
     server, url = served
 

@@ -33,7 +33,7 @@ from pathlib import Path
 from aiohttp import WSMsgType, web
 
 from ..app.view import View, Viewer
-from ..errors import InputError, OutputError
+from ..errors import InputError
 
 HOST = "127.0.0.1"
 PAGE = files(__package__).joinpath("page.html")
@@ -149,7 +149,7 @@ class Tab:
                     continue
                 try:
                     await self.handle(json.loads(message.data))
-                except (InputError, OutputError, ValueError, TypeError, KeyError) as exc:
+                except Exception as exc:  # noqa: BLE001 -- a bad request: said on the page
                     await self.send({"type": "error", "message": _message(exc)})
         finally:
             frames.cancel()
@@ -240,7 +240,13 @@ class Tab:
                 self.wake.clear()
                 await self.wake.wait()
                 continue
-            described, png = await self.server.run(self.render_frame)
+            try:
+                described, png = await self.server.run(self.render_frame)
+            except Exception as exc:  # noqa: BLE001 -- said on the page; the next change retries
+                await self.send({"type": "error", "message": f"rendering failed: {exc}"})
+                self.wake.clear()
+                await self.wake.wait()
+                continue
             if self.ws.closed:
                 break
             await self.send(described)
