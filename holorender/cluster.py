@@ -120,7 +120,9 @@ def _check_code(expected: str) -> None:
 
 # --------------------------------------------------------------------------- jobs
 def _spheres_digest(h, spheres) -> None:
-    for a in (spheres.centers, spheres.radii, spheres.colors):
+    for a in (spheres.centers, spheres.radii, spheres.colors, spheres.emission):
+        if a is None:
+            continue
         a = np.ascontiguousarray(a)
         h.update(str((a.dtype.str, a.shape)).encode())
         h.update(a.tobytes())
@@ -142,11 +144,12 @@ class TurntableJob:
     spin: bool
     aovs: bool
     code: str  # the client's code_digest()
+    emission: np.ndarray | None = None
 
     @classmethod
     def of(cls, spheres, settings, frames, degrees, spin, aovs=False) -> "TurntableJob":
         return cls(spheres.centers, spheres.radii, spheres.colors, settings, int(frames),
-                   float(degrees), bool(spin), bool(aovs), code_digest())
+                   float(degrees), bool(spin), bool(aovs), code_digest(), spheres.emission)
 
     @property
     def key(self) -> str:
@@ -157,7 +160,7 @@ class TurntableJob:
         return h.hexdigest()[:20]
 
     def spheres(self) -> SphereSet:
-        return SphereSet(self.centers, self.radii, self.colors)
+        return SphereSet(self.centers, self.radii, self.colors, self.emission)
 
 
 def _job_task(job: TurntableJob) -> TurntableJob:
@@ -210,11 +213,11 @@ def render_frame_task(job: TurntableJob, key: str, index: int) -> dict:
         return out
 
 
-def render_still_task(centers, radii, colors, settings, aovs: bool, code: str) -> dict:
+def render_still_task(spheres: SphereSet, settings, aovs: bool, code: str) -> dict:
     """On a worker: one still, as arrays (``code``: the client's :func:`code_digest`)."""
     _check_code(code)
     with _LOCK:
-        result = render(SphereSet(centers, radii, colors), settings, progress=False, aovs=aovs,
+        result = render(spheres, settings, progress=False, aovs=aovs,
                         announce=lambda message: None)
         out = _result_arrays(result)
         out.update(worker=_worker_name(), pid=os.getpid())
@@ -334,8 +337,8 @@ def render_stills(stills, scheduler: str | None = None, client=None):
     futures = {}
     try:
         for i, (spheres, settings, aovs) in enumerate(stills):
-            future = client.submit(render_still_task, spheres.centers, spheres.radii,
-                                   spheres.colors, settings, aovs, code_digest(), pure=True,
+            future = client.submit(render_still_task, spheres, settings, aovs, code_digest(),
+                                   pure=True,
                                    key=f"holorender-still-{_still_key(spheres, settings, i)}")
             futures[future] = i
         for future in as_completed(list(futures), loop=client.loop):
@@ -375,6 +378,7 @@ class StillJob:
     settings: object  # with the backend the client resolved
     aovs: bool
     code: str  # the client's code_digest()
+    emission: np.ndarray | None = None
 
     @property
     def key(self) -> str:
@@ -385,7 +389,7 @@ class StillJob:
         return h.hexdigest()[:20]
 
     def spheres(self) -> SphereSet:
-        return SphereSet(self.centers, self.radii, self.colors)
+        return SphereSet(self.centers, self.radii, self.colors, self.emission)
 
 
 def trace_task(job: StillJob, key: str, work: Pass) -> np.ndarray:
@@ -475,7 +479,8 @@ def render_split(spheres, settings, aovs: bool = False, progress: bool | None = 
             client.wait_for_workers(1)
         workers = _workers_of(client)
         job = StillJob(spheres.centers, spheres.radii, spheres.colors,
-                       settings.replace(backend=renderer.backend), bool(aovs), code_digest())
+                       settings.replace(backend=renderer.backend), bool(aovs), code_digest(),
+                       spheres.emission)
         tracer = SplitTracer(client, job, workers, on_pass)
         try:
             result = renderer.render(progress=progress, aovs=aovs, announce=announce,

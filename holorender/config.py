@@ -39,7 +39,7 @@ from typing import Callable, ClassVar, Mapping
 from .errors import InputError
 
 MATERIALS = ("matte", "plastic", "metal", "glass", "paper")
-LIGHTINGS = ("studio", "sun", "sunsky")
+LIGHTINGS = ("studio", "sun", "sunsky", "none")
 BACKENDS = ("fast", "reference")
 UP_AXES = ("y", "z")
 SAMPLERS = ("multijitter", "stratified", "independent", "ldsampler")
@@ -420,7 +420,8 @@ class RenderSettings(Options):
     # the scene around the spheres
     lighting: str = setting("studio", Choice(LIGHTINGS),
                             "studio: a soft key light and a dim even environment; sun: a sun "
-                            "and an even sky; sunsky: Mitsuba's sun and sky", "scene")
+                            "and an even sky; sunsky: Mitsuba's sun and sky; none: only "
+                            "emitting spheres light the scene", "scene")
     material: str = setting("matte", Choice(MATERIALS),
                             "sphere material; each sphere's color is its albedo", "scene")
     look: str = setting("shaded", Choice(LOOKS),

@@ -17,11 +17,14 @@ class SphereSet:
         centers: float32 ``(N, 3)`` sphere centers, scene units.
         radii:   float32 ``(N,)`` radii, scene units, all > 0.
         colors:  float32 ``(N, 3)`` linear RGB in [0, 1].
+        emission: float32 ``(N, 3)`` radiance each sphere emits, linear RGB >= 0, or None
+            (none emits; the holodeck look makes every sphere emit its color instead).
     """
 
     centers: np.ndarray
     radii: np.ndarray
     colors: np.ndarray
+    emission: np.ndarray | None = None
 
     def __post_init__(self):
         centers = np.ascontiguousarray(self.centers, dtype=np.float32).reshape(-1, 3)
@@ -34,6 +37,12 @@ class SphereSet:
         object.__setattr__(self, "centers", centers)
         object.__setattr__(self, "radii", radii)
         object.__setattr__(self, "colors", colors)
+        if self.emission is not None:
+            emission = np.ascontiguousarray(self.emission, dtype=np.float32).reshape(-1, 3)
+            if len(emission) != len(radii):
+                raise InputError(f"sphere arrays disagree in length: {len(radii)} spheres, "
+                                 f"{len(emission)} emissions")
+            object.__setattr__(self, "emission", emission)
 
     def __len__(self) -> int:
         return len(self.radii)
@@ -65,6 +74,9 @@ class SphereSet:
             (~np.isfinite(self.colors).all(axis=1), "color is not finite"),
             (((self.colors < 0) | (self.colors > 1)).any(axis=1), "color outside [0, 1]"),
         )
+        if self.emission is not None:
+            checks += ((~np.isfinite(self.emission).all(axis=1), "emission is not finite"),
+                       ((self.emission < 0).any(axis=1), "emission must be >= 0"))
         for bad, what in checks:
             if bad.any():
                 i = int(np.argmax(bad))

@@ -28,6 +28,7 @@ from holorender.cli import main  # noqa: E402
 from holorender.config import RenderSettings  # noqa: E402
 from holorender.formats import load_spheres as read_spheres  # noqa: E402
 from holorender.renderer import passes  # noqa: E402
+from holorender.spheres import SphereSet  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PALM = ROOT / "scenes" / "palm.scf"
@@ -248,6 +249,17 @@ def test_one_still_split_over_the_workers_is_the_local_render(client, changes):
         assert all(chunks >= 2 for _, chunks in queued)
     if settings.noise_threshold is not None:  # adaptive: some pixels stopped early
         assert remote.samples.min() < settings.spp
+
+
+def test_glowing_spheres_glow_on_the_workers_too(client):
+    palm = read_spheres(PALM)
+    emission = np.where((np.arange(len(palm)) % 9 == 0)[:, None], 3 * palm.colors, 0)
+    spheres = SphereSet(palm.centers, palm.radii, palm.colors, emission)
+    settings = tiny_settings(width=32, height=24, spp=4, lighting="none")
+    remote, _ = cluster.render_split(spheres, settings, progress=False, client=client)
+    local = passes.render(spheres, settings, progress=False)
+    assert_same_result(remote, local)
+    assert local.rgb.max() > 0  # lit by the spheres alone
 
 
 def test_a_worker_killed_mid_still_still_gives_the_local_image(client):

@@ -4,6 +4,8 @@ point clouds (:func:`share_radius`), and a tiled grid of the images with optiona
 
 from __future__ import annotations
 
+import dataclasses
+
 import io
 import math
 from pathlib import Path
@@ -47,7 +49,7 @@ def share_radius(sphere_sets: list[SphereSet], spaced: list[bool]):
     out = list(sphere_sets)
     for i in which:
         s = out[i]
-        out[i] = SphereSet(s.centers, np.full(len(s), radius, dtype=np.float32), s.colors)
+        out[i] = dataclasses.replace(s, radii=np.full(len(s), radius, dtype=np.float32))
     return out, radius
 
 

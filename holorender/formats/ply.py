@@ -47,6 +47,7 @@ _NUMBER = re.compile(rb"[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|nan|inf(?:i
                      re.IGNORECASE)
 _COLORS = ("red", "green", "blue")
 _WRITTEN = ("x", "y", "z", "radius", "red", "green", "blue")
+_EMISSION = ("emission_red", "emission_green", "emission_blue")  # radiance, linear RGB
 _HEADER_LIMIT = 1 << 16  # bytes of a file read to tell what it holds
 
 
@@ -199,19 +200,22 @@ def _check_points(name, vertex) -> None:
 def write_ply_spheres(path, spheres: SphereSet, binary: bool = True) -> None:
     """Write ``spheres`` as a PLY point cloud, binary little endian (or ASCII if ``binary=False``).
 
-    Seven float32 vertex properties ``x y z radius red green blue``; colors are linear RGB
-    in [0, 1] (not 0-255), so :func:`read_ply_spheres` gives back the same arrays. The file is
-    replaced atomically. Raises :class:`InputError` for invalid spheres or an unwritable path.
+    Seven float32 vertex properties ``x y z radius red green blue``, and ``emission_red
+    emission_green emission_blue`` for spheres that emit; colors are linear RGB in [0, 1] (not
+    0-255), so :func:`read_ply_spheres` gives back the same arrays. The file is replaced
+    atomically. Raises :class:`InputError` for invalid spheres or an unwritable path.
     """
     name = os.fspath(path)
     spheres.validate(name)
-    records = np.column_stack([spheres.centers, spheres.radii, spheres.colors]).astype("<f4")
+    emits = spheres.emission is not None
+    records = np.column_stack([spheres.centers, spheres.radii, spheres.colors,
+                               *([spheres.emission] if emits else [])]).astype("<f4")
     header = "\n".join([
         "ply",
         f"format {'binary_little_endian' if binary else 'ascii'} 1.0",
         "comment holorender spheres: red green blue are linear RGB floats in [0, 1]",
         f"element vertex {len(records)}",
-        *(f"property float {p}" for p in _WRITTEN),
+        *(f"property float {p}" for p in _WRITTEN + (_EMISSION if emits else ())),
         "end_header",
         "",
     ]).encode("ascii")
@@ -342,6 +346,12 @@ def _to_spheres(name, columns, vertex, radius) -> SphereSet:
     types = {p: _TYPES[kind] for p, kind, _ in vertex.props}
     colors = [srgb_to_linear(columns[c] / 255.0) if types[c] == "u1" else columns[c]
               for c in _COLORS]
+    colors = np.column_stack(colors)
+    emission = None
+    if set(_EMISSION) <= set(columns):
+        emission = np.column_stack([columns[c] for c in _EMISSION])
+    elif "emission" in columns:  # a strength, times the sphere's color
+        emission = columns["emission"][:, None] * colors
     spheres = SphereSet(np.column_stack([columns["x"], columns["y"], columns["z"]]),
-                        columns[radius], np.column_stack(colors))
+                        columns[radius], colors, emission)
     return spheres.validate(name)

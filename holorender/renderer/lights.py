@@ -6,10 +6,11 @@ the share of shadow rays it gets.
 * ``sun``: a sun (a directional light) of irradiance 2, from 45 degrees beside the camera
   and 35 degrees up, and an even sky of radiance 0.3;
 * ``sunsky``: Mitsuba's ``sunsky`` (Hosek-Wilkie sky and sun), scaled to the same exposure;
+* ``none``: no light at all, a black sky: the scene is lit by its emitting spheres alone;
 * ``paper`` (the paper look's own): a large square area light high above the spheres and a
   white constant sky of radiance 1.1 (on the reference path also the white backdrop).
 
-All aim for mid-grey on a white matte sphere at exposure 0, so presets can be swapped
+All but ``none`` aim for mid-grey on a white matte sphere at exposure 0, so presets can be swapped
 without touching the exposure.
 
 Which light a shadow ray goes to (Mitsuba's ``sampling_weight``, :func:`sampling_weight`):
@@ -79,6 +80,8 @@ def lighting_dicts(mi, preset: str, center, radius: float, camera_azimuth: float
         lights = {"paper_light": _area_light(mi, position, center, PAPER_LIGHT_HALF_SIZE * radius,
                                              PAPER_LIGHT_RADIANCE, distance),
                   "paper_sky": _sky(PAPER_SKY_RADIANCE)}
+    elif preset == "none":
+        lights = {}
     else:
         raise ValueError(f"unknown lighting preset {preset!r}")
     for light, weight in lights.values():

@@ -177,10 +177,10 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
             scene["ground"]["bsdf"] = paper_ground_dict()
 
     material = look.material(settings.material)
-    emission = spheres.colors if look.emits else None
+    emission = spheres.colors if look.emits else spheres.emission
     # Hide the environment behind a background; glowing spheres keep it (Mitsuba's path
     # would hide them too)
-    hide = background != "environment" and not look.emits
+    hide = background != "environment" and emission is None
     scene["integrator"] = ({"type": INTEGRATOR_PLUGIN, "max_depth": settings.max_depth,
                             "hide_emitters": hide, "clamp": settings.clamp}
                            if backend == "fast" else
