@@ -119,10 +119,12 @@ def _check_code(expected: str) -> None:
 
 
 # --------------------------------------------------------------------------- jobs
-def _spheres_digest(h, spheres) -> None:
-    for a in (spheres.centers, spheres.radii, spheres.colors, spheres.emission):
+def _spheres_digest(h, spheres: SphereSet) -> None:
+    for f in dataclasses.fields(spheres):
+        a = getattr(spheres, f.name)
         if a is None:
             continue
+        h.update(f.name.encode())
         a = np.ascontiguousarray(a)
         h.update(str((a.dtype.str, a.shape)).encode())
         h.update(a.tobytes())
@@ -135,32 +137,26 @@ def _settings_text(settings) -> str:
 @dataclass(frozen=True)
 class TurntableJob:
     """Everything a worker needs to render any frame of a turntable."""
-    centers: np.ndarray
-    radii: np.ndarray
-    colors: np.ndarray
+    spheres: SphereSet
     settings: object
     frames: int
     degrees: float
     spin: bool
     aovs: bool
     code: str  # the client's code_digest()
-    emission: np.ndarray | None = None
 
     @classmethod
     def of(cls, spheres, settings, frames, degrees, spin, aovs=False) -> "TurntableJob":
-        return cls(spheres.centers, spheres.radii, spheres.colors, settings, int(frames),
-                   float(degrees), bool(spin), bool(aovs), code_digest(), spheres.emission)
+        return cls(spheres, settings, int(frames), float(degrees), bool(spin), bool(aovs),
+                   code_digest())
 
     @property
     def key(self) -> str:
         h = hashlib.sha1()
-        _spheres_digest(h, self)
+        _spheres_digest(h, self.spheres)
         h.update(_settings_text(self.settings).encode())
         h.update(repr((self.frames, self.degrees, self.spin, self.aovs)).encode())
         return h.hexdigest()[:20]
-
-    def spheres(self) -> SphereSet:
-        return SphereSet(self.centers, self.radii, self.colors, self.emission)
 
 
 def _job_task(job: TurntableJob) -> TurntableJob:
@@ -203,7 +199,7 @@ def render_frame_task(job: TurntableJob, key: str, index: int) -> dict:
     with _LOCK:
         began = time.perf_counter()
         table, built = _built(key, lambda: Turntable(
-            job.spheres(), job.settings, job.frames, job.degrees, job.spin,
+            job.spheres, job.settings, job.frames, job.degrees, job.spin,
             announce=lambda message: None))
         result = table.render_frame(index, aovs=job.aovs)
         out = _result_arrays(result)
@@ -372,24 +368,18 @@ def _still_key(spheres, settings, index: int) -> str:
 @dataclass(frozen=True)
 class StillJob:
     """Everything a worker needs to trace any pass of one still."""
-    centers: np.ndarray
-    radii: np.ndarray
-    colors: np.ndarray
+    spheres: SphereSet
     settings: object  # with the backend the client resolved
     aovs: bool
     code: str  # the client's code_digest()
-    emission: np.ndarray | None = None
 
     @property
     def key(self) -> str:
         h = hashlib.sha1()
-        _spheres_digest(h, self)
+        _spheres_digest(h, self.spheres)
         h.update(_settings_text(self.settings).encode())
         h.update(repr(self.aovs).encode())
         return h.hexdigest()[:20]
-
-    def spheres(self) -> SphereSet:
-        return SphereSet(self.centers, self.radii, self.colors, self.emission)
 
 
 def trace_task(job: StillJob, key: str, work: Pass) -> np.ndarray:
@@ -397,7 +387,7 @@ def trace_task(job: StillJob, key: str, work: Pass) -> np.ndarray:
     The scene is built for the job's first task here and kept (``_BUILT``)."""
     _check_code(job.code)
     with _LOCK:
-        renderer, _ = _built(key, lambda: Renderer(job.spheres(), job.settings,
+        renderer, _ = _built(key, lambda: Renderer(job.spheres, job.settings,
                                                    announce=lambda message: None))
         return renderer.trace(work, job.aovs)
 
@@ -478,9 +468,8 @@ def render_split(spheres, settings, aovs: bool = False, progress: bool | None = 
                                     f"has no workers yet; waiting for some")
             client.wait_for_workers(1)
         workers = _workers_of(client)
-        job = StillJob(spheres.centers, spheres.radii, spheres.colors,
-                       settings.replace(backend=renderer.backend), bool(aovs), code_digest(),
-                       spheres.emission)
+        job = StillJob(spheres, settings.replace(backend=renderer.backend), bool(aovs),
+                       code_digest())
         tracer = SplitTracer(client, job, workers, on_pass)
         try:
             result = renderer.render(progress=progress, aovs=aovs, announce=announce,

@@ -8,6 +8,9 @@ import numpy as np
 
 from .errors import InputError
 
+# the per-sphere material parameters, and what one not given is when another is
+MATERIAL_DEFAULTS = {"roughness": 0.5, "metallic": 0.0, "transmission": 0.0}
+
 
 @dataclass(frozen=True, eq=False)
 class SphereSet:
@@ -19,12 +22,19 @@ class SphereSet:
         colors:  float32 ``(N, 3)`` linear RGB in [0, 1].
         emission: float32 ``(N, 3)`` radiance each sphere emits, linear RGB >= 0, or None
             (none emits; the holodeck look makes every sphere emit its color instead).
+        roughness, metallic, transmission: float32 ``(N,)`` in [0, 1] each, or None: the
+            spheres' own material (Mitsuba's ``principled``: a sphere's color its base
+            color); any given replaces the ``material`` preset for every sphere, the others
+            then 0.5, 0 and 0 (:data:`MATERIAL_DEFAULTS`).
     """
 
     centers: np.ndarray
     radii: np.ndarray
     colors: np.ndarray
     emission: np.ndarray | None = None
+    roughness: np.ndarray | None = None
+    metallic: np.ndarray | None = None
+    transmission: np.ndarray | None = None
 
     def __post_init__(self):
         centers = np.ascontiguousarray(self.centers, dtype=np.float32).reshape(-1, 3)
@@ -43,6 +53,25 @@ class SphereSet:
                 raise InputError(f"sphere arrays disagree in length: {len(radii)} spheres, "
                                  f"{len(emission)} emissions")
             object.__setattr__(self, "emission", emission)
+        for name in MATERIAL_DEFAULTS:
+            values = getattr(self, name)
+            if values is not None:
+                values = np.ascontiguousarray(values, dtype=np.float32).reshape(-1)
+                if len(values) != len(radii):
+                    raise InputError(f"sphere arrays disagree in length: {len(radii)} "
+                                     f"spheres, {len(values)} {name} values")
+                object.__setattr__(self, name, values)
+
+    @property
+    def has_materials(self) -> bool:
+        """Whether the spheres carry material parameters of their own."""
+        return any(getattr(self, name) is not None for name in MATERIAL_DEFAULTS)
+
+    def material(self, name: str) -> np.ndarray:
+        """The per-sphere ``name`` parameter ``(N,)``, its default where not given."""
+        values = getattr(self, name)
+        return (np.full(len(self), MATERIAL_DEFAULTS[name], np.float32) if values is None
+                else values)
 
     def __len__(self) -> int:
         return len(self.radii)
@@ -77,6 +106,10 @@ class SphereSet:
         if self.emission is not None:
             checks += ((~np.isfinite(self.emission).all(axis=1), "emission is not finite"),
                        ((self.emission < 0).any(axis=1), "emission must be >= 0"))
+        for name in MATERIAL_DEFAULTS:
+            values = getattr(self, name)
+            if values is not None:
+                checks += ((~((values >= 0) & (values <= 1))), f"{name} outside [0, 1]"),
         for bad, what in checks:
             if bad.any():
                 i = int(np.argmax(bad))

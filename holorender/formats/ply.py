@@ -30,7 +30,7 @@ from ..atomic import atomic_write
 from ..colors import srgb_to_linear
 from ..errors import InputError, located
 from ..pointcloud import Cloud
-from ..spheres import SphereSet
+from ..spheres import MATERIAL_DEFAULTS, SphereSet
 from .base import format_rows, read_bytes, read_error
 from .points import check_finite, check_unit, float32_or_none, radii_and_normals
 
@@ -200,22 +200,26 @@ def _check_points(name, vertex) -> None:
 def write_ply_spheres(path, spheres: SphereSet, binary: bool = True) -> None:
     """Write ``spheres`` as a PLY point cloud, binary little endian (or ASCII if ``binary=False``).
 
-    Seven float32 vertex properties ``x y z radius red green blue``, and ``emission_red
-    emission_green emission_blue`` for spheres that emit; colors are linear RGB in [0, 1] (not
-    0-255), so :func:`read_ply_spheres` gives back the same arrays. The file is replaced
-    atomically. Raises :class:`InputError` for invalid spheres or an unwritable path.
+    Seven float32 vertex properties ``x y z radius red green blue``, then those of the
+    spheres' own light and material where they have them: ``emission_red emission_green
+    emission_blue``, ``roughness``, ``metallic``, ``transmission``. Colors are linear RGB in
+    [0, 1] (not 0-255), so :func:`read_ply_spheres` gives back the same arrays. The file is
+    replaced atomically. Raises :class:`InputError` for invalid spheres or an unwritable
+    path.
     """
     name = os.fspath(path)
     spheres.validate(name)
-    emits = spheres.emission is not None
+    extra = {} if spheres.emission is None else dict(zip(_EMISSION, spheres.emission.T))
+    extra.update({p: getattr(spheres, p) for p in MATERIAL_DEFAULTS
+                  if getattr(spheres, p) is not None})
     records = np.column_stack([spheres.centers, spheres.radii, spheres.colors,
-                               *([spheres.emission] if emits else [])]).astype("<f4")
+                               *extra.values()]).astype("<f4")
     header = "\n".join([
         "ply",
         f"format {'binary_little_endian' if binary else 'ascii'} 1.0",
         "comment holorender spheres: red green blue are linear RGB floats in [0, 1]",
         f"element vertex {len(records)}",
-        *(f"property float {p}" for p in _WRITTEN + (_EMISSION if emits else ())),
+        *(f"property float {p}" for p in (*_WRITTEN, *extra)),
         "end_header",
         "",
     ]).encode("ascii")
@@ -353,5 +357,6 @@ def _to_spheres(name, columns, vertex, radius) -> SphereSet:
     elif "emission" in columns:  # a strength, times the sphere's color
         emission = columns["emission"][:, None] * colors
     spheres = SphereSet(np.column_stack([columns["x"], columns["y"], columns["z"]]),
-                        columns[radius], colors, emission)
+                        columns[radius], colors, emission,
+                        **{p: columns.get(p) for p in MATERIAL_DEFAULTS})
     return spheres.validate(name)

@@ -36,6 +36,14 @@ def material_dict(preset: str, albedo) -> dict:
     raise ValueError(f"unknown material preset {preset!r}")
 
 
+def principled_dict(albedo, roughness, metallic, transmission) -> dict:
+    """The spheres' own materials (``SphereSet.roughness`` ...): Mitsuba's ``principled``
+    with the color as its base color and the three parameters as textures (the fast
+    path's per-sphere ones) or numbers (one sphere of the reference path)."""
+    return {"type": "principled", "base_color": albedo, "roughness": roughness,
+            "metallic": metallic, "spec_trans": transmission, "eta": 1.5}
+
+
 def ground_dict() -> dict:
     return {"type": "diffuse", "reflectance": {"type": "rgb", "value": GROUND_ALBEDO}}
 

@@ -21,13 +21,14 @@ import mitsuba as mi
 import numpy as np
 
 from ..errors import InputError
-from ..spheres import SphereSet
+from ..spheres import MATERIAL_DEFAULTS, SphereSet
 from .camera import camera_pose, sensor_dict
 from .lights import lighting_dicts
-from .materials import material_dict, paper_ground_dict
+from .materials import material_dict, paper_ground_dict, principled_dict
 from .shapes import VERTEX_COLOR, ground_plane_dict, set_sphere_curves, sphere_curves_dict, \
     sphere_dicts, sphere_transform, surface_mesh
-from .variant import INTEGRATOR_PLUGIN, SURFACE_TEXTURE_PLUGIN, TEXTURE_PLUGIN
+from .variant import INTEGRATOR_PLUGIN, SURFACE_TEXTURE_PLUGIN, TEXTURE_PLUGIN, \
+    VALUE_TEXTURE_PLUGIN
 
 # z-up data turned into holorender's y-up frame: (x, y, z) -> (x, z, -y), a proper rotation
 Z_UP_TO_Y_UP = np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]], dtype=np.float64)
@@ -101,6 +102,19 @@ class BuiltScene:
                 params[f"sphere_{i}.to_world"] = sphere_transform(mi, c, r)
             params.update()
         self.centers = centers
+
+
+def _sphere_bsdf(spheres: SphereSet, material: str, albedo) -> dict:
+    """The fast path's one BSDF of all spheres: the ``material`` preset, or the spheres'
+    own parameters as per-sphere textures of a ``principled``."""
+    if not spheres.has_materials:
+        return material_dict(material, albedo)
+    textures = []
+    for name in MATERIAL_DEFAULTS:
+        texture = mi.load_dict({"type": VALUE_TEXTURE_PLUGIN})
+        texture.set_values(spheres.material(name))
+        textures.append(texture)
+    return principled_dict(albedo, *textures)
 
 
 def _surface_bsdf(bsdf: dict) -> dict:
@@ -199,13 +213,16 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
     elif backend == "fast":
         albedo = mi.load_dict({"type": TEXTURE_PLUGIN})
         albedo.set_colors(spheres.colors)
-        with sphere_curves_dict(material_dict(material, albedo)) as curves:
+        with sphere_curves_dict(_sphere_bsdf(spheres, material, albedo)) as curves:
             loaded = mi.load_dict({**scene, "spheres": curves})
         set_sphere_curves(mi.traverse(loaded), centers, radii)
         shape = next(s for s in loaded.shapes() if s.id() == "spheres")
         loaded.integrator().set_spheres(shape, centers, radii, spheres.colors, emission)
     else:
-        scene.update(sphere_dicts(centers, radii, spheres.colors, material, emission))
+        parameters = (np.column_stack([spheres.material(name) for name in MATERIAL_DEFAULTS])
+                      if spheres.has_materials else None)
+        scene.update(sphere_dicts(centers, radii, spheres.colors, material, emission,
+                                  parameters))
         loaded = mi.load_dict(scene)
     if backend == "fast" and catcher:
         loaded.integrator().set_shadow_catcher(

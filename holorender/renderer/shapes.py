@@ -18,7 +18,7 @@ import tempfile
 
 import numpy as np
 
-from .materials import ground_dict, material_dict
+from .materials import ground_dict, material_dict, principled_dict
 
 SEGMENT = 1e-3  # a sphere's segment length, in radii
 VERTEX_COLOR_ATTRIBUTE = "vertex_color"  # a surface's own colors, per vertex
@@ -77,14 +77,18 @@ def surface_mesh(mi, vertices, triangles, normals, colors, bsdf, emits: bool = F
 
 
 
-def sphere_dicts(centers, radii, colors, material: str, emission=None) -> dict:
+def sphere_dicts(centers, radii, colors, material: str, emission=None,
+                 parameters=None) -> dict:
     """The reference path's scene: one Mitsuba ``sphere`` per element, each with its own
-    material (``{"sphere_0": {...}, ...}``). This is the validation path, so a dict per
-    sphere is what it is for."""
+    material (``{"sphere_0": {...}, ...}``): the ``material`` preset, or with
+    ``parameters`` (``(N, 3)`` roughness, metallic, transmission) a ``principled`` of the
+    sphere's own. This is the validation path, so a dict per sphere is what it is for."""
     shapes = {}
     for i, (c, r, rgb) in enumerate(zip(centers.tolist(), radii.tolist(), colors.tolist())):
-        shape = {"type": "sphere", "center": c, "radius": r,
-                 "bsdf": material_dict(material, {"type": "rgb", "value": rgb})}
+        albedo = {"type": "rgb", "value": rgb}
+        bsdf = (material_dict(material, albedo) if parameters is None
+                else principled_dict(albedo, *parameters[i].tolist()))
+        shape = {"type": "sphere", "center": c, "radius": r, "bsdf": bsdf}
         if emission is not None:
             shape["emitter"] = {"type": "area",
                                 "radiance": {"type": "rgb", "value": emission[i].tolist()}}

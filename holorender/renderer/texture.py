@@ -22,7 +22,7 @@ import mitsuba as mi
 import numpy as np
 
 from .shapes import VERTEX_COLOR_ATTRIBUTE
-from .variant import SURFACE_TEXTURE_PLUGIN, TEXTURE_PLUGIN
+from .variant import SURFACE_TEXTURE_PLUGIN, TEXTURE_PLUGIN, VALUE_TEXTURE_PLUGIN
 
 
 class SphereColorTexture(mi.Texture):
@@ -30,17 +30,17 @@ class SphereColorTexture(mi.Texture):
 
     def __init__(self, props):
         super().__init__(props)
-        self.colors = mi.Color3f(0.5)
+        self.data = mi.Color3f(0.5)
         self.mean_value = 0.5
 
     def set_colors(self, colors: np.ndarray) -> None:
         """``colors``: float32 ``(N, 3)``, linear RGB, row i for sphere i."""
         colors = np.ascontiguousarray(colors, dtype=np.float32)
-        self.colors = mi.Color3f(*(colors[:, c] for c in range(3)))
+        self.data = mi.Color3f(*(colors[:, c] for c in range(3)))
         self.mean_value = float(colors.mean()) if len(colors) else 0.0
 
     def eval(self, si, active=True):
-        return dr.gather(mi.Color3f, self.colors, si.prim_index, active)
+        return dr.gather(mi.Color3f, self.data, si.prim_index, active)
 
     def eval_3(self, si, active=True):
         return self.eval(si, active)
@@ -58,7 +58,7 @@ class SphereColorTexture(mi.Texture):
         return True
 
     def to_string(self):
-        return f"SphereColorTexture[{dr.width(self.colors)} colors]"
+        return f"{type(self).__name__}[{dr.width(self.data)} spheres]"
 
 
 class SurfaceColorTexture(SphereColorTexture):
@@ -69,9 +69,24 @@ class SurfaceColorTexture(SphereColorTexture):
     def eval(self, si, active=True):
         return mi.Color3f(si.shape.eval_attribute_3(VERTEX_COLOR_ATTRIBUTE, si, active))
 
-    def to_string(self):
-        return f"SurfaceColorTexture[mean {self.mean_value:.3f}]"
+
+class SphereValueTexture(SphereColorTexture):
+    """Each sphere's own value of a material parameter (roughness, metallic,
+    transmission), gathered by ``si.prim_index`` as the colors are."""
+
+    def set_values(self, values: np.ndarray) -> None:
+        """``values``: float32 ``(N,)``, row i for sphere i."""
+        values = np.ascontiguousarray(values, dtype=np.float32)
+        self.data = mi.Float(values)
+        self.mean_value = float(values.mean()) if len(values) else 0.0
+
+    def eval_1(self, si, active=True):
+        return dr.gather(mi.Float, self.data, si.prim_index, active)
+
+    def eval(self, si, active=True):
+        return mi.Color3f(self.eval_1(si, active))
 
 
 mi.register_texture(TEXTURE_PLUGIN, SphereColorTexture)
+mi.register_texture(VALUE_TEXTURE_PLUGIN, SphereValueTexture)
 mi.register_texture(SURFACE_TEXTURE_PLUGIN, SurfaceColorTexture)

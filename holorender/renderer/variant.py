@@ -31,6 +31,7 @@ MIN_LLVM = (17, 0, 0)
 PLUGIN_MODULES = ("texture", "integrator")  # in this package, for the fast variant
 TEXTURE_PLUGIN = "sphere_color"
 SURFACE_TEXTURE_PLUGIN = "surface_color"
+VALUE_TEXTURE_PLUGIN = "sphere_value"
 INTEGRATOR_PLUGIN = "holorender_path"
 
 FALLBACK_HINT = ("install Debian's libllvm19 (apt-get install -y libllvm19) or point "

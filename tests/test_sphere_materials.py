@@ -1,0 +1,133 @@
+"""Spheres with light and materials of their own (``SphereSet.emission``, ``roughness``,
+``metallic``, ``transmission``): in PLY files, in the renderer on both paths, and as the
+only light of a scene (``--lighting none``)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import holorender as hr
+from holorender.errors import InputError
+from holorender.formats.ply import read_ply_spheres, write_ply_spheres
+
+LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
+
+
+def glowing(pile, every: int = 15, strength: float = 4.0) -> hr.SphereSet:
+    """The pile with every ``every``-th sphere emitting ``strength`` times its color."""
+    emission = np.zeros((len(pile), 3), np.float32)
+    glow = np.arange(len(pile)) % every == 0
+    emission[glow] = strength * pile.colors[glow]
+    return hr.SphereSet(pile.centers, pile.radii, pile.colors, emission)
+
+
+def assert_paths_agree(spheres, kwargs, mean: float, beyond: float):
+    """The fast and reference renders of ``spheres`` agree within noise: mean luminance
+    within ``mean`` (relative), under ``beyond`` of the pixels more than 4 standard errors
+    apart. Returns the fast render."""
+    fast = hr.render(spheres, backend="fast", **kwargs)
+    reference = hr.render(spheres, backend="reference", **kwargs)
+    assert (fast.rgb @ LUMINANCE).mean() == pytest.approx((reference.rgb @ LUMINANCE).mean(),
+                                                          rel=mean)
+    sigma = np.sqrt(fast.variance + reference.variance + 1e-12)
+    assert (np.abs(fast.rgb - reference.rgb) > 4 * sigma).any(axis=-1).mean() < beyond
+    return fast
+
+
+@pytest.mark.parametrize("binary", [True, False])
+def test_emission_goes_through_ply_files(tmp_path, pile, binary):
+    spheres = glowing(pile)
+    write_ply_spheres(tmp_path / "glow.ply", spheres, binary=binary)
+    header = (tmp_path / "glow.ply").read_bytes().split(b"end_header")[0].decode()
+    assert "property float emission_red\nproperty float emission_green\n" in header
+    back = read_ply_spheres(tmp_path / "glow.ply")
+    np.testing.assert_allclose(back.emission, spheres.emission, rtol=1e-6)
+    plain = hr.SphereSet(pile.centers, pile.radii, pile.colors)
+    write_ply_spheres(tmp_path / "plain.ply", plain, binary=binary)
+    assert read_ply_spheres(tmp_path / "plain.ply").emission is None
+    assert b"emission" not in (tmp_path / "plain.ply").read_bytes()[:1000]
+
+
+def test_a_lone_emission_property_is_a_strength_times_the_color(tmp_path):
+    (tmp_path / "lamp.ply").write_text(
+        "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+        "property float z\nproperty float radius\nproperty float red\nproperty float green\n"
+        "property float blue\nproperty float emission\nend_header\n"
+        "0 0 0 1 1 0.5 0.25 2\n3 0 0 1 0.2 0.2 0.2 0\n")
+    np.testing.assert_allclose(read_ply_spheres(tmp_path / "lamp.ply").emission,
+                               [[2, 1, 0.5], [0, 0, 0]])
+
+
+def test_bad_emission_is_refused(tmp_path, pile):
+    with pytest.raises(InputError, match="300 spheres, 2 emissions"):
+        hr.SphereSet(pile.centers, pile.radii, pile.colors, np.zeros((2, 3)))
+    emission = np.zeros((len(pile), 3))
+    emission[7] = -1
+    with pytest.raises(InputError, match="spheres: sphere 7: emission must be >= 0"):
+        hr.SphereSet(pile.centers, pile.radii, pile.colors, emission).validate()
+    with pytest.raises(InputError, match=r"glow\.scf: a \.scf file holds x y z radius r g b"):
+        hr.save_spheres(tmp_path / "glow.scf", glowing(pile))
+    assert not (tmp_path / "glow.scf").exists()
+
+
+def test_a_scene_lit_only_by_its_spheres_agrees_on_both_paths(pile):
+    """No lamp, a black sky: the glowing spheres light the others and the floor. The fast
+    path finds them by BSDF sampling alone (they cannot be sampled as lights), the
+    reference path as area lights; both converge to one image. Measured at 64x48, 256 spp:
+    means within 0.6 %, 0.4 % of the pixels beyond 4 standard errors."""
+    kwargs = dict(width=48, height=36, spp=256, lighting="none", ground=True, clamp=0,
+                  aovs=False, progress=False)
+    assert_paths_agree(glowing(pile), kwargs, mean=0.03, beyond=0.01)
+    # and without the glow, no light at all
+    dark = hr.render(hr.SphereSet(pile.centers, pile.radii, pile.colors), **kwargs)
+    assert dark.rgb.max() == 0.0
+
+
+def mixed(pile) -> hr.SphereSet:
+    """The pile as matte, glass, metal and glowing spheres in turn."""
+    kind = np.arange(len(pile)) % 4
+    return hr.SphereSet(pile.centers, pile.radii, pile.colors,
+                        np.where((kind == 3)[:, None], 3 * pile.colors, 0),
+                        roughness=np.where(kind == 0, 1.0, np.where(kind == 2, 0.25, 0.05)),
+                        metallic=(kind == 2).astype(float), transmission=(kind == 1).astype(float))
+
+
+@pytest.mark.parametrize("binary", [True, False])
+def test_materials_go_through_ply_files(tmp_path, pile, binary):
+    spheres = mixed(pile)
+    write_ply_spheres(tmp_path / "mixed.ply", spheres, binary=binary)
+    back = read_ply_spheres(tmp_path / "mixed.ply")
+    for name in ("emission", "roughness", "metallic", "transmission"):
+        np.testing.assert_allclose(getattr(back, name), getattr(spheres, name), rtol=1e-6,
+                                   err_msg=name)
+    only = hr.SphereSet(pile.centers, pile.radii, pile.colors, roughness=spheres.roughness)
+    write_ply_spheres(tmp_path / "rough.ply", only, binary=binary)
+    back = read_ply_spheres(tmp_path / "rough.ply")
+    assert back.metallic is None and back.emission is None
+    np.testing.assert_array_equal(back.material("metallic"), 0)  # the default
+    assert back.material("roughness") == pytest.approx(spheres.roughness)
+
+
+def test_material_values_are_checked(pile):
+    with pytest.raises(InputError, match="300 spheres, 3 roughness values"):
+        hr.SphereSet(pile.centers, pile.radii, pile.colors, roughness=[0.1, 0.2, 0.3])
+    with pytest.raises(InputError, match="spheres: sphere 0: transmission outside \\[0, 1\\]"):
+        hr.SphereSet(pile.centers, pile.radii, pile.colors,
+                     transmission=np.full(len(pile), 1.5)).validate()
+
+
+def test_matte_glass_metal_and_glowing_spheres_agree_on_both_paths(pile):
+    """One image of all four, lit by the glowing ones alone: the fast path's one
+    principled BSDF reads each sphere's parameters by its index, the reference path gives
+    each sphere its own. Measured at 48x36, 256 spp: means within 0.2 %, no pixel beyond
+    4 standard errors. (Under a lamp too as many glowing spheres as here make the reference
+    path share its shadow rays among 75 lights: the noise is then heavy-tailed, and 16
+    passes underestimate it; at 4096 spp the paths agree there as well.)"""
+    spheres = mixed(pile)
+    kwargs = dict(width=48, height=36, spp=256, pass_spp=16, lighting="none", ground=True,
+                  clamp=0, aovs=False, progress=False)
+    fast = assert_paths_agree(spheres, kwargs, mean=0.02, beyond=0.005)
+    # the parameters matter: all matte is another image
+    matte = hr.SphereSet(spheres.centers, spheres.radii, spheres.colors, spheres.emission)
+    assert np.abs(hr.render(matte, **kwargs).rgb - fast.rgb).mean() > 0.05 * fast.rgb.mean()
