@@ -28,7 +28,22 @@ import tempfile
 import time
 from pathlib import Path
 
+import matplotlib
+import numpy as np
+
+matplotlib.use("Agg")  # files only, no screen
+import matplotlib.pyplot as plt  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # the repository's holorender, installed or not
+
+import holorender as hr  # noqa: E402
+from holorender.app.figure import save_grid  # noqa: E402
+from holorender.app.scene import load_scene  # noqa: E402
+from holorender.app.stills import compare  # noqa: E402
+from holorender.config import preview_layer  # noqa: E402
+from holorender.renderer.film import display_image  # noqa: E402
+from holorender.renderer.passes import Renderer  # noqa: E402
 QUALITIES = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0)
 RADII = (0.01, 0.015, 0.02, 0.03, 0.05, 0.08)
 RADIUS = 0.02    # Figure 12's radius
@@ -43,8 +58,6 @@ def palm_mesh():
     """``(vertices (V, 3), triangles (T, 3), colors (V, 3))`` of a palm tree: a trunk tube
     along a gentle curve, 3 units tall, and nine fronds, each a strip drooping from the
     crown."""
-    import numpy as np
-
     vertices, triangles, colors = [], [], []
 
     def add(v, t, c):
@@ -88,8 +101,6 @@ def palm_mesh():
 
 def write_off(path: Path) -> Path:
     """The palm mesh as a COFF file (colors as floats in [0, 1])."""
-    import numpy as np
-
     vertices, triangles, colors = palm_mesh()
     with path.open("w") as f:
         f.write(f"COFF\n{len(vertices)} {len(triangles)} 0\n")
@@ -101,8 +112,6 @@ def write_off(path: Path) -> Path:
 # --------------------------------------------------------------------------- measuring
 def frame_seconds(spheres, settings) -> float:
     """One frame's time on a scene built and warm (kernels compiled)."""
-    from holorender.renderer.passes import Renderer
-
     renderer = Renderer(spheres, settings, announce=lambda message: None)
     renderer.render(seed=1, progress=False)
     start = time.perf_counter()
@@ -111,9 +120,6 @@ def frame_seconds(spheres, settings) -> float:
 
 
 def measure(source: Path, args) -> list[dict]:
-    from holorender.app.scene import load_scene
-    from holorender.config import preview_layer
-
     rows = []
     cases = ([("quality", q, q, RADIUS) for q in QUALITIES]
              + [("radius", r, QUALITY, r) for r in RADII])
@@ -139,11 +145,6 @@ def measure(source: Path, args) -> list[dict]:
 
 # --------------------------------------------------------------------------- writing
 def plot(rows, sweep: str, label: str, path: Path, args) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     fig, seconds = plt.subplots(figsize=(7, 4.2), dpi=110)
     counts = seconds.twinx()
     width, height, spp = args.still
@@ -183,11 +184,6 @@ def table(rows, sweep: str, args) -> str:
 
 
 def figures(source: Path, out: Path) -> None:
-    import holorender as hr
-    from holorender.app.figure import save_grid
-    from holorender.app.stills import compare
-    from holorender.renderer.film import display_image
-
     quiet = dict(progress=False, announce=lambda message: None)
     small = dict(width=320, height=240, spp=32, lighting="sunsky", elevation=12)
     compare(source, out / "fig15.png", quality=2, radius=RADIUS, **small, **quiet)
@@ -210,7 +206,6 @@ def main(argv=None) -> int:
     parser.add_argument("--still", type=int, nargs=3, default=[320, 240, 32],
                         metavar=("WIDTH", "HEIGHT", "SPP"), help="the final still's settings")
     args = parser.parse_args(argv)
-    sys.path.insert(0, str(ROOT))
     args.out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="thesis_ch5_") as folder:
         source = write_off(Path(folder) / "palm.off")

@@ -14,6 +14,7 @@ from PIL import Image
 from scipy.ndimage import binary_erosion, binary_fill_holes
 
 import holorender as hr
+from holorender.app.view import Viewer
 from holorender.cli import main
 from holorender.errors import InputError
 from holorender.formats import read
@@ -123,8 +124,6 @@ def test_compare_puts_the_mesh_beside_its_spheres(tmp_path, capsys):
 
 
 def test_turntables_and_the_viewer_render_the_mesh_too(tmp_path):
-    from holorender.app.view import Viewer
-
     run = hr.turntable(CUBE, tmp_path / "frames", frames=2, as_mesh=True, progress=False,
                        announce=lambda message: None, **SMALL)
     assert len(run.rendered) == 2

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+import holorender as hr
 from holorender.app.scene import convert, spherize
 from holorender.cli import main
 from holorender.colors import srgb_to_linear
@@ -593,8 +594,6 @@ CUBE = Path(__file__).resolve().parents[1] / "scenes" / "chamfer-cube.off"
 
 
 def test_auto_shading_bakes_phong_only_where_the_colors_are_the_image(tmp_path):
-    import holorender as hr
-
     small = dict(quality=1, radius=0.1)
     thesis = hr.load_scene(CUBE, shading="thesis", **small).spheres(lambda m: None).colors
     assert len(np.unique(thesis, axis=0)) > 10  # Phong: light and shade baked in

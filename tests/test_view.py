@@ -17,11 +17,14 @@ import subprocess
 import sys
 import threading
 import urllib.request
+from io import BytesIO
 from pathlib import Path
 
+import aiohttp
 import drjit as dr
 import numpy as np
 import pytest
+from PIL import Image
 
 from holorender.app.scene import load_scene
 from holorender.app.view import Viewer
@@ -29,6 +32,7 @@ from holorender.cli import main
 from holorender.errors import InputError
 from holorender.formats import save_spheres
 from holorender.renderer.film import read_exr
+from holorender.view.server import ViewServer, listen
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -185,8 +189,6 @@ def test_the_pickers_rebuild_and_refuse_bad_values(pile_file):
 def served(viewer, tmp_path):
     """``(server, url)``: a ViewServer over ``viewer`` on a free port, its loop on a
     thread; stopped afterwards."""
-    from holorender.view.server import ViewServer, listen
-
     server = ViewServer(viewer, folder=tmp_path)
     loop = asyncio.new_event_loop()
     url = loop.run_until_complete(server.start(listen(0)))
@@ -201,8 +203,6 @@ def served(viewer, tmp_path):
 def talk(url, script):
     """Open a WebSocket to the server at ``url`` and run ``script(ws)`` (a coroutine
     function) against it; its result."""
-    import aiohttp
-
     async def run():
         async with aiohttp.ClientSession() as session:
             async with session.ws_connect(url + "ws") as ws:
@@ -277,7 +277,6 @@ def test_two_tabs_see_one_scene_and_a_closed_tab_is_dropped(served):
 
     async def script(ws):
         await next_message(ws, "frame")
-        import aiohttp
         async with aiohttp.ClientSession() as session:
             async with session.ws_connect(url + "ws") as other:
                 await next_message(other, "frame")
@@ -324,10 +323,6 @@ def wait_converged(page, spp=SETTINGS["spp"]):
 
 def shown(page) -> np.ndarray:
     """The frame the page shows, as luminance."""
-    from io import BytesIO
-
-    from PIL import Image
-
     data = page.evaluate("""async () => {
         const blob = await (await fetch(document.getElementById('frame').src)).blob();
         return Array.from(new Uint8Array(await blob.arrayBuffer()));

@@ -121,11 +121,14 @@ class Scene:
         return (to_spheres(cloud, self.cloud, announce, self.settings.up),
                 sized_by_spacing(cloud, self.cloud))
 
-    def surface(self) -> Surface | None:
+    def surface(self, scheduler: str | None = None) -> Surface | None:
         """The source's own triangles when ``settings.as_mesh`` asks for them (a mesh or an
-        .iof file, shaded as its spheres are), else None."""
+        .iof file, shaded as its spheres are), else None. They render here only: with a
+        ``scheduler`` (a cluster's), InputError."""
         if not self.settings.as_mesh:
             return None
+        if scheduler:
+            raise InputError("--as-mesh renders here, not on a cluster (leave out --scheduler)")
         kind, data = formats.read(self.source)
         return object_surface(kind, data, self._shading(kind, data),
                               self.given or os.fspath(self.source))

@@ -61,9 +61,8 @@ def render(scene, settings: RenderSettings | None = None, *, progress: bool | No
         elif overrides:
             scene = scene.replace(**overrides)
         spheres, settings = scene.spheres(announce), scene.settings
-    surface = None if isinstance(scene, SphereSet) else scene.surface()
+    surface = None if isinstance(scene, SphereSet) else scene.surface(scheduler)
     if scheduler:
-        _local_only(surface)
         return cluster.render_split(spheres, settings, aovs, progress, announce, scheduler)[0]
     return render_spheres(spheres, settings, progress, aovs, announce, surface)
 
@@ -282,16 +281,13 @@ def _writable(still: Still) -> Still:
     return still
 
 
-def _resolved(still: Still, loaded, announce):
-    """``(spheres, settings, surface)`` of a still: the figure's, or its scene's."""
+def _resolved(still: Still, loaded, announce, scheduler: str | None = None):
+    """``(spheres, settings, surface)`` of a still: the figure's, or its scene's (see
+    :meth:`Scene.surface` for the ``scheduler``)."""
+    surface = still.scene.surface(scheduler)
     if loaded is not None:
-        return (*loaded[still], still.scene.surface())
-    return still.scene.spheres(announce), still.scene.settings, still.scene.surface()
-
-
-def _local_only(surface) -> None:
-    if surface is not None:
-        raise InputError("--as-mesh renders here, not on a cluster (leave out --scheduler)")
+        return (*loaded[still], surface)
+    return still.scene.spheres(announce), still.scene.settings, surface
 
 
 def _aovs(still: Still) -> bool:
@@ -319,8 +315,7 @@ def _on_cluster(stills, loaded, scheduler, progress, announce):
     if len(stills) == 1:
         still = stills[0]
         try:
-            spheres, settings, surface = _resolved(still, loaded, announce)
-            _local_only(surface)
+            spheres, settings, _ = _resolved(still, loaded, announce, scheduler)
             result, workers = cluster.render_split(spheres, settings, _aovs(still), progress,
                                                    announce, scheduler)
         except InputError as exc:
@@ -331,8 +326,7 @@ def _on_cluster(stills, loaded, scheduler, progress, announce):
     jobs, ready = [], []
     for still in stills:
         try:
-            spheres, settings, surface = _resolved(still, loaded, announce)
-            _local_only(surface)
+            spheres, settings, _ = _resolved(still, loaded, announce, scheduler)
         except InputError as exc:
             yield still, exc, 0, None
             continue

@@ -60,9 +60,7 @@ def turntable(scene, out_dir, *, frames: int = 120, degrees: float = 360.0, spin
         scene = load_scene(scene, Overrides.of(overrides, values))
     elif values:
         scene = scene.replace(**values)
-    surface = scene.surface()
-    if surface is not None and scheduler:
-        raise InputError("--as-mesh renders here, not on a cluster (leave out --scheduler)")
+    surface = scene.surface(scheduler)
     out_dir.mkdir(exist_ok=True)
     spheres = scene.spheres(announce)
     if scheduler:

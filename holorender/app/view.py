@@ -42,7 +42,7 @@ from ..renderer import aovs
 from ..renderer.camera import camera_pose, orbit_direction
 from ..renderer.film import display_image
 from ..renderer.passes import Pass, Renderer
-from ..renderer.scene import Z_UP_TO_Y_UP
+from ..renderer.scene import from_y_up
 from .scene import Scene
 
 # what the page may change, and the values it offers
@@ -158,14 +158,25 @@ class Viewer:
         if renderer.backend != "fast":
             raise InputError("holorender view needs the fast path (Dr.Jit with LLVM 17 or "
                              "newer); 'render' still works on the reference path")
-        self.renderer, self.settings = renderer, settings
-        self.width, self.height = settings.width, settings.height
+        self.renderer = renderer
         self.channels = renderer.channels(aovs=False)
         self.pixels = np.arange(self.width * self.height, dtype=np.uint32)
         rows, cols = np.mgrid[0:self.height:2, 0:self.width:2]
         self.quarter = (rows * self.width + cols).ravel().astype(np.uint32)
         self.quarter_shape = rows.shape
         self.generation += 1  # every view's samples are of the scene before
+
+    @property
+    def settings(self) -> RenderSettings:
+        return self.renderer.settings
+
+    @property
+    def width(self) -> int:
+        return self.settings.width
+
+    @property
+    def height(self) -> int:
+        return self.settings.height
 
     def new_view(self) -> View:
         return View(self)
@@ -213,17 +224,16 @@ class Viewer:
             sums = self.renderer.trace(Pass(0, 0, 1, self.settings.seed, self.quarter))
             image = self._image(sums, self.quarter_shape)
             image = image.resize((self.width, self.height), resample=0)  # nearest
-            view.sums, view.done = None, 0
             return Frame(image, 1, self.settings.spp, True, time.perf_counter() - start)
         count = max(1, min(view.done, self.settings.spp - view.done,  # 1, 1, 2, 4, ...
                            PATHS_PER_PASS // len(self.pixels)))
         sums = self.renderer.trace(Pass(0, view.done, count, self.settings.seed, self.pixels))
         view.sums = sums.astype(np.float64) if view.sums is None else view.sums + sums
         view.done += count
-        image = self._image(view.sums / view.done, (self.height, self.width), mean=True)
+        image = self._image(view.sums / view.done, (self.height, self.width))
         return Frame(image, view.done, self.settings.spp, False, time.perf_counter() - start)
 
-    def _image(self, values: np.ndarray, shape, mean: bool = False):
+    def _image(self, values: np.ndarray, shape):
         """The display image of per-pixel sums (one sample each) or means ``(P, C)``."""
         rgb, alpha = self.renderer.finish(values.reshape(*shape, -1), self.channels)
         return display_image(rgb, alpha, self.settings.exposure)
@@ -267,9 +277,7 @@ class Viewer:
     # ---------------------------------------------------------------- from view to still
     def to_data(self, point) -> list[float]:
         """A scene-frame point in the data's units and axes."""
-        point = np.asarray(point, float) * self.renderer.built.unit
-        if self.settings.up == "z":
-            point = point @ Z_UP_TO_Y_UP  # the inverse of the rotation
+        point = from_y_up(np.asarray(point, float) * self.renderer.built.unit, self.settings.up)
         return [float(v) for v in point]
 
     def view_settings(self, view: View) -> RenderSettings:

@@ -91,23 +91,25 @@ def format_of(path) -> Format:
 
 
 def read(path):
-    """``(kind, data)`` of the file at ``path`` (see the module docstring). Clouds are kept
-    for the last few files read (by path, size and time of change), so the clouds of one
-    batch, asked for one by one, read their file once."""
+    """``(kind, data)`` of the file at ``path`` (see the module docstring). Everything but
+    sphere files is kept for the last few files read (by path, size and time of change), so
+    the clouds of one batch, asked for one by one, and a mesh rendered as itself and as its
+    spheres (``--as-mesh``, ``--compare``) read their file once."""
     fmt = format_of(path)
-    if fmt.kind != "clouds":
+    if fmt.kind == "spheres":  # large, and read once
         return fmt.kind, fmt.read(path)
     name = os.fspath(path)
     try:
         info = os.stat(name)
     except OSError:
         return fmt.kind, fmt.read(name)  # the reader says what is wrong
-    return fmt.kind, list(_clouds(name, info.st_size, info.st_mtime_ns))
+    data = _kept(name, info.st_size, info.st_mtime_ns)
+    return fmt.kind, list(data) if isinstance(data, list) else data  # a list of one's own
 
 
 @functools.lru_cache(maxsize=4)
-def _clouds(name: str, size: int, mtime_ns: int) -> tuple:
-    return tuple(format_of(name).read(name))
+def _kept(name: str, size: int, mtime_ns: int):
+    return format_of(name).read(name)
 
 
 def load_spheres(path) -> SphereSet:

@@ -36,7 +36,7 @@ from ..progress import STOP_NOTICE, PassProgress, StopRequest, stop_after_pass
 from ..spheres import SphereSet
 from . import aovs
 from .film import Accumulator, composite_background, save_image
-from .scene import Z_UP_TO_Y_UP, build_scene
+from .scene import build_scene, from_y_up
 from .variant import resolve_backend, use_variant
 
 REFERENCE_AOV_LIMIT = 10_000
@@ -357,8 +357,7 @@ class Renderer:
             image = np.array(mi.render(built.scene, spp=1, seed=seed, integrator=integrator))
             layers = aovs.split(image, integrator.aov_names())
         layers["depth"] *= built.unit  # back into the data's units and axes
-        if self.settings.up == "z":
-            layers["normal"] = layers["normal"] @ Z_UP_TO_Y_UP
+        layers["normal"] = from_y_up(layers["normal"], self.settings.up)
         return layers
 
 

@@ -39,6 +39,12 @@ def to_y_up(points: np.ndarray, up: str) -> np.ndarray:
     return points if up == "y" else points @ Z_UP_TO_Y_UP.T
 
 
+def from_y_up(points: np.ndarray, up: str) -> np.ndarray:
+    """Points or directions ``(..., 3)`` of the renderer's y-up frame in the data's axes (the
+    inverse of :func:`to_y_up`)."""
+    return points if up == "y" else points @ Z_UP_TO_Y_UP
+
+
 def scene_unit(radii: np.ndarray) -> float:
     """The length that becomes 1 in the Mitsuba scene: the median radius.
 
