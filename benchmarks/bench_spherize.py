@@ -1,7 +1,7 @@
 """Spheres generated per second when objects become spheres.
 
 Run from the repository root: ``python benchmarks/bench_spherize.py``. It spherizes the real
-meshes of ``../shared/models/`` (filled and frame, at quality 1 and 3, radius a quarter of
+meshes in ``scenes/`` (filled and frame, at quality 1 and 3, radius a quarter of
 the median edge length) and synthetic batches of primitives, and prints the spheres made,
 the time (best of 3, including normals and Phong shading, excluding file reading) and
 the rate. It prints figures only; nothing is asserted.
@@ -18,7 +18,7 @@ from holorender.formats.off import read_off
 from holorender.geometry import primitives as prim
 from holorender.objects import SpherizeOptions, spherize_mesh
 
-MODELS = Path(__file__).resolve().parents[2] / "shared" / "models"
+MODELS = Path(__file__).resolve().parents[1] / "scenes"  # the pmp-data meshes (CREDITS.md)
 
 
 def best_of(runs: int, work):

@@ -26,7 +26,7 @@ def read_mesh(path) -> Mesh:
     assert kind == "mesh", kind
     return mesh
 
-MODELS = Path(__file__).resolve().parents[2] / "shared" / "models"
+MODELS = Path(__file__).resolve().parents[1] / "scenes"  # the pmp-data meshes (CREDITS.md)
 REAL = sorted(MODELS.glob("*.off")) if MODELS.is_dir() else []
 needs_models = pytest.mark.skipif(not REAL, reason=f"{MODELS} not found")
 

@@ -2,7 +2,7 @@
 
 The primitives and the shading model have their own tests (tests/test_primitives.py); here
 they are checked only as the spherizer puts them together: counts, positions, radii,
-colors, refusals and messages, on the real meshes of ../shared/models and the .tfo examples.
+colors, refusals and messages, on the real meshes in scenes/ and the .tfo examples.
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ def spherize_options(values, where="scene.toml"):
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "scenes"
-MODELS = Path(__file__).resolve().parents[2] / "shared" / "models"
+MODELS = Path(__file__).resolve().parents[1] / "scenes"  # the pmp-data meshes (CREDITS.md)
 MODEL_FILES = sorted(MODELS.glob("*.off"))
 TFO_FILES = sorted(SCENES.glob("*.tfo"))
 

@@ -199,7 +199,7 @@ def build_parser() -> Parser:
                     ".ply .stl .glb), an .iof or a .tfo file becomes spheres, each "
                     "Phong-shaded, written as .scf (or a .ply of spheres).",
         epilog="examples:\n"
-               "  holorender spherize ../shared/models/bunny_adaptive.off -o bunny.scf --quality 3 --radius 0.002\n"
+               "  holorender spherize scenes/bunny_adaptive.off -o bunny.scf --quality 3 --radius 0.002\n"
                "  holorender spherize scenes/tetrahedron-solid.tfo -o tet.scf --quality 2\n"
                "  holorender spherize model.off -o model.scf --fill frame --shading flat --color 0.9,0.5,0.1")
     cmd.add_argument("source", metavar="SOURCE", help="mesh, .iof or .tfo file")
@@ -214,7 +214,7 @@ def build_parser() -> Parser:
         description="The thesis' OFFConverter: read a mesh, triangulate its faces (non-convex "
                     "ones correctly), compute area-weighted vertex normals, write .iof (three "
                     "lines a triangle, 'x y z nx ny nz' each).",
-        epilog="example:\n  holorender convert ../shared/models/L.off -o L.iof")
+        epilog="example:\n  holorender convert scenes/L.off -o L.iof")
     cmd.add_argument("source", metavar="MESH", help="mesh file (.off .obj .ply .stl .glb)")
     cmd.add_argument("-o", "--output", required=True, metavar="IOF", help=".iof file to write")
     add_quiet(cmd)
@@ -273,7 +273,7 @@ def build_parser() -> Parser:
                "  holorender view scenes/palm.toml\n"
                "  holorender view scenes/atoms.scf --width 480 --height 360 --spp 256 "
                "--port 8800 --no-browser\n"
-               "  holorender view ../shared/models/bunny_adaptive.off --quality 2")
+               "  holorender view scenes/bunny_adaptive.off --quality 2")
     add_sources(cmd, many=False)
     cmd.add_argument("--port", type=text_type(Whole(0, 65536, "a port, 0 .. 65535")), default=0,
                      help="port on 127.0.0.1 (default: a free one)")
