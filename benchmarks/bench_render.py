@@ -120,8 +120,9 @@ def maxrss_mib() -> float:
 
 
 # ------------------------------------------------------------------------------- one case
-def run_case(n: int, backend: str, args) -> dict:
-    """Build and render one (N, backend) case in this process; returns its figures."""
+def run_case(n: int, backend: str, args, spheres=None) -> dict:
+    """Build and render one (N, backend) case in this process (``spheres``: these, not
+    :func:`random_spheres`); returns its figures."""
     import drjit as dr
     import numpy as np
 
@@ -132,7 +133,7 @@ def run_case(n: int, backend: str, args) -> dict:
     settings = RenderSettings(width=args.width, height=args.height, spp=args.spp,
                               max_depth=args.max_depth, lighting=args.lighting,
                               seed=args.seed, backend=backend)
-    spheres = random_spheres(n, args.seed).validate()
+    spheres = (random_spheres(n, args.seed) if spheres is None else spheres).validate()
     variant = use_variant(resolve_backend(backend))
     jit = variant.startswith(("llvm", "cuda"))
     pixels = np.arange(settings.width * settings.height, dtype=np.uint32)

@@ -20,6 +20,7 @@ __version__ = "0.1.0"
 _EXPORTS = {
     "InputError": "errors",
     "SphereSet": "spheres",
+    "MATERIAL_PRESETS": "spheres",
     "Mesh": "mesh",
     "RenderSettings": "config",
     "load_spheres": "formats",

@@ -459,13 +459,15 @@ def preview_layer(settings: RenderSettings) -> dict:
 
 # --------------------------------------------------------------------------- scene files
 SCENE_TABLES = ("spherize", "cloud", "golden")
+SCENE_ARRAYS = ("materials",)  # arrays of tables: [[materials]] (holorender.material_groups)
 
 
 @dataclass(frozen=True)
 class SceneFile:
     """A scene file read: its ``path``, the ``source`` it names (resolved against the file's
     folder), its render ``settings`` (checked, by key) and its ``tables`` (``[spherize]``,
-    ``[cloud]``, ``[golden]``; raw, for the tools that read them)."""
+    ``[cloud]``, ``[golden]``, the list of ``[[materials]]``; raw, for the tools that read
+    them)."""
     path: Path
     source: Path
     settings: dict
@@ -491,11 +493,12 @@ def read_scene_file(path) -> SceneFile:
     if not isinstance(data.get("source"), str):
         raise InputError(f"{path}: needs a line source = \"spheres.scf\" naming its sphere file")
     source = path.parent / data.pop("source")
-    tables = {k: data.pop(k) for k in [k for k, v in data.items() if isinstance(v, dict)]}
-    unknown_tables = sorted(set(tables) - set(SCENE_TABLES))
+    tables = {k: data.pop(k) for k in [k for k, v in data.items()
+                                       if isinstance(v, dict) or k in SCENE_ARRAYS]}
+    unknown_tables = sorted(set(tables) - set(SCENE_TABLES) - set(SCENE_ARRAYS))
     if unknown_tables:
-        raise InputError(f"{path}: unknown table [{unknown_tables[0]}] "
-                         f"(known: {', '.join(f'[{t}]' for t in SCENE_TABLES)})")
+        raise InputError(f"{path}: unknown table [{unknown_tables[0]}] (known: "
+                         f"{', '.join([*(f'[{t}]' for t in SCENE_TABLES), '[[materials]]'])})")
     scene = SceneFile(path, source, {}, tables)
     return dataclasses.replace(scene, settings=RenderSettings.check(
         data, scene.name, where=str(path)))

@@ -17,7 +17,7 @@ linear: the rendered image then shows matplotlib's colors. ``position`` coloring
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable, ClassVar
+from typing import Callable, ClassVar, Mapping
 
 import numpy as np
 
@@ -28,6 +28,8 @@ from .errors import InputError
 from .spheres import SphereSet
 
 COLOR_BY = ("file", "position", "height", "property", "color")
+# what a cloud's properties can set (--map): the spheres' material parameters and emission
+MAPPABLE = ("roughness", "metallic", "transmission", "opacity", "emission", "material")
 
 
 @dataclass
@@ -73,6 +75,33 @@ class Colormap(Check):
         return value
 
 
+class PropertyMap(Check):
+    """``PARAM=PROP,...`` (or a table ``{PARAM = "PROP"}``): sphere parameters each set from
+    a property of the points, as a tuple of ``(param, prop)`` pairs."""
+
+    what = ("PARAM=PROP pairs, PARAM one of " + ", ".join(MAPPABLE)
+            + " (roughness=intensity,emission=temperature)")
+
+    def __call__(self, value):
+        if isinstance(value, str):
+            pairs = [item.split("=", 1) for item in value.split(",") if item.strip()]
+        elif isinstance(value, Mapping):
+            pairs = list(value.items())
+        elif isinstance(value, tuple):
+            pairs = list(value)
+        else:
+            self.refuse(value)
+        out = []
+        for pair in pairs:
+            if len(pair) != 2 or not all(isinstance(v, str) and v.strip() for v in pair) \
+                    or pair[0].strip() not in MAPPABLE:
+                self.refuse(value)
+            out.append((pair[0].strip(), pair[1].strip()))
+        if len({param for param, _ in out}) != len(out):
+            self.refuse(value)
+        return tuple(out)
+
+
 @dataclass(frozen=True)
 class CloudOptions(Options):
     """How a :class:`Cloud` becomes spheres (a scene file's ``[cloud]`` table).
@@ -105,6 +134,17 @@ class CloudOptions(Options):
                                         key="property", shown="none")
     color: tuple = setting((0.8, 0.8, 0.8), RGB, "every point's color for --color-by color",
                            "cloud", metavar="R,G,B")
+    map: tuple = setting((), PropertyMap(),
+                         "set sphere parameters from point properties, each scaled to "
+                         "[0, 1] over its range (material: the preset index as it is): "
+                         "roughness, metallic, transmission, opacity, emission, material",
+                         "cloud", metavar="PARAM=PROP,...", shown="none")
+    emission_colormap: str | None = setting(
+        None, Optional(Colormap()), "with --map emission=PROP: the glow's color from this "
+        "matplotlib colormap", "cloud", metavar="NAME", shown="the sphere's color")
+    emission_strength: float = setting(1.0, Number(positive=True),
+                                       "with --map emission=PROP: the brightest glow's "
+                                       "radiance", "cloud", metavar="RADIANCE")
     def __post_init__(self):
         super().__post_init__()
         if self.color_by == "property" and not self.property_name:
@@ -140,7 +180,7 @@ def to_spheres(cloud: Cloud, options: CloudOptions | None = None,
     elif sized_by_spacing(cloud, options):
         radii = np.full(len(points), automatic_radius(points, options.radius_fraction, source))
     colors = _coloring(cloud, points, options, announce, up)
-    return SphereSet(points, radii, colors).validate(source)
+    return SphereSet(points, radii, colors, **_mapped(cloud, options, colors)).validate(source)
 
 
 def sized_by_spacing(cloud: Cloud, options: CloudOptions) -> bool:
@@ -181,15 +221,38 @@ def _coloring(cloud, points, options, announce, up) -> np.ndarray:
     if by == "height":
         values = points[:, 1 if up == "y" else 2]
     else:
-        name = options.property_name
-        if name not in cloud.properties:
-            have = ", ".join(sorted(cloud.properties)) or "none"
-            raise InputError(f"{cloud.source}: no property {name!r} to color by "
-                             f"(properties: {have})")
-        values = np.asarray(cloud.properties[name], dtype=np.float64)
+        values = _property(cloud, options.property_name, "to color by")
     cmap = _colormap(options.colormap)
     rgb = np.asarray(cmap(_unit(values[:, None])[:, 0]), dtype=np.float64)[:, :3]
     return srgb_to_linear(rgb).astype(np.float32)
+
+
+def _mapped(cloud, options, colors) -> dict:
+    """The sphere parameters ``options.map`` sets from the cloud's properties, by name."""
+    out = {}
+    for param, name in options.map:
+        values = _property(cloud, name, f"to map to {param}")
+        if param == "material":
+            out[param] = values
+        elif param == "emission":
+            glow = _unit(values[:, None])
+            if options.emission_colormap is not None:
+                cmap = _colormap(options.emission_colormap)
+                rgb = np.asarray(cmap(glow[:, 0]), dtype=np.float64)[:, :3]
+                out[param] = glow * srgb_to_linear(rgb) * options.emission_strength
+            else:
+                out[param] = glow * colors * options.emission_strength
+        else:
+            out[param] = _unit(values[:, None])[:, 0]
+    return out
+
+
+def _property(cloud, name: str, why: str) -> np.ndarray:
+    """The cloud's property ``name`` (N,) float64; InputError naming the ones it has."""
+    if name not in cloud.properties:
+        have = ", ".join(sorted(cloud.properties)) or "none"
+        raise InputError(f"{cloud.source}: no property {name!r} {why} (properties: {have})")
+    return np.asarray(cloud.properties[name], dtype=np.float64)
 
 
 def _colormap(name: str):

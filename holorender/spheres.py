@@ -2,14 +2,21 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
+from .config import MATERIALS
 from .errors import InputError
 
-# the per-sphere material parameters, and what one not given is when another is
+# the per-sphere parameters of a principled material, and what one not given is when
+# another is
 MATERIAL_DEFAULTS = {"roughness": 0.5, "metallic": 0.0, "transmission": 0.0}
+# the table the per-sphere ``material`` index names: the --material presets, then
+# ``principled`` (the sphere's own roughness, metallic and transmission)
+MATERIAL_PRESETS = (*MATERIALS, "principled")
+PRINCIPLED = MATERIAL_PRESETS.index("principled")
 
 
 @dataclass(frozen=True, eq=False)
@@ -23,9 +30,16 @@ class SphereSet:
         emission: float32 ``(N, 3)`` radiance each sphere emits, linear RGB >= 0, or None
             (none emits; the holodeck look makes every sphere emit its color instead).
         roughness, metallic, transmission: float32 ``(N,)`` in [0, 1] each, or None: the
-            spheres' own material (Mitsuba's ``principled``: a sphere's color its base
-            color); any given replaces the ``material`` preset for every sphere, the others
-            then 0.5, 0 and 0 (:data:`MATERIAL_DEFAULTS`).
+            parameters of a ``principled`` material (Mitsuba's, the sphere's color its base
+            color), the others then 0.5, 0 and 0 (:data:`MATERIAL_DEFAULTS`). Without a
+            ``material`` index every sphere is principled when any is given.
+        opacity: float32 ``(N,)`` in [0, 1], or None (1): the share of the rays that meet a
+            sphere that it stops; the others pass it untouched (a thin transparency, as
+            Mitsuba's ``mask``, over the whole sphere: the light it lets through is
+            ``1 - opacity``, whatever its size). 0 and 1 cut a sphere out or keep it.
+        material: uint8 ``(N,)`` or None: each sphere's preset, an index into
+            :data:`MATERIAL_PRESETS` (``matte plastic metal glass paper principled``);
+            None: every sphere the ``material`` setting's preset (or principled, above).
     """
 
     centers: np.ndarray
@@ -35,6 +49,8 @@ class SphereSet:
     roughness: np.ndarray | None = None
     metallic: np.ndarray | None = None
     transmission: np.ndarray | None = None
+    opacity: np.ndarray | None = None
+    material: np.ndarray | None = None
 
     def __post_init__(self):
         centers = np.ascontiguousarray(self.centers, dtype=np.float32).reshape(-1, 3)
@@ -53,10 +69,12 @@ class SphereSet:
                 raise InputError(f"sphere arrays disagree in length: {len(radii)} spheres, "
                                  f"{len(emission)} emissions")
             object.__setattr__(self, "emission", emission)
-        for name in MATERIAL_DEFAULTS:
+        for name, dtype in PER_SPHERE.items():
             values = getattr(self, name)
             if values is not None:
-                values = np.ascontiguousarray(values, dtype=np.float32).reshape(-1)
+                if dtype == np.uint8:
+                    values = _indices(values)
+                values = np.ascontiguousarray(values, dtype=dtype).reshape(-1)
                 if len(values) != len(radii):
                     raise InputError(f"sphere arrays disagree in length: {len(radii)} "
                                      f"spheres, {len(values)} {name} values")
@@ -64,14 +82,37 @@ class SphereSet:
 
     @property
     def has_materials(self) -> bool:
-        """Whether the spheres carry material parameters of their own."""
-        return any(getattr(self, name) is not None for name in MATERIAL_DEFAULTS)
+        """Whether the spheres carry material parameters of their own (anything but
+        emission)."""
+        return any(getattr(self, name) is not None for name in (*MATERIAL_DEFAULTS,
+                                                                 "opacity", "material"))
 
-    def material(self, name: str) -> np.ndarray:
-        """The per-sphere ``name`` parameter ``(N,)``, its default where not given."""
+    def parameter(self, name: str) -> np.ndarray:
+        """The per-sphere principled parameter ``name`` ``(N,)``, its default where not
+        given."""
         values = getattr(self, name)
         return (np.full(len(self), MATERIAL_DEFAULTS[name], np.float32) if values is None
                 else values)
+
+    def presets(self, preset: str) -> np.ndarray:
+        """Each sphere's preset, an index ``(N,)`` into :data:`MATERIAL_PRESETS`: its
+        ``material``; else principled for spheres with parameters of their own, else
+        ``preset`` (the ``material`` setting's) for every sphere."""
+        if self.material is not None:
+            return self.material
+        own = any(getattr(self, name) is not None for name in MATERIAL_DEFAULTS)
+        return np.full(len(self), PRINCIPLED if own else MATERIAL_PRESETS.index(preset),
+                       np.uint8)
+
+    def replace(self, **arrays) -> "SphereSet":
+        """A copy with these arrays replaced (``None`` drops an optional one)."""
+        return dataclasses.replace(self, **arrays)
+
+    def take(self, index) -> "SphereSet":
+        """The spheres at ``index`` (an integer or boolean array), every array alike."""
+        return SphereSet(**{f.name: None if getattr(self, f.name) is None
+                            else getattr(self, f.name)[index]
+                            for f in dataclasses.fields(self)})
 
     def __len__(self) -> int:
         return len(self.radii)
@@ -106,12 +147,32 @@ class SphereSet:
         if self.emission is not None:
             checks += ((~np.isfinite(self.emission).all(axis=1), "emission is not finite"),
                        ((self.emission < 0).any(axis=1), "emission must be >= 0"))
-        for name in MATERIAL_DEFAULTS:
+        for name in (*MATERIAL_DEFAULTS, "opacity"):
             values = getattr(self, name)
             if values is not None:
                 checks += ((~((values >= 0) & (values <= 1))), f"{name} outside [0, 1]"),
+        if self.material is not None:
+            checks += ((self.material >= len(MATERIAL_PRESETS)),
+                       f"material must be an index 0 to {len(MATERIAL_PRESETS) - 1} "
+                       f"({' '.join(MATERIAL_PRESETS)})"),
         for bad, what in checks:
             if bad.any():
                 i = int(np.argmax(bad))
                 raise InputError(f"{source}: sphere {i}: {what}")
         return self
+
+
+# the optional per-sphere arrays of one value a sphere, and their types
+PER_SPHERE = {"roughness": np.float32, "metallic": np.float32, "transmission": np.float32,
+              "opacity": np.float32, "material": np.uint8}
+
+
+def _indices(values) -> np.ndarray:
+    """Material indices as uint8, a value that is no whole number 0..254 (as a file's float
+    column may hold) as 255, which :meth:`SphereSet.validate` refuses, naming the source."""
+    values = np.asarray(values)
+    if values.dtype == np.uint8:
+        return values
+    with np.errstate(invalid="ignore"):
+        good = (values == np.round(values)) & (values >= 0) & (values < 255)
+    return np.where(good, values, 255).astype(np.uint8)

@@ -6,7 +6,13 @@
   Figures 4, 6 and 7 as sphere scenes: one line and one triangle at several qualities,
   solid tetrahedra without and with a frame;
 * ``knot.ply`` -- a point cloud (x y z only) of 4,000 points on the surface of a trefoil-knot
-  tube, for the paper look.
+  tube, for the paper look;
+* ``roughness.ply``, ``metallic.ply``, ``transmission.ply``, ``opacity.ply``,
+  ``emission.ply`` -- a row of six spheres each, the parameter rising from 0 to its most
+  left to right (see-through ones in front of a row of colored spheres);
+* ``presets.scf`` -- one sphere in each material preset, by the ``material`` column;
+* ``molecule.ply`` -- an atom model: a cluster of matte and metal atoms, a few glowing,
+  in a cage of glass beads.
 """
 
 from pathlib import Path
@@ -109,6 +115,63 @@ def knot_cloud(rng: np.random.Generator, count: int = 4000, tube: float = 0.45) 
     return curve(t) + tube * ring
 
 
+ROW = np.linspace(0, 1, 6)
+
+
+def row(color, y: float = 0.4, z: float = 0.0, **arrays) -> SphereSet:
+    """Six spheres of radius 0.4 in a row along x, resting on y = 0, of one ``color``."""
+    centers = np.column_stack([np.arange(6) * 1.0 - 2.5, np.full(6, y), np.full(6, z)])
+    return SphereSet(centers, np.full(6, 0.4), np.tile(color, (6, 1)), **arrays)
+
+
+def behind(spheres: SphereSet) -> SphereSet:
+    """``spheres`` with a row of small matte spheres of six colors behind them, to see
+    through them."""
+    colors = np.array([[0.8, 0.15, 0.1], [0.9, 0.75, 0.2], [0.2, 0.6, 0.2],
+                       [0.15, 0.35, 0.8], [0.6, 0.2, 0.7], [0.9, 0.9, 0.9]])
+    back = SphereSet(np.column_stack([np.arange(6) - 2.5, np.full(6, 0.25), np.full(6, -0.9)]),
+                     np.full(6, 0.25), colors)
+    arrays = {name: np.concatenate([getattr(spheres, name), fill])
+              for name, fill in (("transmission", np.zeros(6)), ("opacity", np.ones(6)),
+                                 ("roughness", np.full(6, 0.5)))
+              if getattr(spheres, name) is not None}
+    return SphereSet(np.concatenate([spheres.centers, back.centers]),
+                     np.concatenate([spheres.radii, back.radii]),
+                     np.concatenate([spheres.colors, back.colors]), **arrays)
+
+
+def presets() -> SphereSet:
+    """matte, plastic, metal, glass, paper and principled (its parameters' defaults)."""
+    return row([0.85, 0.55, 0.2], material=np.arange(6))
+
+
+def molecule(rng: np.random.Generator, beads: int = 240) -> SphereSet:
+    """An atom cluster of matte and metal atoms, five of them glowing, in a cage of
+    ``beads`` glass beads (a Fibonacci sphere)."""
+    shell = np.array([p for p in np.ndindex(3, 3, 3)], float) - 1
+    shell = shell[(np.abs(shell).sum(1) == 2)]                      # the 12 neighbours
+    core = np.concatenate([[[0, 0, 0]], shell * 0.55, shell * 1.1,
+                           rng.normal(size=(30, 3)) * 0.45])
+    n = len(core)
+    metal = rng.random(n) < 0.35
+    glow = np.zeros(n, bool)
+    glow[rng.choice(n, 5, replace=False)] = True
+    colors = np.where(metal[:, None], [0.95, 0.75, 0.35], [0.25, 0.3, 0.35])
+    colors = np.where(glow[:, None], [1.0, 0.45, 0.15], colors)
+    k = np.arange(beads) + 0.5
+    polar, turn = np.arccos(1 - 2 * k / beads), np.pi * (1 + 5 ** 0.5) * k
+    cage = 1.9 * np.column_stack([np.sin(polar) * np.cos(turn), np.cos(polar),
+                                  np.sin(polar) * np.sin(turn)])
+    return SphereSet(np.concatenate([core, cage]) + [0, 2.1, 0],
+                     np.concatenate([np.full(n, 0.3), np.full(beads, 0.16)]),
+                     np.concatenate([colors, np.tile([0.9, 0.95, 1.0], (beads, 1))]),
+                     emission=np.concatenate([np.where(glow[:, None], 4 * colors, 0),
+                                              np.zeros((beads, 3))]),
+                     roughness=np.concatenate([np.where(metal, 0.25, 0.7), np.zeros(beads)]),
+                     metallic=np.concatenate([metal.astype(float), np.zeros(beads)]),
+                     material=np.concatenate([np.where(glow, 0, 5), np.full(beads, 3)]))
+
+
 if __name__ == "__main__":
     rng = np.random.default_rng(2002)
     save_spheres(HERE / "palm.scf", palm(rng))
@@ -120,3 +183,15 @@ if __name__ == "__main__":
                               qualities=(0.5, 1.0, 1.5, 2.0)))
     save_spheres(HERE / "fig7-tetrahedra.scf", figure7())
     trimesh.PointCloud(knot_cloud(rng)).export(HERE / "knot.ply")
+    save_spheres(HERE / "roughness.ply", row([0.95, 0.75, 0.35], roughness=ROW,
+                                             metallic=np.ones(6)))
+    save_spheres(HERE / "metallic.ply", row([0.9, 0.45, 0.3], roughness=np.full(6, 0.25),
+                                            metallic=ROW))
+    save_spheres(HERE / "transmission.ply", behind(row([0.9, 0.95, 1.0], z=0.3,
+                                                       roughness=np.zeros(6),
+                                                       transmission=ROW)))
+    save_spheres(HERE / "opacity.ply", behind(row([0.85, 0.85, 0.85], z=0.3, opacity=ROW)))
+    save_spheres(HERE / "emission.ply",
+                 row([1.0, 0.6, 0.25], emission=3 * ROW[:, None] * [1.0, 0.6, 0.25]))
+    save_spheres(HERE / "presets.scf", presets())
+    save_spheres(HERE / "molecule.ply", molecule(np.random.default_rng(14)))

@@ -1,5 +1,6 @@
 """Spheres with light and materials of their own (``SphereSet.emission``, ``roughness``,
-``metallic``, ``transmission``): in PLY files, in the renderer on both paths, and as the
+``metallic``, ``transmission``, ``opacity``, ``material``): in PLY and .scf files, from
+point-cloud properties and scene-file groups, in the renderer on both paths, and as the
 only light of a scene (``--lighting none``)."""
 
 from __future__ import annotations
@@ -59,16 +60,13 @@ def test_a_lone_emission_property_is_a_strength_times_the_color(tmp_path):
                                [[2, 1, 0.5], [0, 0, 0]])
 
 
-def test_bad_emission_is_refused(tmp_path, pile):
+def test_bad_emission_is_refused(pile):
     with pytest.raises(InputError, match="300 spheres, 2 emissions"):
         hr.SphereSet(pile.centers, pile.radii, pile.colors, np.zeros((2, 3)))
     emission = np.zeros((len(pile), 3))
     emission[7] = -1
     with pytest.raises(InputError, match="spheres: sphere 7: emission must be >= 0"):
         hr.SphereSet(pile.centers, pile.radii, pile.colors, emission).validate()
-    with pytest.raises(InputError, match=r"glow\.scf: a \.scf file holds x y z radius r g b"):
-        hr.save_spheres(tmp_path / "glow.scf", glowing(pile))
-    assert not (tmp_path / "glow.scf").exists()
 
 
 def test_a_scene_lit_only_by_its_spheres_agrees_on_both_paths(pile):
@@ -105,8 +103,8 @@ def test_materials_go_through_ply_files(tmp_path, pile, binary):
     write_ply_spheres(tmp_path / "rough.ply", only, binary=binary)
     back = read_ply_spheres(tmp_path / "rough.ply")
     assert back.metallic is None and back.emission is None
-    np.testing.assert_array_equal(back.material("metallic"), 0)  # the default
-    assert back.material("roughness") == pytest.approx(spheres.roughness)
+    np.testing.assert_array_equal(back.parameter("metallic"), 0)  # the default
+    assert back.parameter("roughness") == pytest.approx(spheres.roughness)
 
 
 def test_material_values_are_checked(pile):
@@ -131,3 +129,70 @@ def test_matte_glass_metal_and_glowing_spheres_agree_on_both_paths(pile):
     # the parameters matter: all matte is another image
     matte = hr.SphereSet(spheres.centers, spheres.radii, spheres.colors, spheres.emission)
     assert np.abs(hr.render(matte, **kwargs).rgb - fast.rgb).mean() > 0.05 * fast.rgb.mean()
+
+
+def presets_and_opacity(pile) -> hr.SphereSet:
+    """The pile in the six presets by index in turn, every second one not glass seen
+    through (opacity 0.35)."""
+    kind = np.arange(len(pile)) % 6
+    see_through = (kind % 2 == 0) & (kind != 3)
+    return hr.SphereSet(pile.centers, pile.radii, pile.colors, material=kind,
+                        opacity=np.where(see_through, 0.35, 1.0))
+
+
+def test_presets_by_index_and_opacity_agree_on_both_paths(pile):
+    """Matte, plastic, metal, glass, paper and principled spheres, some seen through, over
+    a transparent background: the fast path's table of BSDFs and random passes agree with
+    the reference path's mask per sphere under volpath, in color and in alpha. Measured at
+    48x36, 256 spp: means within 0.2 %, alpha within 0.2 %, no pixel beyond 4 standard
+    errors."""
+    spheres = presets_and_opacity(pile)
+    kwargs = dict(width=48, height=36, spp=256, pass_spp=16, ground=False, clamp=0,
+                  background="transparent", aovs=False, progress=False)
+    fast = hr.render(spheres, backend="fast", **kwargs)
+    reference = hr.render(spheres, backend="reference", **kwargs)
+    assert (fast.rgb @ LUMINANCE).mean() == pytest.approx((reference.rgb @ LUMINANCE).mean(),
+                                                          rel=0.02)
+    sigma = np.sqrt(fast.variance + reference.variance + 1e-12)
+    assert (np.abs(fast.rgb - reference.rgb) > 4 * sigma).any(axis=-1).mean() < 0.005
+    assert fast.alpha.mean() == pytest.approx(reference.alpha.mean(), rel=0.01)
+    # the presets matter: all of them matte and opaque is another image
+    plain = hr.render(hr.SphereSet(pile.centers, pile.radii, pile.colors), **kwargs)
+    assert np.abs(plain.rgb - fast.rgb).mean() > 0.1 * fast.rgb.mean()
+    assert plain.alpha.mean() > fast.alpha.mean() + 0.01
+
+
+def test_opacity_lets_a_share_of_light_and_view_through():
+    """One sphere over a floor in the sun: at opacity 1 it renders as without opacities,
+    bit for bit; at 0.5 half the rays that meet it see past it (alpha 0.5 over a
+    transparent background) and half the sun reaches its shadow; at 0 it is gone."""
+    sphere = hr.SphereSet([[0, 1, 0]], [1.0], [[0.8, 0.3, 0.2]])
+    kwargs = dict(width=40, height=30, spp=256, lighting="sun", elevation=35, clamp=0,
+                  aovs=False, progress=False)
+    seen = dict(kwargs, ground=False, background="transparent")
+    plain = hr.render(sphere, **seen)
+    opaque = hr.render(sphere.replace(opacity=[1.0]), **seen)
+    np.testing.assert_array_equal(opaque.rgb, plain.rgb)
+    half = hr.render(sphere.replace(opacity=[0.5]), **seen)
+    covered = plain.alpha > 0.999
+    assert half.alpha[covered].mean() == pytest.approx(0.5, abs=0.03)
+    gone = hr.render(sphere.replace(opacity=[0.0]), **seen)
+    assert gone.alpha.max() == 0.0
+    # its shadow on the floor, where the sphere does not cover the floor: as dark as the
+    # sun's share that passes it
+    floor = [hr.render(sphere.replace(opacity=[o]), **kwargs).rgb @ LUMINANCE
+             for o in (1.0, 0.5, 0.0)]
+    dark, middle, bright = floor
+    shadow = ~(plain.alpha > 0) & (dark < 0.5 * bright)
+    assert shadow.sum() > 20
+    passed = (middle[shadow] - dark[shadow]).mean() / (bright[shadow] - dark[shadow]).mean()
+    assert passed == pytest.approx(0.5, abs=0.05)
+
+
+def test_the_reference_path_refuses_glass_seen_through(pile):
+    glass = hr.SphereSet(pile.centers[:4], pile.radii[:4], pile.colors[:4],
+                         material=[3, 0, 0, 0], opacity=[0.5, 1, 1, 1])
+    with pytest.raises(InputError, match="sphere 0: an opacity below 1 on a sphere that "
+                                         "transmits \\(glass\\) renders on the fast path only"):
+        hr.render(glass, backend="reference", width=8, height=6, spp=1, progress=False)
+    assert hr.render(glass, width=8, height=6, spp=4, progress=False).rgb.mean() > 0

@@ -27,6 +27,7 @@ from .. import formats
 from ..config import RenderSettings, SceneFile, plain, preview_layer, read_scene_file
 from ..errors import InputError
 from ..geometry.normals import smooth_triangles
+from ..material_groups import MaterialGroup, apply_groups, read_groups
 from ..formats.iof import write_iof
 from ..objects import SpherizeOptions, Surface
 from ..objects import spherize as spherize_object
@@ -79,6 +80,8 @@ class Scene:
         index: which cloud of a batch file (``clouds.npy[2]``), or None.
         given: the source as given (``scenes/palm.toml``, ``clouds.npy[2]``), for messages.
         file: the scene file read, if there was one.
+        materials: the scene file's ``[[materials]]`` groups
+            (:mod:`~holorender.material_groups`).
     """
     source: Path
     settings: RenderSettings
@@ -87,6 +90,7 @@ class Scene:
     index: int | None = None
     given: str = ""
     file: SceneFile | None = None
+    materials: tuple[MaterialGroup, ...] = ()
 
     @property
     def name(self) -> str:
@@ -102,8 +106,14 @@ class Scene:
         return self.load(announce)[0]
 
     def load(self, announce=None) -> tuple[SphereSet, bool]:
-        """``(spheres, spaced)``: :meth:`spheres`, and whether a point cloud's radius came
-        from the spacing of its points (a figure may then give its clouds one radius)."""
+        """``(spheres, spaced)``: :meth:`spheres` (with the scene file's ``[[materials]]``),
+        and whether a point cloud's radius came from the spacing of its points (a figure
+        may then give its clouds one radius)."""
+        spheres, spaced = self._read(announce)
+        return apply_groups(spheres, list(self.materials), self.settings.material,
+                            self.given or os.fspath(self.source), announce), spaced
+
+    def _read(self, announce) -> tuple[SphereSet, bool]:
         name = os.fspath(self.source)
         kind, data = formats.read(self.source)
         if kind == "spheres":
@@ -158,7 +168,7 @@ def load_scene(source, overrides: Overrides | Mapping | None = None, *,
     overrides = Overrides.of(overrides, values)
     given = os.fspath(source)
     batch = BATCH.match(given)
-    file = None
+    file, materials = None, ()
     if batch:
         path, index, file_layers = Path(batch[1]), int(batch[2]), ({}, {}, {})
     elif Path(given).suffix.lower() == ".toml":
@@ -169,6 +179,9 @@ def load_scene(source, overrides: Overrides | Mapping | None = None, *,
                                              lambda k: file.name(k, "spherize"), given),
                        CloudOptions.check(file.tables.get("cloud", {}),
                                           lambda k: file.name(k, "cloud"), given))
+        materials = tuple(read_groups(file.tables.get("materials", []),
+                                      lambda i, k: f"{given}: [[materials]] {i + 1}: {k}",
+                                      given))
     else:
         path, index, file_layers = Path(given), None, ({}, {}, {})
     settings_layers = [file_layers[0]]
@@ -178,7 +191,7 @@ def load_scene(source, overrides: Overrides | Mapping | None = None, *,
     return Scene(path, settings,
                  SpherizeOptions.from_layers(file_layers[1], overrides.layer(SpherizeOptions)),
                  CloudOptions.from_layers(file_layers[2], overrides.layer(CloudOptions)),
-                 index, given, file)
+                 index, given, file, materials)
 
 
 def preview(source, overrides: Overrides | Mapping | None = None, **values) -> Scene:

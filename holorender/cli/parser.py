@@ -163,7 +163,10 @@ def build_parser() -> Parser:
                "--grid grid.png --labels\n"
                "  holorender render big.toml -o big.exr --scheduler tcp://HOST:8786\n"
                "  holorender render scenes/fig15-mesh-filled.toml --as-mesh -o mesh.png\n"
-               "  holorender render scenes/fig15-mesh-filled.toml --compare -o fig15.png")
+               "  holorender render scenes/fig15-mesh-filled.toml --compare -o fig15.png\n"
+               "  holorender render scenes/molecule.toml -o molecule.png\n"
+               "  holorender render scan.ply --map emission=temperature --emission-colormap "
+               "inferno -o scan.png")
     add_sources(cmd)
     add_outputs(cmd)
     add_quiet(cmd)

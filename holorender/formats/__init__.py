@@ -132,7 +132,4 @@ def save_spheres(path, spheres: SphereSet) -> None:
     ext = Path(name).suffix.lower()
     if ext not in SPHERE_WRITERS:
         raise InputError(f"{name}: spheres are written as .scf or .ply, not '{ext}'")
-    if ext == ".scf" and (spheres.emission is not None or spheres.has_materials):
-        raise InputError(f"{name}: a .scf file holds x y z radius r g b alone, not these "
-                         "spheres' emission or material; write them as .ply")
     SPHERE_WRITERS[ext](name, spheres)

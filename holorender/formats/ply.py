@@ -30,7 +30,7 @@ from ..atomic import atomic_write
 from ..colors import srgb_to_linear
 from ..errors import InputError, located
 from ..pointcloud import Cloud
-from ..spheres import MATERIAL_DEFAULTS, SphereSet
+from ..spheres import MATERIAL_PRESETS, PER_SPHERE, SphereSet
 from .base import format_rows, read_bytes, read_error
 from .points import check_finite, check_unit, float32_or_none, radii_and_normals
 
@@ -202,15 +202,16 @@ def write_ply_spheres(path, spheres: SphereSet, binary: bool = True) -> None:
 
     Seven float32 vertex properties ``x y z radius red green blue``, then those of the
     spheres' own light and material where they have them: ``emission_red emission_green
-    emission_blue``, ``roughness``, ``metallic``, ``transmission``. Colors are linear RGB in
-    [0, 1] (not 0-255), so :func:`read_ply_spheres` gives back the same arrays. The file is
-    replaced atomically. Raises :class:`InputError` for invalid spheres or an unwritable
-    path.
+    emission_blue``, ``roughness``, ``metallic``, ``transmission``, ``opacity``,
+    ``material`` (the preset's index, a whole number: a comment in the header names the
+    presets). Colors are linear RGB in [0, 1] (not 0-255), so :func:`read_ply_spheres`
+    gives back the same arrays. The file is replaced atomically. Raises
+    :class:`InputError` for invalid spheres or an unwritable path.
     """
     name = os.fspath(path)
     spheres.validate(name)
     extra = {} if spheres.emission is None else dict(zip(_EMISSION, spheres.emission.T))
-    extra.update({p: getattr(spheres, p) for p in MATERIAL_DEFAULTS
+    extra.update({p: getattr(spheres, p) for p in PER_SPHERE
                   if getattr(spheres, p) is not None})
     records = np.column_stack([spheres.centers, spheres.radii, spheres.colors,
                                *extra.values()]).astype("<f4")
@@ -218,6 +219,8 @@ def write_ply_spheres(path, spheres: SphereSet, binary: bool = True) -> None:
         "ply",
         f"format {'binary_little_endian' if binary else 'ascii'} 1.0",
         "comment holorender spheres: red green blue are linear RGB floats in [0, 1]",
+        *([f"comment material: {' '.join(f'{i} {p}' for i, p in enumerate(MATERIAL_PRESETS))}"]
+          if spheres.material is not None else []),
         f"element vertex {len(records)}",
         *(f"property float {p}" for p in (*_WRITTEN, *extra)),
         "end_header",
@@ -358,5 +361,5 @@ def _to_spheres(name, columns, vertex, radius) -> SphereSet:
         emission = columns["emission"][:, None] * colors
     spheres = SphereSet(np.column_stack([columns["x"], columns["y"], columns["z"]]),
                         columns[radius], colors, emission,
-                        **{p: columns.get(p) for p in MATERIAL_DEFAULTS})
+                        **{p: columns.get(p) for p in PER_SPHERE})
     return spheres.validate(name)

@@ -1,5 +1,16 @@
 """The .scf sphere file: plain text, seven numbers per sphere, ``x y z radius r g b``.
 
+A file may carry more numbers per sphere, its material: then its first line names its
+columns, the seven first, then any of ``emission_red emission_green emission_blue`` (all
+three, radiance), ``emission`` (a strength times the sphere's color), ``roughness``,
+``metallic``, ``transmission``, ``opacity`` (each in [0, 1]) and ``material`` (an index into
+:data:`~holorender.spheres.MATERIAL_PRESETS`)::
+
+    # columns: x y z radius r g b emission_red emission_green emission_blue opacity
+    0 0 0 0.5 1 0.8 0.2 4 3.2 0.8 1
+
+A file without that line is seven numbers a sphere, as the thesis wrote them.
+
 Numbers are separated by any whitespace and a record may wrap across lines, so the file is
 one stream of numbers read seven at a time. ``#`` starts a comment that runs to the end of
 the line; blank lines and CRLF line endings are harmless. Centers and radii are in scene
@@ -23,11 +34,21 @@ import numpy as np
 
 from ..atomic import atomic_write
 from ..errors import InputError, located
-from ..spheres import SphereSet
+from ..spheres import MATERIAL_PRESETS, PER_SPHERE, SphereSet
 from .base import format_rows, read_bytes
 
 FIELDS = ("x", "y", "z", "radius", "r", "g", "b")
 HEADER = b"# holorender scene file: x y z radius r g b\n"
+COLUMNS = b"# columns:"  # the first line of a file with more columns
+_EMISSION = ("emission_red", "emission_green", "emission_blue")
+EXTRA_COLUMNS = (*_EMISSION, "emission", *PER_SPHERE)
+# each column's values: (lowest, highest, what the error says), a radius above 0
+_RANGE = {"r": (0, 1, "color outside [0, 1]"), "g": (0, 1, "color outside [0, 1]"),
+          "b": (0, 1, "color outside [0, 1]"),
+          **{c: (0, np.inf, "emission must be >= 0") for c in (*_EMISSION, "emission")},
+          **{c: (0, 1, f"{c} outside [0, 1]") for c in PER_SPHERE if c != "material"},
+          "material": (0, len(MATERIAL_PRESETS) - 1,
+                       f"material must be an index 0 to {len(MATERIAL_PRESETS) - 1}")}
 
 _COMMENT = re.compile(rb"#[^\n]*")
 # A whitespace-delimited token that is not a plain decimal number (the first bad one).
@@ -46,46 +67,90 @@ def read_scf(path) -> SphereSet:
     for a missing, unreadable or empty file.
     """
     name = os.fspath(path)
+    fields = _columns(name)
     values = _load_rows(name)
-    if values is None or not _all_valid(values):
+    if values is None or not _all_valid(values, fields):
         # Wrapped records, or something to report: parse the text as one stream of numbers.
         data = _clean_text(read_bytes(name))
-        values = _parse_stream(name, data)
-        _check(name, data, values)
-    return _spheres_of(values)
+        values = _parse_stream(name, data, fields)
+        _check(name, data, values, fields)
+    return _spheres_of(values, fields)
 
 
 def write_scf(path, spheres: SphereSet) -> None:
     """Write ``spheres`` to ``path`` as .scf text, one ``x y z radius r g b`` record per line.
 
-    Each value is the shortest decimal that reads back as the same float32, so
-    :func:`read_scf` gives back the same arrays. The file is replaced atomically: a failed
-    write leaves an existing file as it was. Raises :class:`InputError` for invalid spheres
-    or an unwritable path.
+    Spheres with emission or materials of their own get the columns for them, named by a
+    first line (see the module). Each value is the shortest decimal that reads back as the
+    same float32, so :func:`read_scf` gives back the same arrays. The file is replaced
+    atomically: a failed write leaves an existing file as it was. Raises
+    :class:`InputError` for invalid spheres or an unwritable path.
     """
     name = os.fspath(path)
     spheres.validate(name)
-    records = np.column_stack([spheres.centers, spheres.radii, spheres.colors])
+    extra = {} if spheres.emission is None else dict(zip(_EMISSION, spheres.emission.T))
+    extra.update({c: getattr(spheres, c) for c in PER_SPHERE if getattr(spheres, c) is not None})
+    records = np.column_stack([spheres.centers, spheres.radii, spheres.colors,
+                               *extra.values()]).astype(np.float32)
+    header = (b" ".join([COLUMNS, *(c.encode() for c in (*FIELDS, *extra))]) + b"\n"
+              if extra else HEADER)
     with atomic_write(name) as f:
-        f.write(HEADER)
+        f.write(header)
         for chunk in format_rows(records):
             f.write(chunk)
 
 
-def _spheres_of(values: np.ndarray) -> SphereSet:
-    """The :class:`SphereSet` of the (M,) contiguous float32 numbers, 7 a record.
+def _columns(name: str) -> tuple[str, ...]:
+    """The file's columns: :data:`FIELDS`, and those its first line names (see the module).
+    InputError (line 1) for a column line that is not the seven, then known ones, once."""
+    try:
+        with open(name, "rb") as f:
+            first = f.readline(4096)
+    except OSError:
+        return FIELDS  # read_bytes says what is wrong with the file
+    first = first.removeprefix(_BOM).strip()
+    if not first.lower().startswith(COLUMNS):
+        return FIELDS
+    fields = tuple(first[len(COLUMNS):].decode("latin-1").split())
+    extra = fields[len(FIELDS):]
+    if fields[:len(FIELDS)] != FIELDS:
+        raise located(name, 1, f"the columns must start with {' '.join(FIELDS)}")
+    unknown = [c for c in extra if c not in EXTRA_COLUMNS]
+    if unknown:
+        raise located(name, 1, f"unknown column {unknown[0]!r} (known: "
+                               f"{' '.join(EXTRA_COLUMNS)})")
+    twice = [c for c in extra if extra.count(c) > 1]
+    if twice:
+        raise located(name, 1, f"column {twice[0]!r} appears twice")
+    emission = [c for c in extra if c in _EMISSION]
+    if emission and (len(emission) < 3 or "emission" in extra):
+        raise located(name, 1, "emission is the three columns emission_red emission_green "
+                               "emission_blue, or one column emission")
+    return fields
+
+
+def _spheres_of(values: np.ndarray, fields: tuple[str, ...]) -> SphereSet:
+    """The :class:`SphereSet` of the (M,) contiguous float32 numbers, ``len(fields)`` a
+    record.
 
     Each field is copied out as one array of 12- or 4-byte items (``x y z`` as one item): in
     NumPy that is about 2.5x quicker than copying the strided float32 columns one by one.
     """
-    n = values.size // len(FIELDS)
-    rows = values.view(np.uint8).reshape(n, 4 * len(FIELDS))
+    n = values.size // len(fields)
+    rows = values.view(np.uint8).reshape(n, 4 * len(fields))
 
     def field(start, stop):
         items = rows[:, 4 * start:4 * stop].view(f"V{4 * (stop - start)}")[:, 0].copy()
         return items.view(np.float32).reshape(n, stop - start)
 
-    return SphereSet(field(0, 3), field(3, 4).reshape(n), field(4, 7))
+    colors = field(4, 7)
+    extra = {c: field(i, i + 1).reshape(n) for i, c in enumerate(fields) if i >= len(FIELDS)}
+    emission = extra.pop("emission", None)
+    if emission is not None:
+        emission = emission[:, None] * colors
+    elif _EMISSION[0] in extra:
+        emission = np.column_stack([extra.pop(c) for c in _EMISSION])
+    return SphereSet(field(0, 3), field(3, 4).reshape(n), colors, emission, **extra)
 
 
 def _load_rows(name: str) -> np.ndarray | None:
@@ -111,7 +176,7 @@ def _clean_text(data: bytes) -> bytes:
     return _COMMENT.sub(b"", data) if b"#" in data else data
 
 
-def _parse_stream(name: str, data: bytes) -> np.ndarray:
+def _parse_stream(name: str, data: bytes, fields: tuple[str, ...]) -> np.ndarray:
     """All numbers of ``data`` (comments removed) in order, (M,) float32, in one C-level call."""
     if not data or data.isspace():  # np.fromstring returns [-1.] for all-whitespace text
         raise InputError(f"{name}: empty file (no sphere records)")
@@ -121,27 +186,43 @@ def _parse_stream(name: str, data: bytes) -> np.ndarray:
             warnings.simplefilter("error", DeprecationWarning)
             return np.fromstring(data, dtype=np.float32, sep=" ")
     except (ValueError, DeprecationWarning):
-        raise _bad_token_error(name, data) from None
+        raise _bad_token_error(name, data, fields) from None
 
 
-def _all_valid(values: np.ndarray) -> bool:
+def _bad_values(records: np.ndarray, fields: tuple[str, ...]) -> np.ndarray:
+    """Which of ``records`` (N, len(fields)) float32 are not finite or out of range."""
+    with np.errstate(invalid="ignore"):
+        bad = ~np.isfinite(records)
+        bad[:, 3] |= ~(records[:, 3] > 0)
+        for i, c in enumerate(fields):
+            if c in _RANGE:
+                lo, hi, _ = _RANGE[c]
+                bad[:, i] |= (records[:, i] < lo) | (records[:, i] > hi)
+            if c == "material":
+                bad[:, i] |= records[:, i] != np.round(records[:, i])
+    return bad
+
+
+def _all_valid(values: np.ndarray, fields: tuple[str, ...]) -> bool:
     """Whether the (M,) numbers make whole records of finite values in range (whole-array tests)."""
-    if values.size == 0 or values.size % len(FIELDS):
+    if values.size == 0 or values.size % len(fields):
         return False
-    records = values.reshape(-1, len(FIELDS))
-    return bool(np.isfinite(values).all() and records[:, 3].min() > 0
-                and records[:, 4:].min() >= 0 and records[:, 4:].max() <= 1)
+    records = values.reshape(-1, len(fields))
+    if len(fields) == len(FIELDS):  # the thesis' columns: the quicker tests
+        return bool(np.isfinite(values).all() and records[:, 3].min() > 0
+                    and records[:, 4:].min() >= 0 and records[:, 4:].max() <= 1)
+    return not _bad_values(records, fields).any()
 
 
-def _check(name: str, data: bytes, values: np.ndarray) -> None:
+def _check(name: str, data: bytes, values: np.ndarray, fields: tuple[str, ...]) -> None:
     """Raise the :class:`InputError` for the first problem with the numbers parsed from ``data``."""
-    cut = values.size % len(FIELDS)
+    cut = values.size % len(fields)
     if cut:
         start = _token_start(data, values.size - cut)
         raise located(name, _line_of(data, start),
-                      f"record cut short: {cut} of 7 numbers (x y z radius r g b)")
-    if not _all_valid(values):
-        raise _bad_value_error(name, data, values.reshape(-1, len(FIELDS)))
+                      f"record cut short: {cut} of {len(fields)} numbers ({' '.join(fields)})")
+    if not _all_valid(values, fields):
+        raise _bad_value_error(name, data, values.reshape(-1, len(fields)), fields)
 
 
 def _line_of(data: bytes, pos: int) -> int:
@@ -156,21 +237,22 @@ def _token_start(data: bytes, index: int) -> int:
     return int(starts[index])
 
 
-def _bad_token_error(name: str, data: bytes) -> InputError:
+def _bad_token_error(name: str, data: bytes, fields: tuple[str, ...]) -> InputError:
     """The error for the first token that is not a number (only called when parsing failed)."""
     match = _BAD_TOKEN.search(data)
     if match is None:  # NumPy refused something our grammar accepts: name no line
         return InputError(f"{name}: could not read the numbers")
     token, start = match.group(), match.start()
     before = len(data[:start].split()) if _NON_FINITE.fullmatch(token) else 0
-    return _token_error(name, token, _line_of(data, start), before)
+    return _token_error(name, token, _line_of(data, start), before, fields)
 
 
-def _token_error(name: str, token: bytes, line: int, before: int) -> InputError:
+def _token_error(name: str, token: bytes, line: int, before: int,
+                 fields: tuple[str, ...] = FIELDS) -> InputError:
     """The error for ``token``, the first that is not a number, on ``line`` after ``before``
     numbers (which tell its field, for NaN or infinity)."""
     if _NON_FINITE.fullmatch(token):
-        return located(name, line, f"NaN or infinity in {FIELDS[before % len(FIELDS)]}")
+        return located(name, line, f"NaN or infinity in {fields[before % len(fields)]}")
     try:
         text = token.decode("utf-8")
     except UnicodeDecodeError:
@@ -179,14 +261,12 @@ def _token_error(name: str, token: bytes, line: int, before: int) -> InputError:
     return located(name, line, f"{shown!r} is not a number")
 
 
-def _bad_value_error(name: str, data: bytes, records: np.ndarray) -> InputError:
-    """The error for the first out-of-range value in file order; ``records`` is (N, 7) float32."""
-    with np.errstate(invalid="ignore"):
-        bad = ~np.isfinite(records)
-        bad[:, 3] |= ~(records[:, 3] > 0)
-        bad[:, 4:] |= (records[:, 4:] < 0) | (records[:, 4:] > 1)
-    index = int(np.argmax(bad.ravel()))
-    field = FIELDS[index % len(FIELDS)]
+def _bad_value_error(name: str, data: bytes, records: np.ndarray,
+                     fields: tuple[str, ...]) -> InputError:
+    """The error for the first out-of-range value in file order; ``records`` is
+    (N, len(fields)) float32."""
+    index = int(np.argmax(_bad_values(records, fields).ravel()))
+    field = fields[index % len(fields)]
     start = _token_start(data, index)
     token = _TOKEN.match(data, start).group()
     line = _line_of(data, start)
@@ -198,4 +278,4 @@ def _bad_value_error(name: str, data: bytes, records: np.ndarray) -> InputError:
     token = token.decode()
     if field == "radius":
         return located(name, line, f"radius must be > 0, got {token}")
-    return located(name, line, f"color outside [0, 1]: {field} = {token}")
+    return located(name, line, f"{_RANGE[field][2]}: {field} = {token}")

@@ -33,7 +33,12 @@ spheres' shape a set of spheres:
   is inside and intersects their far sides itself; the nearest of those and the next scene
   hit wins. Every sphere surface is then an air/glass interface, as on the reference path;
 * the shape cannot be sampled as an area light, so self-luminous spheres (the holodeck
-  look) add their emission when a path hits them, with weight one.
+  look) add their emission when a path hits them, with weight one;
+* spheres may have materials of their own: a table of BSDFs and each sphere's entry
+  (:meth:`set_spheres`), picked by ``prim_index`` at each hit; a sphere's opacity lets the
+  rest of the rays that meet it pass, untouched: chosen at random where a path meets it
+  (such a ray neither bounces, nor enters the sphere, nor counts for alpha), as a factor
+  ``1 - opacity`` on shadow rays.
 
 A floor may be made a **shadow catcher** (:meth:`set_shadow_catcher`; the paper look over a
 transparent or colored background): camera rays that hit it return no radiance and alpha
@@ -48,7 +53,8 @@ It also writes the AOVs of :mod:`.aovs` from the camera ray's first hit: ``albed
 The sphere data comes from :meth:`~HolorenderPathIntegrator.set_spheres` after loading::
 
     integrator = mi.load_dict({"type": "holorender_path", "max_depth": 8, "clamp": 10})
-    integrator.set_spheres(shape, centers, radii, colors, emission=None)
+    integrator.set_spheres(shape, centers, radii, colors, emission=None,
+                           bsdfs=None, slots=None, opacity=None)
     integrator.set_shadow_catcher(floor_shape)   # optional
     sums = integrator.trace(scene, pixels, first=0, count=16, pattern=64, seed=0,
                             write_aovs=True)
@@ -72,6 +78,9 @@ from .sampler import PatternSampler
 from .variant import INTEGRATOR_PLUGIN
 
 INSIDE_SLOTS = 4  # nested (overlapping) glass spheres a path keeps track of
+# how far inside a sphere's near side a shadow ray goes on, times 1 + |p| (spawn_ray's
+# offset off a surface)
+RAY_OFFSET = 1e-4
 
 
 def mis_weight(pdf_a, pdf_b):
@@ -99,19 +108,36 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         self.sphere_shape = None
         self.object_shape = None  # what a shadow catcher's light must pass: spheres or surface
         self.emission = None
+        self.sphere_bsdfs = None
         self.track_inside = False
+        self.passes = False
         self.catcher = None
 
     def set_spheres(self, shape, centers: np.ndarray, radii: np.ndarray,
-                    colors: np.ndarray, emission: np.ndarray | None = None) -> None:
+                    colors: np.ndarray, emission: np.ndarray | None = None,
+                    bsdfs=None, slots: np.ndarray | None = None,
+                    opacity: np.ndarray | None = None) -> None:
         """The spheres' shape and its data: centers ``(N, 3)``, radii ``(N,)``,
         colors ``(N, 3)`` (for the albedo AOV) and optional emitted radiance ``(N, 3)``,
-        linear RGB."""
+        linear RGB. ``bsdfs`` (a list of loaded BSDFs) and ``slots`` (uint32 ``(N,)``):
+        sphere i has ``bsdfs[slots[i]]`` in place of the shape's one BSDF. ``opacity``
+        ``(N,)`` in [0, 1]: the share of the rays that meet a sphere's near side and stop
+        there; the others pass it (see :meth:`sample`)."""
         self.sphere_shape = mi.ShapePtr(shape)
         dr.make_opaque(self.sphere_shape)  # a literal pointer would make the 2nd pass recompile
         self.object_shape = self.sphere_shape
+        self.bsdf_table = bsdfs  # (held: the pointers below do not keep them)
+        self.sphere_bsdfs = None
+        if bsdfs is not None:
+            self.sphere_bsdfs = dr.gather(mi.BSDFPtr, mi.BSDFPtr(bsdfs),
+                                          mi.UInt32(np.ascontiguousarray(slots, np.uint32)))
+            dr.make_opaque(self.sphere_bsdfs)
         # only light that enters a sphere needs its way out found
-        self.track_inside = mi.has_flag(shape.bsdf().flags(), mi.BSDFFlags.Transmission)
+        self.track_inside = any(mi.has_flag(bsdf.flags(), mi.BSDFFlags.Transmission)
+                                for bsdf in bsdfs or [shape.bsdf()])
+        self.passes = opacity is not None and bool((opacity < 1).any())  # some let rays pass
+        if self.passes:
+            self.opacity = mi.Float(np.ascontiguousarray(opacity, np.float32))
         self.move_spheres(centers)
         self.radii = mi.Float(np.ascontiguousarray(radii, dtype=np.float32))
         self.colors = mi.Color3f(*_columns(colors))
@@ -252,14 +278,50 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         si.wi[hit] = si.sh_frame.to_local(-ray.d)
         return si, hit, exits, slot
 
-    def update_inside(self, inside, on_sphere, exits, slot, prim_index, goes_in):
+    def bsdf(self, si, on_sphere, ray):
+        """The BSDF at ``si``: a sphere's own where the spheres have several."""
+        bsdf = si.bsdf(ray)
+        if self.sphere_bsdfs is None:
+            return bsdf
+        return dr.select(on_sphere, dr.gather(mi.BSDFPtr, self.sphere_bsdfs, si.prim_index,
+                                              on_sphere), bsdf)
+
+    @dr.syntax
+    def transmittance(self, scene, ray, active, others_block=True):
+        """The share of light that passes along ``ray`` (to its ``maxt``): the product of
+        ``1 - opacity`` of the spheres it crosses (their near sides: it passes no far side),
+        0 where an opaque sphere or (if ``others_block``) any other shape is in the way."""
+        share = mi.Float(1)
+        ray = mi.Ray3f(ray)
+        active = mi.Bool(active)
+        while active:
+            hit = scene.ray_intersect_preliminary(ray, coherent=False, active=active)
+            on_sphere = hit.is_valid() & (hit.shape == self.sphere_shape)
+            if others_block:
+                share[hit.is_valid() & ~on_sphere] = 0
+            share[on_sphere] *= 1 - dr.gather(mi.Float, self.opacity, hit.prim_index,
+                                                on_sphere)
+            active &= on_sphere & (share > 0)
+            # on from just inside the sphere's exact near side, as spawn_ray would go on
+            # from its surface (its far side the shape never reports)
+            t = dr.minimum(self.sphere_distance(ray, hit.prim_index, on_sphere, far=False),
+                           hit.t)
+            p = ray(t)
+            inward = dr.normalize(dr.gather(mi.Point3f, self.centers, hit.prim_index,
+                                            on_sphere) - p)
+            ray = mi.Ray3f(mi.Ray3f(dr.fma(inward, (1 + dr.max(dr.abs(p))) * RAY_OFFSET, p),
+                                    ray.d), ray.maxt - t)
+        return share
+
+    def update_inside(self, inside, on_sphere, exits, slot, prim_index, goes_in, passing):
         """The spheres a new ray starts inside: leaving through a far side drops that
         sphere, refracting in through a near side adds it (to the first free slot;
-        a fifth nested sphere is not tracked)."""
+        a fifth nested sphere is not tracked); a ray ``passing`` a sphere (its opacity)
+        does not enter it."""
         if not self.track_inside:
             return inside
         leaves = exits & ~goes_in
-        enters = on_sphere & ~exits & goes_in
+        enters = on_sphere & ~exits & goes_in & ~passing
         placed = mi.Bool(False)
         for k in range(INSIDE_SLOTS):
             put = enters & ~placed & (inside[k] < 0)
@@ -294,8 +356,12 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         ctx = mi.BSDFContext()
 
         def past_spheres(ray, active):
+            """The share of light that passes the spheres along ``ray``."""
+            if self.passes:
+                return self.transmittance(scene, ray, active, others_block=False)
             hit = scene.ray_intersect_preliminary(ray, active=active)
-            return active & ~(hit.is_valid() & (hit.shape == self.object_shape))
+            return dr.select(active & ~(hit.is_valid() & (hit.shape == self.object_shape)),
+                             mi.Float(1), 0)
 
         # the environment, by BSDF sampling (for a matte floor: its cosine)
         lit = mi.Spectrum(0)
@@ -304,16 +370,17 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
             bs, weight = bsdf.sample(ctx, si, sampler.next_1d(), sampler.next_2d(), caught)
             sky = dr.zeros(mi.SurfaceInteraction3f)
             sky.wi = -si.to_world(bs.wo)
-            seen = past_spheres(si.spawn_ray(-sky.wi), caught & (bs.pdf > 0))
-            lit[seen] += weight * environment.eval(sky, seen)
+            seen = caught & (bs.pdf > 0)
+            lit[seen] += (weight * past_spheres(si.spawn_ray(-sky.wi), seen)
+                          * environment.eval(sky, seen))
 
         # area lights, by emitter sampling; a sample of the environment is left out
         # (counted above), which the emitter choice's weight accounts for
         ds, em_weight = scene.sample_emitter_direction(si, sampler.next_2d(), False, caught)
         light = caught & (ds.pdf != 0) & ~mi.has_flag(ds.emitter.flags(),
                                                       mi.EmitterFlags.Infinite)
-        light = past_spheres(si.spawn_ray_to(ds.p), light)
-        lit[light] += bsdf.eval(ctx, si, si.to_local(ds.d), light) * em_weight
+        lit[light] += (bsdf.eval(ctx, si, si.to_local(ds.d), light) * em_weight
+                       * past_spheres(si.spawn_ray_to(ds.p), light))
         return {aovs.CATCHER_COVER: dr.select(caught, mi.Float(1), 0),
                 aovs.CATCHER_LIT: mi.luminance(lit)}
 
@@ -342,11 +409,10 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
 
         # ---------------- First hit: alpha and AOVs ----------------
         si, on_sphere, exits, slot = self.intersect(scene, ray, inside, active, coherent=True)
-        bsdf = si.bsdf(ray)
+        bsdf = self.bsdf(si, on_sphere, ray)
         aov_values = self.first_hit_aovs(si, on_sphere, bsdf) if self.write_aovs else {}
-        valid = si.is_valid()
-        if not self.hide_emitters and scene.environment() is not None:
-            valid = mi.Bool(True)
+        # alpha: the ray sees the environment, or stops at something (below)
+        valid = mi.Bool(not self.hide_emitters and scene.environment() is not None)
 
         # ------------- Shadow catcher: seen, it only records its light -------------
         if self.catcher is not None:
@@ -374,42 +440,60 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
             # Continue the path from here?
             active_next = active & (depth + 1 < self.max_depth) & si.is_valid()
 
+            # ------------------ Opacity: does the ray pass? ------------------
+            # A sphere stops a ray that meets its near side with its opacity's chance;
+            # else the ray goes on, untouched, at any depth: a pass is no bounce (the
+            # path's last vertex stays, as in Mitsuba's volpath, whose mask BSDF is the
+            # same in expectation)
+            passing = mi.Bool(False)
+            if self.passes:
+                near_side = active & on_sphere & ~exits
+                opacity = dr.gather(mi.Float, self.opacity, si.prim_index, near_side)
+                passing = near_side & (sampler.next_1d() >= opacity)
+                active_next &= ~passing
+
             # ---------------------- Emitter sampling ----------------------
             # (a shadow ray from inside a sphere meets its surface: always occluded)
             active_em = active_next & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
             active_em &= dr.all(inside < 0)
-            ds, em_weight = scene.sample_emitter_direction(si, sampler.next_2d(), True, active_em)
+            ds, em_weight = scene.sample_emitter_direction(si, sampler.next_2d(),
+                                                           not self.passes, active_em)
+            if self.passes:  # the light that passes the spheres in its way
+                em_weight *= self.transmittance(scene, si.spawn_ray_to(ds.p), active_em)
             active_em &= ds.pdf != 0
-            wo = si.to_local(ds.d)
-            bsdf_value_em, bsdf_pdf_em = bsdf.eval_pdf(bsdf_ctx, si, wo, active_em)
+            # (the BSDF at the shadow ray and its sample in one call: one dispatch where
+            # the spheres have several BSDFs)
+            sample_1, sample_2 = sampler.next_1d(), sampler.next_2d()
+            bsdf_value_em, bsdf_pdf_em, bs, bsdf_weight = bsdf.eval_pdf_sample(
+                bsdf_ctx, si, si.to_local(ds.d), sample_1, sample_2, active_next)
             mis_em = dr.select(ds.delta, 1, mis_weight(ds.pdf, bsdf_pdf_em))
             L[active_em] += self.clamped(β * mis_em * bsdf_value_em * em_weight, depth)
 
             # ----------------------- BSDF sampling ------------------------
-            bs, bsdf_weight = bsdf.sample(bsdf_ctx, si, sampler.next_1d(), sampler.next_2d(),
-                                          active_next)
-            wo_world = si.to_world(bs.wo)
+            wo_world = dr.select(passing, ray.d, si.to_world(bs.wo))
             ray = si.spawn_ray(wo_world)
             inside = self.update_inside(inside, on_sphere, exits, slot, si.prim_index,
-                                        dr.dot(wo_world, si.n) < 0)
-            β *= bsdf_weight
-            η *= bs.eta
-            prev_si = dr.detach(si, True)
-            prev_bsdf_pdf = bs.pdf
-            prev_bsdf_delta = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
+                                        dr.dot(wo_world, si.n) < 0, passing)
+            valid |= active & si.is_valid() & ~passing
+            bounced = ~passing
+            β[bounced] *= bsdf_weight
+            η[bounced] *= bs.eta
+            prev_si[bounced] = dr.detach(si, True)
+            prev_bsdf_pdf[bounced] = bs.pdf
+            prev_bsdf_delta[bounced] = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
 
             # ---------------------- Russian roulette ----------------------
-            depth += 1
+            depth[bounced] += 1
             β_max = dr.max(β)
             rr_prob = dr.minimum(β_max * dr.square(η), 0.95)
-            rr_active = depth >= self.rr_depth
+            rr_active = bounced & (depth >= self.rr_depth)
             β[rr_active] *= dr.rcp(rr_prob)
             rr_continue = sampler.next_1d() < rr_prob
-            active = active_next & (~rr_active | rr_continue) & (β_max != 0)
+            active = (active_next | passing) & (~rr_active | rr_continue) & (β_max != 0)
 
             # ------------------------- Next hit ---------------------------
             si, on_sphere, exits, slot = self.intersect(scene, ray, inside, active)
-            bsdf = si.bsdf(ray)
+            bsdf = self.bsdf(si, on_sphere, ray)
 
         return L, valid, [aov_values[name] for name in self.aov_names()]
 

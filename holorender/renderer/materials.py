@@ -44,6 +44,26 @@ def principled_dict(albedo, roughness, metallic, transmission) -> dict:
             "metallic": metallic, "spec_trans": transmission, "eta": 1.5}
 
 
+def sphere_bsdf_dict(preset: str, albedo, parameters=None, opacity=None) -> dict:
+    """The BSDF of one sphere of the reference path, or of all spheres of a ``preset`` on
+    the fast path: :func:`material_dict`'s, or ``principled`` with ``parameters``
+    (roughness, metallic, transmission), seen through ``opacity`` when it is not None."""
+    bsdf = (principled_dict(albedo, *parameters) if preset == "principled"
+            else material_dict(preset, albedo))
+    return bsdf if opacity is None else masked_dict(bsdf, opacity)
+
+
+def masked_dict(bsdf: dict, opacity: float) -> dict:
+    """``bsdf`` on a reference-path sphere of ``opacity``: Mitsuba's ``mask`` on its near
+    side, which passes ``1 - opacity`` of the rays untouched, and its far side letting every
+    ray out (``null``), so that a ray passes the sphere or not, once -- what the fast path's
+    spheres do (they have no far side to see). Under ``volpath`` shadow rays pass too."""
+    # (nested BSDFs load in the order of their names)
+    return {"type": "twosided", "allow_transmission": True,
+            "a_near": {"type": "mask", "opacity": opacity, "bsdf": bsdf},
+            "b_far": {"type": "null"}}
+
+
 def ground_dict() -> dict:
     return {"type": "diffuse", "reflectance": {"type": "rgb", "value": GROUND_ALBEDO}}
 

@@ -21,10 +21,10 @@ import mitsuba as mi
 import numpy as np
 
 from ..errors import InputError
-from ..spheres import MATERIAL_DEFAULTS, SphereSet
+from ..spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, PRINCIPLED, SphereSet
 from .camera import camera_pose, sensor_dict
 from .lights import lighting_dicts
-from .materials import material_dict, paper_ground_dict, principled_dict
+from .materials import material_dict, paper_ground_dict, sphere_bsdf_dict
 from .shapes import VERTEX_COLOR, ground_plane_dict, set_sphere_curves, sphere_curves_dict, \
     sphere_dicts, sphere_transform, surface_mesh
 from .variant import INTEGRATOR_PLUGIN, SURFACE_TEXTURE_PLUGIN, TEXTURE_PLUGIN, \
@@ -110,17 +110,25 @@ class BuiltScene:
         self.centers = centers
 
 
-def _sphere_bsdf(spheres: SphereSet, material: str, albedo) -> dict:
-    """The fast path's one BSDF of all spheres: the ``material`` preset, or the spheres'
-    own parameters as per-sphere textures of a ``principled``."""
-    if not spheres.has_materials:
-        return material_dict(material, albedo)
-    textures = []
-    for name in MATERIAL_DEFAULTS:
-        texture = mi.load_dict({"type": VALUE_TEXTURE_PLUGIN})
-        texture.set_values(spheres.material(name))
-        textures.append(texture)
-    return principled_dict(albedo, *textures)
+def _value_texture(values: np.ndarray):
+    texture = mi.load_dict({"type": VALUE_TEXTURE_PLUGIN})
+    texture.set_values(values)
+    return texture
+
+
+def _sphere_bsdfs(spheres: SphereSet, presets: np.ndarray, look, albedo):
+    """The fast path's BSDFs of the spheres: one for each preset they use (``presets``:
+    their indices into MATERIAL_PRESETS), the look's replacement of it, the spheres' own
+    parameters as per-sphere textures (their opacities are the integrator's). Returns
+    ``(bsdfs, slots)``: the loaded BSDFs and each sphere's index into them (uint32
+    ``(N,)``)."""
+    used, slots = np.unique(presets, return_inverse=True)
+    parameters = ([_value_texture(spheres.parameter(name)) for name in MATERIAL_DEFAULTS]
+                  if PRINCIPLED in used else None)
+    bsdfs = [mi.load_dict(sphere_bsdf_dict(look.material(MATERIAL_PRESETS[k]), albedo,
+                                           parameters))
+             for k in used]
+    return bsdfs, slots.astype(np.uint32)
 
 
 def _surface_bsdf(bsdf: dict) -> dict:
@@ -204,8 +212,11 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
     scene["integrator"] = ({"type": INTEGRATOR_PLUGIN, "max_depth": settings.max_depth,
                             "hide_emitters": hide, "clamp": settings.clamp}
                            if backend == "fast" else
-                           {"type": "path", "max_depth": settings.max_depth,
-                            "hide_emitters": hide})
+                           # (volpath: light passes spheres with an opacity, as it does
+                           # on the fast path; path would take them for opaque in shadow
+                           # rays)
+                           {"type": "path" if spheres.opacity is None else "volpath",
+                            "max_depth": settings.max_depth, "hide_emitters": hide})
     if surface is not None:  # the object's own triangles in place of its spheres
         scene["surface"] = surface_mesh(
             mi, to_y_up(surface.vertices, settings.up) / unit, surface.triangles,
@@ -219,16 +230,17 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
     elif backend == "fast":
         albedo = mi.load_dict({"type": TEXTURE_PLUGIN})
         albedo.set_colors(spheres.colors)
-        with sphere_curves_dict(_sphere_bsdf(spheres, material, albedo)) as curves:
+        bsdfs, slots = _sphere_bsdfs(spheres, spheres.presets(settings.material), look, albedo)
+        with sphere_curves_dict(bsdfs[0]) as curves:
             loaded = mi.load_dict({**scene, "spheres": curves})
         set_sphere_curves(mi.traverse(loaded), centers, radii)
         shape = next(s for s in loaded.shapes() if s.id() == "spheres")
-        loaded.integrator().set_spheres(shape, centers, radii, spheres.colors, emission)
+        loaded.integrator().set_spheres(shape, centers, radii, spheres.colors, emission,
+                                        bsdfs if len(bsdfs) > 1 else None, slots,
+                                        spheres.opacity)
     else:
-        parameters = (np.column_stack([spheres.material(name) for name in MATERIAL_DEFAULTS])
-                      if spheres.has_materials else None)
-        scene.update(sphere_dicts(centers, radii, spheres.colors, material, emission,
-                                  parameters))
+        scene.update(sphere_dicts(centers, radii, spheres, look, settings.material,
+                                  emission))
         loaded = mi.load_dict(scene)
     if backend == "fast" and catcher:
         loaded.integrator().set_shadow_catcher(

@@ -18,7 +18,9 @@ import tempfile
 
 import numpy as np
 
-from .materials import ground_dict, material_dict, principled_dict
+from ..errors import InputError
+from ..spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS
+from .materials import ground_dict, sphere_bsdf_dict
 
 SEGMENT = 1e-3  # a sphere's segment length, in radii
 VERTEX_COLOR_ATTRIBUTE = "vertex_color"  # a surface's own colors, per vertex
@@ -77,17 +79,29 @@ def surface_mesh(mi, vertices, triangles, normals, colors, bsdf, emits: bool = F
 
 
 
-def sphere_dicts(centers, radii, colors, material: str, emission=None,
-                 parameters=None) -> dict:
-    """The reference path's scene: one Mitsuba ``sphere`` per element, each with its own
-    material (``{"sphere_0": {...}, ...}``): the ``material`` preset, or with
-    ``parameters`` (``(N, 3)`` roughness, metallic, transmission) a ``principled`` of the
-    sphere's own. This is the validation path, so a dict per sphere is what it is for."""
+def sphere_dicts(centers, radii, spheres, look, material: str, emission=None) -> dict:
+    """The reference path's scene: one Mitsuba ``sphere`` per element at ``centers``
+    ``(N, 3)`` of ``radii`` ``(N,)`` (the scene's frame and units), each with its own
+    material (``{"sphere_0": {...}, ...}``): the preset of the ``spheres``' (a
+    :class:`~holorender.spheres.SphereSet`) material index, else of their own parameters,
+    else ``material``'s, as ``look`` replaces it, under the sphere's opacity; ``emission``
+    ``(N, 3)`` makes each an area light. This is the validation path, so a dict per sphere
+    is what it is for."""
+    presets = [look.material(MATERIAL_PRESETS[k]) for k in spheres.presets(material)]
+    parameters = np.column_stack([spheres.parameter(name) for name in MATERIAL_DEFAULTS])
+    # glass needs its far side: its spheres keep opacity 1, unmasked
+    transmits = np.array([p == "glass" or (p == "principled" and t > 0)
+                          for p, t in zip(presets, parameters[:, 2])])
+    opacity = spheres.opacity
+    if opacity is not None and (transmits & (opacity < 1)).any():
+        raise InputError(f"sphere {np.argmax(transmits & (opacity < 1))}: an opacity below 1 "
+                         "on a sphere that transmits (glass) renders on the fast path only")
     shapes = {}
-    for i, (c, r, rgb) in enumerate(zip(centers.tolist(), radii.tolist(), colors.tolist())):
-        albedo = {"type": "rgb", "value": rgb}
-        bsdf = (material_dict(material, albedo) if parameters is None
-                else principled_dict(albedo, *parameters[i].tolist()))
+    for i, (c, r, rgb) in enumerate(zip(centers.tolist(), radii.tolist(),
+                                        spheres.colors.tolist())):
+        masked = opacity is not None and not transmits[i]
+        bsdf = sphere_bsdf_dict(presets[i], {"type": "rgb", "value": rgb},
+                                parameters[i].tolist(), float(opacity[i]) if masked else None)
         shape = {"type": "sphere", "center": c, "radius": r, "bsdf": bsdf}
         if emission is not None:
             shape["emitter"] = {"type": "area",

@@ -1,0 +1,119 @@
+"""Materials by group: a scene file's ``[[materials]]`` tables, each giving the spheres of
+one color (or all of them) a preset, parameters, an opacity or a glow::
+
+    [[materials]]
+    color = [0.9, 0.9, 1.0]     # the spheres of this color (linear RGB, as the file has it)
+    material = "glass"
+
+    [[materials]]
+    color = [1.0, 0.2, 0.1]
+    emission = 4                # a strength times the sphere's color, or [r, g, b] radiance
+
+    [[materials]]               # no color: every sphere
+    opacity = 0.8
+
+Groups apply in order, a later one over an earlier one where both match. A group that
+sets ``roughness``, ``metallic`` or ``transmission`` makes its spheres ``principled``; the
+spheres no group's material touches keep the ``material`` setting's preset.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .config import RGB, TRIPLE, Check, Choice, Invalid, Number, Optional, Options, setting
+from .errors import InputError
+from .spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, SphereSet
+
+
+class Emission(Check):
+    """A strength (a number >= 0, times the sphere's color) or an RGB radiance."""
+
+    what = "a number >= 0 (times the sphere's color) or three numbers >= 0 (r, g, b)"
+
+    def __call__(self, value):
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            if not value >= 0 or value == float("inf"):
+                self.refuse(value)
+            return float(value)
+        try:
+            rgb = TRIPLE(value)
+        except Invalid:
+            self.refuse(value)
+        if min(rgb) < 0:
+            self.refuse(value)
+        return rgb
+
+
+UNIT = Number(at_least=0, at_most=1, what="a number in [0, 1]")
+
+
+@dataclass(frozen=True)
+class MaterialGroup(Options):
+    """One ``[[materials]]`` table: which spheres (``color``, None: all) and what they get
+    (None: left as they are)."""
+
+    KIND = "materials "
+
+    color: tuple | None = setting(None, Optional(RGB), "the spheres of this color", "scene")
+    tolerance: float = setting(1e-3, Number(at_least=0), "how far a color may be from "
+                               "``color`` in each channel", "scene")
+    material: str | None = setting(None, Optional(Choice(MATERIAL_PRESETS)), "their preset",
+                                   "scene")
+    roughness: float | None = setting(None, Optional(UNIT), "their roughness", "scene")
+    metallic: float | None = setting(None, Optional(UNIT), "their metallic", "scene")
+    transmission: float | None = setting(None, Optional(UNIT), "their transmission", "scene")
+    opacity: float | None = setting(None, Optional(UNIT), "their opacity", "scene")
+    emission: float | tuple | None = setting(None, Optional(Emission()), "their glow",
+                                             "scene")
+
+    def selects(self, colors: np.ndarray) -> np.ndarray:
+        """Which of the spheres of ``colors`` (N, 3) the group is for: bool (N,)."""
+        if self.color is None:
+            return np.ones(len(colors), bool)
+        return (np.abs(colors - np.asarray(self.color, np.float32)) <= self.tolerance).all(1)
+
+
+def read_groups(tables, name: Callable[[int, str], str], where: str) -> list[MaterialGroup]:
+    """The checked groups of a scene file's ``[[materials]]`` list; ``name(i, key)`` names
+    a value in an error (``scene.toml: [[materials]] 2: opacity``)."""
+    if not isinstance(tables, list) or not all(isinstance(t, dict) for t in tables):
+        raise InputError(f"{where}: materials must be [[materials]] tables")
+    return [MaterialGroup.from_layers(MaterialGroup.check(table, lambda k, i=i: name(i, k),
+                                                          f"{where}: [[materials]] {i + 1}"))
+            for i, table in enumerate(tables)]
+
+
+def apply_groups(spheres: SphereSet, groups: list[MaterialGroup], preset: str,
+                 source: str, announce: Callable[[str], None] | None = None) -> SphereSet:
+    """``spheres`` with each group's materials given to the spheres it selects; ``preset``:
+    the ``material`` setting, which the others keep. ``announce`` hears of a group that
+    selects no sphere (a mistyped color)."""
+    if not groups:
+        return spheres
+    n = len(spheres)
+    # each array a copy of the spheres' own, else of what its absence means
+    start = {**{key: spheres.parameter(key) for key in MATERIAL_DEFAULTS},
+             "material": spheres.presets(preset),
+             "opacity": np.ones(n, np.float32) if spheres.opacity is None else spheres.opacity,
+             "emission": (np.zeros((n, 3), np.float32) if spheres.emission is None
+                          else spheres.emission)}
+    arrays = {}
+    for number, group in enumerate(groups, start=1):
+        chosen = group.selects(spheres.colors)
+        if not chosen.any() and announce is not None:
+            announce(f"{source}: [[materials]] {number}: no sphere has the color "
+                     f"{', '.join(f'{c:g}' for c in group.color)}")
+        given = {key: getattr(group, key) for key in (*MATERIAL_DEFAULTS, "opacity")
+                 if getattr(group, key) is not None}
+        if group.material is not None or set(given) & set(MATERIAL_DEFAULTS):
+            given["material"] = MATERIAL_PRESETS.index(group.material or "principled")
+        if group.emission is not None:
+            given["emission"] = (group.emission * spheres.colors[chosen]
+                                 if isinstance(group.emission, float) else group.emission)
+        for key, value in given.items():
+            arrays.setdefault(key, start[key].copy())[chosen] = value
+    return spheres.replace(**arrays).validate(source)
