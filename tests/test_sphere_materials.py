@@ -23,12 +23,15 @@ def glowing(pile, every: int = 15, strength: float = 4.0) -> hr.SphereSet:
     return hr.SphereSet(pile.centers, pile.radii, pile.colors, emission)
 
 
-def assert_paths_agree(spheres, kwargs, mean: float, beyond: float):
+def assert_paths_agree(spheres, kwargs, mean: float, beyond: float, reference_spp=None):
     """The fast and reference renders of ``spheres`` agree within noise: mean luminance
     within ``mean`` (relative), under ``beyond`` of the pixels more than 4 standard errors
-    apart. Returns the fast render."""
+    apart. ``reference_spp``: the reference path's samples, where they are more (its
+    noise under many glowing spheres is heavy-tailed: it shares its shadow rays among them
+    alike, so that a few passes underestimate it). Returns the fast render."""
     fast = hr.render(spheres, backend="fast", **kwargs)
-    reference = hr.render(spheres, backend="reference", **kwargs)
+    more = {} if reference_spp is None else {"spp": reference_spp, "pass_spp": 64}
+    reference = hr.render(spheres, backend="reference", **{**kwargs, **more})
     assert (fast.rgb @ LUMINANCE).mean() == pytest.approx((reference.rgb @ LUMINANCE).mean(),
                                                           rel=mean)
     sigma = np.sqrt(fast.variance + reference.variance + 1e-12)
@@ -70,13 +73,14 @@ def test_bad_emission_is_refused(pile):
 
 
 def test_a_scene_lit_only_by_its_spheres_agrees_on_both_paths(pile):
-    """No lamp, a black sky: the glowing spheres light the others and the floor. The fast
-    path finds them by BSDF sampling alone (they cannot be sampled as lights), the
-    reference path as area lights; both converge to one image. Measured at 64x48, 256 spp:
-    means within 0.6 %, 0.4 % of the pixels beyond 4 standard errors."""
-    kwargs = dict(width=48, height=36, spp=256, lighting="none", ground=True, clamp=0,
-                  aovs=False, progress=False)
-    assert_paths_agree(glowing(pile), kwargs, mean=0.03, beyond=0.01)
+    """No lamp, a black sky: the glowing spheres light the others and the floor, sampled
+    as lights on both paths (the fast path: one chosen by its power, a direction in its
+    cone; the reference path: Mitsuba's area lights), and by BSDF samples. Measured at
+    48x36, the fast path at 256 spp, the reference at 2048: means within 0.5 %, 0.35 % of
+    the pixels beyond 4 standard errors."""
+    kwargs = dict(width=48, height=36, spp=256, pass_spp=16, lighting="none", ground=True,
+                  clamp=0, aovs=False, progress=False)
+    assert_paths_agree(glowing(pile), kwargs, mean=0.02, beyond=0.01, reference_spp=2048)
     # and without the glow, no light at all
     dark = hr.render(hr.SphereSet(pile.centers, pile.radii, pile.colors), **kwargs)
     assert dark.rgb.max() == 0.0
@@ -125,7 +129,7 @@ def test_matte_glass_metal_and_glowing_spheres_agree_on_both_paths(pile):
     spheres = mixed(pile)
     kwargs = dict(width=48, height=36, spp=256, pass_spp=16, lighting="none", ground=True,
                   clamp=0, aovs=False, progress=False)
-    fast = assert_paths_agree(spheres, kwargs, mean=0.02, beyond=0.005)
+    fast = assert_paths_agree(spheres, kwargs, mean=0.02, beyond=0.005, reference_spp=2048)
     # the parameters matter: all matte is another image
     matte = hr.SphereSet(spheres.centers, spheres.radii, spheres.colors, spheres.emission)
     assert np.abs(hr.render(matte, **kwargs).rgb - fast.rgb).mean() > 0.05 * fast.rgb.mean()

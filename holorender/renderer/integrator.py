@@ -32,8 +32,12 @@ spheres' shape a set of spheres:
   never find its way out: the integrator keeps the (up to four, overlapping) spheres a path
   is inside and intersects their far sides itself; the nearest of those and the next scene
   hit wins. Every sphere surface is then an air/glass interface, as on the reference path;
-* the shape cannot be sampled as an area light, so self-luminous spheres (the holodeck
-  look) add their emission when a path hits them, with weight one;
+* the shape cannot be sampled as an area light: self-luminous spheres add their emission
+  when a path hits them, with weight one (the holodeck look), or, where glowing spheres
+  are the scene's only light, the integrator samples them itself -- a sphere chosen by
+  its power, a direction in the cone it fills -- and weighs both by MIS. (Under a lamp
+  too they are left to BSDF samples: sampling both cost 18-26 % more time per sample at
+  1M spheres, 2 % of them glowing under sunsky, for the lamp's shadow rays it halves);
 * spheres may have materials of their own: a table of BSDFs and each sphere's entry
   (:meth:`set_spheres`), picked by ``prim_index`` at each hit; a sphere's opacity lets the
   rest of the rays that meet it pass, untouched: chosen at random where a path meets it
@@ -81,6 +85,9 @@ INSIDE_SLOTS = 4  # nested (overlapping) glass spheres a path keeps track of
 # how far inside a sphere's near side a shadow ray goes on, times 1 + |p| (spawn_ray's
 # offset off a surface)
 RAY_OFFSET = 1e-4
+# a shadow ray to a glowing sphere stops this many of its radii short of it (the shape's
+# capsule around the sphere is that much larger, in float32)
+SPHERE_LIGHT_MARGIN = 0.02
 
 
 def mis_weight(pdf_a, pdf_b):
@@ -108,6 +115,8 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         self.sphere_shape = None
         self.object_shape = None  # what a shadow catcher's light must pass: spheres or surface
         self.emission = None
+        self.light_pick = None  # the glowing spheres' choice as lights, if sampled
+        self.glow_lights = False  # (trace() sets it: they are the lights shadow rays go to)
         self.sphere_bsdfs = None
         self.track_inside = False
         self.passes = False
@@ -116,13 +125,16 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
     def set_spheres(self, shape, centers: np.ndarray, radii: np.ndarray,
                     colors: np.ndarray, emission: np.ndarray | None = None,
                     bsdfs=None, slots: np.ndarray | None = None,
-                    opacity: np.ndarray | None = None) -> None:
+                    opacity: np.ndarray | None = None, lights: bool = False) -> None:
         """The spheres' shape and its data: centers ``(N, 3)``, radii ``(N,)``,
         colors ``(N, 3)`` (for the albedo AOV) and optional emitted radiance ``(N, 3)``,
         linear RGB. ``bsdfs`` (a list of loaded BSDFs) and ``slots`` (uint32 ``(N,)``):
         sphere i has ``bsdfs[slots[i]]`` in place of the shape's one BSDF. ``opacity``
         ``(N,)`` in [0, 1]: the share of the rays that meet a sphere's near side and stop
-        there; the others pass it (see :meth:`sample`)."""
+        there; the others pass it (see :meth:`sample`). ``lights``: the glowing spheres
+        are sampled as lights where they are the scene's only lights (see the module);
+        else they are found by BSDF samples alone (the holodeck look's, whose spheres all
+        glow and reflect nothing)."""
         self.sphere_shape = mi.ShapePtr(shape)
         dr.make_opaque(self.sphere_shape)  # a literal pointer would make the 2nd pass recompile
         self.object_shape = self.sphere_shape
@@ -142,6 +154,14 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         self.radii = mi.Float(np.ascontiguousarray(radii, dtype=np.float32))
         self.colors = mi.Color3f(*_columns(colors))
         self.emission = None if emission is None else mi.Color3f(*_columns(emission))
+        self.light_pick = None
+        if lights and emission is not None:
+            power = (np.asarray(emission, np.float64) @ [0.2126, 0.7152, 0.0722]) * radii ** 2
+            glowing = np.flatnonzero(power > 0)
+            if glowing.size:
+                self.light_index = mi.UInt32(glowing.astype(np.uint32))
+                self.light_pick = mi.DiscreteDistribution(mi.Float(power[glowing]))
+                self.light_pmf = mi.Float((power / power.sum()).astype(np.float32))
 
     def move_spheres(self, centers: np.ndarray) -> None:
         """New centers ``(N, 3)`` for the spheres (the shape's data is moved alike)."""
@@ -185,6 +205,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         not on the other pixels traced with it.
         """
         self.write_aovs = write_aovs
+        self.glow_lights = self.light_pick is not None and not scene.emitters()
         sensor = scene.sensors()[0]
         width, height = (int(v) for v in sensor.film().crop_size())
         per_pixel = dr.opaque(mi.UInt32, count)
@@ -330,10 +351,52 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
             placed |= put
         return inside
 
-    def sphere_emission(self, si, on_sphere):
+    def sphere_emission(self, si, near_side):
+        """What a sphere hit on its near side gives off (its far side, seen from inside,
+        gives nothing, as an area light's back)."""
         if self.emission is None:
             return mi.Color3f(0)
-        return dr.gather(mi.Color3f, self.emission, si.prim_index, on_sphere)
+        return dr.gather(mi.Color3f, self.emission, si.prim_index, near_side)
+
+    def cone(self, p, index, active):
+        """Of the sphere ``index`` seen from points ``p``: ``(axis, distance, 1 - cos)``,
+        the direction to its center, the distance there and one minus the cosine of the
+        cone it fills (0 where ``p`` is inside it)."""
+        center = dr.gather(mi.Point3f, self.centers, index, active)
+        radius = dr.gather(mi.Float, self.radii, index, active)
+        to_center = center - p
+        distance = dr.norm(to_center)
+        sin2 = dr.square(radius / distance)
+        # (1 - cos as sin^2 / (1 + cos): no cancellation for small, far spheres)
+        opening = dr.select(active & (sin2 < 1), sin2 / (1 + dr.safe_sqrt(1 - sin2)), 0)
+        return to_center / distance, distance, opening
+
+    def sphere_light_pdf(self, p, index, active):
+        """The solid-angle density of :meth:`sample_sphere_light` choosing sphere
+        ``index``'s cone from points ``p`` (0 from inside it)."""
+        _, _, opening = self.cone(p, index, active)
+        pmf = dr.gather(mi.Float, self.light_pmf, index, active)
+        return dr.select(opening > 0, pmf / (dr.two_pi * opening), 0)
+
+    def sample_sphere_light(self, si, on_sphere, pick, uv, active):
+        """A shadow ray from ``si`` to a glowing sphere, chosen by ``pick`` in [0, 1) by
+        its power, at a direction ``uv`` uniform in the cone it fills. Returns ``(ray,
+        direction, radiance / density, density)``; 0 where ``si`` is on or in it."""
+        index = dr.gather(mi.UInt32, self.light_index,
+                          self.light_pick.sample(pick, active), active)
+        axis, _, opening = self.cone(si.p, index, active)
+        active &= (opening > 0) & ~(on_sphere & (si.prim_index == index))
+        cos_theta = 1 - uv.x * opening
+        sin_theta = dr.safe_sqrt(1 - dr.square(cos_theta))
+        sin_phi, cos_phi = dr.sincos(dr.two_pi * uv.y)
+        d = mi.Frame3f(axis).to_world(mi.Vector3f(sin_theta * cos_phi, sin_theta * sin_phi,
+                                                  cos_theta))
+        t = self.sphere_distance(mi.Ray3f(si.p, d), index, active, far=False)
+        radius = dr.gather(mi.Float, self.radii, index, active)
+        ray = mi.Ray3f(si.spawn_ray(d), dr.maximum(t - SPHERE_LIGHT_MARGIN * radius, 0))
+        pdf = dr.select(active, self.sphere_light_pdf(si.p, index, active), 0)
+        emitted = dr.gather(mi.Color3f, self.emission, index, active)
+        return ray, d, dr.select(active & (pdf > 0), emitted / pdf, 0), pdf
 
     def first_hit_aovs(self, si, on_sphere, bsdf) -> dict:
         """albedo, shading normal and distance of the camera ray's first hit, by channel."""
@@ -384,6 +447,25 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         return {aovs.CATCHER_COVER: dr.select(caught, mi.Float(1), 0),
                 aovs.CATCHER_LIT: mi.luminance(lit)}
 
+    def sample_light(self, scene, sampler, si, on_sphere, active):
+        """One shadow ray from ``si``, to the scene's lights or, where they are its only
+        lights, to the glowing spheres. Returns ``(direction, density, delta, weight)``:
+        the weight is the light's radiance over the density, times the share of it that
+        passes what is in its way."""
+        if self.glow_lights:
+            ray, d, weight, pdf = self.sample_sphere_light(si, on_sphere, sampler.next_1d(),
+                                                           sampler.next_2d(), active)
+            delta = mi.Bool(False)
+            if not self.passes:
+                weight[scene.ray_test(ray, active)] = 0
+        else:
+            ds, weight = scene.sample_emitter_direction(si, sampler.next_2d(),
+                                                        not self.passes, active)
+            ray, d, pdf, delta = si.spawn_ray_to(ds.p), ds.d, ds.pdf, ds.delta
+        if self.passes:  # the light that passes the spheres in its way
+            weight *= self.transmittance(scene, ray, active)
+        return d, pdf, delta, weight
+
     # ------------------------------------------------------------------------------
     @dr.syntax
     def sample(self, scene, sampler, ray, medium=None, active=True):
@@ -406,6 +488,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         prev_si = dr.zeros(mi.SurfaceInteraction3f)
         prev_bsdf_pdf = mi.Float(1)
         prev_bsdf_delta = mi.Bool(True)
+        prev_sampled_lights = mi.Bool(False)  # the last vertex sent a shadow ray
 
         # ---------------- First hit: alpha and AOVs ----------------
         si, on_sphere, exits, slot = self.intersect(scene, ray, inside, active, coherent=True)
@@ -434,8 +517,13 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
             L += self.clamped(β * mis_weight(prev_bsdf_pdf, em_pdf)
                               * ds.emitter.eval(si, active & (prev_bsdf_pdf > 0)), found_at)
 
-            # Self-luminous spheres cannot be emitter-sampled: weight one
-            L += self.clamped(β * self.sphere_emission(si, on_sphere & active), found_at)
+            # Self-luminous spheres: MIS-weighted where the last vertex sampled them too
+            glow = self.sphere_emission(si, on_sphere & ~exits & active)
+            if self.glow_lights:
+                weighed = on_sphere & ~exits & active & prev_sampled_lights & ~prev_bsdf_delta
+                light_pdf = self.sphere_light_pdf(prev_si.p, si.prim_index, weighed)
+                glow[weighed] *= mis_weight(prev_bsdf_pdf, light_pdf)
+            L += self.clamped(β * glow, found_at)
 
             # Continue the path from here?
             active_next = active & (depth + 1 < self.max_depth) & si.is_valid()
@@ -456,17 +544,16 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
             # (a shadow ray from inside a sphere meets its surface: always occluded)
             active_em = active_next & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
             active_em &= dr.all(inside < 0)
-            ds, em_weight = scene.sample_emitter_direction(si, sampler.next_2d(),
-                                                           not self.passes, active_em)
-            if self.passes:  # the light that passes the spheres in its way
-                em_weight *= self.transmittance(scene, si.spawn_ray_to(ds.p), active_em)
-            active_em &= ds.pdf != 0
+            sampled_lights = mi.Bool(active_em)
+            em_d, em_pdf, em_delta, em_weight = self.sample_light(scene, sampler, si,
+                                                                  on_sphere, active_em)
+            active_em &= em_pdf != 0
             # (the BSDF at the shadow ray and its sample in one call: one dispatch where
             # the spheres have several BSDFs)
             sample_1, sample_2 = sampler.next_1d(), sampler.next_2d()
             bsdf_value_em, bsdf_pdf_em, bs, bsdf_weight = bsdf.eval_pdf_sample(
-                bsdf_ctx, si, si.to_local(ds.d), sample_1, sample_2, active_next)
-            mis_em = dr.select(ds.delta, 1, mis_weight(ds.pdf, bsdf_pdf_em))
+                bsdf_ctx, si, si.to_local(em_d), sample_1, sample_2, active_next)
+            mis_em = dr.select(em_delta, 1, mis_weight(em_pdf, bsdf_pdf_em))
             L[active_em] += self.clamped(β * mis_em * bsdf_value_em * em_weight, depth)
 
             # ----------------------- BSDF sampling ------------------------
@@ -481,6 +568,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
             prev_si[bounced] = dr.detach(si, True)
             prev_bsdf_pdf[bounced] = bs.pdf
             prev_bsdf_delta[bounced] = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
+            prev_sampled_lights[bounced] = sampled_lights
 
             # ---------------------- Russian roulette ----------------------
             depth[bounced] += 1

@@ -237,7 +237,7 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
         shape = next(s for s in loaded.shapes() if s.id() == "spheres")
         loaded.integrator().set_spheres(shape, centers, radii, spheres.colors, emission,
                                         bsdfs if len(bsdfs) > 1 else None, slots,
-                                        spheres.opacity)
+                                        spheres.opacity, lights=not look.emits)
     else:
         scene.update(sphere_dicts(centers, radii, spheres, look, settings.material,
                                   emission))
