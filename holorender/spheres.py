@@ -80,13 +80,6 @@ class SphereSet:
                                      f"spheres, {len(values)} {name} values")
                 object.__setattr__(self, name, values)
 
-    @property
-    def has_materials(self) -> bool:
-        """Whether the spheres carry material parameters of their own (anything but
-        emission)."""
-        return any(getattr(self, name) is not None for name in (*MATERIAL_DEFAULTS,
-                                                                 "opacity", "material"))
-
     def parameter(self, name: str) -> np.ndarray:
         """The per-sphere principled parameter ``name`` ``(N,)``, its default where not
         given."""
@@ -107,12 +100,6 @@ class SphereSet:
     def replace(self, **arrays) -> "SphereSet":
         """A copy with these arrays replaced (``None`` drops an optional one)."""
         return dataclasses.replace(self, **arrays)
-
-    def take(self, index) -> "SphereSet":
-        """The spheres at ``index`` (an integer or boolean array), every array alike."""
-        return SphereSet(**{f.name: None if getattr(self, f.name) is None
-                            else getattr(self, f.name)[index]
-                            for f in dataclasses.fields(self)})
 
     def __len__(self) -> int:
         return len(self.radii)
