@@ -133,8 +133,7 @@ def test_a_worker_killed_mid_run_still_gives_every_frame_once_intact(client, tmp
                                            client=client, on_frame=kill_after_first)
     assert killed
     assert busy_at_kill  # it died with frames in progress, which were rendered again
-    with pytest.raises(ProcessLookupError):
-        os.kill(killed[0], 0)  # it is gone
+    assert not process_alive(killed[0])  # it is gone
     assert sorted(run.rendered) == list(range(frames))
     assert saved == {f"frame_{i:04d}.png": 1 for i in range(frames)}  # once each
     on_disk = frames_on_disk(tmp_path)
@@ -281,10 +280,22 @@ def test_a_worker_killed_mid_still_still_gives_the_local_image(client):
     remote, _ = cluster.render_split(spheres, settings, progress=False, client=client,
                                      on_pass=kill_a_busy_worker)
     assert killed
-    with pytest.raises(ProcessLookupError):
-        os.kill(killed[0], 0)
+    client.wait_for_workers(2, timeout=60)  # (the nanny starts another: later tests use it)
+    assert not process_alive(killed[0])
     assert_same_result(remote, passes.render(spheres, settings, progress=False))
-    client.wait_for_workers(2, timeout=60)
+
+
+def process_alive(pid: int, wait: float = 10.0) -> bool:
+    """Whether process ``pid`` is still there after up to ``wait`` seconds (a killed one
+    lingers until its parent reaps it)."""
+    deadline = time.monotonic() + wait
+    while time.monotonic() < deadline:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        time.sleep(0.05)
+    return True
 
 
 def test_render_of_one_still_with_a_scheduler_splits_it(local_cluster, tmp_path, capsys):
