@@ -36,6 +36,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_render import (RESULT_TAG, TARGET_BUILD_S, TARGET_PEAK_MIB,  # noqa: E402
                           load_average, machine_lines, random_spheres, run_case)
@@ -48,8 +50,6 @@ TARGET_RATIO = 1.3
 
 def case_spheres(case: str, n: int, seed: int):
     """The spheres of ``case`` (see the module docstring)."""
-    import numpy as np
-
     spheres = random_spheres(n, seed)
     if case == "one material":
         return spheres

@@ -36,13 +36,35 @@ def assert_same(back: hr.SphereSet, spheres: hr.SphereSet):
 
 
 @pytest.mark.parametrize("binary", [True, False])
-def test_ply_files_carry_opacity_and_the_preset_index(tmp_path, pile, binary):
-    spheres = every_array(pile)
-    write_ply_spheres(tmp_path / "all.ply", spheres, binary=binary)
-    header = (tmp_path / "all.ply").read_bytes().split(b"end_header")[0].decode()
+def test_ply_files_carry_the_spheres_light_and_materials(tmp_path, pile, binary):
+    def round_trip(name, spheres):
+        write_ply_spheres(tmp_path / name, spheres, binary=binary)
+        header = (tmp_path / name).read_bytes().split(b"end_header")[0].decode()
+        return header, read_ply_spheres(tmp_path / name)
+
+    header, back = round_trip("all.ply", every_array(pile))
+    assert "property float emission_red\nproperty float emission_green\n" in header
     assert "property float opacity\nproperty float material\n" in header
     assert "comment material: 0 matte 1 plastic 2 metal 3 glass 4 paper 5 principled" in header
-    assert_same(read_ply_spheres(tmp_path / "all.ply"), spheres)
+    assert_same(back, every_array(pile))
+    # what the spheres do not have is not written, and reads as its default
+    header, back = round_trip("rough.ply", pile.replace(roughness=every_array(pile).roughness))
+    assert back.metallic is None and back.emission is None
+    np.testing.assert_array_equal(back.parameter("metallic"), 0)
+    assert back.parameter("roughness") == pytest.approx(every_array(pile).roughness)
+    header, back = round_trip("plain.ply", pile)
+    assert back.emission is None and "emission" not in header
+    assert_same(back, pile)
+
+
+def test_a_lone_emission_property_is_a_strength_times_the_color(tmp_path):
+    (tmp_path / "lamp.ply").write_text(
+        "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+        "property float z\nproperty float radius\nproperty float red\nproperty float green\n"
+        "property float blue\nproperty float emission\nend_header\n"
+        "0 0 0 1 1 0.5 0.25 2\n3 0 0 1 0.2 0.2 0.2 0\n")
+    np.testing.assert_allclose(read_ply_spheres(tmp_path / "lamp.ply").emission,
+                               [[2, 1, 0.5], [0, 0, 0]])
 
 
 def test_a_bad_preset_index_in_a_file_names_the_file_and_the_sphere(tmp_path):

@@ -1,7 +1,7 @@
 """Spheres with light and materials of their own (``SphereSet.emission``, ``roughness``,
-``metallic``, ``transmission``, ``opacity``, ``material``): in PLY and .scf files, from
-point-cloud properties and scene-file groups, in the renderer on both paths, and as the
-only light of a scene (``--lighting none``)."""
+``metallic``, ``transmission``, ``opacity``, ``material``) in the renderer, on both paths,
+and as the only light of a scene (``--lighting none``); where they come from (files,
+clouds, scene files) is tests/test_material_sources.py."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ import pytest
 
 import holorender as hr
 from holorender.errors import InputError
-from holorender.formats.ply import read_ply_spheres, write_ply_spheres
 
 LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 
@@ -37,30 +36,6 @@ def assert_paths_agree(spheres, kwargs, mean: float, beyond: float, reference_sp
     sigma = np.sqrt(fast.variance + reference.variance + 1e-12)
     assert (np.abs(fast.rgb - reference.rgb) > 4 * sigma).any(axis=-1).mean() < beyond
     return fast
-
-
-@pytest.mark.parametrize("binary", [True, False])
-def test_emission_goes_through_ply_files(tmp_path, pile, binary):
-    spheres = glowing(pile)
-    write_ply_spheres(tmp_path / "glow.ply", spheres, binary=binary)
-    header = (tmp_path / "glow.ply").read_bytes().split(b"end_header")[0].decode()
-    assert "property float emission_red\nproperty float emission_green\n" in header
-    back = read_ply_spheres(tmp_path / "glow.ply")
-    np.testing.assert_allclose(back.emission, spheres.emission, rtol=1e-6)
-    plain = hr.SphereSet(pile.centers, pile.radii, pile.colors)
-    write_ply_spheres(tmp_path / "plain.ply", plain, binary=binary)
-    assert read_ply_spheres(tmp_path / "plain.ply").emission is None
-    assert b"emission" not in (tmp_path / "plain.ply").read_bytes()[:1000]
-
-
-def test_a_lone_emission_property_is_a_strength_times_the_color(tmp_path):
-    (tmp_path / "lamp.ply").write_text(
-        "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
-        "property float z\nproperty float radius\nproperty float red\nproperty float green\n"
-        "property float blue\nproperty float emission\nend_header\n"
-        "0 0 0 1 1 0.5 0.25 2\n3 0 0 1 0.2 0.2 0.2 0\n")
-    np.testing.assert_allclose(read_ply_spheres(tmp_path / "lamp.ply").emission,
-                               [[2, 1, 0.5], [0, 0, 0]])
 
 
 def test_bad_emission_is_refused(pile):
@@ -93,22 +68,6 @@ def mixed(pile) -> hr.SphereSet:
                         np.where((kind == 3)[:, None], 3 * pile.colors, 0),
                         roughness=np.where(kind == 0, 1.0, np.where(kind == 2, 0.25, 0.05)),
                         metallic=(kind == 2).astype(float), transmission=(kind == 1).astype(float))
-
-
-@pytest.mark.parametrize("binary", [True, False])
-def test_materials_go_through_ply_files(tmp_path, pile, binary):
-    spheres = mixed(pile)
-    write_ply_spheres(tmp_path / "mixed.ply", spheres, binary=binary)
-    back = read_ply_spheres(tmp_path / "mixed.ply")
-    for name in ("emission", "roughness", "metallic", "transmission"):
-        np.testing.assert_allclose(getattr(back, name), getattr(spheres, name), rtol=1e-6,
-                                   err_msg=name)
-    only = hr.SphereSet(pile.centers, pile.radii, pile.colors, roughness=spheres.roughness)
-    write_ply_spheres(tmp_path / "rough.ply", only, binary=binary)
-    back = read_ply_spheres(tmp_path / "rough.ply")
-    assert back.metallic is None and back.emission is None
-    np.testing.assert_array_equal(back.parameter("metallic"), 0)  # the default
-    assert back.parameter("roughness") == pytest.approx(spheres.roughness)
 
 
 def test_material_values_are_checked(pile):

@@ -1,5 +1,6 @@
 """What every reader and writer of :mod:`holorender.formats` shares: reading a file's bytes
-with one-line errors, and writing rows of numbers as text.
+with one-line errors, writing rows of numbers as text, and the columns of the spheres' own
+light and materials (PLY properties and ``.scf`` columns of the same names).
 """
 
 from __future__ import annotations
@@ -8,6 +9,7 @@ import numpy as np
 import orjson
 
 from ..errors import InputError
+from ..spheres import PER_SPHERE, SphereSet
 
 ROWS_PER_CHUNK = 1 << 18  # rows formatted at a time: bounded memory, one C call each
 
@@ -30,6 +32,33 @@ def read_error(path, e: OSError) -> InputError:
     if isinstance(e, PermissionError):
         return InputError(f"{path}: permission denied")
     return InputError(f"{path}: cannot read: {e.strerror or e}")
+
+
+EMISSION_COLUMNS = ("emission_red", "emission_green", "emission_blue")  # radiance, linear RGB
+# what a sphere file may hold beyond x y z radius r g b; a lone ``emission`` is a strength
+# times the sphere's color
+MATERIAL_COLUMNS = (*EMISSION_COLUMNS, "emission", *PER_SPHERE)
+
+
+def material_columns(spheres: SphereSet) -> dict[str, np.ndarray]:
+    """The spheres' own light and material as named columns ``{name: (N,)}``, those they
+    have, in :data:`MATERIAL_COLUMNS` order (emission as its three channels)."""
+    columns = {} if spheres.emission is None else dict(zip(EMISSION_COLUMNS, spheres.emission.T))
+    columns.update({name: getattr(spheres, name) for name in PER_SPHERE
+                    if getattr(spheres, name) is not None})
+    return columns
+
+
+def spheres_from_columns(centers, radii, colors, columns) -> SphereSet:
+    """The :class:`SphereSet` of ``centers (N, 3)``, ``radii (N,)``, ``colors (N, 3)`` and
+    whatever of :data:`MATERIAL_COLUMNS` ``columns`` (a mapping of ``(N,)`` arrays) has."""
+    emission = None
+    if set(EMISSION_COLUMNS) <= set(columns):
+        emission = np.column_stack([columns[c] for c in EMISSION_COLUMNS])
+    elif "emission" in columns:  # a strength, times the sphere's color
+        emission = np.asarray(columns["emission"])[:, None] * colors
+    return SphereSet(centers, radii, colors, emission,
+                     **{name: columns.get(name) for name in PER_SPHERE})
 
 
 _SPACES = bytes.maketrans(b",", b" ")

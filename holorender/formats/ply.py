@@ -30,8 +30,8 @@ from ..atomic import atomic_write
 from ..colors import srgb_to_linear
 from ..errors import InputError, located
 from ..pointcloud import Cloud
-from ..spheres import MATERIAL_PRESETS, PER_SPHERE, SphereSet
-from .base import format_rows, read_bytes, read_error
+from ..spheres import MATERIAL_PRESETS, SphereSet
+from .base import format_rows, material_columns, read_bytes, read_error, spheres_from_columns
 from .points import check_finite, check_unit, float32_or_none, radii_and_normals
 
 # PLY scalar type names (both the classic and the sized spellings) -> NumPy type codes.
@@ -47,7 +47,6 @@ _NUMBER = re.compile(rb"[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|nan|inf(?:i
                      re.IGNORECASE)
 _COLORS = ("red", "green", "blue")
 _WRITTEN = ("x", "y", "z", "radius", "red", "green", "blue")
-_EMISSION = ("emission_red", "emission_green", "emission_blue")  # radiance, linear RGB
 _HEADER_LIMIT = 1 << 16  # bytes of a file read to tell what it holds
 
 
@@ -210,9 +209,7 @@ def write_ply_spheres(path, spheres: SphereSet, binary: bool = True) -> None:
     """
     name = os.fspath(path)
     spheres.validate(name)
-    extra = {} if spheres.emission is None else dict(zip(_EMISSION, spheres.emission.T))
-    extra.update({p: getattr(spheres, p) for p in PER_SPHERE
-                  if getattr(spheres, p) is not None})
+    extra = material_columns(spheres)
     records = np.column_stack([spheres.centers, spheres.radii, spheres.colors,
                                *extra.values()]).astype("<f4")
     header = "\n".join([
@@ -353,13 +350,6 @@ def _to_spheres(name, columns, vertex, radius) -> SphereSet:
     types = {p: _TYPES[kind] for p, kind, _ in vertex.props}
     colors = [srgb_to_linear(columns[c] / 255.0) if types[c] == "u1" else columns[c]
               for c in _COLORS]
-    colors = np.column_stack(colors)
-    emission = None
-    if set(_EMISSION) <= set(columns):
-        emission = np.column_stack([columns[c] for c in _EMISSION])
-    elif "emission" in columns:  # a strength, times the sphere's color
-        emission = columns["emission"][:, None] * colors
-    spheres = SphereSet(np.column_stack([columns["x"], columns["y"], columns["z"]]),
-                        columns[radius], colors, emission,
-                        **{p: columns.get(p) for p in PER_SPHERE})
+    spheres = spheres_from_columns(np.column_stack([columns["x"], columns["y"], columns["z"]]),
+                                   columns[radius], np.column_stack(colors), columns)
     return spheres.validate(name)

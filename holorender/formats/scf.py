@@ -35,17 +35,16 @@ import numpy as np
 from ..atomic import atomic_write
 from ..errors import InputError, located
 from ..spheres import MATERIAL_PRESETS, PER_SPHERE, SphereSet
-from .base import format_rows, read_bytes
+from .base import EMISSION_COLUMNS, MATERIAL_COLUMNS, format_rows, material_columns, \
+    read_bytes, spheres_from_columns
 
 FIELDS = ("x", "y", "z", "radius", "r", "g", "b")
 HEADER = b"# holorender scene file: x y z radius r g b\n"
 COLUMNS = b"# columns:"  # the first line of a file with more columns
-_EMISSION = ("emission_red", "emission_green", "emission_blue")
-EXTRA_COLUMNS = (*_EMISSION, "emission", *PER_SPHERE)
 # each column's values: (lowest, highest, what the error says), a radius above 0
 _RANGE = {"r": (0, 1, "color outside [0, 1]"), "g": (0, 1, "color outside [0, 1]"),
           "b": (0, 1, "color outside [0, 1]"),
-          **{c: (0, np.inf, "emission must be >= 0") for c in (*_EMISSION, "emission")},
+          **{c: (0, np.inf, "emission must be >= 0") for c in (*EMISSION_COLUMNS, "emission")},
           **{c: (0, 1, f"{c} outside [0, 1]") for c in PER_SPHERE if c != "material"},
           "material": (0, len(MATERIAL_PRESETS) - 1,
                        f"material must be an index 0 to {len(MATERIAL_PRESETS) - 1}")}
@@ -88,8 +87,7 @@ def write_scf(path, spheres: SphereSet) -> None:
     """
     name = os.fspath(path)
     spheres.validate(name)
-    extra = {} if spheres.emission is None else dict(zip(_EMISSION, spheres.emission.T))
-    extra.update({c: getattr(spheres, c) for c in PER_SPHERE if getattr(spheres, c) is not None})
+    extra = material_columns(spheres)
     records = np.column_stack([spheres.centers, spheres.radii, spheres.colors,
                                *extra.values()]).astype(np.float32)
     header = (b" ".join([COLUMNS, *(c.encode() for c in (*FIELDS, *extra))]) + b"\n"
@@ -115,14 +113,14 @@ def _columns(name: str) -> tuple[str, ...]:
     extra = fields[len(FIELDS):]
     if fields[:len(FIELDS)] != FIELDS:
         raise located(name, 1, f"the columns must start with {' '.join(FIELDS)}")
-    unknown = [c for c in extra if c not in EXTRA_COLUMNS]
+    unknown = [c for c in extra if c not in MATERIAL_COLUMNS]
     if unknown:
         raise located(name, 1, f"unknown column {unknown[0]!r} (known: "
-                               f"{' '.join(EXTRA_COLUMNS)})")
+                               f"{' '.join(MATERIAL_COLUMNS)})")
     twice = [c for c in extra if extra.count(c) > 1]
     if twice:
         raise located(name, 1, f"column {twice[0]!r} appears twice")
-    emission = [c for c in extra if c in _EMISSION]
+    emission = [c for c in extra if c in EMISSION_COLUMNS]
     if emission and (len(emission) < 3 or "emission" in extra):
         raise located(name, 1, "emission is the three columns emission_red emission_green "
                                "emission_blue, or one column emission")
@@ -143,14 +141,8 @@ def _spheres_of(values: np.ndarray, fields: tuple[str, ...]) -> SphereSet:
         items = rows[:, 4 * start:4 * stop].view(f"V{4 * (stop - start)}")[:, 0].copy()
         return items.view(np.float32).reshape(n, stop - start)
 
-    colors = field(4, 7)
     extra = {c: field(i, i + 1).reshape(n) for i, c in enumerate(fields) if i >= len(FIELDS)}
-    emission = extra.pop("emission", None)
-    if emission is not None:
-        emission = emission[:, None] * colors
-    elif _EMISSION[0] in extra:
-        emission = np.column_stack([extra.pop(c) for c in _EMISSION])
-    return SphereSet(field(0, 3), field(3, 4).reshape(n), colors, emission, **extra)
+    return spheres_from_columns(field(0, 3), field(3, 4).reshape(n), field(4, 7), extra)
 
 
 def _load_rows(name: str) -> np.ndarray | None:
@@ -199,19 +191,27 @@ def _bad_values(records: np.ndarray, fields: tuple[str, ...]) -> np.ndarray:
                 lo, hi, _ = _RANGE[c]
                 bad[:, i] |= (records[:, i] < lo) | (records[:, i] > hi)
             if c == "material":
-                bad[:, i] |= records[:, i] != np.round(records[:, i])
+                bad[:, i] |= ~_integral(records[:, i])
     return bad
 
 
 def _all_valid(values: np.ndarray, fields: tuple[str, ...]) -> bool:
-    """Whether the (M,) numbers make whole records of finite values in range (whole-array tests)."""
+    """Whether the (M,) numbers make whole records of finite values in range (whole-array
+    tests: a min and a max a column)."""
     if values.size == 0 or values.size % len(fields):
         return False
     records = values.reshape(-1, len(fields))
-    if len(fields) == len(FIELDS):  # the thesis' columns: the quicker tests
-        return bool(np.isfinite(values).all() and records[:, 3].min() > 0
-                    and records[:, 4:].min() >= 0 and records[:, 4:].max() <= 1)
-    return not _bad_values(records, fields).any()
+    lo, hi = records.min(axis=0), records.max(axis=0)
+    ranged = [i for i, c in enumerate(fields) if c in _RANGE]
+    return bool(np.isfinite(values).all() and lo[3] > 0
+                and all(_RANGE[fields[i]][0] <= lo[i] and hi[i] <= _RANGE[fields[i]][1]
+                        for i in ranged)
+                and ("material" not in fields
+                     or _integral(records[:, fields.index("material")]).all()))
+
+
+def _integral(values: np.ndarray) -> np.ndarray:
+    return values == np.round(values)
 
 
 def _check(name: str, data: bytes, values: np.ndarray, fields: tuple[str, ...]) -> None:

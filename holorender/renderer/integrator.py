@@ -371,10 +371,12 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         opening = dr.select(active & (sin2 < 1), sin2 / (1 + dr.safe_sqrt(1 - sin2)), 0)
         return to_center / distance, distance, opening
 
-    def sphere_light_pdf(self, p, index, active):
+    def sphere_light_pdf(self, p, index, active, opening=None):
         """The solid-angle density of :meth:`sample_sphere_light` choosing sphere
-        ``index``'s cone from points ``p`` (0 from inside it)."""
-        _, _, opening = self.cone(p, index, active)
+        ``index``'s cone from points ``p`` (0 from inside it); ``opening``: the cone's
+        1 - cos, where it is known."""
+        if opening is None:
+            _, _, opening = self.cone(p, index, active)
         pmf = dr.gather(mi.Float, self.light_pmf, index, active)
         return dr.select(opening > 0, pmf / (dr.two_pi * opening), 0)
 
@@ -394,7 +396,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         t = self.sphere_distance(mi.Ray3f(si.p, d), index, active, far=False)
         radius = dr.gather(mi.Float, self.radii, index, active)
         ray = mi.Ray3f(si.spawn_ray(d), dr.maximum(t - SPHERE_LIGHT_MARGIN * radius, 0))
-        pdf = dr.select(active, self.sphere_light_pdf(si.p, index, active), 0)
+        pdf = dr.select(active, self.sphere_light_pdf(si.p, index, active, opening), 0)
         emitted = dr.gather(mi.Color3f, self.emission, index, active)
         return ray, d, dr.select(active & (pdf > 0), emitted / pdf, 0), pdf
 
