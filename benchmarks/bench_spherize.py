@@ -1,10 +1,11 @@
 """Spheres generated per second when objects become spheres.
 
 Run from the repository root: ``python benchmarks/bench_spherize.py``. It spherizes the real
-meshes in ``scenes/`` (filled and frame, at quality 1 and 3, radius a quarter of
-the median edge length) and synthetic batches of primitives, and prints the spheres made,
-the time (best of 3, including normals and Phong shading, excluding file reading) and
-the rate. It prints figures only; nothing is asserted.
+meshes in ``scenes/`` (the default ``filled`` fill beside the thesis' FilledTriangle3,
+``thesis``, at quality 1 and 3, and the frame at 3; radius a quarter of the median edge
+length), a 1.3-million-triangle sphere and synthetic batches of primitives, and prints the spheres made, the time (best of
+3, including normals and Phong shading, excluding file reading) and the rate. It prints
+figures only; nothing is asserted.
 """
 
 from __future__ import annotations
@@ -13,9 +14,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+import trimesh
 
 from holorender.formats.off import read_off
 from holorender.geometry import primitives as prim
+from holorender.mesh import Mesh
 from holorender.objects import SpherizeOptions, spherize_mesh
 
 MODELS = Path(__file__).resolve().parents[1] / "scenes"  # the pmp-data meshes (CREDITS.md)
@@ -39,15 +42,23 @@ def main() -> None:
     quiet = lambda message: None
     for name in ("bunny_adaptive.off", "fandisk_quads.off", "beetle.off"):
         mesh = read_off(MODELS / name)
-        for fill, quality in (("filled", 1), ("filled", 3), ("frame", 3)):
+        for fill, quality in (("filled", 1), ("thesis", 1), ("filled", 3), ("thesis", 3),
+                              ("frame", 3)):
             options = SpherizeOptions(quality=quality, fill=fill)
             seconds, spheres = best_of(3, lambda: spherize_mesh(mesh, options, name, quiet))
             row(f"{name} {fill} q={quality}", len(spheres), seconds)
+    sphere = trimesh.creation.icosphere(subdivisions=8)   # 1.3 M evenly sized triangles
+    mesh = Mesh.from_triangles(sphere.vertices, sphere.faces)
+    for fill in ("filled", "thesis"):
+        options = SpherizeOptions(fill=fill)
+        seconds, spheres = best_of(1, lambda: spherize_mesh(mesh, options, "icosphere", quiet))
+        row(f"icosphere, 1.3M triangles, {fill} q=1", len(spheres), seconds)
     rng = np.random.default_rng(0)
     tets = rng.uniform(-1, 1, (10_000, 4, 3))
-    seconds, spheres = best_of(3, lambda: prim.tetrahedron_spheres(tets, "solid", 2, 0.05,
-                                                                   max_spheres=None))
-    row("10,000 random tetrahedra, solid, q=2 r=0.05", len(spheres), seconds)
+    for surface in ("filled", "thesis"):
+        seconds, spheres = best_of(3, lambda: prim.tetrahedron_spheres(
+            tets, "solid", 2, 0.05, max_spheres=None, surface=surface))
+        row(f"10,000 random tetrahedra, solid {surface}, q=2 r=0.05", len(spheres), seconds)
     a, b = rng.uniform(-1, 1, (100_000, 3)), rng.uniform(-1, 1, (100_000, 3))
     seconds, (centers, _, _) = best_of(3, lambda: prim.line_spheres(a, b, 1, 0.01))
     row("100,000 random lines, q=1 r=0.01", len(centers), seconds)

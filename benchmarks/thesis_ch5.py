@@ -1,16 +1,18 @@
 """The thesis' chapter 5 (its results), reproduced: time per frame against quality and against
 radius for a palm tree of filled and of frame triangles, and its figures of objects.
 
-Run from the repository root (about 4 minutes on 2 cores)::
+Run from the repository root (about 6 minutes on 2 cores)::
 
     python benchmarks/thesis_ch5.py                 # writes benchmarks/ch5/
     python benchmarks/thesis_ch5.py --out /tmp/ch5 --still 640 480 64
 
 It builds a palm tree as a triangle mesh (a bent trunk tube and nine drooping fronds, vertex
-colors) and spherizes it, filled and as a frame, at each quality (radius fixed) and each
-radius (quality 1). For every case it measures, in this process, the spheres made and the
-time of one frame on a scene built and warm (its kernels compiled, as in a turntable or the
-viewer): the preview (``holorender preview``'s settings) and a final still. It writes:
+colors) and spherizes it -- filled the thesis' way (FilledTriangle3, ``--fill thesis``),
+filled by the default fill (spheres ``2r/q`` apart) and as a frame -- at each quality
+(radius fixed) and each radius (quality 1). For every case it measures, in this process,
+the spheres made and the time of one frame on a scene built and warm (its kernels
+compiled, as in a turntable or the viewer): the preview (``holorender preview``'s
+settings) and a final still. It writes:
 
 * ``fig12.png``: seconds per frame against quality (Figure 12), the sphere counts on a
   second axis; ``fig13.png`` the same against radius (Figure 13);
@@ -48,7 +50,7 @@ QUALITIES = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0)
 RADII = (0.01, 0.015, 0.02, 0.03, 0.05, 0.08)
 RADIUS = 0.02    # Figure 12's radius
 QUALITY = 1.0    # Figure 13's quality
-FILLS = ("filled", "frame")
+FILLS = ("thesis", "filled", "frame")
 PRIMITIVE_SCENES = ("point", "line", "triangle-filled", "polygon", "tetrahedron-solid",
                     "pyramid")
 
@@ -148,7 +150,7 @@ def plot(rows, sweep: str, label: str, path: Path, args) -> None:
     fig, seconds = plt.subplots(figsize=(7, 4.2), dpi=110)
     counts = seconds.twinx()
     width, height, spp = args.still
-    for fill, color in zip(FILLS, ("tab:green", "tab:brown"), strict=True):
+    for fill, color in zip(FILLS, ("tab:green", "tab:blue", "tab:brown"), strict=True):
         own = [r for r in rows if r["sweep"] == sweep and r["fill"] == fill]
         x = [r["value"] for r in own]
         seconds.plot(x, [r["still"] for r in own], "o-", color=color,
@@ -209,7 +211,8 @@ def main(argv=None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="thesis_ch5_") as folder:
         source = write_off(Path(folder) / "palm.off")
-        print("the palm tree's mesh: filled and frame triangles")
+        print("the palm tree's mesh: filled (the thesis' way and the default) and frame "
+              "triangles")
         rows = measure(source, args)
         plot(rows, "quality", f"quality (radius {RADIUS})", args.out / "fig12.png", args)
         plot(rows, "radius", f"radius (quality {QUALITY:g})", args.out / "fig13.png", args)

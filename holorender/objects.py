@@ -3,16 +3,18 @@ primitives become a shaded :class:`~holorender.spheres.SphereSet`.
 
 Every object is reduced to two kinds of parts, each handled as whole arrays:
 
-* triangles with a normal and a color at each corner, filled with spheres
-  (:func:`~holorender.geometry.primitives.filled_triangle_spheres`), each sphere taking the
-  corner normals and colors interpolated at its barycentric weights;
+* triangles with a normal and a color at each corner, filled with spheres about ``2r/q``
+  apart (:func:`~holorender.geometry.surface_fill.surface_spheres`; fill ``thesis``: the
+  thesis' FilledTriangle3, :func:`~holorender.geometry.primitives.filled_triangle_spheres`),
+  each sphere taking the corner normals and colors interpolated at its barycentric weights;
 * edges between vertices with normals and colors, drawn as frames (each edge once, each
   vertex once), each sphere taking its edge's end normals interpolated along it.
 
-Solid tetrahedra and pyramids are filled by recursive splitting; their spheres take the
-direction from the primitive's centroid as their normal. Colors then come from the
-shading: ``thesis`` (per-sphere Phong, :mod:`holorender.shading`), ``flat`` (one color) or
-``mesh`` (the file's own vertex or face colors).
+Solid tetrahedra and pyramids are filled by recursive splitting inside a shell of their
+filled faces; their spheres take the direction from the primitive's centroid as their
+normal. Colors then come from the shading: ``thesis`` (per-sphere Phong,
+:mod:`holorender.shading`), ``flat`` (one color) or ``mesh`` (the file's own vertex or face
+colors).
 """
 
 from __future__ import annotations
@@ -28,12 +30,13 @@ from .config import DIRECTION, RGB, TERMS, Choice, Number, Optional, Options, Wh
 from .errors import InputError, to_stderr
 from .geometry import primitives as prim
 from .geometry.normals import corner_normals, polygon_normals, triangulate, vertex_normals
+from .geometry.surface_fill import SurfaceFill
 from .mesh import Mesh
 from .shading import (PhongParams, interpolate_normals, lerp_normals, normalize, phong_colors,
                       radial_normals)
 from .spheres import SphereSet
 
-FILLS = ("frame", "filled", "hollow", "solid")  # a .tfo file gives each primitive its own
+FILLS = ("filled", "thesis", "frame", "hollow", "solid")  # .tfo: each primitive its own
 SHADINGS = ("auto", "thesis", "flat", "mesh")
 AUTO_RADIUS_FRACTION = 0.25  # of the median edge length
 _THESIS = PhongParams()
@@ -55,7 +58,10 @@ class SpherizeOptions(Options):
         "below 1 the spheres leave gaps, at 1 they touch, above 1 they overlap", "spherize")
     radius: float | None = setting(None, Optional(Number(positive=True)), "sphere radius",
                                    "spherize", shown="a quarter of the median edge length, said")
-    fill: str = setting("filled", Choice(FILLS), "meshes: filled or frame", "spherize")
+    fill: str = setting("filled", Choice(FILLS),
+                        "meshes: filled (spheres 2r/q apart, closed from quality 1.2), thesis "
+                        "(the thesis' FilledTriangle3) or frame; .tfo files: thesis fills their "
+                        "triangles, polygons and volumes the thesis' way", "spherize")
     shading: str = setting("auto", Choice(SHADINGS),
                            "thesis: per-sphere Phong; flat: --color; mesh: the file's colors; "
                            "auto: thesis for sphere files (spherize) and the holodeck look, "
@@ -128,8 +134,8 @@ def spherize_mesh(mesh: Mesh, options: SpherizeOptions, source: str = "mesh",
 
     Normals are the area-weighted vertex normals; ``mesh`` shading takes the vertex colors
     (interpolated) or else the face colors."""
-    if options.fill not in ("filled", "frame"):
-        raise InputError(f"{source}: a mesh is spherized 'filled' or 'frame', not "
+    if options.fill not in ("filled", "thesis", "frame"):
+        raise InputError(f"{source}: a mesh is spherized 'filled', 'thesis' or 'frame', not "
                          f"{options.fill!r} (solid needs .tfo tetrahedra or pyramids)")
     triangles, face_of = triangulate(mesh)
     if len(triangles) == 0:
@@ -149,15 +155,15 @@ def spherize_mesh(mesh: Mesh, options: SpherizeOptions, source: str = "mesh",
         corner_colors = vertex_colors[triangles]
     elif face_colors is not None:
         corner_colors = np.repeat(face_colors[face_of][:, None], 3, axis=1)
-    return _filled(mesh.vertices[triangles], normals[triangles], corner_colors, radius,
+    return _filled(mesh.vertices, triangles, normals[triangles], corner_colors, radius,
                    options, source)
 
 
 def spherize_triangles(vertices: np.ndarray, normals: np.ndarray, options: SpherizeOptions,
                        source: str = "triangles", announce=None) -> SphereSet:
     """Triangles ``(T, 3, 3)`` with corner normals ``(T, 3, 3)`` (an .iof file's contents)."""
-    if options.fill not in ("filled", "frame"):
-        raise InputError(f"{source}: triangles are spherized 'filled' or 'frame', "
+    if options.fill not in ("filled", "thesis", "frame"):
+        raise InputError(f"{source}: triangles are spherized 'filled', 'thesis' or 'frame', "
                          f"not {options.fill!r}")
     if options.shading == "mesh":
         raise InputError(f"{source}: an .iof file has no colors for --shading mesh")
@@ -169,7 +175,7 @@ def spherize_triangles(vertices: np.ndarray, normals: np.ndarray, options: Spher
         point_normals = np.zeros_like(points)
         point_normals[corner.ravel()] = normals.reshape(-1, 3)  # one of each vertex's corners
         return _frame(points, point_normals, None, edges, radius, options, source)
-    return _filled(vertices, normals, None, radius, options, source)
+    return _filled(points, corner.reshape(-1, 3), normals, None, radius, options, source)
 
 
 # ------------------------------------------------------------------------------ surfaces
@@ -298,12 +304,12 @@ def _flat_polygons(shapes, fill, radius, options):
             return centers, lerp_normals(normals[ends[:, 0]], normals[ends[:, 1]], t)
         return prim.frame_sphere_count(mesh.vertices, edges, q, radius), frame
     triangles, _ = triangulate(mesh)
-    tri = mesh.vertices[triangles]
+    count, make = _triangle_fill(mesh.vertices, triangles, q, radius, options.fill)
 
     def filled():
-        centers, owner, bary = prim.filled_triangle_spheres(tri, q, radius, max_spheres=None)
+        centers, owner, bary = make()
         return centers, interpolate_normals(normals[triangles][owner], bary)
-    return prim.filled_triangle_count(tri, q, radius), filled
+    return count, filled
 
 
 def _volumes(kind, fill, pts, radius, options):
@@ -311,12 +317,13 @@ def _volumes(kind, fill, pts, radius, options):
     ``(count, build)``."""
     fill = "solid" if fill == "filled" else fill
     tetrahedra = kind == "tetrahedron"
+    surface = "thesis" if options.fill == "thesis" else "filled"
     count = (prim.tetrahedron_count if tetrahedra else prim.pyramid_count)(
-        pts, fill, options.quality, radius)
+        pts, fill, options.quality, radius, surface)
 
     def build():
         make = prim.tetrahedron_spheres if tetrahedra else prim.pyramid_spheres
-        spheres = make(pts, fill, options.quality, radius, max_spheres=None)
+        spheres = make(pts, fill, options.quality, radius, max_spheres=None, surface=surface)
         centroid = pts.mean(axis=1)[spheres.owner]
         if fill == "solid":
             return spheres.centers, radial_normals(spheres.centers, centroid)
@@ -336,11 +343,24 @@ def _volumes(kind, fill, pts, radius, options):
 
 
 # ------------------------------------------------------------------------------ parts
-def _filled(tri, tri_normals, tri_colors, radius, options, source) -> SphereSet:
-    """Triangles ``(T, 3, 3)`` filled with spheres; corner normals and colors ``(T, 3, 3)``."""
-    _check_count(prim.filled_triangle_count(tri, options.quality, radius), options, source)
-    centers, owner, bary = prim.filled_triangle_spheres(tri, options.quality, radius,
-                                                        max_spheres=None)
+def _triangle_fill(vertices, triangles, quality, radius, fill):
+    """``(sphere count, build)`` of triangles ``(T, 3)`` into ``vertices (V, 3)`` filled
+    ``fill`` (``thesis``: FilledTriangle3; else spheres ``2r/q`` apart); ``build()`` gives
+    ``(centers (M, 3), owner (M,) triangle, bary (M, 3))``."""
+    if fill == "thesis":
+        tri = vertices[triangles]
+        return (prim.filled_triangle_count(tri, quality, radius),
+                lambda: prim.filled_triangle_spheres(tri, quality, radius, max_spheres=None))
+    surface = SurfaceFill(vertices, triangles, quality, radius)
+    return len(surface), surface.spheres
+
+
+def _filled(vertices, triangles, tri_normals, tri_colors, radius, options, source) -> SphereSet:
+    """Triangles ``(T, 3)`` into ``vertices (V, 3)`` filled with spheres; corner normals and
+    colors ``(T, 3, 3)``."""
+    count, make = _triangle_fill(vertices, triangles, options.quality, radius, options.fill)
+    _check_count(count, options, source)
+    centers, owner, bary = make()
     normals = interpolate_normals(tri_normals[owner], bary)
     colors = None if tri_colors is None else np.einsum("mk,mkc->mc", bary, tri_colors[owner])
     return _spheres(centers, radius, _shade(normals, colors, options))

@@ -73,21 +73,24 @@ QUALITIES = (0.5, 1.0, 2.0, 3.0)
 
 def side_by_side(kind: str, fill: str, vertices: np.ndarray, qualities=QUALITIES,
                  radius: float = 0.06, spacing: float = 1.2) -> SphereSet:
-    """One primitive spherized at each quality, the copies side by side along x."""
+    """One primitive spherized at each quality the thesis' way (its figures), the copies
+    side by side along x."""
     parts = []
     for i, quality in enumerate(qualities):
         shifted = vertices + [i * spacing, 0, 0]
         parts.append(spherize_primitives([Primitive(kind, fill, shifted)],
-                                         SpherizeOptions(quality=quality, radius=radius)))
+                                         SpherizeOptions(quality=quality, radius=radius,
+                                                         fill="thesis")))
     return SphereSet(np.concatenate([p.centers for p in parts]),
                      np.concatenate([p.radii for p in parts]),
                      np.concatenate([p.colors for p in parts]))
 
 
 def figure7() -> SphereSet:
-    """A solid tetrahedron, and beside it the same one with its frame drawn over it."""
+    """A solid tetrahedron, and beside it the same one with its frame drawn over it (the
+    thesis' fill)."""
     tet = np.array([[-0.5, 0, -0.3], [0.5, 0, -0.3], [0, 0, 0.55], [0, 0.8, 0]])
-    options = SpherizeOptions(quality=1.0, radius=0.04)
+    options = SpherizeOptions(quality=1.0, radius=0.04, fill="thesis")
     parts = [spherize_primitives([Primitive("tetrahedron", "solid", tet)], options),
              spherize_primitives([Primitive("tetrahedron", "solid", tet + [1.3, 0, 0]),
                                   Primitive("tetrahedron", "frame", tet + [1.3, 0, 0])], options)]

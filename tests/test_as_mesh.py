@@ -41,14 +41,17 @@ def test_the_mesh_fills_the_silhouette_of_its_spheres():
     assert inside.sum() > 0.25 * mesh.size
     assert (inside & ~outline).sum() <= 0.01 * inside.sum()
     assert 0.75 < inside.sum() / outline.sum() < 1.0
-    # a closed surface: nothing shows through it, where small spheres at quality 1 leave
-    # gaps (measured: 251 of 1031 pixels inside their outline)
+    # a closed surface: nothing shows through it, nor through the default fill of small
+    # spheres at quality 1, where the thesis' FilledTriangle3 leaves gaps (measured: 251 of
+    # 1031 pixels inside their outline) and so does the default fill at quality 0.5
     def see_through(alpha):
         within = binary_erosion(binary_fill_holes(alpha > 0.5), iterations=2)
         return ((alpha < 0.99) & within).sum() / within.sum()
 
     assert see_through(coverage(CUBE, as_mesh=True, radius=0.04)) == 0
-    assert see_through(coverage(CUBE, radius=0.04)) > 0.1
+    assert see_through(coverage(CUBE, radius=0.04)) == 0
+    assert see_through(coverage(CUBE, radius=0.04, fill="thesis")) > 0.1
+    assert see_through(coverage(CUBE, radius=0.04, quality=0.5)) > 0.1
 
 
 def test_the_mesh_takes_the_spheres_colors(tmp_path):

@@ -9,6 +9,7 @@ import pytest
 
 from holorender.errors import InputError
 from holorender.geometry import primitives as P
+from holorender.geometry.surface_fill import surface_sphere_count
 from holorender import shading as S
 
 
@@ -300,16 +301,20 @@ def test_solid_tetrahedron_counts(scale, q, r):
     tet = UNIT_TET * scale
     L = expected_levels(scale ** 3 / 6, q, r)
     assert P.tetrahedron_levels(tet, q, r)[0] == L
-    assert P.tetrahedron_count(tet, "solid", q, r) == 8 ** L
-    res = P.tetrahedron_spheres(tet, "solid", q, r)
+    assert P.tetrahedron_count(tet, "solid", q, r, surface="thesis") == 8 ** L
+    res = P.tetrahedron_spheres(tet, "solid", q, r, surface="thesis")
     assert len(res) == 8 ** L and res.fill == "solid"
+    # by default the leaves sit inside a shell of the filled faces
+    shell = P.tetrahedron_count(tet, "hollow", q, r)
+    assert P.tetrahedron_count(tet, "solid", q, r) == 8 ** L + shell
+    assert len(P.tetrahedron_spheres(tet, "solid", q, r)) == 8 ** L + shell
 
 
 def test_solid_tetrahedra_inside_and_split_volumes():
     rng = np.random.default_rng(5)
     tets = rng.uniform(-1, 1, (30, 4, 3))
     q, r = 1.0, 0.06
-    res = P.tetrahedron_spheres(tets, "solid", q, r)
+    res = P.tetrahedron_spheres(tets, "solid", q, r, surface="thesis")
     L = P.tetrahedron_levels(tets, q, r)
     assert np.array_equal(np.bincount(res.owner, minlength=30), 8 ** L)
     w = tet_weights(res.centers, tets[res.owner])
@@ -320,6 +325,12 @@ def test_solid_tetrahedra_inside_and_split_volumes():
         vol = P.tetrahedron_volumes(leaves)
         assert np.allclose(vol, 1 / 6 / 8 ** level)
     assert len(np.unique(np.round(res.centers, 9), axis=0)) == len(res)
+    # with the shell: its spheres on the faces (one weight zero), the leaves inside
+    full = P.tetrahedron_spheres(tets, "solid", q, r)
+    w = tet_weights(full.centers, tets[full.owner])
+    assert w.min() > -1e-9 and np.allclose(w, full.weights)
+    on_face = np.abs(w).min(axis=1) < 1e-9
+    assert on_face.sum() == P.tetrahedron_count(tets, "hollow", q, r)
 
 
 def test_tetrahedron_frame_and_hollow():
@@ -333,15 +344,22 @@ def test_tetrahedron_frame_and_hollow():
     a, b = UNIT_TET[e[:, 0]], UNIT_TET[e[:, 1]]
     assert np.allclose(fr.centers, a + fr.t[:, None] * (b - a))
 
-    ho = P.tetrahedron_spheres(UNIT_TET, "hollow", q, r)
     faces = UNIT_TET[P.TET_FACES]
     k = P.triangle_levels(faces, q, r)
-    assert len(ho) == (4 ** k).sum() == P.tetrahedron_count(UNIT_TET, "hollow", q, r)
-    assert np.allclose(np.einsum("mv,mvc->mc", ho.bary, faces[ho.part]), ho.centers)
-    assert ho.bary.min() >= 0
-    # on the surface: some weight w.r.t. the tetrahedron is zero
-    w = tet_weights(ho.centers, np.broadcast_to(UNIT_TET, (len(ho), 4, 3)))
-    assert np.abs(w).min(axis=1).max() < 1e-12 and w.min() > -1e-12
+    thesis = P.tetrahedron_spheres(UNIT_TET, "hollow", q, r, surface="thesis")
+    assert len(thesis) == (4 ** k).sum() == P.tetrahedron_count(UNIT_TET, "hollow", q, r,
+                                                                 surface="thesis")
+    ho = P.tetrahedron_spheres(UNIT_TET, "hollow", q, r)
+    # the four faces as one surface: the six edges and four corners drawn once
+    assert len(ho) == surface_sphere_count(UNIT_TET, P.TET_FACES, q, r) \
+        == P.tetrahedron_count(UNIT_TET, "hollow", q, r)
+    assert len(np.unique(np.round(ho.centers, 9), axis=0)) == len(ho)
+    for res in (thesis, ho):
+        assert np.allclose(np.einsum("mv,mvc->mc", res.bary, faces[res.part]), res.centers)
+        assert res.bary.min() >= 0
+        # on the surface: some weight w.r.t. the tetrahedron is zero
+        w = tet_weights(res.centers, np.broadcast_to(UNIT_TET, (len(res), 4, 3)))
+        assert np.abs(w).min(axis=1).max() < 1e-12 and w.min() > -1e-12
 
 
 def test_tet_faces_point_outwards():
@@ -378,23 +396,32 @@ def test_pyramid_frame():
 
 def test_pyramid_hollow_and_solid():
     q, r = 1.0, 0.04
-    ho = P.pyramid_spheres(PYR, "hollow", q, r)
     faces = PYR[P.PYRAMID_FACES]
-    assert len(ho) == (4 ** P.triangle_levels(faces, q, r)).sum()
-    assert set(np.unique(ho.part)) == set(range(6))
-    assert np.allclose(np.einsum("mv,mvc->mc", ho.bary, faces[ho.part]), ho.centers)
+    thesis = P.pyramid_spheres(PYR, "hollow", q, r, surface="thesis")
+    assert len(thesis) == (4 ** P.triangle_levels(faces, q, r)).sum()
+    ho = P.pyramid_spheres(PYR, "hollow", q, r)
+    assert len(ho) == surface_sphere_count(PYR, P.PYRAMID_FACES, q, r)
+    for res in (thesis, ho):
+        assert set(np.unique(res.part)) == set(range(6))
+        assert np.allclose(np.einsum("mv,mvc->mc", res.bary, faces[res.part]), res.centers)
 
-    so = P.pyramid_spheres(PYR, "solid", q, r)
     tets = PYR[P.PYRAMID_TETS]
     L = P.tetrahedron_levels(tets, q, r)
-    assert len(so) == (8 ** L).sum() == P.pyramid_count(PYR, "solid", q, r)
+    so = P.pyramid_spheres(PYR, "solid", q, r, surface="thesis")
+    assert len(so) == (8 ** L).sum() == P.pyramid_count(PYR, "solid", q, r, surface="thesis")
     w = tet_weights(so.centers, tets[so.part])
     assert w.min() > 0                                    # inside its half of the pyramid
-    # several pyramids at once, owners in order
+    so = P.pyramid_spheres(PYR, "solid", q, r)            # inside the hollow pyramid's shell
+    assert len(so) == (8 ** L).sum() + len(ho) == P.pyramid_count(PYR, "solid", q, r)
+    w = tet_weights(so.centers, tets[so.part])
+    assert w.min() > -1e-9 and np.allclose(w, so.weights)
+    # several pyramids at once: each sphere in its own
     many = np.stack([PYR, PYR * 2 + 1])
     res = P.pyramid_spheres(many, "solid", q, r)
-    assert (np.diff(res.owner) >= 0).all() and set(res.owner) == {0, 1}
-    assert len(res) == P.pyramid_count(many, "solid", q, r)
+    assert set(res.owner) == {0, 1} and len(res) == P.pyramid_count(many, "solid", q, r)
+    w = tet_weights(res.centers, many[res.owner][:, P.PYRAMID_TETS][np.arange(len(res)),
+                                                                      res.part])
+    assert w.min() > -1e-9
 
 
 # ----------------------------------------------------------------------------- vectorized

@@ -28,6 +28,7 @@ from holorender.formats.off import read_off
 from holorender.formats.tfo import read_tfo
 from holorender.geometry import primitives as prim
 from holorender.geometry.normals import smooth_triangles
+from holorender.geometry.surface_fill import surface_sphere_count
 from holorender.mesh import Mesh
 from holorender.objects import SpherizeOptions, spherize_mesh, spherize_primitives, \
     spherize_triangles
@@ -190,7 +191,10 @@ def test_filled_mesh_count_and_spheres_on_the_plane(quality, radius):
     tris = np.vstack([SQUARE_TRIS, [[1, 4, 2]]])
     spheres = spherize_mesh(Mesh.from_triangles(verts, tris),
                             SpherizeOptions(quality=quality, radius=radius))
-    assert len(spheres) == prim.filled_triangle_count(verts[tris], quality, radius)
+    assert len(spheres) == surface_sphere_count(verts, tris, quality, radius)
+    thesis = spherize_mesh(Mesh.from_triangles(verts, tris),
+                           SpherizeOptions(quality=quality, radius=radius, fill="thesis"))
+    assert len(thesis) == prim.filled_triangle_count(verts[tris], quality, radius)
     normal = rot[:, 2]
     distance = (spheres.centers - verts[0]) @ normal
     assert np.abs(distance).max() < 1e-5
@@ -227,7 +231,7 @@ def test_iof_frame_draws_shared_edges_and_vertices_once():
 # ------------------------------------------------------------------- 4. --max-spheres
 def test_max_spheres_refusal_names_the_count_mesh():
     mesh = Mesh.from_triangles(SQUARE, SQUARE_TRIS)
-    want = prim.filled_triangle_count(SQUARE[SQUARE_TRIS], 1, 0.01)
+    want = surface_sphere_count(SQUARE, SQUARE_TRIS, 1, 0.01)
     assert want > 1000
     with pytest.raises(InputError, match=rf"sq\.off: would make {want:,} spheres, more than "
                                          r"the limit of 1,000"):
@@ -259,7 +263,7 @@ def test_max_spheres_refusal_names_the_count_tfo(name, radius):
     elif p.kind == "line":
         want = prim.line_sphere_count(p.vertices[0], p.vertices[1], 1, radius)
     else:
-        want = prim.filled_triangle_count(p.vertices, 1, radius)
+        want = surface_sphere_count(p.vertices, [[0, 1, 2]], 1, radius)
     assert want > 1000
     with pytest.raises(InputError, match=rf"{re.escape(name)}: would make {want:,} spheres, "
                                          r"more than the limit of 1,000"):
@@ -387,7 +391,8 @@ def test_solid_tetrahedron_spheres_lie_inside():
     spheres = load_source(SCENES / "tetrahedron-solid.tfo", SpherizeOptions(radius=0.1))
     assert len(spheres) == prim.tetrahedron_count(tet, "solid", 1, 0.1)
     bary = barycentric(tet, spheres.centers)
-    assert (bary >= -1e-9).all()
+    assert (bary >= -1e-6).all()   # float32 centers; the shell's on the faces
+    assert (np.abs(bary).min(axis=1) < 1e-6).sum() == prim.tetrahedron_count(tet, "hollow", 1, 0.1)
 
 
 def test_hollow_and_frame_tetrahedra_lie_on_faces_and_edges():
@@ -567,7 +572,8 @@ def test_cli_render_toml_with_spherize_table(tmp_path):
     (["spherize", "missing.off", "-o", "m.scf"], "missing.off: no such file"),
     (["render", "missing.off", "-o", "m.png", "--quiet"], "missing.off: no such file"),
     (["spherize", "{syntax}", "-o", "m.scf"], "syntax.tfo:4:"),
-    (["spherize", "{mesh}", "-o", "m.scf", "--fill", "solid"], "'filled' or 'frame', not 'solid'"),
+    (["spherize", "{mesh}", "-o", "m.scf", "--fill", "solid"],
+     "'filled', 'thesis' or 'frame', not 'solid'"),
     (["spherize", "{mesh}", "-o", "m.png"], "spheres are written as .scf or .ply"),
     (["convert", "{tfo}", "-o", "m.iof"], "x.tfo: not a mesh"),
     (["convert", "{mesh}", "-o", "m.scf"], "convert writes .iof"),

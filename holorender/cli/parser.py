@@ -204,6 +204,7 @@ def build_parser() -> Parser:
         epilog="examples:\n"
                "  holorender spherize scenes/bunny_adaptive.off -o bunny.scf --quality 3 --radius 0.002\n"
                "  holorender spherize scenes/tetrahedron-solid.tfo -o tet.scf --quality 2\n"
+               "  holorender spherize scenes/chamfer-cube.off -o cube.scf --fill thesis   # FilledTriangle3\n"
                "  holorender spherize model.off -o model.scf --fill frame --shading flat --color 0.9,0.5,0.1")
     cmd.add_argument("source", metavar="SOURCE", help="mesh, .iof or .tfo file")
     cmd.add_argument("-o", "--output", required=True, metavar="SPHERES",

@@ -13,7 +13,9 @@ All spheres have the radius ``r``; ``q`` says how densely they are packed. Below
 neighbouring spheres leave gaps, at ``q = 1`` they (about) touch, above 1 they overlap:
 
 * lines: neighbours at most ``2r/q`` apart (exactly touching at ``q = 1``);
-* filled triangles: ``k = floor(q * log4(area / (pi r^2)))`` levels of midpoint subdivision;
+* filled triangles the thesis' way (FilledTriangle3): ``k = floor(q * log4(area / (pi r^2)))``
+  levels of midpoint subdivision (the default fill of surfaces, spheres ``2r/q`` apart, is
+  :mod:`~holorender.geometry.surface_fill`);
 * solid tetrahedra: split while ``cbrt(V / 2.3 / pi) > r / q`` (see
   :func:`tetrahedron_levels` for why ``r / q`` and not the brief's ``q * r``).
 
@@ -37,6 +39,9 @@ from functools import lru_cache
 import numpy as np
 
 from ..errors import InputError
+from .checks import (as_indices, as_points, check_limit, check_qr, tolerant_ceil,
+                     tolerant_floor)
+from .surface_fill import surface_sphere_count, surface_spheres
 
 __all__ = [
     "MAX_SPHERES", "TET_EDGES", "TET_FACES", "PYRAMID_EDGES", "PYRAMID_FACES", "PYRAMID_TETS",
@@ -74,77 +79,12 @@ PYRAMID_TETS = np.array([[0, 1, 2, 4], [0, 2, 3, 4]], dtype=np.int64)
 #: Fill modes of tetrahedra and pyramids.
 VOLUME_FILLS = ("frame", "hollow", "solid")
 
-# Relative tolerance of the floor/ceil in the count formulas, so that a length of exactly
-# 5 diameters gives 5 intervals and not 6 because 1/0.2 came out as 5.000000000000001.
-_TOL = 1e-9
 # Levels are clipped here (4**60 spheres are refused by any limit anyway); it keeps the
 # level arithmetic finite for absurd radii.
 _MAX_LEVEL = 60
 
 
 # --------------------------------------------------------------------------- helpers
-
-def _check_qr(quality, radius):
-    try:
-        q, r = float(quality), float(radius)
-    except (TypeError, ValueError):
-        raise InputError(f"quality and radius must be numbers, got {quality!r}, {radius!r}")
-    if not (math.isfinite(q) and q > 0):
-        raise InputError(f"quality must be a finite number > 0, got {quality!r}")
-    if not (math.isfinite(r) and r > 0):
-        raise InputError(f"radius must be a finite number > 0, got {radius!r}")
-    return q, r
-
-
-def _points(x, tail: tuple[int, ...], name: str) -> np.ndarray:
-    """``x`` as float64 ``(K, *tail)``; a single primitive ``tail`` gets a leading axis."""
-    try:
-        a = np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InputError(f"{name}: not an array of numbers")
-    if a.shape == tail:
-        a = a[None]
-    if a.ndim != len(tail) + 1 or a.shape[1:] != tail:
-        want = "(K, " + ", ".join(map(str, tail)) + ")"
-        raise InputError(f"{name}: expected shape {want}, got {a.shape}")
-    if not np.isfinite(a).all():
-        i = int(np.argmax(~np.isfinite(a).reshape(len(a), -1).all(axis=1)))
-        raise InputError(f"{name}: entry {i} is not finite")
-    return a
-
-
-def _indices(x, n: int, width: int | None, name: str) -> np.ndarray:
-    a = np.asarray(x)
-    if a.size == 0:
-        a = a.reshape((0, width) if width else (0,))
-    if not (np.issubdtype(a.dtype, np.integer)
-            or (np.issubdtype(a.dtype, np.floating) and np.array_equal(a, np.round(a)))):
-        raise InputError(f"{name}: indices must be integers")
-    a = a.astype(np.int64)
-    if width is not None and (a.ndim != 2 or a.shape[1] != width):
-        raise InputError(f"{name}: expected shape (E, {width}), got {a.shape}")
-    if width is None and a.ndim != 1:
-        raise InputError(f"{name}: expected a 1-D array, got shape {a.shape}")
-    if a.size and (a.min() < 0 or a.max() >= n):
-        bad = int(a[(a < 0) | (a >= n)].flat[0])
-        raise InputError(f"{name}: vertex index {bad} out of range (0..{n - 1})")
-    return a
-
-
-def _ceil(x: np.ndarray) -> np.ndarray:
-    return np.ceil(x - _TOL * np.maximum(1.0, np.abs(x)))
-
-
-def _floor(x: np.ndarray) -> np.ndarray:
-    return np.floor(x + _TOL * np.maximum(1.0, np.abs(x)))
-
-
-def _check_limit(total: int, max_spheres, what: str) -> None:
-    if total > (max_spheres if max_spheres is not None else 2 ** 62):
-        raise InputError(
-            f"{what}: {float(total):.3g} spheres exceed the limit of {max_spheres} "
-            f"(use a larger radius or a lower quality)")
-
 
 def _exact_total(levels: np.ndarray, base: int) -> int:
     """Exact ``sum(base ** levels)`` as a Python int (no overflow)."""
@@ -165,8 +105,8 @@ def _normalize_fill(fill) -> str:
 
 def point_spheres(p, radius) -> tuple[np.ndarray, np.ndarray]:
     """One sphere per point: ``p (K,3)`` -> ``(centers (K,3) float64, owner (K,) int64)``."""
-    _check_qr(1.0, radius)
-    c = _points(p, (3,), "points").copy()
+    check_qr(1.0, radius)
+    c = as_points(p, (3,), "points").copy()
     return c, np.arange(len(c), dtype=np.int64)
 
 
@@ -178,7 +118,7 @@ def _line_counts(a: np.ndarray, b: np.ndarray, q: float, r: float) -> np.ndarray
     d = np.linalg.norm(b - a, axis=1)
     with np.errstate(over="ignore", invalid="ignore"):
         x = d * q / (2.0 * r)
-        n = np.maximum(1.0, _ceil(x))
+        n = np.maximum(1.0, tolerant_ceil(x))
     return np.where(d > 0, n + 1.0, 1.0)
 
 
@@ -213,8 +153,8 @@ def _float_total_to_int(counts: np.ndarray, what: str) -> int:
 
 def line_sphere_count(a, b, quality, radius) -> int:
     """Number of spheres :func:`line_spheres` makes, without allocating them."""
-    q, r = _check_qr(quality, radius)
-    a, b = _points(a, (3,), "line starts"), _points(b, (3,), "line ends")
+    q, r = check_qr(quality, radius)
+    a, b = as_points(a, (3,), "line starts"), as_points(b, (3,), "line ends")
     if a.shape != b.shape:
         raise InputError(f"lines: {len(a)} starts but {len(b)} ends")
     return _float_total_to_int(_line_counts(a, b, q, r), "lines")
@@ -233,13 +173,13 @@ def line_spheres(a, b, quality, radius, *, max_spheres=MAX_SPHERES
     Returns ``(centers (M,3), owner (M,) int64 line index, t (M,) in [0, 1])`` with
     ``center = a[owner] + t (b - a)[owner]``; spheres are grouped by line, in order of ``t``.
     """
-    q, r = _check_qr(quality, radius)
-    a, b = _points(a, (3,), "line starts"), _points(b, (3,), "line ends")
+    q, r = check_qr(quality, radius)
+    a, b = as_points(a, (3,), "line starts"), as_points(b, (3,), "line ends")
     if a.shape != b.shape:
         raise InputError(f"lines: {len(a)} starts but {len(b)} ends")
     counts = _line_counts(a, b, q, r)
     total = _float_total_to_int(counts, "lines")
-    _check_limit(total, max_spheres, "lines")
+    check_limit(total, max_spheres, "lines")
     counts = counts.astype(np.int64)
     owner, t = _spread(counts, first=0, denom=np.maximum(counts - 1, 1))
     centers = _along(a, b - a, counts, t)
@@ -257,7 +197,13 @@ def unique_edges(edges) -> np.ndarray:
         raise InputError(f"edges: expected shape (E, 2), got {e.shape}")
     e = np.sort(e, axis=1)
     e = e[e[:, 0] != e[:, 1]]
-    return np.unique(e, axis=0) if len(e) else e
+    if not len(e):
+        return e
+    # one integer per pair, in the pairs' lexicographic order: a 1-D unique, many times
+    # faster than unique(axis=0)'s rows
+    n = int(e[:, 1].max()) + 1
+    key = np.unique(e[:, 0] * n + e[:, 1])
+    return np.stack([key // n, key % n], axis=1)
 
 
 def triangle_edges(triangles) -> np.ndarray:
@@ -288,9 +234,9 @@ def polygon_edges(face_sizes, face_indices) -> np.ndarray:
 
 
 def _frame_plan(vertices, edges, quality, radius):
-    q, r = _check_qr(quality, radius)
-    v = _points(vertices, (3,), "vertices")
-    e = _indices(edges, len(v), 2, "edges")
+    q, r = check_qr(quality, radius)
+    v = as_points(vertices, (3,), "vertices")
+    e = as_indices(edges, len(v), 2, "edges")
     if len(e) == 0:
         return v, e, np.zeros(0, np.int64), np.zeros(0), np.zeros(0, np.int64)
     lo, hi = e.min(axis=1), e.max(axis=1)
@@ -327,7 +273,7 @@ def frame_spheres(vertices, edges, quality, radius, *, max_spheres=MAX_SPHERES):
     """
     v, e, first, interior, used = _frame_plan(vertices, edges, quality, radius)
     total = len(used) + _float_total_to_int(interior, "frame")
-    _check_limit(total, max_spheres, "frame")
+    check_limit(total, max_spheres, "frame")
     if len(e) == 0:
         return (np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros(0), np.zeros(0, bool),
                 np.zeros(0, np.int64))
@@ -355,7 +301,7 @@ def frame_spheres(vertices, edges, quality, radius, *, max_spheres=MAX_SPHERES):
 
 def triangle_areas(tri) -> np.ndarray:
     """Areas ``(T,)`` of triangles ``(T,3,3)``."""
-    tri = _points(tri, (3, 3), "triangles")
+    tri = as_points(tri, (3, 3), "triangles")
     return 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
 
 
@@ -372,11 +318,11 @@ def triangle_levels(tri, quality, radius) -> np.ndarray:
     is degenerate (one sphere at the centroid). Each level quarters every sub-triangle, so
     at ``q = 1`` a sub-triangle has between one and four times the area of a disc of
     radius ``r``."""
-    q, r = _check_qr(quality, radius)
+    q, r = check_qr(quality, radius)
     area = triangle_areas(tri)
     with np.errstate(divide="ignore"):
         x = q * (np.log(area) - math.log(math.pi) - 2.0 * math.log(r)) / math.log(4.0)
-    return _levels_from_log(x, area > 0, _floor)
+    return _levels_from_log(x, area > 0, tolerant_floor)
 
 
 def filled_triangle_count(tri, quality, radius) -> int:
@@ -418,21 +364,23 @@ def filled_triangle_spheres(tri, quality, radius, *, max_spheres=MAX_SPHERES):
     with respect to its triangle's vertices (from the subdivision, not by inverting), so
     ``center = bary @ tri[owner]`` and per-vertex normals interpolate with them directly.
     """
-    tri = _points(tri, (3, 3), "triangles")
+    tri = as_points(tri, (3, 3), "triangles")
     k = triangle_levels(tri, quality, radius)
     return _from_templates(tri, k, 4, _triangle_template, max_spheres, "triangles")
 
 
-def _from_templates(simplices, levels, base, template, max_spheres, what):
+def _from_templates(simplices, levels, base, template, max_spheres, what, reserve=0):
     """The spheres of simplices ``(K, n, 3)`` split ``levels`` ``(K,)`` times into ``base``
     parts a level, from the template of each level (``template(level)``: ``(base ** level,
     n)`` barycentric weights of the sphere centers). Returns ``(centers (M, 3), owner (M,)
     int64, weights (M, n))``, grouped by simplex in input order; one array operation per
-    level, none per simplex."""
+    level, none per simplex. The first ``reserve`` rows are left for the caller to fill
+    (spheres of its own before these, without copying these)."""
     total = _exact_total(levels, base)
-    _check_limit(total, max_spheres, what)
+    check_limit(total, max_spheres, what)
     per = np.power(np.int64(base), levels)
-    start = np.cumsum(per) - per
+    start = np.cumsum(per) - per + reserve
+    total += reserve
     centers = np.empty((total, 3))
     owner = np.empty(total, np.int64)
     weights = np.empty((total, simplices.shape[1]))
@@ -458,11 +406,11 @@ def barycentric(points, tri) -> np.ndarray:
     [0, 1] exactly for points inside. A degenerate triangle (collinear vertices) falls back
     to the weights along its longest edge; one collapsed to a point gives 1/3 each.
     """
-    p = _points(points, (3,), "points")
+    p = as_points(points, (3,), "points")
     tri = np.asarray(tri, dtype=np.float64)
     if tri.shape == (3, 3):
         tri = np.broadcast_to(tri, (len(p), 3, 3))
-    tri = _points(tri, (3, 3), "triangles")
+    tri = as_points(tri, (3, 3), "triangles")
     if len(tri) != len(p):
         raise InputError(f"barycentric: {len(p)} points but {len(tri)} triangles")
     A, B, C = tri[:, 0], tri[:, 1], tri[:, 2]
@@ -504,7 +452,7 @@ def _degenerate_barycentric(p, tri):
 
 def tetrahedron_volumes(tets) -> np.ndarray:
     """Volumes ``(K,)`` of tetrahedra ``(K,4,3)``."""
-    t = _points(tets, (4, 3), "tetrahedra")
+    t = as_points(tets, (4, 3), "tetrahedra")
     return np.abs(np.linalg.det(t[:, 1:] - t[:, :1])) / 6.0
 
 
@@ -523,12 +471,12 @@ def tetrahedron_levels(tets, quality, radius) -> np.ndarray:
     definition of quality followed by lines and triangles (above 1: overlap). At ``q = 1``
     both read the same.
     """
-    q, r = _check_qr(quality, radius)
+    q, r = check_qr(quality, radius)
     vol = tetrahedron_volumes(tets)
     with np.errstate(divide="ignore"):
         x = ((np.log(vol) - math.log(2.3 * math.pi)) / 3.0 + math.log(q) - math.log(r)) \
             / math.log(2.0)
-    return _levels_from_log(x, vol > 0, _ceil)
+    return _levels_from_log(x, vol > 0, tolerant_ceil)
 
 
 @lru_cache(maxsize=8)
@@ -565,14 +513,15 @@ def _solid_count(tets, q, r) -> int:
     return _exact_total(tetrahedron_levels(tets, q, r), 8)
 
 
-def solid_tetrahedron_spheres(tets, quality, radius, *, max_spheres=MAX_SPHERES):
+def solid_tetrahedron_spheres(tets, quality, radius, *, max_spheres=MAX_SPHERES, reserve=0):
     """Solid tetrahedra: one sphere at each leaf centroid of the recursive split
     (:func:`tetrahedron_levels`). Returns ``(centers (M,3), owner (M,) int64,
     weights (M,4))``, the leaf centroids' exact barycentric weights w.r.t. the four
     vertices, grouped by tetrahedron in input order."""
-    t = _points(tets, (4, 3), "tetrahedra")
+    t = as_points(tets, (4, 3), "tetrahedra")
     L = tetrahedron_levels(t, quality, radius)
-    return _from_templates(t, L, 8, _tet_centroid_template, max_spheres, "tetrahedra")
+    return _from_templates(t, L, 8, _tet_centroid_template, max_spheres, "tetrahedra",
+                           reserve)
 
 
 @dataclass(frozen=True, eq=False)
@@ -631,14 +580,42 @@ def _local_frame_count(pts, local_edges, q, r):
     return frame_sphere_count(pts.reshape(-1, 3), edges, q, r)
 
 
-def _local_hollow(pts, faces, q, r, max_spheres, what):
+def _local_hollow(pts, faces, q, r, max_spheres, what, surface):
+    """The faces ``(F, 3)`` (local corner indices) of every primitive in ``pts (K, P, 3)``
+    as one surface (``surface="filled"``: the fill that honours quality, edges shared
+    between a primitive's faces drawn once; ``"thesis"``: FilledTriangle3 per face)."""
+    K, P = pts.shape[:2]
     F = len(faces)
-    tri = pts[:, faces].reshape(-1, 3, 3)
     try:
-        c, own, bary = filled_triangle_spheres(tri, q, r, max_spheres=max_spheres)
+        if surface == "thesis":
+            c, own, bary = filled_triangle_spheres(pts[:, faces].reshape(-1, 3, 3), q, r,
+                                                   max_spheres=max_spheres)
+        else:
+            c, own, bary = surface_spheres(pts.reshape(-1, 3), _local_faces(faces, K, P), q,
+                                           r, max_spheres=max_spheres)
     except InputError as exc:
         raise InputError(str(exc).replace("triangles:", f"{what}:", 1)) from None
     return PrimitiveSpheres("hollow", c, own // F, own % F, bary=bary)
+
+
+def _local_faces(faces, K, P) -> np.ndarray:
+    """The faces of K primitives of P corners each, as indices into their stacked corners."""
+    return (faces[None] + P * np.arange(K, dtype=np.int64)[:, None, None]).reshape(-1, 3)
+
+
+def _hollow_count(pts, faces, q, r, surface) -> int:
+    K, P = pts.shape[:2]
+    if surface == "thesis":
+        return filled_triangle_count(pts[:, faces].reshape(-1, 3, 3), q, r)
+    return surface_sphere_count(pts.reshape(-1, 3), _local_faces(faces, K, P), q, r)
+
+
+def _face_in_tet(faces, tets) -> tuple[np.ndarray, np.ndarray]:
+    """For each face (row of ``faces``), a tetrahedron (row of ``tets``) holding its three
+    corners and where they sit in it: ``(tet (F,), position (F, 3))``."""
+    tet = np.array([next(t for t, c in enumerate(tets) if set(f) <= set(c)) for f in faces])
+    where = np.array([[list(tets[t]).index(v) for v in f] for f, t in zip(faces, tet)])
+    return tet, where
 
 
 # The two polyhedra: corners, edges (frame), triangles (hollow), tetrahedra (solid)
@@ -646,67 +623,81 @@ _POLYHEDRA = {"tetrahedra": (4, TET_EDGES, TET_FACES, np.arange(4)[None]),
               "pyramids": (5, PYRAMID_EDGES, PYRAMID_FACES, PYRAMID_TETS)}
 
 
-def _polyhedron_count(what, points, fill, quality, radius) -> int:
+def _polyhedron_count(what, points, fill, quality, radius, surface) -> int:
     corners, edges, faces, tets = _POLYHEDRA[what]
     fill = _normalize_fill(fill)
-    q, r = _check_qr(quality, radius)
-    p = _points(points, (corners, 3), what)
+    q, r = check_qr(quality, radius)
+    p = as_points(points, (corners, 3), what)
     if fill == "frame":
         return _local_frame_count(p, edges, q, r)
     if fill == "hollow":
-        return filled_triangle_count(p[:, faces].reshape(-1, 3, 3), q, r)
-    return _solid_count(p[:, tets].reshape(-1, 4, 3), q, r)
+        return _hollow_count(p, faces, q, r, surface)
+    inside = _solid_count(p[:, tets].reshape(-1, 4, 3), q, r)
+    return inside + (0 if surface == "thesis" else _hollow_count(p, faces, q, r, surface))
 
 
-def _polyhedron_spheres(what, points, fill, quality, radius, max_spheres) -> PrimitiveSpheres:
+def _polyhedron_spheres(what, points, fill, quality, radius, max_spheres,
+                        surface) -> PrimitiveSpheres:
     corners, edges, faces, tets = _POLYHEDRA[what]
     fill = _normalize_fill(fill)
-    q, r = _check_qr(quality, radius)
-    p = _points(points, (corners, 3), what)
+    q, r = check_qr(quality, radius)
+    p = as_points(points, (corners, 3), what)
     if fill == "frame":
         return _local_frame(p, edges, q, r, max_spheres, what)
     if fill == "hollow":
-        return _local_hollow(p, faces, q, r, max_spheres, what)
+        return _local_hollow(p, faces, q, r, max_spheres, what, surface)
+    if max_spheres is not None:
+        check_limit(_polyhedron_count(what, p, fill, q, r, surface), max_spheres, what)
+    # the leaves' centroids leave the faces open: a shell on them, its spheres first
+    shell = None if surface == "thesis" else _local_hollow(p, faces, q, r, None, what, surface)
+    reserve = 0 if shell is None else len(shell)
     try:
         c, own, w = solid_tetrahedron_spheres(p[:, tets].reshape(-1, 4, 3), q, r,
-                                              max_spheres=max_spheres)
+                                              max_spheres=None, reserve=reserve)
     except InputError as exc:
         raise InputError(str(exc).replace("tetrahedra:", f"{what}:", 1)) from None
     # one tetrahedron each: skip dividing tens of millions of owners by 1
-    owner, part = ((own, np.zeros(len(own), np.int64)) if len(tets) == 1
-                   else np.divmod(own, len(tets)))
+    owner, part = (own, np.zeros(len(own), np.int64)) if len(tets) == 1 else (own, own.copy())
+    if len(tets) > 1:
+        np.divmod(own[reserve:], len(tets), out=(owner[reserve:], part[reserve:]))
+    if shell is not None:
+        tet, where = _face_in_tet(faces, tets)
+        c[:reserve], owner[:reserve], part[:reserve] = shell.centers, shell.owner, tet[shell.part]
+        for face, corners in enumerate(where):  # a face's weights onto its tetrahedron's
+            rows = np.flatnonzero(shell.part == face)
+            w[rows] = shell.bary[rows] @ np.eye(4)[corners]
     return PrimitiveSpheres("solid", c, owner, part, weights=w)
 
 
-def tetrahedron_count(tets, fill, quality, radius) -> int:
-    """Number of spheres :func:`tetrahedron_spheres` makes: frame, 4 vertices plus the
-    interior spheres of 6 lines each; hollow, ``sum 4 ** k`` over the 4 faces; solid,
-    ``8 ** L`` (:func:`tetrahedron_levels`)."""
-    return _polyhedron_count("tetrahedra", tets, fill, quality, radius)
+def tetrahedron_count(tets, fill, quality, radius, surface="filled") -> int:
+    """Number of spheres :func:`tetrahedron_spheres` makes, without allocating them."""
+    return _polyhedron_count("tetrahedra", tets, fill, quality, radius, surface)
 
 
-def tetrahedron_spheres(tets, fill, quality, radius, *, max_spheres=MAX_SPHERES
-                        ) -> PrimitiveSpheres:
+def tetrahedron_spheres(tets, fill, quality, radius, *, max_spheres=MAX_SPHERES,
+                        surface="filled") -> PrimitiveSpheres:
     """Tetrahedra ``(K,4,3)`` of spheres: ``fill`` ``"frame"`` (the six edges as a frame,
-    one sphere per vertex), ``"hollow"`` (the four faces as filled triangles) or
-    ``"solid"`` (leaf centroids of the recursive split). See :class:`PrimitiveSpheres`."""
-    return _polyhedron_spheres("tetrahedra", tets, fill, quality, radius, max_spheres)
+    one sphere per vertex), ``"hollow"`` (the four faces filled) or ``"solid"`` (leaf
+    centroids of the recursive split, :func:`tetrahedron_levels`, inside the hollow
+    faces). ``surface`` says how faces are filled: ``"filled"``, spheres ``2r/q`` apart
+    (:func:`~holorender.geometry.surface_fill.surface_spheres`, a tetrahedron's shared
+    edges drawn once); ``"thesis"``, each face by FilledTriangle3 and a solid by its leaf
+    centroids alone, as the thesis does. See :class:`PrimitiveSpheres`."""
+    return _polyhedron_spheres("tetrahedra", tets, fill, quality, radius, max_spheres, surface)
 
 
 # --------------------------------------------------------------------------- pyramids
 
-def pyramid_count(pyr, fill, quality, radius) -> int:
-    """Number of spheres :func:`pyramid_spheres` makes: frame, 5 vertices plus the interior
-    spheres of 8 lines; hollow, ``sum 4 ** k`` over 6 triangles (4 sides, base as 2);
-    solid, ``8 ** L1 + 8 ** L2`` for its two tetrahedra."""
-    return _polyhedron_count("pyramids", pyr, fill, quality, radius)
+def pyramid_count(pyr, fill, quality, radius, surface="filled") -> int:
+    """Number of spheres :func:`pyramid_spheres` makes, without allocating them."""
+    return _polyhedron_count("pyramids", pyr, fill, quality, radius, surface)
 
 
-def pyramid_spheres(pyr, fill, quality, radius, *, max_spheres=MAX_SPHERES
-                    ) -> PrimitiveSpheres:
+def pyramid_spheres(pyr, fill, quality, radius, *, max_spheres=MAX_SPHERES,
+                    surface="filled") -> PrimitiveSpheres:
     """Pyramids ``(K,5,3)`` (four base corners in order, then the apex) of spheres:
     ``"frame"`` (8 edges, one sphere per vertex), ``"hollow"`` (4 triangular sides and the
     base as two triangles, :data:`PYRAMID_FACES`) or ``"solid"`` (split along the base
     diagonal 0-2 into two tetrahedra, :data:`PYRAMID_TETS`, each solid as in
-    :func:`tetrahedron_spheres`). See :class:`PrimitiveSpheres`."""
-    return _polyhedron_spheres("pyramids", pyr, fill, quality, radius, max_spheres)
+    :func:`tetrahedron_spheres`); ``surface`` as there. See :class:`PrimitiveSpheres`."""
+    return _polyhedron_spheres("pyramids", pyr, fill, quality, radius, max_spheres, surface)
