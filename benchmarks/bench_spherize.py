@@ -3,9 +3,9 @@
 Run from the repository root: ``python benchmarks/bench_spherize.py``. It spherizes the real
 meshes in ``scenes/`` (the default ``filled`` fill beside the thesis' FilledTriangle3,
 ``thesis``, at quality 1 and 3, and the frame at 3; radius a quarter of the median edge
-length), a 1.3-million-triangle sphere and synthetic batches of primitives, and prints the spheres made, the time (best of
-3, including normals and Phong shading, excluding file reading) and the rate. It prints
-figures only; nothing is asserted.
+length), a 1.3-million-triangle sphere and synthetic batches of primitives, and prints the
+spheres made, the time (best of 3, the big sphere once; including normals and Phong
+shading, excluding file reading) and the rate. It prints figures only; nothing is asserted.
 """
 
 from __future__ import annotations

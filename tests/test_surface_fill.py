@@ -142,6 +142,9 @@ def test_count_and_positions_on_the_triangles(surface):
     np.testing.assert_allclose(np.einsum("mk,mkc->mc", bary, v[t[owner]]), centers, atol=1e-12)
     # every vertex once
     assert (cKDTree(centers).query(v[np.unique(t)])[0] < 1e-12).all()
+    # the same input, the same spheres, in the same order
+    again = surface_spheres(v, t, 1.0, r)
+    assert all(np.array_equal(a, b) for a, b in zip(again, (centers, owner, bary)))
 
 
 def square(size_a=1.0):

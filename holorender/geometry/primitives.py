@@ -199,10 +199,11 @@ def unique_edges(edges) -> np.ndarray:
     e = e[e[:, 0] != e[:, 1]]
     if not len(e):
         return e
-    # one integer per pair, in the pairs' lexicographic order: a 1-D unique, many times
-    # faster than unique(axis=0)'s rows
+    # one integer per pair, in the pairs' lexicographic order: sorting those is many times
+    # faster than unique(axis=0) on the rows (or NumPy's hashing unique on the integers)
     n = int(e[:, 1].max()) + 1
-    key = np.unique(e[:, 0] * n + e[:, 1])
+    key = np.sort(e[:, 0] * n + e[:, 1])
+    key = key[np.concatenate(([True], key[1:] != key[:-1]))]
     return np.stack([key // n, key % n], axis=1)
 
 
@@ -561,10 +562,17 @@ class PrimitiveSpheres:
         return len(self.owner)
 
 
+def _stacked(local, K, P) -> np.ndarray:
+    """Edges or faces ``local (n, k)`` (corner indices) of K primitives of P corners each,
+    as indices into their stacked corners: ``(K n, k)``."""
+    stacked = local[None] + P * np.arange(K, dtype=np.int64)[:, None, None]
+    return stacked.reshape(-1, local.shape[1])
+
+
 def _local_frame(pts, local_edges, q, r, max_spheres, what):
     K, P = pts.shape[:2]
     E = len(local_edges)
-    edges = (local_edges[None] + P * np.arange(K, dtype=np.int64)[:, None, None]).reshape(-1, 2)
+    edges = _stacked(local_edges, K, P)
     try:
         c, own, t, isv, vid = frame_spheres(pts.reshape(-1, 3), edges, q, r,
                                             max_spheres=max_spheres)
@@ -576,8 +584,7 @@ def _local_frame(pts, local_edges, q, r, max_spheres, what):
 
 def _local_frame_count(pts, local_edges, q, r):
     K, P = pts.shape[:2]
-    edges = (local_edges[None] + P * np.arange(K, dtype=np.int64)[:, None, None]).reshape(-1, 2)
-    return frame_sphere_count(pts.reshape(-1, 3), edges, q, r)
+    return frame_sphere_count(pts.reshape(-1, 3), _stacked(local_edges, K, P), q, r)
 
 
 def _local_hollow(pts, faces, q, r, max_spheres, what, surface):
@@ -591,23 +598,20 @@ def _local_hollow(pts, faces, q, r, max_spheres, what, surface):
             c, own, bary = filled_triangle_spheres(pts[:, faces].reshape(-1, 3, 3), q, r,
                                                    max_spheres=max_spheres)
         else:
-            c, own, bary = surface_spheres(pts.reshape(-1, 3), _local_faces(faces, K, P), q,
+            c, own, bary = surface_spheres(pts.reshape(-1, 3), _stacked(faces, K, P), q,
                                            r, max_spheres=max_spheres)
     except InputError as exc:
         raise InputError(str(exc).replace("triangles:", f"{what}:", 1)) from None
     return PrimitiveSpheres("hollow", c, own // F, own % F, bary=bary)
 
 
-def _local_faces(faces, K, P) -> np.ndarray:
-    """The faces of K primitives of P corners each, as indices into their stacked corners."""
-    return (faces[None] + P * np.arange(K, dtype=np.int64)[:, None, None]).reshape(-1, 3)
 
 
 def _hollow_count(pts, faces, q, r, surface) -> int:
     K, P = pts.shape[:2]
     if surface == "thesis":
         return filled_triangle_count(pts[:, faces].reshape(-1, 3, 3), q, r)
-    return surface_sphere_count(pts.reshape(-1, 3), _local_faces(faces, K, P), q, r)
+    return surface_sphere_count(pts.reshape(-1, 3), _stacked(faces, K, P), q, r)
 
 
 def _face_in_tet(faces, tets) -> tuple[np.ndarray, np.ndarray]:

@@ -103,14 +103,13 @@ class _Plan:
         tri = weld[triangles]                                                 # (T, 3)
         self.points, self.tri, self.T = points, tri, len(tri)
         # edges: side c of triangle t runs from corner c to corner c+1, stored at c*T + t
-        sides = np.stack([tri, np.roll(tri, -1, axis=1)], axis=2).transpose(1, 0, 2)
-        sides = sides.reshape(-1, 2)
-        low, high = sides.min(axis=1), sides.max(axis=1)
+        self.side_start = tri.T.reshape(-1)
+        side_end = np.roll(tri, -1, axis=1).T.reshape(-1)
+        low, high = np.minimum(self.side_start, side_end), np.maximum(self.side_start, side_end)
         side_edge, _ = _labels(low * len(points) + high)
         self.edge_side = _one_of_each(side_edge)               # a side that is each edge
         self.edges = np.stack([low, high], axis=1)[self.edge_side]          # (E, 2)
         side_edge = side_edge.reshape(3, -1).T                                # (T, 3)
-        self.sides = sides
         ends = points[self.edges]
         self.edge_intervals = _intervals(np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1),
                                          spacing)
@@ -211,7 +210,7 @@ def _edge_spheres(plan: _Plan):
     side = plan.edge_side[edge]
     owner, corner = side % plan.T, side // plan.T
     # the side runs from its corner to the next; the edge from its lower vertex index
-    t = np.where(plan.sides[side, 0] == plan.edges[edge, 0], t, 1.0 - t)
+    t = np.where(plan.side_start[side] == plan.edges[edge, 0], t, 1.0 - t)
     rows = np.arange(len(edge))
     bary = np.zeros((len(edge), 3))
     bary[rows, corner] = 1.0 - t
