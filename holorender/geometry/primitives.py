@@ -660,9 +660,8 @@ def _polyhedron_spheres(what, points, fill, quality, radius, max_spheres,
                                               max_spheres=None, reserve=reserve)
     except InputError as exc:
         raise InputError(str(exc).replace("tetrahedra:", f"{what}:", 1)) from None
-    # one tetrahedron each: skip dividing tens of millions of owners by 1
-    owner, part = (own, np.zeros(len(own), np.int64)) if len(tets) == 1 else (own, own.copy())
-    if len(tets) > 1:
+    owner, part = own, np.zeros(len(own), np.int64)
+    if len(tets) > 1:  # pyramids' two tetrahedra; tetrahedra skip dividing by 1, in place
         np.divmod(own[reserve:], len(tets), out=(owner[reserve:], part[reserve:]))
     if shell is not None:
         tet, where = _face_in_tet(faces, tets)
