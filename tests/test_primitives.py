@@ -422,6 +422,10 @@ def test_pyramid_hollow_and_solid():
     w = tet_weights(res.centers, many[res.owner][:, P.PYRAMID_TETS][np.arange(len(res)),
                                                                       res.part])
     assert w.min() > -1e-9
+    # the thesis' solids (leaves alone) come grouped by pyramid, in order
+    leaves = P.pyramid_spheres(many, "solid", q, r, surface="thesis")
+    assert (np.diff(leaves.owner) >= 0).all() and set(leaves.owner) == {0, 1}
+    assert len(leaves) == P.pyramid_count(many, "solid", q, r, surface="thesis")
 
 
 # ----------------------------------------------------------------------------- vectorized

@@ -518,7 +518,9 @@ def solid_tetrahedron_spheres(tets, quality, radius, *, max_spheres=MAX_SPHERES,
     """Solid tetrahedra: one sphere at each leaf centroid of the recursive split
     (:func:`tetrahedron_levels`). Returns ``(centers (M,3), owner (M,) int64,
     weights (M,4))``, the leaf centroids' exact barycentric weights w.r.t. the four
-    vertices, grouped by tetrahedron in input order."""
+    vertices, grouped by tetrahedron in input order. The first ``reserve`` rows are left
+    unset, for spheres of the caller's own (a solid's shell) ahead of the leaves without
+    copying arrays of tens of millions of rows."""
     t = as_points(tets, (4, 3), "tetrahedra")
     L = tetrahedron_levels(t, quality, radius)
     return _from_templates(t, L, 8, _tet_centroid_template, max_spheres, "tetrahedra",

@@ -90,12 +90,16 @@ def _grid(n: int) -> np.ndarray:
     return w
 
 
-class _Plan:
-    """What the fill of one surface makes, computed before any sphere is: the welded
-    triangles, their edges and interval counts, the grid of each wide triangle and the
-    rows of each thin one."""
+class SurfaceFill:
+    """The fill of one surface, planned before any sphere is made: the welded triangles,
+    their edges and interval counts, the grid of each wide triangle and the rows of each
+    thin one. ``len()`` is its sphere count; :meth:`spheres` makes them. ``triangles
+    (T, 3)`` index ``vertices (V, 3)``."""
 
-    def __init__(self, vertices, triangles, quality: float, radius: float):
+    def __init__(self, vertices, triangles, quality, radius):
+        quality, radius = check_qr(quality, radius)
+        vertices = as_points(vertices, (3,), "vertices")
+        triangles = as_indices(triangles, len(vertices), 3, "triangles")
         spacing = 2.0 * radius / quality
         weld, count = _labels(vertices)
         points = np.empty((count, 3))
@@ -145,24 +149,10 @@ class _Plan:
         self.row_spheres = np.where(self.row_shifted, self.row_intervals,
                                     self.row_intervals - 1)
 
-    def count(self) -> int:
+    def __len__(self) -> int:
         n = self.grid_size.astype(np.int64)
         return int(len(self.vertex_ids) + (self.edge_intervals.astype(np.int64) - 1).sum()
                    + ((n - 1) * (n - 2) // 2).sum() + self.row_spheres.sum())
-
-
-class SurfaceFill:
-    """The fill of one surface, planned: ``len()`` is its sphere count, known before any
-    sphere is made; :meth:`spheres` makes them. ``triangles (T, 3)`` index
-    ``vertices (V, 3)``."""
-
-    def __init__(self, vertices, triangles, quality, radius):
-        q, r = check_qr(quality, radius)
-        v = as_points(vertices, (3,), "vertices")
-        self.plan = _Plan(v, as_indices(triangles, len(v), 3, "triangles"), q, r)
-
-    def __len__(self) -> int:
-        return self.plan.count()
 
     def spheres(self):
         """``(centers (M, 3) float64, owner (M,) int64 triangle index, bary (M, 3))`` with
@@ -170,9 +160,8 @@ class SurfaceFill:
         one of the triangles it belongs to, so per-corner normals and colors interpolate
         with ``bary`` directly. Vertex spheres come first, then the edges', then the
         insides'."""
-        plan = self.plan
-        parts = [_vertex_spheres(plan), _edge_spheres(plan), *_grid_spheres(plan),
-                 _row_spheres(plan)]
+        parts = [_vertex_spheres(self), _edge_spheres(self), *_grid_spheres(self),
+                 _row_spheres(self)]
         owner, bary, centers = (np.concatenate(column) for column in zip(*parts))
         return centers, owner, bary
 
@@ -192,25 +181,25 @@ def surface_spheres(vertices, triangles, quality, radius, *, max_spheres=None):
     return fill.spheres()
 
 
-def _vertex_spheres(plan: _Plan):
+def _vertex_spheres(fill: SurfaceFill):
     """One sphere per vertex, on one of the triangle corners that are it."""
-    owner, corner = plan.vertex_corner // 3, plan.vertex_corner % 3
+    owner, corner = fill.vertex_corner // 3, fill.vertex_corner % 3
     bary = np.zeros((len(owner), 3))
     bary[np.arange(len(owner)), corner] = 1.0
-    return owner, bary, plan.points[plan.vertex_ids]
+    return owner, bary, fill.points[fill.vertex_ids]
 
 
-def _edge_spheres(plan: _Plan):
+def _edge_spheres(fill: SurfaceFill):
     """The inside spheres of every edge, on one of the triangle sides that are it."""
-    intervals = plan.edge_intervals.astype(np.int64)
+    intervals = fill.edge_intervals.astype(np.int64)
     edge, j = _repeat_index(intervals - 1)
     t = (j + 1) / intervals[edge]
-    low, high = plan.points[plan.edges[edge, 0]], plan.points[plan.edges[edge, 1]]
+    low, high = fill.points[fill.edges[edge, 0]], fill.points[fill.edges[edge, 1]]
     centers = low + t[:, None] * (high - low)
-    side = plan.edge_side[edge]
-    owner, corner = side % plan.T, side // plan.T
+    side = fill.edge_side[edge]
+    owner, corner = side % fill.T, side // fill.T
     # the side runs from its corner to the next; the edge from its lower vertex index
-    t = np.where(plan.side_start[side] == plan.edges[edge, 0], t, 1.0 - t)
+    t = np.where(fill.side_start[side] == fill.edges[edge, 0], t, 1.0 - t)
     rows = np.arange(len(edge))
     bary = np.zeros((len(edge), 3))
     bary[rows, corner] = 1.0 - t
@@ -218,26 +207,26 @@ def _edge_spheres(plan: _Plan):
     return owner, bary, centers
 
 
-def _grid_spheres(plan: _Plan):
+def _grid_spheres(fill: SurfaceFill):
     """The inside nodes of each wide triangle's grid, a group per grid size."""
-    for n in np.unique(plan.grid_size[plan.grid_size >= 3]).astype(np.int64):
-        tri = np.flatnonzero(plan.grid_size == n)
+    for n in np.unique(fill.grid_size[fill.grid_size >= 3]).astype(np.int64):
+        tri = np.flatnonzero(fill.grid_size == n)
         w = _grid(int(n))
-        centers = w @ plan.points[plan.tri[tri]]             # (s, 3) @ (g, 3, 3) -> (g, s, 3)
+        centers = w @ fill.points[fill.tri[tri]]             # (s, 3) @ (g, 3, 3) -> (g, s, 3)
         yield np.repeat(tri, len(w)), np.tile(w, (len(tri), 1)), centers.reshape(-1, 3)
 
 
-def _row_spheres(plan: _Plan):
+def _row_spheres(fill: SurfaceFill):
     """Thin triangles' rows parallel to their longest side (corners a -> b), the apex c
     opposite; row at height fraction y runs from (1-y) a + y c to (1-y) b + y c."""
-    row, i = _repeat_index(plan.row_spheres)
-    f = np.where(plan.row_shifted[row], i + 0.5, i + 1.0) / plan.row_intervals[row]
-    y = plan.row_y[row]
-    tri = plan.thin[plan.row_tri[row]]
-    a = plan.longest[tri]
+    row, i = _repeat_index(fill.row_spheres)
+    f = np.where(fill.row_shifted[row], i + 0.5, i + 1.0) / fill.row_intervals[row]
+    y = fill.row_y[row]
+    tri = fill.thin[fill.row_tri[row]]
+    a = fill.longest[tri]
     rows = np.arange(len(row))
     bary = np.zeros((len(row), 3))
     bary[rows, a] = (1.0 - f) * (1.0 - y)
     bary[rows, (a + 1) % 3] = f * (1.0 - y)
     bary[rows, (a + 2) % 3] = y
-    return tri, bary, np.einsum("mk,mkc->mc", bary, plan.points[plan.tri[tri]])
+    return tri, bary, np.einsum("mk,mkc->mc", bary, fill.points[fill.tri[tri]])
