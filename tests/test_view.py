@@ -96,7 +96,10 @@ def test_the_camera_orbits_zooms_pans_and_resets(viewer):
     view.orbit(0, 500)
     assert view.camera()["elevation"] == 89.0  # never over the pole
     view.reset()
-    assert view.camera() == pytest.approx(start)
+    back = view.camera()
+    assert back.keys() == start.keys()
+    for key, value in start.items():  # pytest.approx takes no nested dicts (pytest >= 9.2)
+        assert back[key] == pytest.approx(value), key
 
 
 def test_moving_frames_are_quarter_frames_and_compile_nothing(viewer):
