@@ -1,0 +1,113 @@
+"""Atoms and their frames: what the readers of scientific files give.
+
+A molecule, a crystal or one timestep of a particle simulation is an :class:`Atoms`: plain
+NumPy arrays, one row per atom (never a Python object per atom). A file holds one or more
+frames (the models of a PDB entry, the timesteps of a LAMMPS dump or GSD file, the frames of
+an extended XYZ): an :class:`AtomFrames`, a sequence whose frames are read when asked for, so
+a long trajectory is never held in memory whole::
+
+    frames = formats.read("traj.dump")[1]   # ("atoms", AtomFrames)
+    len(frames)                             # the number of timesteps
+    first = frames[0]                       # an Atoms, read now
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+
+@dataclass
+class Atoms:
+    """One frame of atoms (or particles) as read from a file.
+
+    Attributes:
+        positions: float64 ``(N, 3)``, the file's units (Å for molecules and crystals),
+            Cartesian, in the file's axes.
+        elements: ``(N,)`` str array of element symbols in their usual case (``"C"``,
+            ``"Fe"``), ``""`` where the file does not say; or None (a file of types only).
+        types: ``(N,)`` str array of particle types as the file names them (a LAMMPS
+            ``type`` number as a string, a GSD type name), or None.
+        radii: float64 ``(N,)`` radii the file gives (a dump's ``radius`` or half its
+            ``diameter``, a GSD ``diameter`` / 2), or None.
+        ids: int64 ``(N,)`` the atoms' ids in the file (LAMMPS ``id``, PDB serial), or
+            None: they follow an atom from frame to frame where the order changes.
+        properties: named numeric ``(N,)`` arrays (``b_factor``, ``occupancy``,
+            ``residue_number``, ``charge``, any other per-atom column of a dump).
+        labels: named str ``(N,)`` arrays of categories (``atom_name``, ``residue``,
+            ``chain``).
+        cell: float64 ``(3, 3)`` the periodic cell, its rows the vectors a, b, c, or None.
+        origin: float64 ``(3,)`` the cell's corner (LAMMPS ``xlo ylo zlo``), zeros if the
+            file has none.
+        pbc: ``(3,)`` bool: which of a, b, c are periodic.
+        bonds: int64 ``(B, 2)`` pairs of atom indices (rows of this frame) bonded in the
+            file, or None (the file lists none).
+        timestep: the frame's step (LAMMPS ``TIMESTEP``, GSD ``step``), or None.
+        source: where it came from (file name, and ``[frame]``), for messages.
+    """
+
+    positions: np.ndarray
+    elements: np.ndarray | None = None
+    types: np.ndarray | None = None
+    radii: np.ndarray | None = None
+    ids: np.ndarray | None = None
+    properties: dict[str, np.ndarray] = field(default_factory=dict)
+    labels: dict[str, np.ndarray] = field(default_factory=dict)
+    cell: np.ndarray | None = None
+    origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    pbc: np.ndarray = field(default_factory=lambda: np.zeros(3, bool))
+    bonds: np.ndarray | None = None
+    timestep: int | None = None
+    source: str = "atoms"
+
+    def __len__(self) -> int:
+        return len(self.positions)
+
+    def subset(self, index: np.ndarray) -> "Atoms":
+        """The atoms at ``index`` (an integer or boolean array), every array taken alike;
+        bonds kept where both ends are kept, renumbered."""
+        rows = np.arange(len(self))[index]
+        def take(a):
+            return None if a is None else a[rows]
+        bonds = None
+        if self.bonds is not None:
+            new = np.full(len(self), -1, np.int64)
+            new[rows] = np.arange(len(rows))
+            kept = new[self.bonds]
+            bonds = kept[(kept >= 0).all(axis=1)]
+        return Atoms(self.positions[rows], take(self.elements), take(self.types),
+                     take(self.radii), take(self.ids),
+                     {k: v[rows] for k, v in self.properties.items()},
+                     {k: v[rows] for k, v in self.labels.items()},
+                     self.cell, self.origin, self.pbc, bonds, self.timestep, self.source)
+
+
+class AtomFrames(Sequence):
+    """The frames of one file, each read when it is asked for.
+
+    ``count``: the number of frames; ``frame(i)``: reads frame ``i`` (0-based) as an
+    :class:`Atoms`; ``source``: the file, for messages. Readers that hold every frame
+    anyway (a small PDB) use :meth:`of`.
+    """
+
+    def __init__(self, count: int, frame: Callable[[int], Atoms], source: str = "atoms"):
+        self.count, self._frame, self.source = count, frame, source
+
+    @classmethod
+    def of(cls, frames: Sequence[Atoms], source: str = "atoms") -> "AtomFrames":
+        frames = list(frames)
+        return cls(len(frames), frames.__getitem__, source)
+
+    def __len__(self) -> int:
+        return self.count
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(self.count))]
+        if index < 0:
+            index += self.count
+        if not 0 <= index < self.count:
+            raise IndexError(f"{self.source}: frame {index} of {self.count}")
+        return self._frame(index)
