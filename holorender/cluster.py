@@ -36,6 +36,11 @@ The design:
 - **The same holorender everywhere**: every task carries the client's :func:`code_digest`
   and a worker whose own differs (another version installed there) fails it with a
   one-line message that names the worker, instead of rendering other images.
+- **Who may send work**: a scheduler on plain ``tcp://`` runs the pickled work of anyone
+  who can reach its port, so ``tls://`` is offered: :class:`TLS` names the cluster's CA and
+  this client's certificate and key (``--tls-ca-file``, ``--tls-cert``, ``--tls-key``, as
+  for ``dask scheduler``), checked here before any work (:func:`check_scheduler`) and given
+  to Dask as a :class:`distributed.security.Security` that requires encryption.
 """
 
 from __future__ import annotations
@@ -46,6 +51,8 @@ import hashlib
 import itertools
 import json
 import os
+import re
+import ssl
 import threading
 import time
 from dataclasses import dataclass
@@ -75,10 +82,131 @@ class ClusterError(InputError):
 
 
 # --------------------------------------------------------------------------- connecting
-def connect(address: str, timeout: float | None = None):
+TLS_FLAGS = "--tls-ca-file, --tls-cert, --tls-key"
+
+
+class _Passphrase(Exception):
+    """A key file asked for a passphrase (Dask has no way to give one)."""
+
+
+def _no_passphrase():
+    raise _Passphrase
+
+
+@dataclass(frozen=True)
+class TLS:
+    """The files a client shows a ``tls://`` scheduler (PEM paths, as ``dask scheduler
+    --tls-ca-file --tls-cert --tls-key`` takes them): ``ca_file`` the cluster's CA, which
+    must have signed the scheduler's certificate; ``cert`` and ``key`` this client's
+    certificate, signed by the same CA (Dask's TLS is mutual: the scheduler refuses a client
+    without one), and its unencrypted private key (``key`` may be left out when the
+    ``cert`` file holds it).
+
+    Dask does not check host names, only the CA's signature: the CA must be the cluster's
+    own, so that every certificate it signed belongs to someone trusted to send work."""
+    ca_file: str | os.PathLike | None = None
+    cert: str | os.PathLike | None = None
+    key: str | os.PathLike | None = None
+
+    def check(self) -> None:
+        """InputError, one line naming the flag and the file, unless the CA and the
+        certificate are given, and the files are there, readable, a CA certificate, and a
+        certificate and its key. The key is read as Dask will: a passphrase is refused,
+        never asked for."""
+        missing = [flag for flag, path in (("--tls-ca-file", self.ca_file),
+                                           ("--tls-cert", self.cert)) if path is None]
+        if missing:
+            raise InputError(f"a tls:// scheduler needs {' and '.join(missing)} too")
+        for flag, path in (("--tls-ca-file", self.ca_file), ("--tls-cert", self.cert),
+                           ("--tls-key", self.key)):
+            if path is None:
+                continue
+            try:
+                Path(path).read_bytes()
+            except FileNotFoundError:
+                raise InputError(f"{flag} {path}: no such file") from None
+            except IsADirectoryError:
+                raise InputError(f"{flag} {path}: is a folder, not a PEM file") from None
+            except OSError as exc:
+                raise InputError(f"{flag} {path}: cannot read ({exc.strerror})") from None
+        try:
+            context = ssl.create_default_context(cafile=os.fspath(self.ca_file))
+        except ssl.SSLError as exc:
+            raise InputError(f"--tls-ca-file {self.ca_file}: not a PEM CA certificate "
+                             f"({_ssl_reason(exc)})") from None
+        pair = f"--tls-cert {self.cert}" + (f" and --tls-key {self.key}"
+                                            if self.key is not None else "")
+        try:
+            context.load_cert_chain(os.fspath(self.cert),
+                                    os.fspath(self.key) if self.key is not None else None,
+                                    password=_no_passphrase)  # never a prompt on the terminal
+        except _Passphrase:
+            raise InputError(f"{pair}: the key is encrypted with a passphrase; Dask reads "
+                             "only unencrypted keys") from None
+        except ssl.SSLError as exc:
+            held = "" if self.key is not None else \
+                "; give the key with --tls-key if it is in a file of its own"
+            raise InputError(f"{pair}: not a PEM certificate and its private key "
+                             f"({_ssl_reason(exc)}{held})") from None
+
+    def security(self):
+        """The :class:`distributed.security.Security` of a client with these files; it
+        also refuses any connection that is not encrypted."""
+        from distributed.security import Security
+
+        return Security(tls_ca_file=os.fspath(self.ca_file),
+                        tls_client_cert=os.fspath(self.cert),
+                        tls_client_key=os.fspath(self.key) if self.key is not None else None,
+                        require_encryption=True)
+
+
+def _ssl_reason(exc: ssl.SSLError) -> str:
+    """An SSL error's words without OpenSSL's source place: ``[SSL: X] words (_ssl.c:1)``
+    -> ``words``."""
+    text = getattr(exc, "verify_message", None) or str(exc)
+    text = re.sub(r"\s*\(_ssl\.c:\d+\)", "", re.sub(r"^\[[^\]]*\]\s*", "", text))
+    if text in ("PEM lib", ""):  # OpenSSL's words for "no PEM block of the kind wanted"
+        return "no PEM certificate or key found"
+    return text
+
+
+def _scheme(address: str) -> str:
+    return address.split("://", 1)[0].lower() if "://" in address else "tcp"  # Dask's default
+
+
+def check_scheduler(scheduler: str | None, tls: TLS | None = None) -> str | None:
+    """The scheduler address to use, stripped (None or "": render here), once it fits
+    ``tls``: a ``tls://`` address needs a :class:`TLS` whose files are in order
+    (:meth:`TLS.check`), and TLS files need a ``tls://`` address. InputError otherwise,
+    one line; nothing of Dask is imported."""
+    if tls is not None and not isinstance(tls, TLS):
+        raise InputError(f"tls: a holorender.cluster.TLS(ca_file, cert, key), got "
+                         f"{type(tls).__name__}")
+    address = str(scheduler).strip() if scheduler is not None else scheduler
+    if not address:
+        if tls is not None:
+            raise InputError(f"{TLS_FLAGS} are for a cluster: give --scheduler "
+                             "tls://HOST:PORT too")
+        return address
+    if _scheme(address) == "tls":
+        if tls is None:
+            raise InputError(f"--scheduler {address}: a tls:// scheduler needs --tls-ca-file "
+                             "and --tls-cert (the cluster's CA certificate, this client's "
+                             "certificate signed by it) and --tls-key unless that file holds "
+                             "the key")
+        tls.check()
+    elif tls is not None:
+        raise InputError(f"{TLS_FLAGS}: need a tls:// scheduler address, not --scheduler "
+                         f"{address} (plain {_scheme(address)}:// is not encrypted)")
+    return address
+
+
+def connect(address: str, timeout: float | None = None, tls: TLS | None = None):
     """A :class:`distributed.Client` on the scheduler at ``address`` (``tcp://host:port``,
-    or ``host:port``); ClusterError within ``timeout`` seconds if it cannot be reached."""
-    address = str(address or "").strip()
+    ``host:port``, or ``tls://host:port`` with ``tls``); ClusterError within ``timeout``
+    seconds if it cannot be reached or the TLS handshake fails, InputError if ``address``
+    and ``tls`` do not fit (:func:`check_scheduler`)."""
+    address = check_scheduler(address, tls)
     if not address:
         raise ClusterError("--scheduler needs an address: tcp://HOST:PORT")
     timeout = CONNECT_TIMEOUT if timeout is None else timeout
@@ -87,11 +215,41 @@ def connect(address: str, timeout: float | None = None):
 
     try:
         with dask.config.set({"distributed.comm.timeouts.connect": f"{timeout}s"}):
-            return Client(address, timeout=timeout, set_as_default=False)
+            return Client(address, timeout=timeout, set_as_default=False,
+                          security=tls.security() if tls is not None else None)
     except (OSError, TimeoutError, ValueError) as exc:
-        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise ClusterError(f"--scheduler {address}: cannot reach a Dask scheduler there "
-                           f"within {timeout:g} s ({reason[:160]})") from None
+        raise ClusterError(_connect_failure(address, tls, exc, timeout)) from None
+
+
+def _connect_failure(address: str, tls: TLS | None, exc: BaseException, timeout: float) -> str:
+    """The one line that says why the client could not connect to ``address``."""
+    from distributed.comm.core import CommClosedError
+
+    causes = []
+    while exc is not None and exc not in causes:
+        causes.append(exc)
+        exc = exc.__cause__ or exc.__context__
+    tls_error = next((e for e in causes if isinstance(e, ssl.SSLError)), None)
+    if tls is not None and (tls_error is not None or isinstance(causes[0], CommClosedError)):
+        if isinstance(tls_error, ssl.SSLCertVerificationError):
+            who = f"its certificate is not signed by the CA in --tls-ca-file {tls.ca_file}"
+        else:  # the scheduler hung up during the handshake
+            who = (f"it refused this client's certificate (--tls-cert {tls.cert}), or it "
+                   "does not speak TLS")
+        reason = _ssl_reason(tls_error) if tls_error is not None else _said(causes[0])
+        return f"--scheduler {address}: the TLS handshake failed: {who} ({reason[:160]})"
+    line = (f"--scheduler {address}: cannot reach a Dask scheduler there within {timeout:g} s "
+            f"({_said(causes[0])[:160]})")
+    if isinstance(causes[0], CommClosedError):  # something listens there, and hung up
+        line += (f"; a scheduler that requires TLS hangs up on plain {_scheme(address)}://: "
+                 f"give its tls:// address and {TLS_FLAGS}")
+    return line
+
+
+def _said(exc: BaseException) -> str:
+    """An error's first line, without the connection Dask puts first (``in <TCP ...>: ``)."""
+    text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    return re.sub(r"^in <[^>]*>: ", "", text)
 
 
 def _workers_of(client) -> int:
@@ -240,9 +398,11 @@ def _failure(exc: BaseException) -> str:
 def render_turntable_cluster(spheres, settings, out_dir, frames: int, degrees: float = 360.0,
                              spin: bool = False, fmt: str = "png", resume: bool = False,
                              frames_range=None, progress: bool | None = None, announce=None,
-                             scheduler: str | None = None, client=None, on_frame=None):
+                             scheduler: str | None = None, tls: TLS | None = None, client=None,
+                             on_frame=None):
     """:func:`~holorender.anim.frames.render_turntable` with the frames rendered by the Dask
-    cluster at ``scheduler`` (or on ``client``, which is left open). Returns the same
+    cluster at ``scheduler`` (``tls``: the :class:`TLS` files of a ``tls://`` one), or on
+    ``client``, which is left open. Returns the same
     :class:`~holorender.anim.frames.TurntableRun`; ``frame_seconds`` are the workers' times,
     ``setup_seconds`` the longest scene build on a worker. ``on_frame(index, out)`` is
     called after each frame is written (``out``: the worker's arrays and ``worker``).
@@ -253,7 +413,7 @@ def render_turntable_cluster(spheres, settings, out_dir, frames: int, degrees: f
     run, todo = plan_run(settings, out_dir, frames, degrees, spin, fmt, resume, frames_range)
     own = client is None
     if own:
-        client = connect(scheduler)
+        client = connect(scheduler, tls=tls)
     try:
         if not todo:
             return run
@@ -318,9 +478,9 @@ def _frames_on_cluster(client, job, run, todo, settings, progress, on_frame) -> 
 
 
 # --------------------------------------------------------------------------- stills
-def render_stills(stills, scheduler: str | None = None, client=None):
-    """Render stills on the cluster at ``scheduler`` (or on ``client``, left open), each
-    by a worker: ``stills`` is a list of ``(spheres, settings, aovs)``. Yields ``(i,
+def render_stills(stills, scheduler: str | None = None, tls: TLS | None = None, client=None):
+    """Render stills on the cluster at ``scheduler`` (``tls``: the :class:`TLS` files of a
+    ``tls://`` one), or on ``client``, left open, each by a worker: ``stills`` is a list of ``(spheres, settings, aovs)``. Yields ``(i,
     outcome, worker)`` as the stills arrive, in any order: ``i`` the still's place in the
     list, ``outcome`` its :class:`RenderResult` or the error it failed with (an
     :class:`InputError`; a :class:`ClusterError` for anything that failed on the cluster).
@@ -329,7 +489,7 @@ def render_stills(stills, scheduler: str | None = None, client=None):
 
     own = client is None
     if own:
-        client = connect(scheduler)
+        client = connect(scheduler, tls=tls)
     futures = {}
     try:
         for i, (spheres, settings, aovs) in enumerate(stills):
@@ -451,16 +611,17 @@ class SplitTracer:
 
 
 def render_split(spheres, settings, aovs: bool = False, progress: bool | None = None,
-                 announce=None, scheduler: str | None = None, client=None, on_pass=None):
-    """One still, its passes traced by the workers of the cluster at ``scheduler`` (or of
-    ``client``, left open). Returns ``(result, workers)``: the :class:`RenderResult` that
+                 announce=None, scheduler: str | None = None, tls: TLS | None = None,
+                 client=None, on_pass=None):
+    """One still, its passes traced by the workers of the cluster at ``scheduler`` (``tls``:
+    the :class:`TLS` files of a ``tls://`` one), or of ``client``, left open. Returns ``(result, workers)``: the :class:`RenderResult` that
     a local :func:`~holorender.renderer.passes.render` of the same settings gives, and how
     many workers there were. The scene is built here too (the client needs its channels
     and backdrop), and once on each worker. ``on_pass``: see :class:`SplitTracer`."""
     start = time.perf_counter()
     own = client is None
     if own:
-        client = connect(scheduler)
+        client = connect(scheduler, tls=tls)
     try:
         renderer = Renderer(spheres, settings, announce)
         if _workers_of(client) == 0:

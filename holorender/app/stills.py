@@ -37,7 +37,7 @@ FORMATS = tuple(t.lstrip(".") for t in IMAGE_TYPES)
 
 def render(scene, settings: RenderSettings | None = None, *, progress: bool | None = None,
            aovs: bool = True, announce=None, scheduler: str | None = None,
-           **overrides) -> RenderResult:
+           tls: cluster.TLS | None = None, **overrides) -> RenderResult:
     """Path-trace a scene: a :class:`~holorender.app.scene.Scene`, a source file (loaded
     with :func:`~holorender.app.scene.load_scene` and ``overrides``), or a
     :class:`~holorender.spheres.SphereSet` (with ``settings``, default
@@ -47,9 +47,12 @@ def render(scene, settings: RenderSettings | None = None, *, progress: bool | No
     ``aovs``: the result carries the albedo, normal and depth layers that an EXR stores (up
     to 7 % of a sample's time on the fast path; the reference path renders them in a pass of their
     own). ``progress``: None shows a bar on a terminal, False nothing. ``scheduler``
-    (``tcp://host:8786``): the workers of that Dask cluster trace the passes, the same image.
+    (``tcp://host:8786``, or ``tls://host:8786`` with ``tls``, a
+    :class:`~holorender.cluster.TLS` of the CA, certificate and key files): the workers of
+    that Dask cluster trace the passes, the same image.
     See :func:`holorender.renderer.passes.render` for Ctrl-C and the notices.
     """
+    scheduler = cluster.check_scheduler(scheduler, tls)
     if isinstance(scene, SphereSet):
         spheres, settings = scene, (settings or RenderSettings()).replace(**overrides)
         if settings.as_mesh:
@@ -63,7 +66,8 @@ def render(scene, settings: RenderSettings | None = None, *, progress: bool | No
         spheres, settings = scene.spheres(announce), scene.settings
     surface = None if isinstance(scene, SphereSet) else scene.surface(scheduler)
     if scheduler:
-        return cluster.render_split(spheres, settings, aovs, progress, announce, scheduler)[0]
+        return cluster.render_split(spheres, settings, aovs, progress, announce, scheduler,
+                                    tls)[0]
     return render_spheres(spheres, settings, progress, aovs, announce, surface)
 
 
@@ -133,12 +137,12 @@ def plan_batch(sources, overrides: Overrides | Mapping | None = None, *, output=
 def render_batch(sources, overrides: Overrides | Mapping | None = None, *, output=None,
                  out_dir=None, fmt: str = "png", preview: bool = False, figure: bool = False,
                  grid=None, labels: bool = False, scheduler: str | None = None,
-                 progress: bool | None = None, announce=None,
+                 tls: cluster.TLS | None = None, progress: bool | None = None, announce=None,
                  on_saved: Callable | None = None, on_failed: Callable | None = None,
                  **values) -> Batch:
     """Render ``sources`` into image files (see :func:`plan_batch` for their names), here
-    or, with ``scheduler`` (``tcp://host:8786``), on a Dask cluster (the files are written
-    here). ``overrides`` and keyword ``values``: settings over the scene files'.
+    or, with ``scheduler`` (``tcp://host:8786``; ``tls://host:8786`` with ``tls``, see
+    :func:`render`), on a Dask cluster (the files are written here). ``overrides`` and keyword ``values``: settings over the scene files'.
 
     A figure -- ``figure``, a ``grid``, or several sources whose look shares a frame (the
     paper look) -- gives every image one camera (the union of the sources' bounds) and the
@@ -150,6 +154,7 @@ def render_batch(sources, overrides: Overrides | Mapping | None = None, *, outpu
     """
     started = time.perf_counter()
     overrides = Overrides.of(overrides, values)
+    scheduler = cluster.check_scheduler(scheduler, tls)
     if labels and not grid:
         raise InputError("--labels labels the tiles of --grid: give --grid FILE.png too")
     if grid is not None and Path(grid).suffix.lower() != ".png":
@@ -181,7 +186,7 @@ def render_batch(sources, overrides: Overrides | Mapping | None = None, *, outpu
     loaded = _load_figure(work, batch, failed, announce) if figure else None
     if loaded is not None:
         work = [s for s in work if s in loaded]
-    outcomes = (_on_cluster(work, loaded, scheduler, progress, announce) if scheduler else
+    outcomes = (_on_cluster(work, loaded, scheduler, tls, progress, announce) if scheduler else
                 _here(work, loaded, progress, announce))
     try:
         with contextlib.closing(outcomes):
@@ -308,8 +313,8 @@ def _here(stills, loaded, progress, announce):
         yield still, result, len(spheres), None
 
 
-def _on_cluster(stills, loaded, scheduler, progress, announce):
-    """Render the stills on the cluster at ``scheduler``, loaded here first:
+def _on_cluster(stills, loaded, scheduler, tls, progress, announce):
+    """Render the stills on the cluster at ``scheduler`` (with ``tls``), loaded here first:
     ``(still, result or error, spheres, worker)`` as they arrive. Several stills go to a
     worker each; one still has its passes shared out over the workers."""
     if len(stills) == 1:
@@ -317,7 +322,7 @@ def _on_cluster(stills, loaded, scheduler, progress, announce):
         try:
             spheres, settings, _ = _resolved(still, loaded, announce, scheduler)
             result, workers = cluster.render_split(spheres, settings, _aovs(still), progress,
-                                                   announce, scheduler)
+                                                   announce, scheduler, tls)
         except InputError as exc:
             yield still, exc, 0, None
             return
@@ -334,7 +339,7 @@ def _on_cluster(stills, loaded, scheduler, progress, announce):
         ready.append(still)
     if not jobs:
         return
-    with contextlib.closing(cluster.render_stills(jobs, scheduler)) as arriving:
+    with contextlib.closing(cluster.render_stills(jobs, scheduler, tls)) as arriving:
         for i, outcome, worker in arriving:
             if isinstance(outcome, cluster.ClusterError):  # name the source it failed for
                 outcome = cluster.ClusterError(f"{ready[i].source}: {outcome}")

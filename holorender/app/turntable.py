@@ -27,7 +27,8 @@ DEGREES = Number(nonzero=True, what="a finite number other than 0")
 def turntable(scene, out_dir, *, frames: int = 120, degrees: float = 360.0, spin: bool = False,
               fmt: str = "png", resume: bool = False, frames_range=None, video=None,
               fps: float = DEFAULT_FPS, scheduler: str | None = None,
-              progress: bool | None = None, announce=None, overrides=None,
+              tls: cluster.TLS | None = None, progress: bool | None = None, announce=None,
+              overrides=None,
               **values) -> TurntableRun:
     """Render a turntable of ``scene`` (a :class:`~holorender.app.scene.Scene` or a source,
     loaded with ``overrides`` and keyword ``values``) into ``out_dir`` as
@@ -37,12 +38,14 @@ def turntable(scene, out_dir, *, frames: int = 120, degrees: float = 360.0, spin
     The camera circles the scene's center (``spin``: the spheres turn instead) over
     ``degrees`` in ``frames`` steps. ``frames_range``: a ``range`` or ``"A:B"`` (a Python
     slice) of the frames to render now; ``resume``: keep the frames already complete in
-    ``out_dir``. ``scheduler``: render the frames on the Dask cluster there (written here).
+    ``out_dir``. ``scheduler``: render the frames on the Dask cluster there (written here);
+    ``tls``: the :class:`~holorender.cluster.TLS` files of a ``tls://`` scheduler.
     Returns the :class:`~holorender.anim.frames.TurntableRun`; Ctrl-C ends the run after
     the current frame (``interrupted``), a second at once (KeyboardInterrupt, every finished
     frame kept). The video needs every frame of the orbit on disk: :class:`InputError`
     naming the missing one otherwise.
     """
+    scheduler = cluster.check_scheduler(scheduler, tls)
     frames = checked(FRAMES, frames, "frames")
     degrees = checked(DEGREES, degrees, "degrees")
     if fmt not in FRAME_TYPES:
@@ -66,7 +69,7 @@ def turntable(scene, out_dir, *, frames: int = 120, degrees: float = 360.0, spin
     if scheduler:
         run = cluster.render_turntable_cluster(
             spheres, scene.settings, out_dir, frames, degrees, spin, fmt, resume, frames_range,
-            progress=progress, announce=announce, scheduler=scheduler)
+            progress=progress, announce=announce, scheduler=scheduler, tls=tls)
     else:
         run = render_turntable(spheres, scene.settings, out_dir, frames, degrees, spin, fmt,
                                resume, frames_range, progress=progress, announce=announce,

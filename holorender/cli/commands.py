@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import cluster
 from .. import golden as golden_checks
 from ..anim.frames import frames_on_disk, parse_frames_range
 from ..app.scene import Overrides, convert as convert_mesh, load_scene
@@ -48,6 +49,13 @@ def progress(args):
     return False if args.quiet else None
 
 
+def tls(args) -> cluster.TLS | None:
+    """The ``--tls-*`` files given, None if none is (checked with ``--scheduler`` by the
+    API: :func:`holorender.cluster.check_scheduler`)."""
+    files = (args.tls_ca_file, args.tls_cert, args.tls_key)
+    return None if all(f is None for f in files) else cluster.TLS(*files)
+
+
 # --------------------------------------------------------------------------- stills
 def samples_said(result, settings) -> str:
     """The samples of a render in words: adaptive sampling's mean, the time limit's stop."""
@@ -79,7 +87,7 @@ def render(args) -> int:
         say(f"holorender: error: {error} (skipped)")
 
     if args.compare:
-        if len(args.sources) > 1 or args.out_dir or args.grid or args.scheduler:
+        if len(args.sources) > 1 or args.out_dir or args.grid or args.scheduler or tls(args):
             raise InputError("--compare: one source, an -o image, rendered here")
         started = time.perf_counter()
         path = compare_mesh(args.sources[0], args.output, overrides(args),
@@ -92,8 +100,8 @@ def render(args) -> int:
     batch = render_batch(args.sources, overrides(args), output=args.output,
                          out_dir=args.out_dir, fmt=args.format, preview=args.preview,
                          grid=args.grid, labels=args.labels, scheduler=args.scheduler,
-                         progress=progress(args), announce=announcer(args), on_saved=saved,
-                         on_failed=failed)
+                         tls=tls(args), progress=progress(args), announce=announcer(args),
+                         on_saved=saved, on_failed=failed)
     if batch.interrupted:
         if args.scheduler:
             say("holorender: interrupted; the images that arrived are saved")
@@ -136,7 +144,8 @@ def turntable(args) -> int:
         run = render_turntable(args.sources[0], args.out, frames=args.frames,
                                degrees=args.degrees, spin=args.spin, fmt=args.format,
                                resume=args.resume, frames_range=frames_range, video=args.video,
-                               fps=args.fps, scheduler=args.scheduler, progress=progress(args),
+                               fps=args.fps, scheduler=args.scheduler, tls=tls(args),
+                               progress=progress(args),
                                announce=announcer(args), overrides=overrides(args))
     except KeyboardInterrupt:
         done = len(frames_on_disk(args.out, args.format))

@@ -133,9 +133,26 @@ def add_outputs(cmd) -> None:
 
 
 def add_scheduler(cmd, what: str) -> None:
-    cmd.add_argument("--scheduler", metavar="ADDRESS",
-                     help=f"render {what} on the Dask distributed cluster whose scheduler is at "
-                          "ADDRESS (tcp://host:8786); the files are written here")
+    """``--scheduler`` and the TLS files for a ``tls://`` one, in a group of their own."""
+    g = cmd.add_argument_group(
+        "cluster", "A plain tcp:// scheduler runs pickled work from anyone who can reach its "
+                   "port: keep it on loopback or a private network, or use tls:// with the "
+                   "cluster's CA and a client certificate signed by it:\n"
+                   "    --scheduler tls://HOST:8786 --tls-ca-file ca.pem --tls-cert me.pem "
+                   "--tls-key me-key.pem")
+    g.add_argument("--scheduler", metavar="ADDRESS",
+                   help=f"render {what} on the Dask distributed cluster whose scheduler is at "
+                        "ADDRESS (tcp://host:8786, or tls://host:8786 with the --tls-* files); "
+                        "the files are written here")
+    g.add_argument("--tls-ca-file", metavar="PEM",
+                   help="with a tls:// --scheduler: the cluster's CA certificate, which signed "
+                        "the scheduler's certificate and this client's")
+    g.add_argument("--tls-cert", metavar="PEM",
+                   help="with a tls:// --scheduler: this client's certificate (the scheduler "
+                        "lets in only clients with one signed by the CA)")
+    g.add_argument("--tls-key", metavar="PEM",
+                   help="with a tls:// --scheduler: the unencrypted private key of the "
+                        "certificate (leave out if the --tls-cert file holds it)")
 
 
 def build_parser() -> Parser:
@@ -162,6 +179,8 @@ def build_parser() -> Parser:
                "  holorender render a.ply b.ply c.ply --out-dir figs/ --look paper "
                "--grid grid.png --labels\n"
                "  holorender render big.toml -o big.exr --scheduler tcp://HOST:8786\n"
+               "  holorender render big.toml -o big.exr --scheduler tls://HOST:8786 "
+               "--tls-ca-file ca.pem --tls-cert me.pem --tls-key me-key.pem\n"
                "  holorender render scenes/fig15-mesh-filled.toml --as-mesh -o mesh.png\n"
                "  holorender render scenes/fig15-mesh-filled.toml --compare -o fig15.png\n"
                "  holorender render scenes/molecule.toml -o molecule.png\n"
@@ -193,8 +212,8 @@ def build_parser() -> Parser:
     add_outputs(cmd)
     add_quiet(cmd)
     add_option_flags(cmd)
-    cmd.set_defaults(run="render", preview=True, scheduler=None, grid=None, labels=False,
-                     compare=False)
+    cmd.set_defaults(run="render", preview=True, scheduler=None, tls_ca_file=None,
+                     tls_cert=None, tls_key=None, grid=None, labels=False, compare=False)
 
     cmd = commands.add_parser(
         "spherize", help="turn a mesh, .iof or .tfo into a sphere scene file",
@@ -237,7 +256,9 @@ def build_parser() -> Parser:
                "  holorender turntable scenes/palm.scf --frames 120 --out frames/ --video palm.mp4\n"
                "  holorender turntable scenes/palm.toml --frames 60 --out frames/ --spin --video palm.gif --fps 20\n"
                "  holorender turntable scenes/palm.scf --frames 120 --out frames/ --frames-range 0:60\n"
-               "  holorender turntable scenes/palm.scf --frames 120 --out frames/ --resume --video palm.mp4")
+               "  holorender turntable scenes/palm.scf --frames 120 --out frames/ --resume --video palm.mp4\n"
+               "  holorender turntable scenes/palm.toml --frames 120 --out frames/ --scheduler tls://HOST:8786 "
+               "--tls-ca-file ca.pem --tls-cert me.pem --tls-key me-key.pem")
     add_sources(cmd, many=False)
     g = cmd.add_argument_group("turntable")
     g.add_argument("--frames", type=text_type(FRAMES), default=120, metavar="N",
@@ -259,7 +280,7 @@ def build_parser() -> Parser:
                    help="render only frames A..B-1 of the orbit (a Python slice: 0:60, 60:, "
                         "--frames-range=-10: for the last ten)")
     add_quiet(g)
-    add_scheduler(g, "the frames")
+    add_scheduler(cmd, "the frames")
     add_option_flags(cmd)
     cmd.set_defaults(run="turntable")
 
