@@ -19,6 +19,7 @@ __version__ = "0.1.0"
 # public name -> the module that defines it
 _EXPORTS = {
     "InputError": "errors",
+    "TLS": "cluster",
     "SphereSet": "spheres",
     "MATERIAL_PRESETS": "spheres",
     "Mesh": "mesh",

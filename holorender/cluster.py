@@ -161,11 +161,9 @@ class TLS:
 
 
 def _ssl_reason(exc: ssl.SSLError) -> str:
-    """An SSL error's words without OpenSSL's source place: ``[SSL: X] words (_ssl.c:1)``
-    -> ``words``."""
-    text = getattr(exc, "verify_message", None) or str(exc)
-    text = re.sub(r"\s*\(_ssl\.c:\d+\)", "", re.sub(r"^\[[^\]]*\]\s*", "", text))
-    if text in ("PEM lib", ""):  # OpenSSL's words for "no PEM block of the kind wanted"
+    """Why a PEM file was not loaded, in words."""
+    text = _said(exc)
+    if text in ("PEM lib", "SSLError"):  # OpenSSL's words for "no PEM block of the kind wanted"
         return "no PEM certificate or key found"
     return text
 
@@ -229,27 +227,31 @@ def _connect_failure(address: str, tls: TLS | None, exc: BaseException, timeout:
     while exc is not None and exc not in causes:
         causes.append(exc)
         exc = exc.__cause__ or exc.__context__
-    tls_error = next((e for e in causes if isinstance(e, ssl.SSLError)), None)
-    if tls is not None and (tls_error is not None or isinstance(causes[0], CommClosedError)):
-        if isinstance(tls_error, ssl.SSLCertVerificationError):
-            who = f"its certificate is not signed by the CA in --tls-ca-file {tls.ca_file}"
-        else:  # the scheduler hung up during the handshake
-            who = (f"it refused this client's certificate (--tls-cert {tls.cert}), or it "
-                   "does not speak TLS")
-        reason = _ssl_reason(tls_error) if tls_error is not None else _said(causes[0])
+    unsigned = next((e for e in causes if isinstance(e, ssl.SSLCertVerificationError)), None)
+    closed = isinstance(causes[0], CommClosedError)  # something listens there, and hung up
+    if tls is not None and (closed or any(isinstance(e, ssl.SSLError) for e in causes)):
+        if unsigned is not None:
+            who = (f"the scheduler's certificate is not signed by the CA in --tls-ca-file "
+                   f"{tls.ca_file}")
+        else:
+            who = (f"the scheduler refused this client's certificate (--tls-cert "
+                   f"{tls.cert}), or does not speak TLS")
+        reason = _said(unsigned if unsigned is not None else causes[0])
         return f"--scheduler {address}: the TLS handshake failed: {who} ({reason[:160]})"
-    line = (f"--scheduler {address}: cannot reach a Dask scheduler there within {timeout:g} s "
+    if closed:
+        return (f"--scheduler {address}: the other end hung up ({_said(causes[0])[:160]}); a "
+                f"scheduler that requires TLS does so to plain {_scheme(address)}:// clients: "
+                f"give its tls:// address and {TLS_FLAGS}")
+    return (f"--scheduler {address}: cannot reach a Dask scheduler there within {timeout:g} s "
             f"({_said(causes[0])[:160]})")
-    if isinstance(causes[0], CommClosedError):  # something listens there, and hung up
-        line += (f"; a scheduler that requires TLS hangs up on plain {_scheme(address)}://: "
-                 f"give its tls:// address and {TLS_FLAGS}")
-    return line
 
 
 def _said(exc: BaseException) -> str:
-    """An error's first line, without the connection Dask puts first (``in <TCP ...>: ``)."""
+    """An error's first line without what the user cannot act on: the connection Dask
+    names first (``in <TCP ...>: ``), OpenSSL's codes (``[SSL: X]``) and source place."""
     text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-    return re.sub(r"^in <[^>]*>: ", "", text)
+    text = re.sub(r"^in <[^>]*>: ", "", text)
+    return re.sub(r"\[[A-Z0-9_]+(: [A-Z0-9_]+)?\]\s*|\s*\(_ssl\.c:\d+\)", "", text).strip()
 
 
 def _workers_of(client) -> int:
@@ -480,11 +482,12 @@ def _frames_on_cluster(client, job, run, todo, settings, progress, on_frame) -> 
 # --------------------------------------------------------------------------- stills
 def render_stills(stills, scheduler: str | None = None, tls: TLS | None = None, client=None):
     """Render stills on the cluster at ``scheduler`` (``tls``: the :class:`TLS` files of a
-    ``tls://`` one), or on ``client``, left open, each by a worker: ``stills`` is a list of ``(spheres, settings, aovs)``. Yields ``(i,
-    outcome, worker)`` as the stills arrive, in any order: ``i`` the still's place in the
-    list, ``outcome`` its :class:`RenderResult` or the error it failed with (an
-    :class:`InputError`; a :class:`ClusterError` for anything that failed on the cluster).
-    Work still queued when the caller stops (or on Ctrl-C) is cancelled."""
+    ``tls://`` one), or on ``client``, left open, each by a worker: ``stills`` is a list of
+    ``(spheres, settings, aovs)``. Yields ``(i, outcome, worker)`` as the stills arrive,
+    in any order: ``i`` the still's place in the list, ``outcome`` its
+    :class:`RenderResult` or the error it failed with (an :class:`InputError`; a
+    :class:`ClusterError` for anything that failed on the cluster). Work still queued when
+    the caller stops (or on Ctrl-C) is cancelled."""
     from distributed import as_completed
 
     own = client is None
@@ -614,9 +617,10 @@ def render_split(spheres, settings, aovs: bool = False, progress: bool | None = 
                  announce=None, scheduler: str | None = None, tls: TLS | None = None,
                  client=None, on_pass=None):
     """One still, its passes traced by the workers of the cluster at ``scheduler`` (``tls``:
-    the :class:`TLS` files of a ``tls://`` one), or of ``client``, left open. Returns ``(result, workers)``: the :class:`RenderResult` that
-    a local :func:`~holorender.renderer.passes.render` of the same settings gives, and how
-    many workers there were. The scene is built here too (the client needs its channels
+    the :class:`TLS` files of a ``tls://`` one), or of ``client``, left open. Returns
+    ``(result, workers)``: the :class:`RenderResult` that a local
+    :func:`~holorender.renderer.passes.render` of the same settings gives, and how many
+    workers there were. The scene is built here too (the client needs its channels
     and backdrop), and once on each worker. ``on_pass``: see :class:`SplitTracer`."""
     start = time.perf_counter()
     own = client is None

@@ -27,7 +27,6 @@ from holorender import cluster  # noqa: E402
 from holorender.app.stills import render_batch  # noqa: E402
 from holorender.app.turntable import turntable  # noqa: E402
 from holorender.cli import main  # noqa: E402
-from holorender.cli.parser import build_parser  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PALM = ROOT / "scenes" / "palm.scf"
@@ -157,14 +156,15 @@ def test_a_client_without_the_certificates_is_refused_in_one_line(tls_cluster, t
                           timeout=120)
     assert done.returncode == 2, done.stderr
     err = one_line(done.stderr)
-    assert f"--scheduler {plain}: cannot reach a Dask scheduler there" in err
-    assert "a scheduler that requires TLS hangs up on plain tcp://" in err
+    assert f"--scheduler {plain}: the other end hung up" in err
+    assert "a scheduler that requires TLS does so to plain tcp:// clients: give its tls:// " \
+        "address and --tls-ca-file, --tls-cert, --tls-key" in err
     assert not (tmp_path / "a.png").exists()
 
 
 @pytest.mark.parametrize("whose, said", [
-    ("stranger", "its certificate is not signed by the CA in --tls-ca-file"),
-    ("stranger-cert", "it refused this client's certificate"),
+    ("stranger", "the scheduler's certificate is not signed by the CA in --tls-ca-file"),
+    ("stranger-cert", "the scheduler refused this client's certificate"),
 ], ids=["another-ca", "a-cert-the-cluster-ca-did-not-sign"])
 def test_a_failed_tls_handshake_is_one_line(tls_cluster, certs, tmp_path, capsys, monkeypatch,
                                            whose, said):
@@ -228,11 +228,15 @@ def test_a_key_in_the_certificates_file_is_enough(certs, tmp_path):
     assert files.security().require_encryption
 
 
-def test_help_shows_the_tls_flags_with_an_example():
-    commands = build_parser()._subparsers._group_actions[0].choices
-    for command in COMMANDS:
-        text = commands[command].format_help()
-        for flag in ("--tls-ca-file PEM", "--tls-cert PEM", "--tls-key PEM"):
-            assert flag in text, (command, flag)
-        assert "--scheduler tls://HOST:8786 --tls-ca-file ca.pem --tls-cert me.pem" in text
-        assert "runs pickled work from anyone who can reach its" in text
+@pytest.mark.parametrize("command", list(COMMANDS))
+def test_help_shows_the_tls_flags_with_an_example(command, capsys):
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    text = capsys.readouterr().out
+    for flag in ("--tls-ca-file PEM", "--tls-cert PEM", "--tls-key PEM"):
+        assert flag in text, flag
+    assert f"holorender {command} {PALM.relative_to(ROOT).parent}/" in text  # an example line
+    assert "--scheduler tls://HOST:8786 --tls-ca-file ca.pem --tls-cert me.pem" in \
+        text.split("examples:", 1)[1]
+    said = " ".join(text.split())  # as the terminal's width wraps it
+    assert "A plain tcp:// scheduler runs pickled work from anyone who can reach its port" in said

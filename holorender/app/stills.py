@@ -142,7 +142,8 @@ def render_batch(sources, overrides: Overrides | Mapping | None = None, *, outpu
                  **values) -> Batch:
     """Render ``sources`` into image files (see :func:`plan_batch` for their names), here
     or, with ``scheduler`` (``tcp://host:8786``; ``tls://host:8786`` with ``tls``, see
-    :func:`render`), on a Dask cluster (the files are written here). ``overrides`` and keyword ``values``: settings over the scene files'.
+    :func:`render`), on a Dask cluster (the files are written here). ``overrides`` and
+    keyword ``values``: settings over the scene files'.
 
     A figure -- ``figure``, a ``grid``, or several sources whose look shares a frame (the
     paper look) -- gives every image one camera (the union of the sources' bounds) and the

@@ -257,8 +257,9 @@ def build_parser() -> Parser:
                "  holorender turntable scenes/palm.toml --frames 60 --out frames/ --spin --video palm.gif --fps 20\n"
                "  holorender turntable scenes/palm.scf --frames 120 --out frames/ --frames-range 0:60\n"
                "  holorender turntable scenes/palm.scf --frames 120 --out frames/ --resume --video palm.mp4\n"
-               "  holorender turntable scenes/palm.toml --frames 120 --out frames/ --scheduler tls://HOST:8786 "
-               "--tls-ca-file ca.pem --tls-cert me.pem --tls-key me-key.pem")
+               "  holorender turntable scenes/palm.toml --frames 120 --out frames/ "
+               "--scheduler tls://HOST:8786 --tls-ca-file ca.pem --tls-cert me.pem "
+               "--tls-key me-key.pem")
     add_sources(cmd, many=False)
     g = cmd.add_argument_group("turntable")
     g.add_argument("--frames", type=text_type(FRAMES), default=120, metavar="N",
