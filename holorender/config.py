@@ -43,6 +43,10 @@ LIGHTINGS = ("studio", "sun", "sunsky", "none")
 BACKENDS = ("fast", "reference")
 UP_AXES = ("y", "z")
 SAMPLERS = ("multijitter", "stratified", "independent", "ldsampler")
+PROJECTIONS = ("perspective", "orthographic")
+# the standard views (OVITO's Top, Front, Left ... viewports), in the data's up axis; iso
+# from the (1, 1, 1) diagonal (see holorender.renderer.camera.standard_direction)
+STANDARD_VIEWS = ("top", "bottom", "front", "back", "left", "right", "iso")
 # The clamp on indirect light: above every preset's brightest area light (the studio key,
 # radiance 10; skies and emitting spheres are 1 or less), so it holds only what finds the
 # sunsky sun's disc (radiance ~2e4) after a bounce -- the sun's caustics through glass and
@@ -205,6 +209,29 @@ class Background(Check):
             self.refuse(value)
 
 
+class Focus(Check):
+    """A distance in front of the camera (> 0), or ``"auto"``."""
+
+    what = "a distance > 0 in front of the camera, or auto"
+
+    def __call__(self, value):
+        if value == "auto":
+            return value
+        number = isinstance(value, numbers.Real) and not isinstance(value, bool)
+        if not number or not math.isfinite(value) or not value > 0:
+            self.refuse(value)
+        return float(value)
+
+    def parse(self, text):
+        if text.strip().lower() == "auto":
+            return "auto"
+        try:
+            value = float(text)
+        except ValueError:
+            self.refuse(text)
+        return self(value)
+
+
 class Optional(Check):
     """``None`` (automatic), or what ``inner`` accepts."""
 
@@ -363,7 +390,10 @@ class RenderSettings(Options):
     data's units.
 
     ``distance``, ``look_from`` and ``look_at`` left at ``None`` mean: frame the spheres
-    automatically. ``background`` is ``"environment"`` (the lighting's sky, visible),
+    automatically; ``standard_view`` puts the camera on an axis (or the iso diagonal) of the
+    target instead. ``projection`` ``orthographic`` frames the bounding sphere by the view's
+    size (``view_height``, else framed), ``aperture`` > 0 gives a perspective camera a lens
+    focused at ``focus``. ``background`` is ``"environment"`` (the lighting's sky, visible),
     ``"transparent"`` (alpha in PNG and EXR) or an RGB triple in [0, 1]. ``look``: one of
     :data:`LOOKS`. ``frame_to``: a bounding sphere ``(cx, cy, cz, radius)`` that the
     automatic camera frames instead of the spheres' own, so that several sphere sets render
@@ -417,6 +447,27 @@ class RenderSettings(Options):
     look_at: tuple | None = setting(None, Optional(TRIPLE), "explicit point to look at", "camera",
                                     metavar="X,Y,Z", shown="the spheres' center")
     up: str = setting("y", Choice(UP_AXES), "the data's up axis", "camera")
+    projection: str = setting(
+        "perspective", Choice(PROJECTIONS),
+        "perspective (a pinhole, or a lens with --aperture) or orthographic (parallel rays: "
+        "sizes compare across the image), e.g. --projection orthographic", "camera")
+    view_height: float | None = setting(
+        None, Optional(Number(positive=True)),
+        "orthographic: the height of the view in the data's units, e.g. --view-height 12",
+        "camera", shown="framed")
+    aperture: float = setting(
+        0.0, Number(at_least=0),
+        "depth of field: the lens radius in the data's units (0: a pinhole), e.g. "
+        "--aperture 0.05", "camera")
+    focus: float | str = setting(
+        "auto", Focus(),
+        "with --aperture: the distance from the camera to the plane in focus, in the data's "
+        "units, or auto (the surface at the image centre, else the framed center), e.g. "
+        "--focus 4.5", "camera", metavar="DISTANCE|auto")
+    standard_view: str | None = setting(
+        None, Optional(Choice(STANDARD_VIEWS)),
+        "a standard view in the data's up axis (iso: from the (1, 1, 1) diagonal); wins over "
+        "azimuth, elevation and look_from, e.g. --standard-view top", "camera", shown="none")
     # the scene around the spheres
     lighting: str = setting("studio", Choice(LIGHTINGS),
                             "studio: a soft key light and a dim even environment; sun: a sun "
@@ -437,6 +488,12 @@ class RenderSettings(Options):
                             "the thesis' standard image", "scene")
     frame_to: tuple | None = setting(None, Optional(FRAME), "frame this bounding sphere",
                                      "camera", flag=False)
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.aperture > 0 and self.projection != "perspective":
+            raise InputError(f"aperture: depth of field needs the perspective projection; "
+                             f"projection is {self.projection} (set aperture = 0)")
 
     @property
     def look_preset(self) -> Look:

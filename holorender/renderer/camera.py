@@ -1,8 +1,14 @@
-"""The camera: a perspective sensor framed automatically on the spheres, or aimed by hand.
+"""The camera: framed automatically on the spheres, aimed by hand, or on a standard view;
+a perspective pinhole, a thin lens (depth of field) or an orthographic projection.
 
 Angles in degrees. ``azimuth`` turns the camera about the up axis (0: on the +z side,
 looking towards -z; 90: on the +x side), ``elevation`` lifts it above the horizontal plane.
 The scene is always y-up here: :func:`holorender.renderer.scene.to_y_up` turns z-up data first.
+
+Both paths use Mitsuba's own sensors -- ``perspective``, ``thinlens`` (``aperture`` > 0)
+and ``orthographic`` -- so a camera ray is the same on both: the fast path asks the sensor
+for its rays, its lens samples drawn from the pixel's pattern (see
+:meth:`~holorender.renderer.integrator.HolorenderPathIntegrator.trace`).
 """
 
 from __future__ import annotations
@@ -13,6 +19,13 @@ import numpy as np
 
 FRAME_MARGIN = 1.08  # the bounding sphere fills the view's smaller side with a little air
 
+# The standard views' directions from the target to the camera, in the scene's y-up frame.
+# top .. right are the same for y-up and z-up data (z-up data's front, -y, is the scene's
+# +z); the (1, 1, 1) diagonal of the data is the scene's (1, 1, 1) or, for z-up, (1, 1, -1).
+STANDARD_DIRECTIONS = {"top": (0, 1, 0), "bottom": (0, -1, 0), "front": (0, 0, 1),
+                       "back": (0, 0, -1), "left": (-1, 0, 0), "right": (1, 0, 0)}
+ISO_DIRECTIONS = {"y": (1, 1, 1), "z": (1, 1, -1)}
+
 
 def orbit_direction(azimuth: float, elevation: float) -> np.ndarray:
     """Unit vector ``(3,)`` from the target towards a camera at these angles (y up)."""
@@ -20,39 +33,85 @@ def orbit_direction(azimuth: float, elevation: float) -> np.ndarray:
     return np.array([math.sin(az) * math.cos(el), math.sin(el), math.cos(az) * math.cos(el)])
 
 
+def standard_direction(view: str, up: str) -> np.ndarray:
+    """Unit vector ``(3,)`` from the target towards the camera of a standard ``view``
+    (:data:`~holorender.config.STANDARD_VIEWS`) of data whose up axis is ``up``."""
+    d = np.asarray(ISO_DIRECTIONS[up] if view == "iso" else STANDARD_DIRECTIONS[view], float)
+    return d / np.linalg.norm(d)
+
+
+def view_angles(direction) -> tuple[float, float]:
+    """``(azimuth, elevation)`` of a direction from the target towards the camera."""
+    d = np.asarray(direction, float) / np.linalg.norm(direction)
+    return (math.degrees(math.atan2(d[0], d[2])),
+            math.degrees(math.asin(float(np.clip(d[1], -1, 1)))))
+
+
 def framing_distance(radius: float, fov: float) -> float:
     """Distance at which a sphere of ``radius`` just fits a view of ``fov`` degrees."""
     return FRAME_MARGIN * radius / math.sin(math.radians(fov) / 2)
 
 
+def framing_height(radius: float, width: int, height: int) -> float:
+    """Height of an orthographic view whose smaller side a sphere of ``radius`` just fits
+    (as :func:`framing_distance` fits the perspective view's)."""
+    side = 2 * FRAME_MARGIN * radius
+    return side if height <= width else side * height / width
+
+
 def camera_pose(center: np.ndarray, radius: float, settings) -> tuple[np.ndarray, np.ndarray]:
     """``(origin (3,), target (3,))`` from the settings and the spheres' bounding sphere.
 
-    An explicit ``look_from`` / ``look_at`` wins; otherwise the camera orbits ``center``
-    at ``settings.distance`` (or the framing distance) and the given angles.
+    A standard view puts the camera on its axis of the target; else an explicit
+    ``look_from`` / ``look_at`` wins; otherwise the camera orbits ``center`` at
+    ``settings.distance`` (or the framing distance) and the given angles. (An orthographic
+    camera stands where a perspective one would: in front of everything it sees.)
     """
     target = np.asarray(settings.look_at if settings.look_at is not None else center, float)
+    distance = settings.distance or framing_distance(radius, settings.fov)
+    if settings.standard_view is not None:
+        return target + distance * standard_direction(settings.standard_view,
+                                                      settings.up), target
     if settings.look_from is not None:
         return np.asarray(settings.look_from, float), target
-    distance = settings.distance or framing_distance(radius, settings.fov)
     return target + distance * orbit_direction(settings.azimuth, settings.elevation), target
 
 
-def sensor_dict(mi, origin, target, settings, film: dict, sampler: dict, scene_radius: float) -> dict:
-    """A Mitsuba ``perspective`` sensor at ``origin`` looking at ``target``, y up."""
+def camera_up(forward) -> list:
+    """The up vector of a camera looking along ``forward``: y, unless it looks straight
+    along it (a top or bottom view: then -z, the data's +y for z-up data, is up)."""
+    forward = np.asarray(forward, float)
+    return [0, 1, 0] if abs(forward[1]) < 0.999 * np.linalg.norm(forward) else [0, 0, -1]
+
+
+def sensor_dict(mi, origin, target, settings, film: dict, sampler: dict, scene_radius: float,
+                view_height: float | None = None, focus: float | None = None) -> dict:
+    """A Mitsuba sensor at ``origin`` looking at ``target``: ``perspective`` (a pinhole),
+    ``thinlens`` (``settings.aperture`` > 0, focused at ``focus``) or ``orthographic``
+    (``view_height`` high); lengths in scene units."""
     forward = np.asarray(target, float) - np.asarray(origin, float)
     distance = float(np.linalg.norm(forward))
-    # y is up, unless the camera looks straight along it
-    up = [0, 1, 0] if abs(forward[1]) < 0.999 * distance else [0, 0, -1]
-    return {
+    to_world = mi.ScalarTransform4f().look_at(origin=[float(v) for v in origin],
+                                              target=[float(v) for v in target],
+                                              up=camera_up(forward))
+    sensor = {
         "type": "perspective",
         "fov": settings.fov,
         "fov_axis": "smaller",
         # camera rays start on the near plane, so the depth AOV is short by this much
         "near_clip": 1e-5 * distance,
         "far_clip": distance + 2e4 * scene_radius,  # beyond the floor's edge
-        "to_world": mi.ScalarTransform4f().look_at(origin=[float(v) for v in origin],
-                                                 target=[float(v) for v in target], up=up),
+        "to_world": to_world,
         "film": film,
         "sampler": sampler,
     }
+    if settings.projection == "orthographic":
+        # Mitsuba's orthographic view is 2 units wide before to_world's scale
+        scale = view_height * settings.width / settings.height / 2
+        del sensor["fov"], sensor["fov_axis"]
+        sensor.update(type="orthographic",
+                      to_world=to_world @ mi.ScalarTransform4f().scale([scale, scale, 1]))
+    elif settings.aperture > 0:
+        sensor.update(type="thinlens", aperture_radius=settings.aperture,
+                      focus_distance=focus)
+    return sensor

@@ -218,9 +218,13 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         # --------------------- Camera ray through the pixel ---------------------
         row = pixel // width
         position = mi.Vector2f(mi.Float(pixel - row * width), mi.Float(row)) + sampler.next_2d()
+        # a lens (depth of field) takes the pattern's next dimension: its samples are
+        # stratified over the lens as the pixel's are over the pixel (a pinhole draws none,
+        # so its image stays what it was)
+        lens = sampler.next_2d() if sensor.needs_aperture_sample() else mi.Point2f(0.5)
         ray, weight = sensor.sample_ray(0.0, 0.0, position * mi.ScalarVector2f(1 / width,
                                                                              1 / height),
-                                        mi.Point2f(0.5))
+                                        lens)
 
         # --------------------- The path, then each pixel's sums ---------------------
         L, valid, aov_values = self.sample(scene, sampler, ray, None, mi.Bool(True))

@@ -8,11 +8,13 @@ Everything else -- camera, lights, floor, film -- is the same dict for both; wha
 (:data:`~holorender.config.LOOKS`) changes is read from its preset.
 
 The :class:`BuiltScene` can then be posed without building it again (a turntable's frames):
-:meth:`BuiltScene.aim_camera` moves the sensor, :meth:`BuiltScene.move_spheres` the spheres.
+:meth:`BuiltScene.aim_camera` moves the sensor (and scales an orthographic view, focuses a
+lens), :meth:`BuiltScene.move_spheres` the spheres.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -22,7 +24,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, PRINCIPLED, SphereSet
-from .camera import camera_pose, sensor_dict
+from .camera import camera_pose, framing_height, sensor_dict
 from .lights import lighting_dicts
 from .materials import material_dict, paper_ground_dict, sphere_bsdf_dict
 from .shapes import VERTEX_COLOR, ground_plane_dict, set_sphere_curves, sphere_curves_dict, \
@@ -76,8 +78,60 @@ class BuiltScene:
     radii: np.ndarray          # float32 (N,)
     frame_center: np.ndarray   # (3,) the center the camera was framed on
     frame_radius: float        # the radius it was framed to fit
-    view: object               # the settings with look_from, look_at, distance in units
+    view: object               # the settings with the camera's lengths in units
     surface: bool = False      # the object's triangles are rendered, not its spheres
+    view_height: float | None = None  # an orthographic view's height (units), as framed
+
+    def sensor(self, origin, target, view_height: float | None = None,
+               focus: float | None = None, film: dict | None = None,
+               sampler: dict | None = None) -> dict:
+        """The sensor dict (with ``film`` and ``sampler``) of a camera at ``origin`` looking
+        at ``target`` (scene frame and units); ``view_height`` (orthographic) and ``focus``
+        (a lens) default to the settings' (``auto``: :meth:`auto_focus`)."""
+        view = self.view
+        if view.aperture > 0 and focus is None:
+            focus = view.focus if view.focus != "auto" else self.auto_focus(origin, target)
+        return sensor_dict(mi, origin, target, view, film or {}, sampler or {},
+                           self.frame_radius, view_height or self.view_height, focus)
+
+    def aim_camera(self, origin, target, view_height: float | None = None,
+                   focus: float | None = None) -> None:
+        """Put the camera at ``origin`` looking at ``target`` (scene frame and units), an
+        orthographic one ``view_height`` high, a lens focused at ``focus`` (defaults: see
+        :meth:`sensor`)."""
+        params = self.params
+        sensor = self.sensor(origin, target, view_height, focus)
+        params["camera.to_world"] = sensor["to_world"]
+        if "focus_distance" in sensor:
+            params["camera.focus_distance"] = sensor["focus_distance"]
+        params.update()
+
+    def hit_distance(self, origin, direction) -> float | None:
+        """How far the ray from ``origin`` along the unit ``direction`` (scene frame and
+        units) goes to the first surface it meets (a sphere solved exactly), or None where
+        it meets none."""
+        if self.backend == "fast":  # (opaque: the next ray compiles nothing new)
+            ray = mi.Ray3f(*(type_(*(dr.opaque(mi.Float, float(v)) for v in vector))
+                             for type_, vector in ((mi.Point3f, origin),
+                                                   (mi.Vector3f, direction))))
+            # the shape's own hits are only near the spheres: the integrator solves them
+            si = self.scene.integrator().intersect(self.scene, ray, mi.Vector4i(-1),
+                                                   mi.Bool(True))[0]
+        else:
+            si = self.scene.ray_intersect(mi.Ray3f(list(map(float, origin)),
+                                                   list(map(float, direction))))
+        t = float(np.asarray(dr.select(si.is_valid(), si.t, np.inf)).ravel()[0])
+        return t if np.isfinite(t) else None
+
+    def auto_focus(self, origin, target) -> float:
+        """The focus ``auto`` means: the distance to the surface at the image centre, or
+        where that ray meets nothing, to the framed center (along the view's axis)."""
+        forward = np.asarray(target, float) - np.asarray(origin, float)
+        forward /= np.linalg.norm(forward)
+        t = self.hit_distance(origin, forward)
+        if t is None:
+            t = float(np.dot(self.frame_center - np.asarray(origin, float), forward))
+        return max(t, 1e-3 * self.frame_radius)  # a center behind the camera: just ahead
 
     @functools.cached_property
     def params(self):
@@ -86,11 +140,7 @@ class BuiltScene:
 
     def aim_camera(self, origin, target) -> None:
         """Put the camera at ``origin`` looking at ``target`` (scene frame and units)."""
-        params = self.params
-        params["camera.to_world"] = sensor_dict(mi, origin, target, self.view, {}, {},
-                                                self.frame_radius)["to_world"]
-        params.update()
-
+    
     def move_spheres(self, centers: np.ndarray) -> None:
         """Move the spheres to ``centers`` ``(N, 3)`` (scene frame and units), radii kept."""
         if self.surface:
@@ -164,10 +214,14 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
     unit = scene_unit(spheres.radii)
     centers = (to_y_up(spheres.centers.astype(np.float64), settings.up) / unit).astype(np.float32)
     radii = spheres.radii / np.float32(unit)
-    view = settings.replace(
+    view = dataclasses.replace(
+        settings,
         look_from=_to_scene(settings.look_from, settings.up, unit),
         look_at=_to_scene(settings.look_at, settings.up, unit),
-        distance=None if settings.distance is None else settings.distance / unit)
+        distance=None if settings.distance is None else settings.distance / unit,
+        view_height=None if settings.view_height is None else settings.view_height / unit,
+        aperture=settings.aperture / unit,
+        focus=settings.focus if settings.focus == "auto" else settings.focus / unit)
     placed = SphereSet(centers, radii, spheres.colors)
     lo, _ = placed.bounds
     center, radius = placed.bounding_sphere()
@@ -175,6 +229,8 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
         center = np.asarray(_to_scene(settings.frame_to[:3], settings.up, unit), np.float64)
         radius = float(settings.frame_to[3]) / unit
     origin, target = camera_pose(center, radius, view)
+    view_height = None if settings.projection != "orthographic" else \
+        view.view_height or framing_height(radius, settings.width, settings.height)
 
     # A floor that is a shadow catcher (the paper look, fast path) shows only its shadow,
     # over the look's backdrop, a color or nothing. The reference path has no catcher: its
@@ -191,14 +247,18 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
     # (the fast path brings its own sampler, see .sampler; Mitsuba's is never drawn from)
     sampler = {"type": settings.sampler if backend == "reference" else "independent",
                "sample_count": pass_spp}
-    scene = {"type": "scene",
-             "camera": sensor_dict(mi, origin, target, view, film, sampler, radius)}
+    posed = BuiltScene(None, backend, has_alpha, background, catcher, unit, centers, radii,
+                       center, radius, view, surface is not None, view_height)
+    # (an auto focus traces a ray of the loaded scene: focused below, once it is loaded)
+    focus = float(np.linalg.norm(target - origin)) if view.focus == "auto" else None
+    scene = {"type": "scene", "camera": posed.sensor(origin, target, focus=focus, film=film,
+                                                     sampler=sampler)}
     if look.lit:
         scene.update(lighting_dicts(mi, look.lighting or settings.lighting, center, radius,
                                     settings.azimuth))
     ground = settings.ground
-    if ground is None:
-        ground = look.ground and background != "transparent"
+    if ground is None:  # (a camera below the floor would see only its underside)
+        ground = look.ground and background != "transparent" and origin[1] > lo[1]
     if ground or catcher:
         scene["ground"] = ground_plane_dict(mi, float(lo[1]), center, radius)
         if look.shadow_catcher:  # white, so that it fades into the white sky
@@ -245,5 +305,7 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
     if backend == "fast" and catcher:
         loaded.integrator().set_shadow_catcher(
             next(s for s in loaded.shapes() if s.id() == "ground"))
-    return BuiltScene(loaded, backend, has_alpha, background, catcher, unit, centers,
-                      radii, center, radius, view, surface is not None)
+    posed.scene = loaded
+    if view.aperture > 0 and view.focus == "auto":
+        posed.aim_camera(origin, target)
+    return posed
