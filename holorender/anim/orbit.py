@@ -51,8 +51,9 @@ class Turntable:
     """One scene, built once, rendered from the frames' angles: ``render_frame(i)``.
 
     ``settings.azimuth`` is the start angle; ``elevation``, ``distance``, ``fov`` (or
-    ``look_from`` / ``look_at``, whose offset then turns about the vertical through the
-    target) place the camera as for a still. The auto-framed distance fits the spheres'
+    ``look_from`` / ``look_at`` or a ``standard_view``, whose offset then turns about the
+    vertical through the target) place the camera as for a still; an orthographic view
+    keeps its height, a lens its focus (``auto``: found again for each frame). The auto-framed distance fits the spheres'
     bounding sphere, which turning does not change, so every frame shows the whole object.
     ``spin``: the camera stays at the start angle and the spheres turn about the vertical
     axis through their bounding sphere's center by minus the frame's angle step -- the same
@@ -89,7 +90,7 @@ class Turntable:
         if self.spin:
             return self._origin, self._target
         step = float(self.angles[index] - self.settings.azimuth)
-        if self._view.look_from is None:
+        if self._view.look_from is None and self._view.standard_view is None:
             return camera_pose(self.center, self.radius,
                                self._view.replace(azimuth=float(self.angles[index])))
         return self._target + _rotate_y(self._origin - self._target, step), self._target

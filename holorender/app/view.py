@@ -13,6 +13,9 @@ samples gathered at that camera. :meth:`Viewer.step` renders the next frame of a
   settings takes (:mod:`holorender.renderer.sampler`), so the
   converged frame is that still.
 
+An orthographic view zooms by scaling its height; :meth:`View.standard` turns to a standard
+view, :meth:`Viewer.focus_at` focuses a lens on the point under the cursor.
+
 :meth:`Viewer.save_view` writes a scene file that renders the view (``holorender render
 view.toml``), :meth:`Viewer.render_still` renders it in place. Look, material, lighting and
 background are build settings: changing one rebuilds the scene for every view.
@@ -26,6 +29,7 @@ background are build settings: changing one rebuilds the scene for every view.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import time
@@ -36,10 +40,10 @@ import mitsuba as mi
 import numpy as np
 
 from ..atomic import atomic_write
-from ..config import LIGHTINGS, LOOKS, MATERIALS, RenderSettings
+from ..config import LIGHTINGS, LOOKS, MATERIALS, STANDARD_VIEWS, RenderSettings
 from ..errors import InputError, to_stderr
-from ..renderer import aovs
-from ..renderer.camera import camera_pose, orbit_direction
+from ..renderer.camera import camera_pose, camera_up, orbit_direction, standard_direction, \
+    view_angles
 from ..renderer.film import display_image
 from ..renderer.passes import Pass, Renderer
 from ..renderer.scene import from_y_up
@@ -69,7 +73,9 @@ class Frame:
 
 class View:
     """A camera and the samples gathered at it. Angles in degrees; lengths in scene units
-    (the median sphere radius). Every change clears the samples."""
+    (the median sphere radius). ``view_height``: an orthographic view's height (None for
+    perspective); ``focus``: a lens's focus distance (None: the settings', ``auto`` found
+    again at each camera). Every change clears the samples."""
 
     def __init__(self, viewer: "Viewer"):
         self.viewer = viewer
@@ -81,6 +87,7 @@ class View:
         """Back to the camera of the scene's settings."""
         built = self.viewer.renderer.built
         origin, target = camera_pose(built.frame_center, built.frame_radius, built.view)
+        self.view_height, self.focus = built.view_height, None
         self.look_at(origin, target)
 
     def look_at(self, origin, target) -> None:
@@ -108,18 +115,32 @@ class View:
         self.changed()
 
     def zoom(self, factor: float) -> None:
-        """Move towards the target (``factor`` < 1) or away from it."""
-        self.distance = max(self.distance * factor, self._min_distance)
+        """Move towards the target (``factor`` < 1) or away from it; an orthographic view
+        is scaled instead (its camera's place changes nothing of its image)."""
+        if self.view_height is not None:
+            self.view_height = max(self.view_height * factor, self._min_distance)
+        else:
+            self.distance = max(self.distance * factor, self._min_distance)
         self.changed()
 
     def pan(self, right: float, up: float) -> None:
         """Move the camera and its target across the view, by these fractions of the
-        distance."""
+        distance (of an orthographic view's height)."""
         forward = -orbit_direction(self.azimuth, self.elevation)
-        side = np.cross(forward, [0.0, 1.0, 0.0])
+        side = np.cross(forward, camera_up(forward))
         side /= np.linalg.norm(side)
         upward = np.cross(side, forward)
-        self.target = self.target + self.distance * (right * side + up * upward)
+        extent = self.distance if self.view_height is None else self.view_height
+        self.target = self.target + extent * (right * side + up * upward)
+        self.changed()
+
+    def standard(self, name: str) -> None:
+        """Turn to a standard view (:data:`~holorender.config.STANDARD_VIEWS`, in the
+        data's up axis) of the target, from the same distance."""
+        if name not in STANDARD_VIEWS:
+            raise InputError(f"view: must be one of {', '.join(STANDARD_VIEWS)}, got {name!r}")
+        self.azimuth, self.elevation = view_angles(
+            standard_direction(name, self.viewer.settings.up))
         self.changed()
 
     def changed(self) -> None:
@@ -132,11 +153,20 @@ class View:
     def camera(self) -> dict:
         """The camera in numbers, in the data's units and axes (``look_from``,
         ``look_at``, ``distance``) and the scene's angles (``azimuth``, ``elevation``)."""
-        to_data = self.viewer.to_data
+        to_data, unit = self.viewer.to_data, self.viewer.renderer.built.unit
+        settings = self.viewer.settings
         return {"look_from": to_data(self.origin), "look_at": to_data(self.target),
-                "distance": self.distance * self.viewer.renderer.built.unit,
+                "distance": self.distance * unit,
                 "azimuth": self.azimuth, "elevation": self.elevation,
-                "fov": self.viewer.settings.fov}
+                "fov": settings.fov, "projection": settings.projection,
+                "view_height": None if self.view_height is None else self.view_height * unit,
+                "aperture": settings.aperture,
+                "focus": settings.focus if self.focus is None else self.focus * unit}
+
+    def aim(self) -> None:
+        """Pose the viewer's built scene at this camera."""
+        self.viewer.renderer.built.aim_camera(self.origin, self.target, self.view_height,
+                                              self.focus)
 
 
 class Viewer:
@@ -218,7 +248,7 @@ class Viewer:
         if view.generation != self.generation:
             view.generation = self.generation
             view.changed()
-        self.renderer.built.aim_camera(view.origin, view.target)
+        view.aim()
         view.dirty = False
         if moving:
             sums = self.renderer.trace(Pass(0, 0, 1, self.settings.seed, self.quarter))
@@ -251,19 +281,15 @@ class Viewer:
         if not (0 <= x < self.width and 0 <= y < self.height):
             raise InputError(f"({x:g}, {y:g}) is outside the {self.width}x{self.height} image")
         built = self.renderer.built
-        built.aim_camera(view.origin, view.target)
-        pixel = np.array([int(y) * self.width + int(x)], np.uint32)
-        sums = self.renderer.trace(Pass(0, 0, 1, self.settings.seed, pixel), aovs=True)
-        depth = float(aovs.split(sums[None], self.renderer.channels(aovs=True))["depth"][0, 0])
-        if not depth > 0:
-            return None
-        sensor = built.scene.sensors()[0]
-        ray, _ = sensor.sample_ray(0.0, 0.0, mi.Point2f((x + 0.5) / self.width,
-                                                       (y + 0.5) / self.height),
-                                   mi.Point2f(0.5))
+        view.aim()
+        # the ray through the pixel's center (and a lens's: the pinhole's ray)
+        ray, _ = built.scene.sensors()[0].sample_ray(
+            0.0, 0.0, mi.Point2f((x + 0.5) / self.width, (y + 0.5) / self.height),
+            mi.Point2f(0.5))
         origin = np.array([ray.o.x, ray.o.y, ray.o.z], float).ravel()
         direction = np.array([ray.d.x, ray.d.y, ray.d.z], float).ravel()
-        return origin + depth * direction
+        depth = built.hit_distance(origin, direction)
+        return None if depth is None else origin + depth * direction
 
     def recenter(self, view: View, x: float, y: float) -> bool:
         """Aim ``view``'s camera, from where it stands, at the point under ``(x, y)``;
@@ -274,6 +300,21 @@ class Viewer:
         view.look_at(view.origin, point)
         return True
 
+    def focus_at(self, view: View, x: float, y: float) -> bool:
+        """Focus ``view``'s lens on the point under ``(x, y)`` (its distance along the
+        view's axis); False (nothing changed) where there is none. InputError for a
+        camera without a lens."""
+        if not self.settings.aperture > 0:
+            raise InputError("focus: the camera has no lens; start the viewer with "
+                             "--aperture R (the lens radius) for depth of field")
+        point = self.pick(view, x, y)
+        if point is None:
+            return False
+        forward = view.target - view.origin
+        view.focus = float(np.dot(point - view.origin, forward / np.linalg.norm(forward)))
+        view.changed()
+        return True
+
     # ---------------------------------------------------------------- from view to still
     def to_data(self, point) -> list[float]:
         """A scene-frame point in the data's units and axes."""
@@ -282,10 +323,15 @@ class Viewer:
 
     def view_settings(self, view: View) -> RenderSettings:
         """The render settings of a still of ``view``: the camera exactly, as look_from and
-        look_at (``azimuth`` stays: it places the lights, which the viewer keeps)."""
+        look_at (``azimuth`` stays: it places the lights, which the viewer keeps), an
+        orthographic view's height and a lens's focus."""
         camera = view.camera()
-        return self.settings.replace(look_from=tuple(camera["look_from"]),
-                                     look_at=tuple(camera["look_at"]), distance=None)
+        settings = self.settings.replace(look_from=tuple(camera["look_from"]),
+                                         look_at=tuple(camera["look_at"]),
+                                         view_height=camera["view_height"],
+                                         focus=camera["focus"])
+        # (the exact camera replaces the framing and a standard view)
+        return dataclasses.replace(settings, distance=None, standard_view=None)
 
     def save_view(self, view: View, path) -> Path:
         """Write a scene file (``.toml``) that renders ``view``: the source (relative to
@@ -318,7 +364,7 @@ class Viewer:
         """Render ``view`` as a still of the settings' ``spp`` into ``path`` (PNG or EXR,
         atomic) on the built scene; ``on_pass(spp)`` after each pass. Returns the
         :class:`~holorender.renderer.passes.RenderResult`."""
-        self.renderer.built.aim_camera(view.origin, view.target)
+        view.aim()
         result = self.renderer.render(progress=False, aovs=Path(path).suffix.lower() == ".exr",
                                       interruptible=False, on_pass=on_pass)
         result.save(path)

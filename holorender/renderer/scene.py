@@ -102,8 +102,9 @@ class BuiltScene:
         params = self.params
         sensor = self.sensor(origin, target, view_height, focus)
         params["camera.to_world"] = sensor["to_world"]
-        if "focus_distance" in sensor:
-            params["camera.focus_distance"] = sensor["focus_distance"]
+        if "focus_distance" in sensor:  # (opaque: a new focus compiles nothing new)
+            params["camera.focus_distance"] = dr.opaque(type(params["camera.focus_distance"]),
+                                                        sensor["focus_distance"])
         params.update()
 
     def hit_distance(self, origin, direction) -> float | None:
@@ -138,9 +139,6 @@ class BuiltScene:
         """The scene's parameters (``mi.traverse``), found once."""
         return mi.traverse(self.scene)
 
-    def aim_camera(self, origin, target) -> None:
-        """Put the camera at ``origin`` looking at ``target`` (scene frame and units)."""
-    
     def move_spheres(self, centers: np.ndarray) -> None:
         """Move the spheres to ``centers`` ``(N, 3)`` (scene frame and units), radii kept."""
         if self.surface:
