@@ -231,7 +231,9 @@ def assert_same_result(remote, local):
     dict(width=64, height=48, spp=16, pass_spp=4, seed=5),
     dict(width=64, height=48, spp=32, noise_threshold=0.05, min_spp=8, seed=2),
     dict(width=32, height=24, spp=8, pass_spp=2, backend="reference", background="transparent"),
-], ids=["fast", "adaptive", "reference"])
+    dict(width=32, height=24, spp=8, pass_spp=2, projection="orthographic", standard_view="top"),
+    dict(width=32, height=24, spp=8, pass_spp=2, aperture=0.05, focus="auto"),
+], ids=["fast", "adaptive", "reference", "orthographic", "lens"])
 def test_one_still_split_over_the_workers_is_the_local_render(client, changes):
     spheres = read_spheres(PALM)
     settings = tiny_settings(**changes)

@@ -155,6 +155,21 @@ def test_fast_and_reference_agree(pile, material, lighting):
                           lighting=lighting, ground=True)
 
 
+@pytest.mark.parametrize("camera", [
+    dict(projection="orthographic"),
+    dict(projection="orthographic", standard_view="top", view_height=2.5),
+    dict(aperture=0.08, focus="auto"),
+    dict(aperture=0.15, focus=2.0, standard_view="iso"),
+], ids=["orthographic", "orthographic-top", "lens-auto", "lens-iso"])
+def test_fast_and_reference_agree_through_every_camera(pile, camera):
+    """Mitsuba's orthographic and thinlens sensors on the reference path and the fast
+    path's rays from the same sensors, its lens samples from the pixel's pattern, give the
+    same image of the pile within noise: the statistic and bounds of the agreement test
+    (matte under the sun, with its floor)."""
+    assert_backends_agree(pile, f"camera {camera}", power_check=True, material="matte",
+                          lighting="sun", ground=True, **camera)
+
+
 def glass_grid(scale=1.0):
     """49 white glass spheres of radius 0.2 * scale on a 7x7 grid (spacing 0.5 * scale)
     resting on y = 0: they do not touch each other, so no nested interfaces."""
@@ -377,6 +392,35 @@ def test_aovs_albedo_normal_depth(four_spheres, backend):
         assert result.aovs["depth"][row, col] == pytest.approx(expected, rel=2e-3), \
             "depth is not the distance from the camera"
     assert np.all(result.aovs["depth"][:2, :2] == 0)
+
+
+@pytest.mark.parametrize("backend", ["fast", "reference"])
+def test_orthographic_depth_is_the_distance_along_the_view_axis(four_spheres, backend):
+    """An orthographic camera's depth layer is the distance from the camera's plane along
+    its axis: at every pixel of a sphere, D - sqrt(r^2 - x^2 - y^2) for a sphere centered
+    on the plane z = 0 seen from z = D (a perspective camera's ray distances grow off the
+    axis instead); the normals face the camera's axis at the centers."""
+    width, height, view_height = 96, 72, 12.0
+    result = rendered(four_spheres, aovs=True, width=width, height=height, spp=16,
+                      backend=backend, projection="orthographic", view_height=view_height,
+                      **CAMERA)
+    depth = result.aovs["depth"]
+    size = view_height / height  # of a pixel, in the data's units
+    cols, rows = np.meshgrid(np.arange(width), np.arange(height))
+    x, y = (cols + 0.5 - width / 2) * size, (height / 2 - rows - 0.5) * size
+    checked = 0
+    for center, radius in zip(four_spheres.centers, four_spheres.radii):
+        off_axis = (x - center[0]) ** 2 + (y - center[1]) ** 2
+        inside = off_axis < (0.6 * radius) ** 2
+        # (the pixel's mean over its rays, within half a pixel of its center where the
+        # surface's slope is at most 0.75: the tolerance)
+        expected = CAMERA["look_from"][2] - np.sqrt(np.maximum(radius ** 2 - off_axis, 0))
+        np.testing.assert_allclose(depth[inside], expected[inside], atol=0.25 * size)
+        checked += inside.sum()
+        row, col = int(height / 2 - center[1] / size), int(width / 2 + center[0] / size)
+        assert result.aovs["normal"][row, col] @ [0, 0, 1] > 0.99
+    assert checked > 200
+    assert np.all(depth[:2, :2] == 0)  # the sky
 
 
 def test_no_aovs_unless_asked_and_none_from_a_large_reference_render(four_spheres, monkeypatch):
