@@ -412,10 +412,12 @@ def test_orthographic_depth_is_the_distance_along_the_view_axis(four_spheres, ba
     for center, radius in zip(four_spheres.centers, four_spheres.radii):
         off_axis = (x - center[0]) ** 2 + (y - center[1]) ** 2
         inside = off_axis < (0.6 * radius) ** 2
-        # (the pixel's mean over its rays, within half a pixel of its center where the
-        # surface's slope is at most 0.75: the tolerance)
+        # (where the surface's slope is at most 0.75, a ray within half a pixel of the
+        # pixel's center: the tolerance for the reference path's AOV pass of one sample;
+        # the fast path's layer is the mean of 16)
         expected = CAMERA["look_from"][2] - np.sqrt(np.maximum(radius ** 2 - off_axis, 0))
-        np.testing.assert_allclose(depth[inside], expected[inside], atol=0.25 * size)
+        np.testing.assert_allclose(depth[inside], expected[inside],
+                                   atol=(0.25 if backend == "fast" else 0.55) * size)
         checked += inside.sum()
         row, col = int(height / 2 - center[1] / size), int(width / 2 + center[0] / size)
         assert result.aovs["normal"][row, col] @ [0, 0, 1] > 0.99
