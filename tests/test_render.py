@@ -420,7 +420,8 @@ def test_orthographic_depth_is_the_distance_along_the_view_axis(four_spheres, ba
                                    atol=(0.25 if backend == "fast" else 0.55) * size)
         checked += inside.sum()
         row, col = int(height / 2 - center[1] / size), int(width / 2 + center[0] / size)
-        assert result.aovs["normal"][row, col] @ [0, 0, 1] > 0.99
+        # (that pixel's rays are within a pixel, 0.14 r, of the center)
+        assert result.aovs["normal"][row, col] @ [0, 0, 1] > 0.97
     assert checked > 200
     assert np.all(depth[:2, :2] == 0)  # the sky
 
