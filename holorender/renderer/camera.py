@@ -18,6 +18,11 @@ import math
 import numpy as np
 
 FRAME_MARGIN = 1.08  # the bounding sphere fills the view's smaller side with a little air
+# An orthographic camera's plane, by default this many bounding radii from the center: just
+# outside the framed sphere, so what stands in front of a perspective camera's view (the
+# studio key light at 4 radii) stays out of the orthographic one, which sees everything in
+# front of its plane
+ORTHOGRAPHIC_DISTANCE = 1.5
 
 # The standard views' directions from the target to the camera, in the scene's y-up frame.
 # top .. right are the same for y-up and z-up data (z-up data's front, -y, is the scene's
@@ -64,11 +69,13 @@ def camera_pose(center: np.ndarray, radius: float, settings) -> tuple[np.ndarray
 
     A standard view puts the camera on its axis of the target; else an explicit
     ``look_from`` / ``look_at`` wins; otherwise the camera orbits ``center`` at
-    ``settings.distance`` (or the framing distance) and the given angles. (An orthographic
-    camera stands where a perspective one would: in front of everything it sees.)
+    ``settings.distance`` (or the framing distance; orthographic:
+    :data:`ORTHOGRAPHIC_DISTANCE`) and the given angles.
     """
     target = np.asarray(settings.look_at if settings.look_at is not None else center, float)
-    distance = settings.distance or framing_distance(radius, settings.fov)
+    distance = settings.distance or (ORTHOGRAPHIC_DISTANCE * radius
+                                     if settings.projection == "orthographic" else
+                                     framing_distance(radius, settings.fov))
     if settings.standard_view is not None:
         return target + distance * standard_direction(settings.standard_view,
                                                       settings.up), target

@@ -24,11 +24,11 @@ import numpy as np
 
 from ..errors import InputError
 from ..spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, PRINCIPLED, SphereSet
-from .camera import camera_pose, framing_height, sensor_dict
+from .camera import camera_pose, camera_up, framing_height, sensor_dict
 from .lights import lighting_dicts
 from .materials import material_dict, paper_ground_dict, sphere_bsdf_dict
-from .shapes import VERTEX_COLOR, ground_plane_dict, set_sphere_curves, sphere_curves_dict, \
-    sphere_dicts, sphere_transform, surface_mesh
+from .shapes import SEGMENT_AXIS, VERTEX_COLOR, ground_plane_dict, set_sphere_curves, \
+    sphere_curves_dict, sphere_dicts, sphere_transform, surface_mesh
 from .variant import INTEGRATOR_PLUGIN, SURFACE_TEXTURE_PLUGIN, TEXTURE_PLUGIN, \
     VALUE_TEXTURE_PLUGIN
 
@@ -59,6 +59,15 @@ def scene_unit(radii: np.ndarray) -> float:
     return float(np.median(radii))
 
 
+def segment_axis(view, forward) -> tuple:
+    """The direction of the fast path's sphere segments for a camera looking along
+    ``forward``: x (:data:`~.shapes.SEGMENT_AXIS`), or for an orthographic view, whose
+    rays are all parallel, the camera's up vector, which lies across them."""
+    if view.projection != "orthographic":
+        return SEGMENT_AXIS
+    return tuple(float(v) for v in camera_up(forward))
+
+
 def _to_scene(point, up: str, unit: float):
     """A point given in the data's axes and units, in the scene's (y up, ``unit`` long)."""
     return None if point is None else tuple(to_y_up(np.asarray(point, float), up) / unit)
@@ -81,6 +90,7 @@ class BuiltScene:
     view: object               # the settings with the camera's lengths in units
     surface: bool = False      # the object's triangles are rendered, not its spheres
     view_height: float | None = None  # an orthographic view's height (units), as framed
+    segment_axis: tuple = SEGMENT_AXIS  # the fast path's sphere segments lie along this
 
     def sensor(self, origin, target, view_height: float | None = None,
                focus: float | None = None, film: dict | None = None,
@@ -101,6 +111,10 @@ class BuiltScene:
         :meth:`sensor`)."""
         params = self.params
         sensor = self.sensor(origin, target, view_height, focus)
+        axis = segment_axis(self.view, np.asarray(target, float) - np.asarray(origin, float))
+        if self.backend == "fast" and not self.surface and axis != self.segment_axis:
+            set_sphere_curves(params, self.centers, self.radii, axis)
+            self.segment_axis = axis
         params["camera.to_world"] = sensor["to_world"]
         if "focus_distance" in sensor:  # (opaque: a new focus compiles nothing new)
             params["camera.focus_distance"] = dr.opaque(type(params["camera.focus_distance"]),
@@ -147,7 +161,7 @@ class BuiltScene:
         centers = np.ascontiguousarray(centers, dtype=np.float32)
         params = self.params
         if self.backend == "fast":
-            set_sphere_curves(params, centers, self.radii)
+            set_sphere_curves(params, centers, self.radii, self.segment_axis)
             integrator = self.scene.integrator()
             integrator.move_spheres(centers)
             dr.make_opaque(integrator.centers)
@@ -246,7 +260,8 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
     sampler = {"type": settings.sampler if backend == "reference" else "independent",
                "sample_count": pass_spp}
     posed = BuiltScene(None, backend, has_alpha, background, catcher, unit, centers, radii,
-                       center, radius, view, surface is not None, view_height)
+                       center, radius, view, surface is not None, view_height,
+                       segment_axis(view, target - origin))
     # (an auto focus traces a ray of the loaded scene: focused below, once it is loaded)
     focus = float(np.linalg.norm(target - origin)) if view.focus == "auto" else None
     scene = {"type": "scene", "camera": posed.sensor(origin, target, focus=focus, film=film,
@@ -291,7 +306,7 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
         bsdfs, slots = _sphere_bsdfs(spheres, spheres.presets(settings.material), look, albedo)
         with sphere_curves_dict(bsdfs[0]) as curves:
             loaded = mi.load_dict({**scene, "spheres": curves})
-        set_sphere_curves(mi.traverse(loaded), centers, radii)
+        set_sphere_curves(mi.traverse(loaded), centers, radii, posed.segment_axis)
         shape = next(s for s in loaded.shapes() if s.id() == "spheres")
         loaded.integrator().set_spheres(shape, centers, radii, spheres.colors, emission,
                                         bsdfs if len(bsdfs) > 1 else None, slots,

@@ -23,6 +23,10 @@ from ..spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS
 from .materials import ground_dict, sphere_bsdf_dict
 
 SEGMENT = 1e-3  # a sphere's segment length, in radii
+# Its direction: x, unless rays run along x. Embree misses a round segment seen exactly
+# end-on, which only an orthographic view along it does (every ray parallel to it), so an
+# orthographic scene's segments lie across its view (see BuiltScene.aim_camera)
+SEGMENT_AXIS = (1.0, 0.0, 0.0)
 VERTEX_COLOR_ATTRIBUTE = "vertex_color"  # a surface's own colors, per vertex
 VERTEX_COLOR = {"type": "mesh_attribute", "name": VERTEX_COLOR_ATTRIBUTE}
 ONE_SEGMENT = "0 0 0 1\n0.001 0 0 1\n"  # the file the shape is loaded from
@@ -41,11 +45,12 @@ def sphere_curves_dict(bsdf):
         os.unlink(path)
 
 
-def set_sphere_curves(params, centers: np.ndarray, radii: np.ndarray) -> None:
+def set_sphere_curves(params, centers: np.ndarray, radii: np.ndarray,
+                      axis=SEGMENT_AXIS) -> None:
     """Make the loaded shape's segments the spheres ``centers (N, 3)``, ``radii (N,)``
-    (``params``: the scene's ``mi.traverse``; the shape's id is ``spheres``)."""
-    offset = np.zeros((len(radii), 3), np.float32)
-    offset[:, 0] = 0.5 * SEGMENT * radii
+    (``params``: the scene's ``mi.traverse``; the shape's id is ``spheres``), along the
+    unit vector ``axis``."""
+    offset = (0.5 * SEGMENT * radii)[:, None] * np.asarray(axis, np.float32)
     points = np.empty((len(radii), 2, 4), np.float32)
     points[:, 0, :3], points[:, 1, :3] = centers - offset, centers + offset
     points[:, :, 3] = radii[:, None]
