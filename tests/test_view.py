@@ -165,6 +165,55 @@ def test_double_click_centers_on_the_sphere_under_the_cursor(viewer, pile):
         viewer.pick(view, 60, 5)
 
 
+def test_orthographic_zoom_standard_views_and_focus_at_a_point(pile_file, pile, tmp_path):
+    """An orthographic view zooms by its height (its camera stays), turns to a standard
+    view and is saved with its height; a lens focuses on the point under the cursor, its
+    distance along the view's axis, and is saved with that focus; the saved views render
+    as the converged frames."""
+    ortho = Viewer(load_scene(pile_file, projection="orthographic", **SETTINGS),
+                   announce=lambda message: None)
+    view = ortho.new_view()
+    start = view.camera()
+    view.zoom(0.5)
+    assert view.camera()["view_height"] == pytest.approx(start["view_height"] / 2)
+    assert view.camera()["distance"] == pytest.approx(start["distance"])
+    view.standard("top")
+    assert view.camera()["elevation"] == pytest.approx(90)
+    np.testing.assert_allclose(np.subtract(view.camera()["look_from"], start["look_at"]),
+                               [0, start["distance"], 0], atol=1e-6)
+    view.pan(0.1, 0.0)  # from the top too: along the image's right, +x
+    moved = np.subtract(view.camera()["look_at"], start["look_at"])
+    np.testing.assert_allclose(moved, [0.1 * start["view_height"] / 2, 0, 0], atol=1e-6)
+    with pytest.raises(InputError, match="view: must be one of top, bottom"):
+        view.standard("above")
+    converge(ortho, view)
+    saved = ortho.save_view(view, tmp_path / "top.toml")
+    assert "view_height = " in saved.read_text() and "standard_view" not in saved.read_text()
+    assert main(["render", str(saved), "-o", str(tmp_path / "top.exr"), "--quiet"]) == 0
+    assert_agrees(tmp_path / "top.exr", ortho.converged(view)[0])
+
+    lens = Viewer(load_scene(pile_file, aperture=0.15, **SETTINGS),
+                  announce=lambda message: None)
+    view = lens.new_view()
+    with pytest.raises(InputError, match="no lens"):
+        Viewer(load_scene(pile_file, **SETTINGS), announce=lambda m: None).focus_at(
+            view, 10, 10)
+    assert lens.focus_at(view, 24, 18)
+    point = lens.pick(view, 24, 18)
+    forward = view.target - view.origin
+    expected = (point - view.origin) @ forward / np.linalg.norm(forward) * \
+        lens.renderer.built.unit
+    assert view.camera()["focus"] == pytest.approx(expected)
+    sky = lens.new_view()
+    sky.orbit(0, -25)  # the top left sees the sky: nothing to focus on, nothing changes
+    assert not lens.focus_at(sky, 0, 0) and sky.focus is None
+    converge(lens, view)
+    saved = lens.save_view(view, tmp_path / "lens.toml")
+    assert f"focus = {view.camera()['focus']!r}" in saved.read_text()
+    assert main(["render", str(saved), "-o", str(tmp_path / "lens.exr"), "--quiet"]) == 0
+    assert_agrees(tmp_path / "lens.exr", lens.converged(view)[0])
+
+
 def test_the_pickers_rebuild_and_refuse_bad_values(pile_file):
     viewer = Viewer(load_scene(pile_file, **SETTINGS), announce=lambda message: None)
     view = viewer.new_view()
