@@ -184,6 +184,9 @@ def build_parser() -> Parser:
                "  holorender render scenes/fig15-mesh-filled.toml --as-mesh -o mesh.png\n"
                "  holorender render scenes/fig15-mesh-filled.toml --compare -o fig15.png\n"
                "  holorender render scenes/molecule.toml -o molecule.png\n"
+               "  holorender render scenes/atoms.toml --projection orthographic "
+               "--standard-view front -o front.png\n"
+               "  holorender render scenes/palm.toml --aperture 0.15 --focus auto -o dof.png\n"
                "  holorender render scan.ply --map emission=temperature --emission-colormap "
                "inferno -o scan.png")
     add_sources(cmd)
@@ -257,6 +260,8 @@ def build_parser() -> Parser:
                "  holorender turntable scenes/palm.toml --frames 60 --out frames/ --spin --video palm.gif --fps 20\n"
                "  holorender turntable scenes/palm.scf --frames 120 --out frames/ --frames-range 0:60\n"
                "  holorender turntable scenes/palm.scf --frames 120 --out frames/ --resume --video palm.mp4\n"
+               "  holorender turntable scenes/atoms.toml --frames 60 --out frames/ "
+               "--projection orthographic\n"
                "  holorender turntable scenes/palm.toml --frames 120 --out frames/ "
                "--scheduler tls://HOST:8786 --tls-ca-file ca.pem --tls-cert me.pem "
                "--tls-key me-key.pem")
