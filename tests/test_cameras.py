@@ -256,11 +256,14 @@ def test_iso_is_the_data_diagonal_and_a_standard_view_wins_over_the_angles():
 
 
 def test_a_view_from_below_the_floor_leaves_the_floor_out(pile):
-    """The floor would hide everything from below: the bottom view renders without it
-    (unless asked for) and sees the spheres."""
-    result = render(pile, look="shaded", standard_view="bottom", background="transparent",
-                    spp=2)
-    assert 0.15 < result.alpha.mean() < 0.9
+    """The floor would hide everything from below (its underside is black): the bottom
+    view renders without it, seeing the spheres against the sky, unless asked for."""
+    def black(**settings):
+        rgb = render(pile, look="shaded", standard_view="bottom", spp=2, **settings).rgb
+        return (rgb.max(axis=-1) < 1e-4).mean()
+
+    assert black() < 0.01
+    assert black(ground=True) > 0.9
 
 
 # ----------------------------------------------------------------------------------------
