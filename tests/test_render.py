@@ -141,6 +141,7 @@ def assert_backends_agree(spheres, label, power_check=False, **settings):
     assert means["channel"] < CHANNEL_BOUND, means
     assert sigmas["pixels"] < PIXELS_BEYOND_BOUND, sigmas
     assert sigmas["blocks"] < BLOCKS_BEYOND_BOUND, sigmas
+    return fast, ref
 
 
 @pytest.mark.parametrize("lighting", ["sunsky", "studio", "sun"])
@@ -158,16 +159,24 @@ def test_fast_and_reference_agree(pile, material, lighting):
 @pytest.mark.parametrize("camera", [
     dict(projection="orthographic"),
     dict(projection="orthographic", standard_view="top", view_height=2.5),
-    dict(aperture=0.08, focus="auto"),
-    dict(aperture=0.15, focus=2.0, standard_view="iso"),
+    dict(aperture=0.4, focus="auto"),
+    dict(aperture=0.3, focus=4.0, standard_view="iso"),
 ], ids=["orthographic", "orthographic-top", "lens-auto", "lens-iso"])
 def test_fast_and_reference_agree_through_every_camera(pile, camera):
     """Mitsuba's orthographic and thinlens sensors on the reference path and the fast
     path's rays from the same sensors, its lens samples from the pixel's pattern, give the
     same image of the pile within noise: the statistic and bounds of the agreement test
-    (matte under the sun, with its floor)."""
-    assert_backends_agree(pile, f"camera {camera}", power_check=True, material="matte",
-                          lighting="sun", ground=True, **camera)
+    (matte under the sun, with its floor). The lenses blur enough that the fast path's
+    pinhole does not agree with them (measured: 9 % and 32 % of the pixels beyond 4
+    sigma)."""
+    fast, ref = assert_backends_agree(pile, f"camera {camera}", power_check=True,
+                                      material="matte", lighting="sun", ground=True, **camera)
+    if camera.get("aperture"):
+        pinhole = rendered(pile, backend="fast", width=fast.rgb.shape[1],
+                           height=fast.rgb.shape[0], spp=AGREE_SPP, pass_spp=AGREE_PASS_SPP,
+                           seed=1, clamp=0, material="matte", lighting="sun", ground=True,
+                           **{**camera, "aperture": 0.0})
+        assert sigma_stats(pinhole, ref)["pixels"] > 10 * PIXELS_BEYOND_BOUND
 
 
 def glass_grid(scale=1.0):
