@@ -183,6 +183,19 @@ def test_auto_focus_is_the_surface_at_the_image_centre_or_the_framed_center():
         assert focus * missing.unit == pytest.approx(expected, rel=1e-4), backend
 
 
+def test_a_lens_keeps_the_depth_and_normal_layers():
+    """Through a lens the layers are the first hits' still: at the focused sphere's center,
+    the distance to its front and a normal facing the camera, as the pinhole's."""
+    settings = RenderSettings(width=64, height=48, spp=16, look="holodeck", aperture=0.25,
+                              focus="auto", look_from=(-1.2, 0, 6), look_at=(-1.2, 0, 0))
+    lens = hr.render(NEAR_FAR, settings, progress=False, aovs=True).aovs
+    pinhole = hr.render(NEAR_FAR, settings.replace(aperture=0.0), progress=False,
+                        aovs=True).aovs
+    assert lens["depth"][24, 32] == pytest.approx(6 - 0.7, rel=2e-3)
+    assert lens["depth"][24, 32] == pytest.approx(pinhole["depth"][24, 32], rel=2e-3)
+    assert lens["normal"][24, 32] @ [0, 0, 1] > 0.99
+
+
 def test_the_same_seed_gives_the_same_lens_image():
     settings = dict(LENS_CAMERA, aperture=0.25, focus="auto", spp=8)
     a, b = render(NEAR_FAR, **settings), render(NEAR_FAR, **settings)
