@@ -14,12 +14,23 @@ extension                  holds         reader
 ``.npy .npz``              clouds        :func:`.npy.read_numpy` (``(B, N, 3)``: B clouds)
 ``.xyz .txt .csv``         a cloud       :func:`.xyz.read_columns`
 ``.las .laz``              a cloud       :func:`.las.read_las`
+``.xyz`` of atoms          atoms         :func:`.ase_io.read_xyz_atoms` (an atom count, a
+``.extxyz``                              comment, element symbols; :func:`.ase_io.
+                                         xyz_holds_atoms` tells it from columns)
+``.cif`` (``.cif.gz``)     by content    a crystal (``_atom_site_fract_x``):
+                                         :func:`.ase_io.read_crystal`
+``POSCAR CONTCAR .vasp``   atoms         :func:`.ase_io.read_poscar` (also ``POSCAR_x``,
+                                         ``x.POSCAR``)
 =========================  ============  ===============================================
 
 :func:`read` gives ``(kind, data)``: ``"spheres"`` a :class:`~holorender.spheres.SphereSet`,
 ``"mesh"`` a :class:`~holorender.mesh.Mesh`, ``"primitives"`` a list of
 :class:`~.tfo.Primitive`, ``"triangles"`` ``(vertices, normals)`` arrays ``(T, 3, 3)``,
-``"clouds"`` a list of :class:`~holorender.pointcloud.Cloud`. Sphere files are written by
+``"clouds"`` a list of :class:`~holorender.pointcloud.Cloud`, ``"atoms"`` an
+:class:`~holorender.atoms.AtomFrames` (frames of :class:`~holorender.atoms.Atoms`, each read
+when asked for). Which reader a file gets is told by :func:`format_of` from its name (a
+``.gz`` ending counts with the extension before it; ``POSCAR`` and ``CONTCAR`` have none)
+and, for ``.ply``, ``.xyz`` and ``.cif``, from its first bytes. Sphere files are written by
 :func:`save_spheres` (``.scf`` or binary ``.ply``). Nothing here needs the renderer.
 """
 
@@ -41,9 +52,10 @@ from .ply import ply_kind, read_ply_cloud, read_ply_spheres, write_ply_spheres
 from .scf import read_scf, write_scf
 from .tfo import read_tfo
 from .trimesh_io import read_trimesh
+from .ase_io import read_crystal, read_poscar, read_xyz_atoms, xyz_holds_atoms
 from .xyz import read_columns
 
-KINDS = ("spheres", "mesh", "primitives", "triangles", "clouds")
+KINDS = ("spheres", "mesh", "primitives", "triangles", "clouds", "atoms")
 
 
 @dataclass(frozen=True)
@@ -68,12 +80,21 @@ FORMATS = {
     **{ext: Format("clouds", _one(read_columns)) for ext in (".xyz", ".txt", ".csv")},
     ".las": Format("clouds", _one(read_las)),
     ".laz": Format("clouds", _one(read_las)),
+    ".extxyz": Format("atoms", read_xyz_atoms),
+    ".vasp": Format("atoms", read_poscar),
 }
 # a PLY holds what its header says
 PLY_FORMATS = {"mesh": Format("mesh", read_trimesh),
                "spheres": Format("spheres", read_ply_spheres),
                "cloud": Format("clouds", _one(read_ply_cloud))}
-EXTENSIONS = tuple(sorted([*FORMATS, ".ply"]))
+# files told apart by content: (what the first bytes say, the format each answer gets)
+SNIFFED = {
+    ".ply": (ply_kind, PLY_FORMATS),
+    ".xyz": (lambda path: "atoms" if xyz_holds_atoms(path) else "cloud",
+             {"atoms": Format("atoms", read_xyz_atoms), "cloud": FORMATS[".xyz"]}),
+}
+POSCAR = Format("atoms", read_poscar)  # VASP's files, by their usual names
+EXTENSIONS = tuple(sorted({*FORMATS, *SNIFFED}))
 SPHERE_WRITERS = {".scf": write_scf, ".ply": write_ply_spheres}
 
 
@@ -81,13 +102,27 @@ def format_of(path) -> Format:
     """The :class:`Format` of the file at ``path`` (a PLY's header is read to tell);
     :class:`InputError` for an extension holorender does not read."""
     name = os.fspath(path)
-    ext = Path(name).suffix.lower()
-    if ext == ".ply":
-        return PLY_FORMATS[ply_kind(name)]
-    if ext not in FORMATS:
-        raise InputError(f"{name}: unknown file type '{ext or '(none)'}' (expected "
-                         + ", ".join(EXTENSIONS) + ", or a .toml scene file)")
-    return FORMATS[ext]
+    ext = extension(name)
+    if ext in SNIFFED:
+        kind_of, formats = SNIFFED[ext]
+        return formats[kind_of(name)]
+    if ext in FORMATS:
+        return FORMATS[ext]
+    base = Path(name).name.upper()
+    if base.startswith(("POSCAR", "CONTCAR")) or base.endswith((".POSCAR", ".CONTCAR")):
+        return POSCAR
+    raise InputError(f"{name}: unknown file type '{ext or '(none)'}' (expected "
+                     + ", ".join(EXTENSIONS) + ", POSCAR or CONTCAR, or a .toml scene file)")
+
+
+def extension(name: str) -> str:
+    """The lower-case extension that picks a file's reader: ``.pdb``, and with a ``.gz``
+    ending the one before it too (``.cif.gz``); ``""`` for none."""
+    path = Path(name)
+    ext = path.suffix.lower()
+    if ext == ".gz" and Path(path.stem).suffix:
+        return Path(path.stem).suffix.lower() + ext
+    return ext
 
 
 def read(path):
@@ -123,7 +158,7 @@ def load_spheres(path) -> SphereSet:
 
 
 _HOLDS = {"mesh": "a mesh", "primitives": "test objects", "triangles": "triangles",
-          "clouds": "a point cloud"}
+          "clouds": "a point cloud", "atoms": "atoms"}
 
 
 def save_spheres(path, spheres: SphereSet) -> None:

@@ -1,0 +1,155 @@
+"""Molecules and crystals through ASE: (extended) XYZ, small-molecule CIF, VASP POSCAR.
+
+=====================================  ==================================================
+file                                   what is read
+=====================================  ==================================================
+``.xyz`` of atoms, ``.extxyz``         every frame (an atom count line, a comment line,
+                                       ``symbol x y z`` lines); extended XYZ's
+                                       ``Lattice`` (the cell, periodic), ``pbc`` and
+                                       ``Properties`` columns (numbers become
+                                       ``properties``, a ``(N, 3)`` column ``forces``
+                                       three: ``forces_x forces_y forces_z``; strings
+                                       become ``labels``)
+``.cif`` crystal (``_atom_site_fract``)  each data block a frame: the unit cell's atoms,
+                                       the space group's symmetry applied by ASE
+``POSCAR``, ``CONTCAR``, ``.vasp``      the cell and its atoms (direct or Cartesian)
+=====================================  ==================================================
+
+ASE is the library of the field for these (it writes them for most simulation codes). An
+XYZ file's frames are found once by their atom count lines (one step per frame, not per
+atom) and each is read from its byte range and parsed when asked for, so a long trajectory
+is never held in memory whole.
+:func:`xyz_holds_atoms` tells an ``.xyz`` of atoms from one of point-cloud columns.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import re
+import warnings
+
+import numpy as np
+
+from ..atoms import AtomFrames, Atoms
+from ..errors import InputError
+from .atom_common import check_positions, head, library_error, normal_case
+from .base import read_bytes, read_error
+
+_SYMBOL = re.compile(rb"^[A-Za-z][a-z]?$")
+
+
+def xyz_holds_atoms(path) -> bool:
+    """Whether an ``.xyz`` file holds atoms (a line that is one whole number, a comment
+    line, then a line ``symbol x y z ...``) rather than columns of numbers."""
+    lines = head(path, 8192).splitlines()
+    if len(lines) < 3 or not lines[0].strip().isdigit():
+        return False
+    words = lines[2].split()
+    return len(words) >= 4 and bool(_SYMBOL.match(words[0]))
+
+
+def read_xyz_atoms(path) -> AtomFrames:
+    """The frames of an XYZ / extended XYZ file, each read when asked for."""
+    name = os.fspath(path)
+    data = read_bytes(name)
+    if not data.strip():
+        raise InputError(f"{name}: no atoms (the file is empty)")
+    ends = np.flatnonzero(np.frombuffer(data, np.uint8) == 10)
+    if not data.endswith(b"\n"):
+        ends = np.append(ends, len(data))
+    starts = np.concatenate([[0], ends[:-1] + 1])
+    line_count = len(ends)
+    frames = []  # (first line, atom count) of each frame: one step a frame
+    line = 0
+    while line < line_count:
+        text = data[starts[line]:ends[line]].strip()
+        if not text:  # blank lines between or after frames
+            line += 1
+            continue
+        if not text.isdigit():
+            raise InputError(f"{name}:{line + 1}: frame {len(frames)}: expected the number "
+                             f"of atoms, got {text[:40].decode(errors='replace')!r}")
+        count = int(text)
+        if line + 2 + count > line_count:
+            raise InputError(f"{name}:{line + 1}: frame {len(frames)}: says {count} atoms, "
+                             f"the file ends after {max(line_count - line - 2, 0)}")
+        frames.append((line, count, int(starts[line]), int(ends[line + 1 + count])))
+        line += 2 + count
+    del data  # frames are read again from the file, by their byte range
+
+    def frame(i: int) -> Atoms:
+        first, count, start, end = frames[i]
+        try:
+            with open(name, "rb") as f:
+                f.seek(start)
+                block = f.read(end - start)
+        except OSError as e:
+            raise read_error(name, e) from None
+        where = f"frame {i} (line {first + 1})"
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                import ase.io
+                atoms = ase.io.read(io.StringIO(block.decode("utf-8", errors="replace")),
+                                    format="extxyz")
+        except Exception as e:  # ASE's many exceptions become one line
+            raise library_error(name, where, e) from None
+        return from_ase(atoms, f"{name}[{i}]", name, where)
+
+    return AtomFrames(len(frames), frame, name)
+
+
+def read_crystal(path) -> AtomFrames:
+    """The data blocks of a small-molecule or inorganic ``.cif`` (``.cif.gz``), each a frame:
+    the cell's atoms with the space group's symmetry applied."""
+    return _read_all(path, "cif")
+
+
+def read_poscar(path) -> AtomFrames:
+    """A VASP ``POSCAR`` / ``CONTCAR`` / ``.vasp`` file: one frame, with its cell."""
+    return _read_all(path, "vasp")
+
+
+def _read_all(path, fmt: str) -> AtomFrames:
+    name = os.fspath(path)
+    if not head(name, 4096).strip():  # also: no such file, one line
+        raise InputError(f"{name}: no atoms (the file is empty)")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            import ase.io
+            blocks = ase.io.read(name, index=":", format=fmt)
+    except Exception as e:  # ASE's many exceptions become one line
+        raise library_error(name, None, e) from None
+    if not blocks:
+        raise InputError(f"{name}: no atoms in the file")
+    many = len(blocks) > 1
+    return AtomFrames.of([from_ase(a, f"{name}[{i}]" if many else name, name,
+                                   f"frame {i}" if many else "atoms")
+                          for i, a in enumerate(blocks)], name)
+
+
+def from_ase(atoms, source: str, name: str, where: str) -> Atoms:
+    """The :class:`Atoms` of an ``ase.Atoms``: symbols, positions (Å), cell (rows a, b, c;
+    None where ASE has none), pbc, and every other per-atom array ASE read."""
+    positions = np.asarray(atoms.get_positions(), dtype=np.float64)
+    check_positions(name, where, positions)
+    cell = np.asarray(atoms.cell.array, dtype=np.float64)
+    properties, labels = {}, {}
+    for key, values in atoms.arrays.items():
+        if key in ("numbers", "positions"):
+            continue
+        values = np.asarray(values)
+        if values.dtype.kind in "USO":
+            labels[key] = values.astype(str).reshape(len(positions), -1)[:, 0]
+        elif values.ndim == 1:
+            properties[key] = values.astype(np.float64)
+        else:  # (N, K): one property a column
+            parts = "xyz" if values.shape[1] == 3 else [str(k) for k in range(values.shape[1])]
+            for k, part in enumerate(parts):
+                properties[f"{key}_{part}"] = values[:, k].astype(np.float64)
+    return Atoms(positions, normal_case(atoms.get_chemical_symbols()),
+                 properties=properties, labels=labels,
+                 cell=cell if np.any(cell) else None, pbc=np.asarray(atoms.pbc, bool),
+                 source=source)
