@@ -17,8 +17,12 @@ extension                  holds         reader
 ``.xyz`` of atoms          atoms         :func:`.ase_io.read_xyz_atoms` (an atom count, a
 ``.extxyz``                              comment, element symbols; :func:`.ase_io.
                                          xyz_holds_atoms` tells it from columns)
-``.cif`` (``.cif.gz``)     by content    a crystal (``_atom_site_fract_x``):
-                                         :func:`.ase_io.read_crystal`
+``.pdb .ent .mmcif``       atoms         :func:`.pdb.read_macromolecule` (gemmi; each
+(and ``.gz``)                            model a frame)
+``.cif`` (``.cif.gz``)     by content    PDBx/mmCIF (``_atom_site.`` tags):
+                                         :func:`.pdb.read_macromolecule`; a crystal
+                                         (``_atom_site_fract_x``): :func:`.ase_io.
+                                         read_crystal` (:func:`.pdb.cif_is_macromolecule`)
 ``POSCAR CONTCAR .vasp``   atoms         :func:`.ase_io.read_poscar` (also ``POSCAR_x``,
                                          ``x.POSCAR``)
 =========================  ============  ===============================================
@@ -53,6 +57,7 @@ from .scf import read_scf, write_scf
 from .tfo import read_tfo
 from .trimesh_io import read_trimesh
 from .ase_io import read_crystal, read_poscar, read_xyz_atoms, xyz_holds_atoms
+from .pdb import cif_is_macromolecule, read_macromolecule
 from .xyz import read_columns
 
 KINDS = ("spheres", "mesh", "primitives", "triangles", "clouds", "atoms")
@@ -80,6 +85,8 @@ FORMATS = {
     **{ext: Format("clouds", _one(read_columns)) for ext in (".xyz", ".txt", ".csv")},
     ".las": Format("clouds", _one(read_las)),
     ".laz": Format("clouds", _one(read_las)),
+    **{ext: Format("atoms", read_macromolecule)
+       for ext in (".pdb", ".pdb.gz", ".ent", ".ent.gz", ".mmcif", ".mmcif.gz")},
     ".extxyz": Format("atoms", read_xyz_atoms),
     ".vasp": Format("atoms", read_poscar),
 }
@@ -92,6 +99,9 @@ SNIFFED = {
     ".ply": (ply_kind, PLY_FORMATS),
     ".xyz": (lambda path: "atoms" if xyz_holds_atoms(path) else "cloud",
              {"atoms": Format("atoms", read_xyz_atoms), "cloud": FORMATS[".xyz"]}),
+    **{ext: (lambda path: "macromolecule" if cif_is_macromolecule(path) else "crystal",
+             {"macromolecule": Format("atoms", read_macromolecule),
+              "crystal": Format("atoms", read_crystal)}) for ext in (".cif", ".cif.gz")},
 }
 POSCAR = Format("atoms", read_poscar)  # VASP's files, by their usual names
 EXTENSIONS = tuple(sorted({*FORMATS, *SNIFFED}))

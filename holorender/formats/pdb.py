@@ -1,0 +1,247 @@
+"""Macromolecules: PDB and PDBx/mmCIF files (``.pdb .ent .cif .mmcif``, gzipped too), through
+gemmi.
+
+Each model of the file is a frame. Every frame gives ``elements`` (``"Fe"``; ``""`` where the
+file has none), ``ids`` (the atom serials), ``properties`` ``b_factor`` (Å²), ``occupancy``
+and ``residue_number`` (the author's), ``labels`` ``atom_name``, ``residue`` (its three-letter
+name) and ``chain`` (the author's chain id), the crystal's ``cell`` where the file gives one
+(CRYST1 / ``_cell``; ``pbc`` stays False: the atoms are the asymmetric unit, not a periodic
+system) and, for a PDB file, the ``bonds`` of its CONECT records.
+
+Alternate locations are resolved per residue: the conformer of highest occupancy (summed over
+the residue's atoms; the first letter on a tie) is kept, the others dropped. Hydrogens and
+waters are kept unless the reader is told otherwise (``hydrogens=False``, ``waters=False``);
+the filters are also functions of any :class:`~holorender.atoms.Atoms` that has elements
+and residue names, for options applied after reading::
+
+    protein = without_waters(without_hydrogens(frames[0]))
+    mask = is_water(atoms)        # (N,) bool
+
+Why gemmi: it parses in C++ and hands over whole columns (``_atom_site``, which it also makes
+from a PDB file), so no step is taken per atom in Python. Measured on 2 cores (best of 3):
+3KPR (13,434 atoms) 0.067 s as ``.pdb.gz`` and ``.cif.gz`` against biotite's 0.28 s and
+0.47 s; a 268,680-atom mmCIF 2.7 s against biotite's 7.7 s.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+
+import numpy as np
+
+from ..atoms import AtomFrames, Atoms
+from ..errors import InputError
+from .atom_common import check_positions, head, library_error, normal_case
+
+WATERS = ("HOH", "WAT", "H2O", "DOD", "D2O", "SOL", "TIP", "TIP3", "TIP4", "SPC")
+HYDROGENS = ("H", "D")  # deuterium too: neutron structures
+
+_TAGS = ("id", "type_symbol", "label_atom_id", "label_alt_id", "label_comp_id",
+         "auth_asym_id", "auth_seq_id", "pdbx_PDB_ins_code", "Cartn_x", "Cartn_y", "Cartn_z",
+         "occupancy", "B_iso_or_equiv", "pdbx_PDB_model_num")
+_NUMBERS = {"id", "auth_seq_id", "Cartn_x", "Cartn_y", "Cartn_z", "occupancy",
+            "B_iso_or_equiv", "pdbx_PDB_model_num"}
+_DDL2_TAG = re.compile(rb"^\s*_[A-Za-z0-9_\[\]]+\.[A-Za-z0-9_]", re.M)
+
+
+def cif_is_macromolecule(path) -> bool:
+    """Whether a ``.cif`` is PDBx/mmCIF (``_category.item`` tags, as ``_atom_site.Cartn_x``)
+    rather than a small-molecule crystal's CIF (``_atom_site_fract_x``, no dots)."""
+    return bool(_DDL2_TAG.search(head(path)))
+
+
+def is_hydrogen(atoms: Atoms) -> np.ndarray:
+    """``(N,)`` bool: the hydrogen (and deuterium) atoms, by element."""
+    if atoms.elements is None:
+        return np.zeros(len(atoms), bool)
+    return np.isin(atoms.elements, HYDROGENS)
+
+
+def is_water(atoms: Atoms) -> np.ndarray:
+    """``(N,)`` bool: the atoms of water residues (``HOH``, ``WAT``, ``DOD``, ``SOL``, ...)."""
+    residue = atoms.labels.get("residue")
+    if residue is None:
+        return np.zeros(len(atoms), bool)
+    return np.isin(np.char.upper(residue), WATERS)
+
+
+def without_hydrogens(atoms: Atoms) -> Atoms:
+    """The atoms less hydrogens (bonds to them dropped)."""
+    return atoms.subset(~is_hydrogen(atoms))
+
+
+def without_waters(atoms: Atoms) -> Atoms:
+    """The atoms less waters (bonds to them dropped)."""
+    return atoms.subset(~is_water(atoms))
+
+
+def read_macromolecule(path, hydrogens: bool = True, waters: bool = True) -> AtomFrames:
+    """The models of a PDB or PDBx/mmCIF file (gzipped or not) as frames.
+
+    The file is parsed once, by gemmi; each model's :class:`Atoms` is made when asked for.
+    ``hydrogens`` / ``waters``: False drops them.
+    """
+    name = os.fspath(path)
+    if not head(name, 4096).strip():  # also: no such file, not gzip, one line each
+        raise InputError(f"{name}: no atoms (the file is empty)")
+    import gemmi
+
+    try:
+        if cif_is_macromolecule(name) and not _is_pdb_name(name):
+            block = gemmi.cif.read(name).sole_block()
+            conect = {}
+        else:
+            structure = gemmi.read_structure(name, merge_chain_parts=False)
+            block = structure.make_mmcif_block(gemmi.MmcifOutputGroups(False, atoms=True, cell=True))
+            conect = structure.conect_map
+    except (RuntimeError, ValueError) as e:  # gemmi's parse errors, one line
+        raise library_error(name, None, e) from None
+    columns = _columns(block)
+    cell = _cell(block, gemmi)
+    if columns is None:
+        raise InputError(f"{name}: no atoms (no ATOM/HETATM records or _atom_site loop)")
+    try:
+        numbers = {k: _numbers(columns.pop(k), k) for k in _NUMBERS}
+    except ValueError as e:
+        raise InputError(f"{name}: _atom_site: {e}") from None
+    columns = {k: _strings(v) for k, v in columns.items()}
+    keep = _altloc_kept(columns, numbers)
+    models, first = np.unique(numbers["pdbx_PDB_model_num"], return_index=True)
+    models = models[np.argsort(first)]  # in the file's order
+    bonds = _conect_pairs(conect)
+    many = len(models) > 1
+
+    def frame(i: int) -> Atoms:
+        rows = np.flatnonzero(keep & (numbers["pdbx_PDB_model_num"] == models[i]))
+        source = f"{name}[{i}]" if many else name
+        positions = np.column_stack([numbers[c][rows] for c in ("Cartn_x", "Cartn_y",
+                                                                  "Cartn_z")])
+        check_positions(name, f"model {int(models[i])}", positions)
+        ids = numbers["id"][rows].astype(np.int64)
+        atoms = Atoms(
+            positions,
+            normal_case(np.where(np.isin(columns["type_symbol"][rows], ("?", ".")), "",
+                                 columns["type_symbol"][rows])),
+            ids=ids,
+            properties={"b_factor": numbers["B_iso_or_equiv"][rows],
+                        "occupancy": numbers["occupancy"][rows],
+                        "residue_number": numbers["auth_seq_id"][rows]},
+            labels={"atom_name": columns["label_atom_id"][rows],
+                    "residue": columns["label_comp_id"][rows],
+                    "chain": columns["auth_asym_id"][rows]},
+            cell=cell, bonds=_rows_of(bonds, ids), source=source)
+        if not hydrogens:
+            atoms = without_hydrogens(atoms)
+        if not waters:
+            atoms = without_waters(atoms)
+        return atoms
+
+    return AtomFrames(len(models), frame, name)
+
+
+def _is_pdb_name(name: str) -> bool:
+    lower = name.lower().removesuffix(".gz")
+    return lower.endswith((".pdb", ".ent"))
+
+
+def _columns(block) -> dict[str, list] | None:
+    """The ``_atom_site`` columns as lists of their raw values; None if the block has none."""
+    table = block.find("_atom_site.", [_TAGS[0], *("?" + t for t in _TAGS[1:])])
+    if not table.width() or not len(table):
+        return None
+    missing = {"pdbx_PDB_model_num": "1", "pdbx_PDB_ins_code": "?"}
+    return {tag: list(table.column(k)) if table.has_column(k)
+            else [missing.get(tag, "?")] * len(table) for k, tag in enumerate(_TAGS)}
+
+
+def _strings(values: list) -> np.ndarray:
+    """A column as a ``(N,)`` str array, quotes taken off (``"O5'"``: a name with a prime)."""
+    values = np.array(values, dtype=str)
+    quoted = np.strings.startswith(values, "'") | np.strings.startswith(values, '"')
+    return np.where(quoted, np.strings.slice(values, 1, -1), values) if quoted.any() else values
+
+
+def _numbers(values: list, tag: str) -> np.ndarray:
+    """A numeric column as float64 (``?`` and ``.``, unknown, as 0; NaN for positions)."""
+    try:  # float() in C over the list: 4x faster than NumPy's str to float
+        return np.fromiter(map(float, values), np.float64, len(values))
+    except ValueError:
+        pass
+    text = np.array(values, dtype=str)
+    filled = np.where(np.isin(text, ("?", ".")), "nan" if tag.startswith("Cartn") else "0", text)
+    try:
+        return filled.astype(np.float64)
+    except ValueError:
+        bad = next(v for v in np.unique(filled) if not _is_number(v))
+        row = int(np.argmax(filled == bad))
+        raise ValueError(f"atom {row + 1}: {tag} {bad!r} is not a number") from None
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
+def _altloc_kept(columns, numbers) -> np.ndarray:
+    """``(N,)`` bool: atoms with no alternate location, and those of the conformer of highest
+    summed occupancy in their residue (the first letter on a tie)."""
+    alt = columns["label_alt_id"]
+    has_alt = ~np.isin(alt, ("?", ".", ""))
+    keep = ~has_alt
+    if not has_alt.any():
+        return keep
+    chain = np.unique(columns["auth_asym_id"][has_alt], return_inverse=True)[1]
+    code = np.unique(columns["pdbx_PDB_ins_code"][has_alt], return_inverse=True)[1]
+    residue = np.column_stack([numbers["pdbx_PDB_model_num"][has_alt], chain,
+                               numbers["auth_seq_id"][has_alt], code])
+    residue_index = np.unique(residue, axis=0, return_inverse=True)[1].ravel()
+    letters, letter_index = np.unique(alt[has_alt], return_inverse=True)
+    pair = residue_index * len(letters) + letter_index
+    pairs, pair_index = np.unique(pair, return_inverse=True)
+    occupancy = np.bincount(pair_index, numbers["occupancy"][has_alt])
+    # per residue, the pair of highest occupancy; ties to the lowest letter
+    order = np.lexsort((pairs % len(letters), -occupancy, pairs // len(letters)))
+    residues_sorted = (pairs // len(letters))[order]
+    best = order[np.r_[True, residues_sorted[1:] != residues_sorted[:-1]]]
+    chosen = np.zeros(len(pairs), bool)
+    chosen[best] = True
+    keep[np.flatnonzero(has_alt)[chosen[pair_index]]] = True
+    return keep
+
+
+def _cell(block, gemmi) -> np.ndarray | None:
+    """The ``_cell`` of the block as rows a, b, c (Å), None without one (or PDB's 1 Å
+    placeholder of entries that are no crystal)."""
+    values = [block.find_value(f"_cell.{k}") for k in ("length_a", "length_b", "length_c",
+                                                       "angle_alpha", "angle_beta",
+                                                       "angle_gamma")]
+    try:
+        numbers = [float(gemmi.cif.as_string(v)) for v in values]
+    except (TypeError, ValueError):
+        return None
+    if min(numbers[:3]) <= 1.0:
+        return None
+    cell = gemmi.UnitCell(*numbers)
+    return np.array(cell.orth.mat.tolist(), dtype=np.float64).T
+
+
+def _conect_pairs(conect: dict) -> np.ndarray:
+    """The CONECT records as ``(B, 2)`` serial pairs, each bond once."""
+    pairs = np.array([(a, b) for a, partners in conect.items() for b in partners],
+                     dtype=np.int64).reshape(-1, 2)
+    pairs = np.sort(pairs, axis=1)
+    return np.unique(pairs, axis=0) if len(pairs) else pairs
+
+
+def _rows_of(pairs: np.ndarray, ids: np.ndarray) -> np.ndarray | None:
+    """Serial pairs as pairs of rows of this frame (bonds to atoms not in it dropped)."""
+    if not len(pairs):
+        return None
+    order = np.argsort(ids, kind="stable")
+    at = np.clip(np.searchsorted(ids[order], pairs), 0, len(ids) - 1)
+    found = (ids[order][at] == pairs).all(axis=1)
+    return order[at[found]]
