@@ -303,7 +303,7 @@ def test_load_and_save_spheres_dispatch_on_extension(tmp_path):
     assert (tmp_path / "b.PLY").read_bytes().startswith(b"ply\nformat binary_little_endian 1.0\n")
     with pytest.raises(InputError) as info:
         load_spheres("palm.doc")
-    assert str(info.value).startswith("palm.doc: unknown file type '.doc' (expected .csv, ")
+    assert str(info.value).startswith("palm.doc: unknown file type '.doc' (expected .cif, .csv, ")
     (tmp_path / "cloud.xyz").write_text("0 0 0\n1 0 0\n")
     with pytest.raises(InputError, match="cloud.xyz: holds a point cloud, not spheres"):
         load_spheres(tmp_path / "cloud.xyz")

@@ -105,6 +105,7 @@ SNIFFED = {
 }
 POSCAR = Format("atoms", read_poscar)  # VASP's files, by their usual names
 EXTENSIONS = tuple(sorted({*FORMATS, *SNIFFED}))
+GZIPPED = tuple(ext.removesuffix(".gz") for ext in EXTENSIONS if ext.endswith(".gz"))
 SPHERE_WRITERS = {".scf": write_scf, ".ply": write_ply_spheres}
 
 
@@ -122,7 +123,9 @@ def format_of(path) -> Format:
     if base.startswith(("POSCAR", "CONTCAR")) or base.endswith((".POSCAR", ".CONTCAR")):
         return POSCAR
     raise InputError(f"{name}: unknown file type '{ext or '(none)'}' (expected "
-                     + ", ".join(EXTENSIONS) + ", POSCAR or CONTCAR, or a .toml scene file)")
+                     + ", ".join(e for e in EXTENSIONS if not e.endswith(".gz"))
+                     + f" ({' '.join(GZIPPED)} gzipped too), POSCAR or CONTCAR, "
+                     "or a .toml scene file)")
 
 
 def extension(name: str) -> str:
