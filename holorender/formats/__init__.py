@@ -23,6 +23,9 @@ extension                  holds         reader
                                          :func:`.pdb.read_macromolecule`; a crystal
                                          (``_atom_site_fract_x``): :func:`.ase_io.
                                          read_crystal` (:func:`.pdb.cif_is_macromolecule`)
+``.dump .lammpstrj``       atoms         :func:`.lammps.read_dump` (LAMMPS text dumps; each
+                                         timestep a frame)
+``.gsd``                   atoms         :func:`.gsd_io.read_gsd` (HOOMD-blue; each frame)
 ``POSCAR CONTCAR .vasp``   atoms         :func:`.ase_io.read_poscar` (also ``POSCAR_x``,
                                          ``x.POSCAR``)
 =========================  ============  ===============================================
@@ -57,6 +60,8 @@ from .scf import read_scf, write_scf
 from .tfo import read_tfo
 from .trimesh_io import read_trimesh
 from .ase_io import read_crystal, read_poscar, read_xyz_atoms, xyz_holds_atoms
+from .gsd_io import read_gsd
+from .lammps import read_dump
 from .pdb import cif_is_macromolecule, read_macromolecule
 from .xyz import read_columns
 
@@ -88,6 +93,9 @@ FORMATS = {
     **{ext: Format("atoms", read_macromolecule)
        for ext in (".pdb", ".pdb.gz", ".ent", ".ent.gz", ".mmcif", ".mmcif.gz")},
     ".extxyz": Format("atoms", read_xyz_atoms),
+    ".dump": Format("atoms", read_dump),
+    ".lammpstrj": Format("atoms", read_dump),
+    ".gsd": Format("atoms", read_gsd),
     ".vasp": Format("atoms", read_poscar),
 }
 # a PLY holds what its header says

@@ -1,0 +1,271 @@
+"""LAMMPS text dumps (``.dump``, ``.lammpstrj``): every timestep a frame, read when asked for.
+
+The file is scanned once for the byte offsets of its ``ITEM: TIMESTEP`` lines (a search in
+C, one step a frame); a frame is then read from its byte range alone. Its header gives the
+step, the atom count and the box in each form LAMMPS writes::
+
+    ITEM: BOX BOUNDS pp pp pp               xlo xhi / ylo yhi / zlo zhi      (orthogonal)
+    ITEM: BOX BOUNDS xy xz yz pp pp pp      xlo_bound xhi_bound xy / ... yz  (triclinic)
+    ITEM: BOX BOUNDS abc origin pp pp pp    ax ay az x0 / bx by bz y0 / cx cy cz z0
+                                                                     (general triclinic)
+
+as ``cell`` (rows a, b, c), ``origin`` (the box's corner) and ``pbc`` (``p`` periodic). The
+``ITEM: ATOMS`` columns may come in any order: positions from ``x y z`` (else unwrapped
+``xu yu zu``, used as given, else scaled ``xs ys zs`` or ``xsu ysu zsu``, turned into
+Cartesian with the box); ``id`` the ids, ``type`` the types (numbers or LAMMPS type labels),
+``element`` the elements, ``radius`` (or half the ``diameter``) the radii; every other
+column (image flags ``ix iy iz``, ``q``, ``vx``, ``c_pe``, ...) a numeric property by its
+name. The atom count may change from frame to frame.
+
+The numeric block is parsed in bulk by pandas' C parser: 1,000,000 atoms of ``id type x y
+z`` at full precision (a 66 MB frame) in about 0.4 s on 2 cores, OVITO's ``import_file`` +
+``compute`` 0.38 s on the same file; NumPy's ``fromstring`` 2.3 s, ``loadtxt`` 2.2 s,
+orjson over the block made JSON 0.9 s (see ``benchmarks/bench_science.py``).
+"""
+
+from __future__ import annotations
+
+import io
+import mmap
+import os
+
+import numpy as np
+
+from ..atoms import AtomFrames, Atoms
+from ..errors import InputError
+from .atom_common import normal_case
+from .base import read_error
+
+_TIMESTEP = b"ITEM: TIMESTEP"
+_POSITIONS = (("x", "y", "z"), ("xu", "yu", "zu"), ("xs", "ys", "zs"), ("xsu", "ysu", "zsu"))
+_STRINGS = ("element",)  # columns of words
+_WORDS = ("element", "type")  # type may be words too (LAMMPS type labels)
+
+
+def read_dump(path) -> AtomFrames:
+    """The timesteps of a LAMMPS text dump as frames, each read when it is asked for."""
+    name = os.fspath(path)
+    try:
+        with open(name, "rb") as f:
+            size = os.fstat(f.fileno()).st_size
+            if size == 0:
+                raise InputError(f"{name}: no atoms (the file is empty)")
+            with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+                offsets = _frame_offsets(mm)
+                if not offsets or mm[:offsets[0]].strip():
+                    raise InputError(f"{name}:1: not a LAMMPS dump (expected "
+                                     "'ITEM: TIMESTEP')")
+    except OSError as e:
+        raise read_error(name, e) from None
+    ends = offsets[1:] + [size]
+    return AtomFrames(len(offsets), lambda i: _frame(name, i, offsets[i], ends[i]), name)
+
+
+def _frame_offsets(mm) -> list[int]:
+    """The byte offsets of the ``ITEM: TIMESTEP`` lines (each at a line's start)."""
+    offsets, at = [], mm.find(_TIMESTEP)
+    while at >= 0:
+        if at == 0 or mm[at - 1] == 10:
+            offsets.append(at)
+        at = mm.find(_TIMESTEP, at + len(_TIMESTEP))
+    return offsets
+
+
+class _Place:
+    """Where a frame is, for messages: ``frame 3 (line 1,000,012)``; the line is counted
+    only when a message needs it."""
+
+    def __init__(self, name: str, index: int, start: int):
+        self.name, self.index, self.start = name, index, start
+
+    def line(self, offset_in_frame: int = 0) -> int:
+        with open(self.name, "rb") as f:
+            before = f.read(self.start + offset_in_frame)
+        return before.count(b"\n") + 1
+
+    def error(self, message: str, offset_in_frame: int = 0, lines_after: int = 0):
+        line = self.line(offset_in_frame) + lines_after
+        return InputError(f"{self.name}: frame {self.index} (line {line:,}): {message}")
+
+
+def _frame(name: str, index: int, start: int, end: int) -> Atoms:
+    place = _Place(name, index, start)
+    try:
+        with open(name, "rb") as f:
+            f.seek(start)
+            block = f.read(end - start)
+    except OSError as e:
+        raise read_error(name, e) from None
+    if len(block) < end - start:
+        raise place.error("the file is shorter than when it was scanned")
+    atoms_at = block.find(b"\nITEM: ATOMS")
+    if atoms_at < 0:
+        raise place.error("no 'ITEM: ATOMS' line (the file is truncated?)")
+    body_at = block.find(b"\n", atoms_at + 1)
+    body_at = len(block) if body_at < 0 else body_at + 1
+    header = _header(block[:atoms_at].decode("ascii", errors="replace"), place)
+    columns = block[atoms_at + 13:body_at].decode("ascii", errors="replace").split()
+    table = _table(block, body_at, columns, header["count"], place)
+    del block
+    cell, origin, pbc = header["box"]
+    positions = _positions(table, columns, cell, origin, place, atoms_at, body_at)
+    bad = ~np.isfinite(positions).all(axis=1)
+    if bad.any():
+        row = int(np.argmax(bad))
+        raise place.error("position is not a finite number", body_at, row)
+    used = {"id", "type", "element", "radius", "diameter"}
+    used |= set(next(p for p in _POSITIONS if set(p) <= set(columns)))
+    radii = None
+    if "radius" in table:
+        radii = _numeric(table, "radius", place, body_at)
+    elif "diameter" in table:
+        radii = _numeric(table, "diameter", place, body_at) / 2
+    properties = {c: _numeric(table, c, place, body_at) for c in columns if c not in used}
+    return Atoms(positions,
+                 elements=normal_case(table["element"]) if "element" in table else None,
+                 types=_words(table["type"]) if "type" in table else None,
+                 radii=radii,
+                 ids=_numeric(table, "id", place, body_at).astype(np.int64)
+                 if "id" in table else None,
+                 properties=properties, cell=cell, origin=origin, pbc=pbc,
+                 timestep=header["timestep"], source=f"{name}[{index}]")
+
+
+def _header(text: str, place: _Place) -> dict:
+    """The step, atom count and box of a frame's header lines (before ``ITEM: ATOMS``)."""
+    lines = text.splitlines()
+    items = {}
+    for number, line in enumerate(lines):
+        if line.startswith("ITEM:"):
+            key = line[5:].split()
+            items[" ".join(key[:2]) if key[:2] == ["BOX", "BOUNDS"] else " ".join(key)] = \
+                (number, key[2:] if key[:2] == ["BOX", "BOUNDS"] else [])
+    found = {}
+    for item, what in (("TIMESTEP", "timestep"), ("NUMBER OF ATOMS", "count")):
+        if item not in items:
+            raise place.error(f"no 'ITEM: {item}' line")
+        number = items[item][0] + 1
+        try:
+            found[what] = int(lines[number].split()[0])
+        except (IndexError, ValueError):
+            raise place.error(f"ITEM: {item}: expected a whole number", 0, number) from None
+    if "BOX BOUNDS" not in items:
+        raise place.error("no 'ITEM: BOX BOUNDS' line")
+    number, flags = items["BOX BOUNDS"]
+    try:
+        rows = np.array([lines[number + k].split() for k in (1, 2, 3)], dtype=np.float64)
+        found["box"] = _box(rows, flags)
+    except (IndexError, ValueError):
+        raise place.error("ITEM: BOX BOUNDS: expected 3 lines of 2, 3 or 4 numbers "
+                          "(lo hi [tilt], or a vector and an origin)", 0, number) from None
+    return found
+
+
+def _box(rows: np.ndarray, flags: list[str]):
+    """``(cell (3, 3), origin (3,), pbc (3,))`` of a ``BOX BOUNDS`` header's three rows."""
+    boundary = [f for f in flags if f not in ("xy", "xz", "yz", "abc", "origin")]
+    pbc = np.array([f.startswith("p") for f in boundary] if len(boundary) == 3
+                   else [True] * 3)
+    if "abc" in flags:  # general triclinic: the vectors a, b, c and the origin, as given
+        if rows.shape != (3, 4):
+            raise ValueError
+        return rows[:, :3].copy(), rows[:, 3].copy(), pbc
+    if "xy" in flags:  # restricted triclinic: the bounds enclose the tilted box
+        if rows.shape != (3, 3):
+            raise ValueError
+        xy, xz, yz = rows[:, 2]
+        xlo = rows[0, 0] - min(0.0, xy, xz, xy + xz)
+        xhi = rows[0, 1] - max(0.0, xy, xz, xy + xz)
+        ylo, yhi = rows[1, 0] - min(0.0, yz), rows[1, 1] - max(0.0, yz)
+        zlo, zhi = rows[2, :2]
+        cell = np.array([[xhi - xlo, 0, 0], [xy, yhi - ylo, 0], [xz, yz, zhi - zlo]])
+        return cell, np.array([xlo, ylo, zlo]), pbc
+    if rows.shape != (3, 2):
+        raise ValueError
+    return np.diag(rows[:, 1] - rows[:, 0]), rows[:, 0].copy(), pbc
+
+
+def _table(block: bytes, body_at: int, columns: list[str], count: int, place: _Place):
+    """The frame's atom lines (``block`` from byte ``body_at`` on) as a pandas DataFrame of
+    the named columns, ``count`` rows."""
+    import pandas as pd
+
+    if count == 0:
+        return pd.DataFrame({c: np.zeros(0) for c in columns})
+    if len(set(columns)) != len(columns) or not columns:
+        raise place.error(f"ITEM: ATOMS: the column names {' '.join(columns)!r} are "
+                          "missing or repeated", body_at - 1)
+    stream = io.BytesIO(block)  # shares the bytes: the block is not copied
+    # one space between words, as LAMMPS writes them, parses twice as fast as runs of
+    # whitespace; any other spacing shows as a ParserError or a column of words ("" where
+    # two spaces meet), and is read again
+    for sep in (" ", r"\s+"):
+        stream.seek(body_at)
+        try:
+            table = pd.read_csv(stream, sep=sep, header=None, names=columns, nrows=count,
+                                dtype={c: str for c in _STRINGS if c in columns},
+                                engine="c", na_filter=False, index_col=False)
+        except pd.errors.ParserError:
+            continue
+        except pd.errors.EmptyDataError:
+            break
+        words = [c for c in columns if table[c].dtype.kind == "O" and c not in _WORDS]
+        if len(table) == count and not words:
+            return table
+    error = _shape_error(block[body_at:], len(columns), count, place, body_at)
+    if error is not None:
+        raise error
+    return table  # a word where a number belongs: the column says which
+
+
+def _shape_error(body: bytes, width: int, count: int, place: _Place,
+                 body_at: int) -> InputError | None:
+    """The first atom line of the wrong length, or too few lines (the error path: line by
+    line)."""
+    lines = body.split(b"\n")
+    for row, line in enumerate(lines[:count]):
+        got = len(line.split())
+        if got != width:
+            if got == 0 and row == len(lines) - 1:
+                break
+            return place.error(f"expected {width} columns, got {got}", body_at, row)
+    found = sum(1 for line in lines[:count] if line.strip())
+    if found < count:
+        return place.error(f"says {count:,} atoms, the frame ends after {found:,} "
+                           "(the file is truncated?)", body_at, found)
+    return None
+
+
+def _numeric(table, column: str, place: _Place, body_at: int) -> np.ndarray:
+    """A column as float64 (ids and types stay exact: they are below 2^53)."""
+    import pandas as pd
+
+    values = table[column].to_numpy()
+    if values.dtype.kind in "iufb":
+        return values.astype(np.float64, copy=False)
+    converted = np.asarray(pd.to_numeric(table[column], errors="coerce"), dtype=np.float64)
+    bad = np.flatnonzero(np.isnan(converted) & ~np.isin(values, ("nan", "NaN")))
+    if len(bad):
+        raise place.error(f"{column}: {values[bad[0]]!r} is not a number", body_at,
+                          int(bad[0]))
+    return converted
+
+
+def _words(values) -> np.ndarray:
+    """A type column as ``(N,)`` str (``"1"``, or a type label as written)."""
+    values = np.asarray(values)
+    if values.dtype.kind in "iu" and len(values) and values.min() >= 0:
+        # type numbers are few and small: a table of their names, O(N)
+        names = np.arange(values.max() + 1).astype(str)
+        return names[values]
+    unique, inverse = np.unique(values.astype(str), return_inverse=True)
+    return unique[inverse]
+
+
+def _positions(table, columns, cell, origin, place, atoms_at, body_at) -> np.ndarray:
+    """``(N, 3)`` Cartesian positions from the first of x/xu/xs/xsu the frame has."""
+    for kind in _POSITIONS:
+        if set(kind) <= set(columns):
+            xyz = np.column_stack([_numeric(table, c, place, body_at) for c in kind])
+            return origin + xyz @ cell if kind[0].startswith("xs") else xyz
+    raise place.error("no x/xs/xu column (ITEM: ATOMS " + " ".join(columns) + ")", atoms_at + 1)
