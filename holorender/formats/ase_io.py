@@ -137,7 +137,11 @@ def from_ase(atoms, source: str, name: str, where: str) -> Atoms:
     check_positions(name, where, positions)
     cell = np.asarray(atoms.cell.array, dtype=np.float64)
     properties, labels = {}, {}
-    for key, values in atoms.arrays.items():
+    arrays = dict(atoms.arrays)
+    if atoms.calc is not None:  # per-atom results ASE read (an extended XYZ's forces)
+        arrays.update({k: v for k, v in atoms.calc.results.items()
+                       if np.ndim(v) and len(v) == len(positions)})
+    for key, values in arrays.items():
         if key in ("numbers", "positions"):
             continue
         values = np.asarray(values)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import gzip
 import os
+import re
 import zlib
 
 import numpy as np
@@ -34,6 +35,12 @@ def head(path, size: int = HEAD_BYTES) -> bytes:
         raise InputError(f"{name}: the gzip stream is truncated or corrupt") from None
 
 
+def read_text_bytes(path) -> bytes:
+    """All the bytes of ``path``, decompressed if it ends in ``.gz`` (after :func:`head` has
+    checked that it can be read)."""
+    return head(path, -1)
+
+
 def normal_case(symbols) -> np.ndarray:
     """``(N,)`` str element symbols as written (``"FE"``, ``"fe"``, ``" C"``) in their usual
     case (``"Fe"``, ``"C"``); ``""`` stays ``""``."""
@@ -46,9 +53,17 @@ def normal_case(symbols) -> np.ndarray:
 
 def library_error(name: str, where: str | None, error: BaseException) -> InputError:
     """The one-line :class:`InputError` for ``error`` raised by a library reading ``name``
-    (``where``: the frame or line, if known)."""
+    (``where``: the frame or line, if known). A line the library names (gemmi's ``12:0(7):``
+    and ``Problem in line 12:``) becomes ``name:12:``; the file's name is not said twice."""
     text = " ".join(str(error).split()) or type(error).__name__
+    text = text.replace(f"{name}:", "").replace(f": {name}", "").strip()
+    line = _LIBRARY_LINE.match(text)
+    if line and not where:
+        return InputError(f"{name}:{line.group(1) or line.group(2)}: {text[line.end():]}")
     return InputError(f"{name}: {where}: {text}" if where else f"{name}: {text}")
+
+
+_LIBRARY_LINE = re.compile(r"(?:(\d+):\d+(?:\(\d+\))?:|Problem in line (\d+):)\s*")
 
 
 def check_positions(name: str, where: str, positions: np.ndarray) -> None:

@@ -28,6 +28,7 @@ from __future__ import annotations
 import io
 import mmap
 import os
+import warnings
 
 import numpy as np
 
@@ -199,22 +200,31 @@ def _table(block: bytes, body_at: int, columns: list[str], count: int, place: _P
     # one space between words, as LAMMPS writes them, parses twice as fast as runs of
     # whitespace; any other spacing shows as a ParserError or a column of words ("" where
     # two spaces meet), and is read again
+    table = None
     for sep in (" ", r"\s+"):
         stream.seek(body_at)
-        try:
-            table = pd.read_csv(stream, sep=sep, header=None, names=columns, nrows=count,
-                                dtype={c: str for c in _STRINGS if c in columns},
-                                engine="c", na_filter=False, index_col=False)
-        except pd.errors.ParserError:
-            continue
-        except pd.errors.EmptyDataError:
-            break
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", pd.errors.ParserWarning)
+            try:
+                parsed = pd.read_csv(stream, sep=sep, header=None, names=columns,
+                                     nrows=count, engine="c", na_filter=False,
+                                     index_col=False,
+                                     dtype={c: str for c in _STRINGS if c in columns})
+            except pd.errors.ParserError:
+                continue
+            except pd.errors.EmptyDataError:
+                break
+        if any(issubclass(w.category, pd.errors.ParserWarning) for w in caught):
+            continue  # more words on the lines than names: pandas would drop the last
+        table = parsed
         words = [c for c in columns if table[c].dtype.kind == "O" and c not in _WORDS]
         if len(table) == count and not words:
             return table
     error = _shape_error(block[body_at:], len(columns), count, place, body_at)
     if error is not None:
         raise error
+    if table is None:
+        raise place.error("the atom lines could not be read", body_at)
     return table  # a word where a number belongs: the column says which
 
 

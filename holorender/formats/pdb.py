@@ -32,7 +32,7 @@ import numpy as np
 
 from ..atoms import AtomFrames, Atoms
 from ..errors import InputError
-from .atom_common import check_positions, head, library_error, normal_case
+from .atom_common import check_positions, head, library_error, normal_case, read_text_bytes
 
 WATERS = ("HOH", "WAT", "H2O", "DOD", "D2O", "SOL", "TIP", "TIP3", "TIP4", "SPC")
 HYDROGENS = ("H", "D")  # deuterium too: neutron structures
@@ -88,16 +88,23 @@ def read_macromolecule(path, hydrogens: bool = True, waters: bool = True) -> Ato
     import gemmi
 
     try:
-        if cif_is_macromolecule(name) and not _is_pdb_name(name):
+        mmcif = cif_is_macromolecule(name) and not _is_pdb_name(name)
+        if mmcif:
             block = gemmi.cif.read(name).sole_block()
             conect = {}
         else:
             structure = gemmi.read_structure(name, merge_chain_parts=False)
-            block = structure.make_mmcif_block(gemmi.MmcifOutputGroups(False, atoms=True, cell=True))
+            groups = gemmi.MmcifOutputGroups(False, atoms=True, cell=True)
+            block = structure.make_mmcif_block(groups)
             conect = structure.conect_map
     except (RuntimeError, ValueError) as e:  # gemmi's parse errors, one line
         raise library_error(name, None, e) from None
     columns = _columns(block)
+    if columns is not None and not mmcif:
+        # gemmi numbers the block's atoms 1, 2, ...: the file's serials are its own
+        serials = _pdb_serials(name, len(columns["id"]))
+        if serials is not None:
+            columns["id"] = serials
     cell = _cell(block, gemmi)
     if columns is None:
         raise InputError(f"{name}: no atoms (no ATOM/HETATM records or _atom_site loop)")
@@ -138,6 +145,22 @@ def read_macromolecule(path, hydrogens: bool = True, waters: bool = True) -> Ato
         return atoms
 
     return AtomFrames(len(models), frame, name)
+
+
+def _pdb_serials(name: str, count: int) -> list[str] | None:
+    """The serial numbers of a PDB file's ATOM/HETATM records, in file order (the order of
+    gemmi's block, chain parts not merged); None if they are not all decimal (hybrid-36) or
+    do not match the block's ``count`` atoms."""
+    data = np.frombuffer(read_text_bytes(name), np.uint8)
+    starts = np.concatenate([[0], np.flatnonzero(data == 10) + 1])
+    starts = starts[starts + 11 <= len(data)]
+    fields = data[starts[:, None] + np.arange(11)].view("S11").ravel()
+    records = np.strings.slice(fields, 0, 6)
+    serials = np.char.strip(np.strings.slice(fields[(records == b"ATOM  ") |
+                                                    (records == b"HETATM")], 6, 11))
+    if len(serials) != count or not np.char.isdigit(serials).all():
+        return None
+    return serials.astype(str).tolist()
 
 
 def _is_pdb_name(name: str) -> bool:
