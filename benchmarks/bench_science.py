@@ -1,0 +1,236 @@
+"""holorender against OVITO on the same LAMMPS dumps: read time, time to a 640x480 still at
+16 samples per pixel, and peak memory, at 100k and 1M atoms, side by side in one run.
+
+The dumps (made once, kept in ``--cache``): one timestep of N atoms of 3 types at random
+positions in a cubic periodic box of number density 0.8, columns ``id type x y z``, the
+positions at full double precision (the shortest decimals that read back exactly: 66 MB at
+1M atoms, as LAMMPS writes with ``dump_modify format float %.17g``). Every measurement runs in a fresh
+process of its own, so each peak memory (the process' maximum resident set) is that side's
+alone:
+
+* read: holorender's reader of the file (``formats.format_of(path).read(path)[0]``, the
+  frame parsed) against OVITO's ``import_file(path).compute()``; the first read in the
+  process (``cold``: lazy imports and page cache as they come) and the best of
+  ``--repeats`` more (``warm``);
+* still (``--render``): ``holorender.render(path, width=640, height=480, spp=16)`` end to end
+  (read, spheres, scene build, kernels, passes) against OVITO's ``import_file`` +
+  ``Viewport.render_image`` of the same size with ``TachyonRenderer(antialiasing_samples=16)``
+  and ``OSPRayRenderer(samples_per_pixel=16, refinement_iterations=1)``; the three images
+  are saved side by side as ``stills_<N>.png`` in ``--out``. The cameras are each program's
+  own framing of the whole box, not the same view.
+
+Run from the repository root::
+
+    python benchmarks/bench_science.py                       # holorender's side alone
+    python benchmarks/bench_science.py --ovito ~/ovito-venv/bin/python --render
+
+OVITO pins its own libraries: install it in a virtual environment of its own and name its
+Python (``--ovito`` or ``$HOLORENDER_OVITO``)::
+
+    python3 -m venv ~/ovito-venv && ~/ovito-venv/bin/pip install ovito
+
+Its renderers need a Vulkan loader even to render in software (Debian:
+``apt-get install libvulkan1 mesa-vulkan-drivers``). Timings on a shared machine are noisy:
+run it twice and compare the runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DENSITY = 0.8
+WIDTH, HEIGHT, SPP = 640, 480, 16
+
+
+def make_dump(path: Path, n: int, seed: int = 0) -> Path:
+    """Write the benchmark dump of ``n`` atoms to ``path`` once (kept if it is there)."""
+    import numpy as np
+
+    from holorender.formats.base import format_rows
+
+    if path.exists():
+        return path
+    rng = np.random.default_rng(seed)
+    side = (n / DENSITY) ** (1 / 3)
+    positions = rng.uniform(0, side, (n, 3))
+    types = rng.integers(1, 4, n)
+    part = path.with_suffix(".part")
+    with open(part, "wb") as f:
+        f.write((f"ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS pp pp pp\n"
+                 + f"0 {side!r}\n" * 3 + "ITEM: ATOMS id type x y z\n").encode())
+        step = 1 << 17
+        for start in range(0, n, step):  # whole chunks of lines at a time, in C
+            end = min(n, start + step)
+            xyz = b"".join(bytes(c) for c in format_rows(positions[start:end])).split(b"\n")
+            ids = np.char.add(np.arange(start + 1, end + 1).astype("S"), b" ")
+            prefix = np.char.add(ids, np.char.add(types[start:end].astype("S"), b" "))
+            f.write(b"\n".join(np.char.add(prefix, np.array(xyz[:-1])).tolist()) + b"\n")
+    part.replace(path)
+    return path
+
+
+# --------------------------------------------------------------------------- the workers
+def peak_mb() -> float:
+    """This process' peak resident memory, MB (Linux reports kB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def holorender_read(job: dict) -> dict:
+    from holorender import formats
+
+    path = job["path"]
+    times = []
+    for _ in range(1 + job["repeats"]):
+        start = time.perf_counter()
+        atoms = formats.format_of(path).read(path)[0]
+        times.append(time.perf_counter() - start)
+    return {"cold": times[0], "warm": min(times[1:] or times), "atoms": len(atoms),
+            "peak_mb": peak_mb()}
+
+
+def ovito_read(job: dict) -> dict:
+    from ovito.io import import_file
+
+    times = []
+    for _ in range(1 + job["repeats"]):
+        start = time.perf_counter()
+        data = import_file(job["path"]).compute()
+        times.append(time.perf_counter() - start)
+    return {"cold": times[0], "warm": min(times[1:] or times), "atoms": data.particles.count,
+            "peak_mb": peak_mb()}
+
+
+def holorender_still(job: dict) -> dict:
+    import holorender
+
+    start = time.perf_counter()
+    result = holorender.render(job["path"], width=WIDTH, height=HEIGHT, spp=SPP,
+                               progress=False)
+    seconds = time.perf_counter() - start
+    holorender.save_image(job["image"], result.rgb, result.alpha, exposure=result.exposure)
+    return {"seconds": seconds, "peak_mb": peak_mb()}
+
+
+def ovito_still(job: dict) -> dict:
+    from ovito.io import import_file
+    from ovito.vis import OSPRayRenderer, TachyonRenderer, Viewport
+
+    renderer = (TachyonRenderer(antialiasing_samples=SPP) if job["renderer"] == "tachyon"
+                else OSPRayRenderer(samples_per_pixel=SPP, refinement_iterations=1))
+    start = time.perf_counter()
+    pipeline = import_file(job["path"])
+    pipeline.add_to_scene()
+    viewport = Viewport(type=Viewport.Type.Perspective, camera_dir=(-1, -1, -1))
+    viewport.zoom_all((WIDTH, HEIGHT))
+    viewport.render_image(size=(WIDTH, HEIGHT), filename=job["image"], renderer=renderer)
+    return {"seconds": time.perf_counter() - start, "peak_mb": peak_mb()}
+
+
+WORKERS = {"holorender_read": holorender_read, "ovito_read": ovito_read,
+           "holorender_still": holorender_still, "ovito_still": ovito_still}
+
+
+def run(python: str, job: dict) -> dict:
+    """Run one worker in a fresh ``python`` process; its result, or ``{"error": ...}``."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)} if python == sys.executable else None
+    done = subprocess.run([python, __file__, "--worker", json.dumps(job)], capture_output=True,
+                          text=True, check=False, env=env)
+    for line in done.stdout.splitlines():
+        if line.startswith("RESULT "):
+            return json.loads(line[len("RESULT "):])
+    tail = (done.stderr.strip().splitlines() or ["(no output)"])[-1]
+    return {"error": f"exit status {done.returncode}: {tail}"}
+
+
+# --------------------------------------------------------------------------- the report
+def measure_reads(args, dumps) -> None:
+    print(f"read one frame, seconds (cold = first in the process; warm = best of "
+          f"{args.repeats} more); peak RSS MB")
+    print(f"{'atoms':>9} {'MB':>6} | {'holorender cold':>15} {'warm':>6} {'RSS':>6} | "
+          f"{'OVITO cold':>10} {'warm':>6} {'RSS':>6} | {'warm ratio':>10}")
+    for n, path in dumps:
+        job = {"path": str(path), "repeats": args.repeats}
+        ours = run(sys.executable, {**job, "worker": "holorender_read"})
+        theirs = run(args.ovito, {**job, "worker": "ovito_read"}) if args.ovito else None
+        line = f"{n:>9,} {path.stat().st_size / 1e6:>6.1f} | " + cells(ours, 15)
+        if theirs is not None:
+            line += " | " + cells(theirs, 10)
+            if "error" not in ours and "error" not in theirs:
+                line += f" | {ours['warm'] / theirs['warm']:>9.2f}x"
+        print(line, flush=True)
+
+
+def cells(result: dict, width: int) -> str:
+    if "error" in result:
+        return result["error"]
+    return f"{result['cold']:>{width}.3f} {result['warm']:>6.3f} {result['peak_mb']:>6.0f}"
+
+
+def measure_stills(args, dumps) -> None:
+    from PIL import Image
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"\n{WIDTH}x{HEIGHT} still at {SPP} spp, end to end (read included): seconds, "
+          "peak RSS MB")
+    sides = [("holorender", sys.executable, {"worker": "holorender_still"})]
+    if args.ovito:
+        sides += [(f"OVITO {r}", args.ovito, {"worker": "ovito_still", "renderer": r})
+                  for r in ("tachyon", "ospray")]
+    for n, path in dumps:
+        images, cells_ = [], []
+        for label, python, job in sides:
+            image = out / f"{label.replace(' ', '_').lower()}_{n}.png"
+            result = run(python, {**job, "path": str(path), "image": str(image)})
+            cells_.append(f"{label} {result['error']}" if "error" in result else
+                          f"{label} {result['seconds']:.2f} s {result['peak_mb']:.0f} MB")
+            if image.exists():
+                images.append(Image.open(image).convert("RGB"))
+        print(f"{n:>9,}: " + " | ".join(cells_), flush=True)
+        if images:
+            row = Image.new("RGB", (sum(i.width for i in images), max(i.height for i in images)))
+            for k, image in enumerate(images):
+                row.paste(image, (sum(i.width for i in images[:k]), 0))
+            row.save(out / f"stills_{n}.png")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=[100_000, 1_000_000])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--ovito", default=os.environ.get("HOLORENDER_OVITO"),
+                        help="Python of a virtual environment with ovito")
+    parser.add_argument("--render", action="store_true",
+                        help="also the 640x480 stills at 16 spp and their peak memory")
+    parser.add_argument("--cache", default=os.path.join(tempfile.gettempdir(),
+                                                        "holorender_bench_science"),
+                        help="folder the dumps are made in once and kept")
+    parser.add_argument("--out", help="folder for the stills (default: the cache)")
+    parser.add_argument("--worker", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.worker:
+        job = json.loads(args.worker)
+        print("RESULT " + json.dumps(WORKERS[job["worker"]](job)), flush=True)
+        return 0
+    sys.path.insert(0, str(ROOT))
+    cache = Path(args.cache)
+    cache.mkdir(parents=True, exist_ok=True)
+    args.out = args.out or str(cache)
+    dumps = [(n, make_dump(cache / f"random_{n}.dump", n)) for n in args.sizes]
+    measure_reads(args, dumps)
+    if args.render:
+        measure_stills(args, dumps)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
