@@ -88,24 +88,24 @@ def holorender_read(job: dict) -> dict:
     from holorender import formats
 
     path = job["path"]
-    times = []
+    times, count = [], 0
     for _ in range(1 + job["repeats"]):
         start = time.perf_counter()
-        atoms = formats.format_of(path).read(path)[0]
+        count = len(formats.format_of(path).read(path)[0])  # one frame held at a time
         times.append(time.perf_counter() - start)
-    return {"cold": times[0], "warm": min(times[1:] or times), "atoms": len(atoms),
+    return {"cold": times[0], "warm": min(times[1:] or times), "atoms": count,
             "peak_mb": peak_mb()}
 
 
 def ovito_read(job: dict) -> dict:
     from ovito.io import import_file
 
-    times = []
+    times, count = [], 0
     for _ in range(1 + job["repeats"]):
         start = time.perf_counter()
-        data = import_file(job["path"]).compute()
+        count = import_file(job["path"]).compute().particles.count
         times.append(time.perf_counter() - start)
-    return {"cold": times[0], "warm": min(times[1:] or times), "atoms": data.particles.count,
+    return {"cold": times[0], "warm": min(times[1:] or times), "atoms": count,
             "peak_mb": peak_mb()}
 
 

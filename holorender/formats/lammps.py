@@ -39,6 +39,7 @@ from .base import read_error
 
 _TIMESTEP = b"ITEM: TIMESTEP"
 _POSITIONS = (("x", "y", "z"), ("xu", "yu", "zu"), ("xs", "ys", "zs"), ("xsu", "ysu", "zsu"))
+_HEAD = 1 << 16  # bytes read first for a frame's header
 _STRINGS = ("element",)  # columns of words
 _WORDS = ("element", "type")  # type may be words too (LAMMPS type labels)
 
@@ -94,20 +95,21 @@ def _frame(name: str, index: int, start: int, end: int) -> Atoms:
     try:
         with open(name, "rb") as f:
             f.seek(start)
-            block = f.read(end - start)
+            head = f.read(min(end - start, _HEAD))
+            atoms_at = head.find(b"\nITEM: ATOMS")
+            body_at = head.find(b"\n", atoms_at + 1) if atoms_at >= 0 else -1
+            if body_at < 0 and len(head) < end - start:  # a header longer than _HEAD
+                head += f.read(end - start - len(head))
+                atoms_at = head.find(b"\nITEM: ATOMS")
+                body_at = head.find(b"\n", atoms_at + 1) if atoms_at >= 0 else -1
+            if atoms_at < 0:
+                raise place.error("no 'ITEM: ATOMS' line (the file is truncated?)")
+            body_at = end - start if body_at < 0 else body_at + 1
+            header = _header(head[:atoms_at].decode("ascii", errors="replace"), place)
+            columns = head[atoms_at + 13:body_at].decode("ascii", errors="replace").split()
+            table = _table(f, start + body_at, end, columns, header["count"], place, body_at)
     except OSError as e:
         raise read_error(name, e) from None
-    if len(block) < end - start:
-        raise place.error("the file is shorter than when it was scanned")
-    atoms_at = block.find(b"\nITEM: ATOMS")
-    if atoms_at < 0:
-        raise place.error("no 'ITEM: ATOMS' line (the file is truncated?)")
-    body_at = block.find(b"\n", atoms_at + 1)
-    body_at = len(block) if body_at < 0 else body_at + 1
-    header = _header(block[:atoms_at].decode("ascii", errors="replace"), place)
-    columns = block[atoms_at + 13:body_at].decode("ascii", errors="replace").split()
-    table = _table(block, body_at, columns, header["count"], place)
-    del block
     cell, origin, pbc = header["box"]
     positions = _positions(table, columns, cell, origin, place, atoms_at, body_at)
     bad = ~np.isfinite(positions).all(axis=1)
@@ -186,9 +188,29 @@ def _box(rows: np.ndarray, flags: list[str]):
     return np.diag(rows[:, 1] - rows[:, 0]), rows[:, 0].copy(), pbc
 
 
-def _table(block: bytes, body_at: int, columns: list[str], count: int, place: _Place):
-    """The frame's atom lines (``block`` from byte ``body_at`` on) as a pandas DataFrame of
-    the named columns, ``count`` rows."""
+class _Range(io.RawIOBase):
+    """The bytes ``start:end`` of an open file, read from it as they are asked for: pandas
+    parses a frame in chunks, never the whole frame held twice, nor past its end."""
+
+    def __init__(self, file, start: int, end: int):
+        super().__init__()
+        self.file, self.left = file, end - start
+        file.seek(start)
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, buffer) -> int:
+        size = min(len(buffer), self.left)
+        got = self.file.readinto(memoryview(buffer)[:size]) if size > 0 else 0
+        self.left -= got
+        return got
+
+
+def _table(file, start: int, end: int, columns: list[str], count: int, place: _Place,
+           body_at: int):
+    """The frame's atom lines (bytes ``start:end`` of ``file``) as a pandas DataFrame of the
+    named columns, ``count`` rows."""
     import pandas as pd
 
     if count == 0:
@@ -196,13 +218,12 @@ def _table(block: bytes, body_at: int, columns: list[str], count: int, place: _P
     if len(set(columns)) != len(columns) or not columns:
         raise place.error(f"ITEM: ATOMS: the column names {' '.join(columns)!r} are "
                           "missing or repeated", body_at - 1)
-    stream = io.BytesIO(block)  # shares the bytes: the block is not copied
     # one space between words, as LAMMPS writes them, parses twice as fast as runs of
     # whitespace; any other spacing shows as a ParserError or a column of words ("" where
     # two spaces meet), and is read again
     table = None
     for sep in (" ", r"\s+"):
-        stream.seek(body_at)
+        stream = io.BufferedReader(_Range(file, start, end), 1 << 20)
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", pd.errors.ParserWarning)
             try:
@@ -220,7 +241,8 @@ def _table(block: bytes, body_at: int, columns: list[str], count: int, place: _P
         words = [c for c in columns if table[c].dtype.kind == "O" and c not in _WORDS]
         if len(table) == count and not words:
             return table
-    error = _shape_error(block[body_at:], len(columns), count, place, body_at)
+    file.seek(start)  # the error path: the lines one by one
+    error = _shape_error(file.read(end - start), len(columns), count, place, body_at)
     if error is not None:
         raise error
     if table is None:
