@@ -165,6 +165,14 @@ def test_crystal_cif_applies_the_space_group(tmp_path):
     np.testing.assert_array_equal(frames_of(packed)[0].positions, atoms.positions)
 
 
+def test_crystal_cif_with_dotted_tags_is_still_a_crystal(tmp_path):
+    # CIF 2 (DDLm) writers may dot other categories; the atom tags say what the file is
+    text = (SCENES / "cristobalite.cif").read_text().replace(
+        "_space_group_symop_operation_xyz", "_space_group_symop.operation_xyz")
+    path = write(tmp_path, "c.cif", text)
+    assert formats.format_of(path).read is formats.read_crystal
+
+
 @pytest.mark.parametrize("name", ["POSCAR", "CONTCAR", "POSCAR_relaxed", "si.POSCAR",
                                   "cristobalite.vasp"])
 def test_poscar_by_its_usual_names(tmp_path, name):

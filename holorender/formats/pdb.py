@@ -43,12 +43,20 @@ _TAGS = ("id", "type_symbol", "label_atom_id", "label_alt_id", "label_comp_id",
 _NUMBERS = {"id", "auth_seq_id", "Cartn_x", "Cartn_y", "Cartn_z", "occupancy",
             "B_iso_or_equiv", "pdbx_PDB_model_num"}
 _DDL2_TAG = re.compile(rb"^\s*_[A-Za-z0-9_\[\]]+\.[A-Za-z0-9_]", re.M)
+_MMCIF_ATOMS = re.compile(rb"^\s*_atom_site\.", re.M)
+_CRYSTAL_ATOMS = re.compile(rb"^\s*_atom_site_", re.M)
 
 
 def cif_is_macromolecule(path) -> bool:
-    """Whether a ``.cif`` is PDBx/mmCIF (``_category.item`` tags, as ``_atom_site.Cartn_x``)
-    rather than a small-molecule crystal's CIF (``_atom_site_fract_x``, no dots)."""
-    return bool(_DDL2_TAG.search(head(path)))
+    """Whether a ``.cif`` is PDBx/mmCIF (``_atom_site.Cartn_x``) rather than a small-molecule
+    crystal's CIF (``_atom_site_fract_x``): by its atom tags where its first 64 kB show them,
+    else by its other tags (mmCIF's are all ``_category.item``)."""
+    text = head(path)
+    if _MMCIF_ATOMS.search(text):
+        return True
+    if _CRYSTAL_ATOMS.search(text):
+        return False
+    return bool(_DDL2_TAG.search(text))
 
 
 def is_hydrogen(atoms: Atoms) -> np.ndarray:
