@@ -136,6 +136,17 @@ def test_mmcif_read_and_told_from_a_crystal_cif(tmp_path):
     assert len(frames_of(tmp_path / "1yjp.mmcif")[0]) == 66
 
 
+def test_mmcif_struct_conn_bonds():
+    atoms = frames_of(SCENES / "5pti.cif.gz")[0]
+    assert atoms.bonds.shape == (3, 2)  # BPTI's three disulfides
+    assert (atoms.labels["atom_name"][atoms.bonds] == "SG").all()
+    assert (atoms.labels["residue"][atoms.bonds] == "CYS").all()
+    pairs = np.sort(atoms.properties["residue_number"][atoms.bonds], axis=1)
+    assert sorted(map(tuple, pairs.tolist())) == [(5, 55), (14, 38), (30, 51)]
+    lengths = np.linalg.norm(np.subtract(*atoms.positions[atoms.bonds.T]), axis=1)
+    np.testing.assert_allclose(sorted(lengths), [2.022, 2.030, 2.043], atol=0.002)
+
+
 def test_mmcif_quoted_atom_names_lose_their_quotes(tmp_path):
     text = ("data_x\nloop_\n_atom_site.group_PDB\n_atom_site.id\n_atom_site.type_symbol\n"
             "_atom_site.label_atom_id\n_atom_site.label_comp_id\n_atom_site.auth_asym_id\n"

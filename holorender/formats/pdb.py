@@ -6,7 +6,8 @@ file has none), ``ids`` (the atom serials), ``properties`` ``b_factor`` (Å²), 
 and ``residue_number`` (the author's), ``labels`` ``atom_name``, ``residue`` (its three-letter
 name) and ``chain`` (the author's chain id), the crystal's ``cell`` where the file gives one
 (CRYST1 / ``_cell``; ``pbc`` stays False: the atoms are the asymmetric unit, not a periodic
-system) and, for a PDB file, the ``bonds`` of its CONECT records.
+system) and the ``bonds`` the file lists: a PDB file's CONECT records, an mmCIF's
+``_struct_conn`` (disulfides, links, metal coordination; not those to symmetry mates).
 
 Alternate locations are resolved per residue: the conformer of highest occupancy (summed over
 the residue's atoms; the first letter on a tie) is kept, the others dropped. Hydrogens and
@@ -99,7 +100,7 @@ def read_macromolecule(path, hydrogens: bool = True, waters: bool = True) -> Ato
         mmcif = cif_is_macromolecule(name) and not _is_pdb_name(name)
         if mmcif:
             block = gemmi.cif.read(name).sole_block()
-            conect = {}
+            conect = None
         else:
             structure = gemmi.read_structure(name, merge_chain_parts=False)
             groups = gemmi.MmcifOutputGroups(False, atoms=True, cell=True)
@@ -122,9 +123,12 @@ def read_macromolecule(path, hydrogens: bool = True, waters: bool = True) -> Ato
         raise InputError(f"{name}: _atom_site: {e}") from None
     columns = {k: _strings(v) for k, v in columns.items()}
     keep = _altloc_kept(columns, numbers)
+    key = _atom_key(columns["auth_asym_id"], numbers["auth_seq_id"].astype(np.int64).astype(str),
+                    columns["pdbx_PDB_ins_code"], columns["label_atom_id"])
     models, first = np.unique(numbers["pdbx_PDB_model_num"], return_index=True)
     models = models[np.argsort(first)]  # in the file's order
-    bonds = _conect_pairs(conect)
+    # bonds: a PDB file's CONECT serials, an mmCIF's struct_conn partners (by atom key)
+    bonds = _conect_pairs(conect) if conect is not None else _struct_conn(block)
     many = len(models) > 1
 
     def frame(i: int) -> Atoms:
@@ -145,7 +149,8 @@ def read_macromolecule(path, hydrogens: bool = True, waters: bool = True) -> Ato
             labels={"atom_name": columns["label_atom_id"][rows],
                     "residue": columns["label_comp_id"][rows],
                     "chain": columns["auth_asym_id"][rows]},
-            cell=cell, bonds=_rows_of(bonds, ids), source=source)
+            cell=cell, bonds=_rows_of(bonds, ids if conect is not None else key[rows]),
+            source=source)
         if not hydrogens:
             atoms = without_hydrogens(atoms)
         if not waters:
@@ -260,6 +265,30 @@ def _cell(block, gemmi) -> np.ndarray | None:
     return np.array(cell.orth.mat.tolist(), dtype=np.float64).T
 
 
+def _atom_key(chain, number, code, atom) -> np.ndarray:
+    """``(N,)`` str keys naming atoms as struct_conn does: chain, residue number, insertion
+    code, atom name (one conformer of each is kept, so the key is one atom of a model)."""
+    code = np.where(np.isin(code, ("?", ".")), "", code)
+    return np.char.add(np.char.add(np.char.add(chain, "/"), np.char.add(number, code)),
+                       np.char.add("/", atom))
+
+
+def _struct_conn(block) -> np.ndarray:
+    """An mmCIF's ``_struct_conn`` partners as ``(B, 2)`` atom keys (:func:`_atom_key`);
+    links to a symmetry mate (not ``1_555``) are left out: their partner is not in the file."""
+    sides = [[f"ptnr{k}_auth_asym_id", f"ptnr{k}_auth_seq_id", f"pdbx_ptnr{k}_PDB_ins_code",
+              f"ptnr{k}_label_atom_id", f"ptnr{k}_symmetry"] for k in (1, 2)]
+    tags = [t for side in sides for t in side]
+    table = block.find("_struct_conn.", [tags[0], *("?" + t for t in tags[1:])])
+    if not table.width() or not len(table):
+        return np.zeros((0, 2), str)
+    values = [_strings(list(table.column(k))) if table.has_column(k)
+              else np.full(len(table), "?") for k in range(len(tags))]
+    keys = [_atom_key(*values[5 * k:5 * k + 4]) for k in (0, 1)]
+    same = (np.isin(values[4], ("1_555", "?", ".")) & np.isin(values[9], ("1_555", "?", ".")))
+    return np.column_stack(keys)[same]
+
+
 def _conect_pairs(conect: dict) -> np.ndarray:
     """The CONECT records as ``(B, 2)`` serial pairs, each bond once."""
     pairs = np.array([(a, b) for a, partners in conect.items() for b in partners],
@@ -269,7 +298,8 @@ def _conect_pairs(conect: dict) -> np.ndarray:
 
 
 def _rows_of(pairs: np.ndarray, ids: np.ndarray) -> np.ndarray | None:
-    """Serial pairs as pairs of rows of this frame (bonds to atoms not in it dropped)."""
+    """Pairs of serials (or atom keys) as pairs of rows of this frame, where ``ids`` are the
+    rows' serials (keys); bonds to atoms not in it dropped."""
     if not len(pairs):
         return None
     order = np.argsort(ids, kind="stable")
