@@ -60,7 +60,7 @@ def read_xyz_atoms(path) -> AtomFrames:
         ends = np.append(ends, len(data))
     starts = np.concatenate([[0], ends[:-1] + 1])
     line_count = len(ends)
-    frames = []  # (first line, atom count) of each frame: one step a frame
+    frames = []  # (first line, first byte, end byte) of each frame: one step a frame
     line = 0
     while line < line_count:
         text = data[starts[line]:ends[line]].strip()
@@ -74,12 +74,12 @@ def read_xyz_atoms(path) -> AtomFrames:
         if line + 2 + count > line_count:
             raise InputError(f"{name}:{line + 1}: frame {len(frames)}: says {count} atoms, "
                              f"the file ends after {max(line_count - line - 2, 0)}")
-        frames.append((line, count, int(starts[line]), int(ends[line + 1 + count])))
+        frames.append((line, int(starts[line]), int(ends[line + 1 + count])))
         line += 2 + count
     del data  # frames are read again from the file, by their byte range
 
     def frame(i: int) -> Atoms:
-        first, count, start, end = frames[i]
+        first, start, end = frames[i]
         try:
             with open(name, "rb") as f:
                 f.seek(start)

@@ -81,9 +81,15 @@ class _Place:
         self.name, self.index, self.start = name, index, start
 
     def line(self, offset_in_frame: int = 0) -> int:
+        left, lines = self.start + offset_in_frame, 1
         with open(self.name, "rb") as f:
-            before = f.read(self.start + offset_in_frame)
-        return before.count(b"\n") + 1
+            while left > 0:  # in pieces: the frame may be gigabytes into the file
+                piece = f.read(min(left, 1 << 24))
+                if not piece:
+                    break
+                lines += piece.count(b"\n")
+                left -= len(piece)
+        return lines
 
     def error(self, message: str, offset_in_frame: int = 0, lines_after: int = 0):
         line = self.line(offset_in_frame) + lines_after
