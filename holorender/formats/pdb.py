@@ -123,12 +123,14 @@ def read_macromolecule(path, hydrogens: bool = True, waters: bool = True) -> Ato
         raise InputError(f"{name}: _atom_site: {e}") from None
     columns = {k: _strings(v) for k, v in columns.items()}
     keep = _altloc_kept(columns, numbers)
-    key = _atom_key(columns["auth_asym_id"], numbers["auth_seq_id"].astype(np.int64).astype(str),
-                    columns["pdbx_PDB_ins_code"], columns["label_atom_id"])
     models, first = np.unique(numbers["pdbx_PDB_model_num"], return_index=True)
     models = models[np.argsort(first)]  # in the file's order
     # bonds: a PDB file's CONECT serials, an mmCIF's struct_conn partners (by atom key)
-    bonds = _conect_pairs(conect) if conect is not None else _struct_conn(block)
+    bonds, key = _conect_pairs(conect) if conect is not None else _struct_conn(block), None
+    if conect is None and len(bonds):
+        key = _atom_key(columns["auth_asym_id"],
+                        numbers["auth_seq_id"].astype(np.int64).astype(str),
+                        columns["pdbx_PDB_ins_code"], columns["label_atom_id"])
     many = len(models) > 1
 
     def frame(i: int) -> Atoms:
@@ -149,7 +151,7 @@ def read_macromolecule(path, hydrogens: bool = True, waters: bool = True) -> Ato
             labels={"atom_name": columns["label_atom_id"][rows],
                     "residue": columns["label_comp_id"][rows],
                     "chain": columns["auth_asym_id"][rows]},
-            cell=cell, bonds=_rows_of(bonds, ids if conect is not None else key[rows]),
+            cell=cell, bonds=_rows_of(bonds, ids if key is None else key[rows]),
             source=source)
         if not hydrogens:
             atoms = without_hydrogens(atoms)
