@@ -291,6 +291,17 @@ def test_lammps_orthogonal_scaled_unwrapped_and_any_column_order(tmp_path):
     assert third.properties["xu"].tolist() == [12.5] and third.timestep == 20
 
 
+def test_lammps_units_and_time_items_and_large_ids(tmp_path):
+    # dump_modify units yes time yes: items before each TIMESTEP; ids past 2^53 stay exact
+    big = 2**62 + 1
+    text = "".join("ITEM: UNITS\nreal\nITEM: TIME\n0.5\n"
+                   + dump(step, "id x y z", [(big, 1, 2, step)]) for step in (0, 7))
+    frames = frames_of(write(tmp_path, "units.dump", text))
+    assert len(frames) == 2 and frames[1].timestep == 7
+    assert frames[0].ids.tolist() == [big]
+    np.testing.assert_array_equal(frames[1].positions, [[1, 2, 7]])
+
+
 def test_lammps_unwrapped_positions_used_as_given(tmp_path):
     frames = frames_of(write(tmp_path, "u.dump", dump(0, "id xu yu zu", [(1, 25, -3, 40)])))
     np.testing.assert_array_equal(frames[0].positions, [[25, -3, 40]])

@@ -54,7 +54,9 @@ def read_dump(path) -> AtomFrames:
                 raise InputError(f"{name}: no atoms (the file is empty)")
             with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as mm:
                 offsets = _frame_offsets(mm)
-                if not offsets or mm[:offsets[0]].strip():
+                # dump_modify units / time put their items before the first TIMESTEP
+                before = mm[:offsets[0]].strip() if offsets else b""
+                if not offsets or (before and not before.startswith(b"ITEM:")):
                     raise InputError(f"{name}:1: not a LAMMPS dump (expected "
                                      "'ITEM: TIMESTEP')")
     except OSError as e:
@@ -134,8 +136,7 @@ def _frame(name: str, index: int, start: int, end: int) -> Atoms:
                  elements=normal_case(table["element"]) if "element" in table else None,
                  types=_words(table["type"]) if "type" in table else None,
                  radii=radii,
-                 ids=_numeric(table, "id", place, body_at).astype(np.int64)
-                 if "id" in table else None,
+                 ids=_ids(table, place, body_at) if "id" in table else None,
                  properties=properties, cell=cell, origin=origin, pbc=pbc,
                  timestep=header["timestep"], source=f"{name}[{index}]")
 
@@ -287,6 +288,14 @@ def _numeric(table, column: str, place: _Place, body_at: int) -> np.ndarray:
         raise place.error(f"{column}: {values[bad[0]]!r} is not a number", body_at,
                           int(bad[0]))
     return converted
+
+
+def _ids(table, place: _Place, body_at: int) -> np.ndarray:
+    """The ``id`` column as int64, exact (LAMMPS' 64-bit ids may pass 2^53)."""
+    values = table["id"].to_numpy()
+    if values.dtype.kind in "iu":
+        return values.astype(np.int64, copy=False)
+    return _numeric(table, "id", place, body_at).astype(np.int64)
 
 
 def _words(values) -> np.ndarray:
