@@ -17,10 +17,13 @@ Cartesian with the box); ``id`` the ids, ``type`` the types (numbers or LAMMPS t
 column (image flags ``ix iy iz``, ``q``, ``vx``, ``c_pe``, ...) a numeric property by its
 name. The atom count may change from frame to frame.
 
-The numeric block is parsed in bulk by pandas' C parser: 1,000,000 atoms of ``id type x y
-z`` at full precision (a 66 MB frame) in about 0.4 s on 2 cores, OVITO's ``import_file`` +
-``compute`` 0.38 s on the same file; NumPy's ``fromstring`` 2.3 s, ``loadtxt`` 2.2 s,
-orjson over the block made JSON 0.9 s (see ``benchmarks/bench_science.py``).
+The atom lines are parsed in bulk by pandas' C parser, in chunks straight from the file (a
+frame's bytes are never held whole): 1,000,000 atoms of ``id type x y z`` at full precision
+(a 64 MB frame) in 0.43–0.9 s on 2 busy cores, against OVITO 3.17's ``import_file`` +
+``compute`` 0.39–0.76 s on the same file in the same runs; NumPy's ``fromstring`` took 2.3 s,
+``loadtxt`` 2.2 s, orjson over the lines made JSON 0.9 s (``benchmarks/bench_science.py``).
+Lines of single spaces, as LAMMPS writes them, are split on one space (twice as fast);
+any other spacing is read again by runs of whitespace.
 """
 
 from __future__ import annotations
