@@ -222,10 +222,14 @@ def test_xyz_atoms_and_xyz_columns_told_apart(tmp_path):
     assert atoms.elements.tolist() == ["O", "H", "H"]
     np.testing.assert_array_equal(atoms.positions[1], [0, 0.7572, -0.4692])
     assert atoms.cell is None
-    for text in ("0 0 0\n1 2 3\n", "x y z\n1 2 3\n4 5 6\n", "# 3 points\n1 2 3 0.5 0.5 0.5\n"):
-        kind, clouds = formats.read(write(tmp_path, "cols.xyz", text))
-        assert kind == "clouds" and len(clouds[0].points) == text.count("\n") - 1 + \
-            (not text[0].isalpha() and not text.startswith("#"))
+    for name, text, points in (("a.xyz", "0 0 0\n1 2 3\n", 2),
+                               ("b.xyz", "x y z\n1 2 3\n4 5 6\n", 2),
+                               ("c.xyz", "# 3 points\n1 2 3 0.5 0.5 0.5\n", 1),
+                               ("d.xyz", "2\n1 2 3\n4 5 6\n", None)):
+        path = write(tmp_path, name, text)
+        assert formats.format_of(path).kind == "clouds"
+        if points is not None:
+            assert len(formats.read(path)[1][0].points) == points
 
 
 def test_xyz_frames_of_changing_size(tmp_path):
