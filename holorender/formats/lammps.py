@@ -19,8 +19,8 @@ name. The atom count may change from frame to frame.
 
 The atom lines are parsed in bulk by pandas' C parser, in chunks straight from the file (a
 frame's bytes are never held whole): 1,000,000 atoms of ``id type x y z`` at full precision
-(a 64 MB frame) in 0.43–0.9 s on 2 busy cores, against OVITO 3.17's ``import_file`` +
-``compute`` 0.39–0.76 s on the same file in the same runs; NumPy's ``fromstring`` took 2.3 s,
+(a 64 MB frame) in 0.26–0.9 s on 2 busy cores, against OVITO 3.17's ``import_file`` +
+``compute`` 0.20–0.76 s on the same file in the same runs; NumPy's ``fromstring`` took 2.3 s,
 ``loadtxt`` 2.2 s, orjson over the lines made JSON 0.9 s (``benchmarks/bench_science.py``).
 Lines of single spaces, as LAMMPS writes them, are split on one space (twice as fast);
 any other spacing is read again by runs of whitespace.
