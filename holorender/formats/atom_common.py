@@ -1,0 +1,74 @@
+"""What the readers of scientific files share: a file's first bytes (gzipped or not) for
+telling formats apart by content, element symbols in their usual case, and the one-line
+error for a library's exception."""
+
+from __future__ import annotations
+
+import gzip
+import os
+import re
+import zlib
+
+import numpy as np
+
+from ..errors import InputError
+from .base import read_error
+
+HEAD_BYTES = 1 << 16  # enough to see a format's first lines and its first loop
+
+
+def head(path, size: int = HEAD_BYTES) -> bytes:
+    """The first ``size`` bytes of ``path``, decompressed if it ends in ``.gz``;
+    :class:`InputError` naming it if it can't be read."""
+    name = os.fspath(path)
+    try:
+        if name.lower().endswith(".gz"):
+            with gzip.open(name, "rb") as f:
+                return f.read(size)
+        with open(name, "rb") as f:
+            return f.read(size)
+    except OSError as e:
+        if isinstance(e, gzip.BadGzipFile):
+            raise InputError(f"{name}: not a gzip file") from None
+        raise read_error(name, e) from None
+    except (EOFError, zlib.error):
+        raise InputError(f"{name}: the gzip stream is truncated or corrupt") from None
+
+
+def read_text_bytes(path) -> bytes:
+    """All the bytes of ``path``, decompressed if it ends in ``.gz`` (after :func:`head` has
+    checked that it can be read)."""
+    return head(path, -1)
+
+
+def normal_case(symbols) -> np.ndarray:
+    """``(N,)`` str element symbols as written (``"FE"``, ``"fe"``, ``" C"``) in their usual
+    case (``"Fe"``, ``"C"``); ``""`` stays ``""``."""
+    symbols = np.char.strip(np.asarray(symbols, dtype=str))
+    # the few distinct symbols are recased, then spread back (never a step per atom)
+    unique, inverse = np.unique(symbols, return_inverse=True)
+    fixed = np.array([s[:1].upper() + s[1:].lower() for s in unique.tolist()], dtype=str)
+    return fixed[inverse].reshape(symbols.shape) if len(unique) else symbols
+
+
+def library_error(name: str, where: str | None, error: BaseException) -> InputError:
+    """The one-line :class:`InputError` for ``error`` raised by a library reading ``name``
+    (``where``: the frame or line, if known). A line the library names (gemmi's ``12:0(7):``
+    and ``Problem in line 12:``) becomes ``name:12:``; the file's name is not said twice."""
+    text = " ".join(str(error).split()) or type(error).__name__
+    text = text.replace(f"{name}:", "").replace(f": {name}", "").strip()
+    line = _LIBRARY_LINE.match(text)
+    if line and not where:
+        return InputError(f"{name}:{line.group(1) or line.group(2)}: {text[line.end():]}")
+    return InputError(f"{name}: {where}: {text}" if where else f"{name}: {text}")
+
+
+_LIBRARY_LINE = re.compile(r"(?:(\d+):\d+(?:\(\d+\))?:|Problem in line (\d+):)\s*")
+
+
+def check_positions(name: str, where: str, positions: np.ndarray) -> None:
+    """:class:`InputError` naming the first atom whose position is not finite."""
+    bad = ~np.isfinite(positions).all(axis=1)
+    if bad.any():
+        raise InputError(f"{name}: {where}: atom {int(np.argmax(bad)) + 1} has a position "
+                         "that is not a finite number")
