@@ -277,6 +277,12 @@ def test_a_view_from_below_the_floor_leaves_the_floor_out(pile):
 
     assert black() < 0.01
     assert black(ground=True) > 0.9
+    # nor does the paper look's shadow catcher hide the spheres from below
+    notices = []
+    seen = hr.render(pile, RenderSettings(width=64, height=48, spp=2, look="paper",
+                                          standard_view="bottom", background="transparent"),
+                     progress=False, aovs=False, announce=notices.append)
+    assert seen.alpha.mean() > 0.3 and notices == []
 
 
 # ----------------------------------------------------------------------------------------

@@ -184,7 +184,7 @@ class Renderer:
                                  surface)
         self.build_seconds = time.perf_counter() - start
         if (look.shadow_catcher and settings.background != "environment"
-                and settings.ground is not False and not self.built.shadow_catcher):
+                and settings.ground is not False and self.backend == "reference"):
             (announce or to_stderr)(
                 "holorender: no floor shadow: over a transparent or colored background the "
                 "paper look's shadow needs the fast path's shadow catcher")

@@ -248,7 +248,9 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
     # over the look's backdrop, a color or nothing. The reference path has no catcher: its
     # paper figure has a white floor in front of the backdrop, clipping to white where no
     # shadow darkens it.
-    catcher = look.shadow_catcher and backend == "fast" and settings.ground is not False
+    # A camera below the floor would see only its underside: no floor then, unless asked
+    floor = settings.ground if settings.ground is not None or origin[1] > lo[1] else False
+    catcher = look.shadow_catcher and backend == "fast" and floor is not False
     background = settings.background
     if background == "environment" and look.backdrop is not None:
         background = look.backdrop
@@ -269,9 +271,9 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
     if look.lit:
         scene.update(lighting_dicts(mi, look.lighting or settings.lighting, center, radius,
                                     settings.azimuth))
-    ground = settings.ground
-    if ground is None:  # (a camera below the floor would see only its underside)
-        ground = look.ground and background != "transparent" and origin[1] > lo[1]
+    ground = floor
+    if ground is None:
+        ground = look.ground and background != "transparent"
     if ground or catcher:
         scene["ground"] = ground_plane_dict(mi, float(lo[1]), center, radius)
         if look.shadow_catcher:  # white, so that it fades into the white sky
