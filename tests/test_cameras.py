@@ -132,6 +132,11 @@ def test_an_orthographic_turntable_orbits_at_one_scale(pile):
     front = Turntable(pile, settings.replace(standard_view="front"), frames=4)
     a, b = front.render_frame(0), front.render_frame(1)
     assert not np.array_equal(a.alpha > 0.5, b.alpha > 0.5)
+    # from the top an orbit would not move: the spheres spin instead
+    with pytest.raises(InputError, match=r"standard_view: a top view .* \(--spin\)"):
+        Turntable(pile, settings.replace(standard_view="top"), frames=4)
+    top = Turntable(pile, settings.replace(standard_view="top"), frames=4, spin=True)
+    assert not np.array_equal(top.render_frame(0).alpha > 0.5, top.render_frame(1).alpha > 0.5)
 
 
 # ----------------------------------------------------------------------------------------

@@ -67,6 +67,10 @@ class Turntable:
             raise InputError(f"frames: must be a whole number >= 1, got {frames!r}")
         if not math.isfinite(degrees):
             raise InputError(f"degrees: must be a finite number, got {degrees!r}")
+        if settings.standard_view in ("top", "bottom") and not spin:
+            raise InputError(f"standard_view: a {settings.standard_view} view looks along "
+                             "the axis an orbit turns about, so its frames would not move; "
+                             "turn the spheres instead (--spin)")
         self.frames, self.degrees, self.spin = frames, float(degrees), spin
         self.settings = settings
         self.angles = orbit_angles(settings.azimuth, self.degrees, frames)
