@@ -152,7 +152,8 @@ class View:
 
     def camera(self) -> dict:
         """The camera in numbers, in the data's units and axes (``look_from``,
-        ``look_at``, ``distance``) and the scene's angles (``azimuth``, ``elevation``)."""
+        ``look_at``, ``distance``, an orthographic ``view_height``, a lens's ``aperture``
+        and ``focus``) and the scene's angles (``azimuth``, ``elevation``)."""
         to_data, unit = self.viewer.to_data, self.viewer.renderer.built.unit
         settings = self.viewer.settings
         return {"look_from": to_data(self.origin), "look_at": to_data(self.target),
