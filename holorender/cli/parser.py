@@ -304,7 +304,9 @@ def build_parser() -> Parser:
                "  holorender view scenes/palm.toml\n"
                "  holorender view scenes/atoms.scf --width 480 --height 360 --spp 256 "
                "--port 8800 --no-browser\n"
-               "  holorender view scenes/bunny_adaptive.off --quality 2")
+               "  holorender view scenes/bunny_adaptive.off --quality 2\n"
+               "  holorender view scenes/atoms.toml --projection orthographic\n"
+               "  holorender view scenes/dof.toml --aperture 0.2")
     add_sources(cmd, many=False)
     cmd.add_argument("--port", type=text_type(Whole(0, 65536, "a port, 0 .. 65535")), default=0,
                      help="port on 127.0.0.1 (default: a free one)")
