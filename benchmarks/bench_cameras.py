@@ -12,7 +12,8 @@ For each camera -- the scene's pinhole (``aperture = 0``), its lens (the scene's
 ``--reference-spp`` samples once, then 4 .. 256 spp with ``--seeds`` other seeds, and
 prints the relative MSE (the README's benchmarks' measure: mean of (x - ref)^2 /
 (ref^2 + 1e-2)) at each spp, its slope against spp on log-log axes (-1: plain Monte Carlo),
-and the lens's relMSE over the pinhole's.
+the seconds per spp (a render's build included), and the lens's relMSE over the
+pinhole's.
 """
 
 from __future__ import annotations
@@ -83,20 +84,26 @@ def main() -> int:
     print(f"{args.scene}, {args.width}x{args.height}, aperture {aperture:g}, focus "
           f"{base.settings.focus}; relMSE against each camera's own {args.reference_spp}-spp "
           f"render, mean of {args.seeds} seeds")
-    table = {}
+    table, per_spp = {}, {}
     for name, (radius, context) in cameras.items():
         settings = base.settings.replace(aperture=radius)
         with context():
             reference = hr.render(spheres, settings.replace(spp=args.reference_spp, seed=999),
                                   progress=False, aovs=False).rgb
-            table[name] = [np.mean([relative_mse(hr.render(
-                spheres, settings.replace(spp=spp, seed=seed), progress=False,
-                aovs=False).rgb, reference) for seed in range(args.seeds)]) for spp in SPPS]
-    print(f"| camera | {' | '.join(f'{s} spp' for s in SPPS)} | slope |")
-    print(f"| --- | {' | '.join('---:' for _ in SPPS)} | ---: |")
+            errors, seconds = [], 0.0
+            for spp in SPPS:
+                runs = [hr.render(spheres, settings.replace(spp=spp, seed=seed),
+                                  progress=False, aovs=False) for seed in range(args.seeds)]
+                errors.append(np.mean([relative_mse(r.rgb, reference) for r in runs]))
+                seconds += sum(r.seconds for r in runs)
+            table[name] = errors
+            per_spp[name] = seconds / (args.seeds * sum(SPPS))
+    print(f"| camera | {' | '.join(f'{s} spp' for s in SPPS)} | slope | s/spp |")
+    print(f"| --- | {' | '.join('---:' for _ in SPPS)} | ---: | ---: |")
     for name, errors in table.items():
         slope = np.polyfit(np.log(SPPS), np.log(errors), 1)[0]
-        print(f"| {name} | {' | '.join(f'{e:.3e}' for e in errors)} | {slope:.2f} |")
+        print(f"| {name} | {' | '.join(f'{e:.3e}' for e in errors)} | {slope:.2f} | "
+              f"{per_spp[name]:.4f} |")
     for name in list(cameras)[1:]:
         ratios = np.array(table[name]) / np.array(table["pinhole"])
         print(f"{name} / pinhole: {' '.join(f'{r:.2f}' for r in ratios)}")
