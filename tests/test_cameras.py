@@ -212,8 +212,12 @@ def test_a_pinhole_draws_no_lens_sample():
     """A lens of radius 0 is the pinhole, bit for bit: the lens takes a dimension of the
     pattern only when there is one (so default renders stay what they were)."""
     settings = dict(LENS_CAMERA, spp=4)
-    assert np.array_equal(render(NEAR_FAR, **settings).rgb,
-                          render(NEAR_FAR, aperture=0.0, focus=3.0, **settings).rgb)
+    pinhole = render(NEAR_FAR, **settings)
+    assert np.array_equal(pinhole.rgb, render(NEAR_FAR, aperture=0.0, focus=3.0,
+                                              **settings).rgb)
+    # and a lens of next to no radius frames the view as the pinhole does
+    tiny = render(NEAR_FAR, aperture=1e-7, focus=3.0, **settings)
+    assert np.abs(tiny.alpha - pinhole.alpha).max() < 1e-3
 
 
 # ----------------------------------------------------------------------------------------
