@@ -60,7 +60,8 @@ class RenderResult:
         alpha: float32 ``(H, W)`` coverage in [0, 1] for a transparent background, else None.
         aovs: ``albedo`` ``(H, W, 3)``, ``normal`` ``(H, W, 3)`` (world space, in the
             data's own axes), ``depth`` ``(H, W)`` (distance along the camera ray, the
-            data's units; 0 where it misses); empty unless asked for.
+            data's units; orthographic: from the camera's plane; 0 where it misses);
+            empty unless asked for.
         variance: float32 ``(H, W, 3)`` variance of each pixel's mean (the square of its
             standard error), estimated from the spread of the passes; None with one pass.
         samples: float32 ``(H, W)`` samples each pixel got (fewer than ``spp`` where
