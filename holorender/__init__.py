@@ -23,7 +23,7 @@ _EXPORTS = {
     "MATERIAL_PRESETS": "spheres",
     "Mesh": "mesh",
     "RenderSettings": "config",
-    "load_spheres": "formats",
+    "load_spheres": "app.scene",
     "save_spheres": "formats",
     "RenderResult": "renderer.passes",
     "save_image": "renderer.film",

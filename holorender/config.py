@@ -1,8 +1,8 @@
 """Settings: every option of holorender with its default, its check and its help, in one place.
 
-There are three groups of options, each a frozen dataclass whose fields are made by
-:func:`setting`: :class:`RenderSettings` (here), :class:`~holorender.objects.SpherizeOptions`
-and :class:`~holorender.pointcloud.CloudOptions`. A field carries its default, a check (which
+There are four groups of options, each a frozen dataclass whose fields are made by
+:func:`setting`: :class:`RenderSettings` (here), :class:`~holorender.objects.SpherizeOptions`,
+:class:`~holorender.pointcloud.CloudOptions` and :class:`~holorender.atoms.style.AtomOptions`. A field carries its default, a check (which
 also turns accepted spellings into one value: ``"1,2,3"`` into ``(1.0, 2.0, 3.0)``) and its
 help text; the command line builds its flags and their help from these, so a default is
 written once.
@@ -16,7 +16,7 @@ number >= 1, got 0``, ``--spp: ...`` for a flag, ``spp: ...`` in Python::
 
 A scene file is TOML; ``source`` names the sphere file (relative to the TOML file's folder),
 every other top-level key is a :class:`RenderSettings` field, and the tables ``[spherize]``,
-``[cloud]`` and ``[golden]`` hold the options of their tools (:func:`read_scene_file`)::
+``[cloud]``, ``[atoms]`` and ``[golden]`` hold the options of their tools (:func:`read_scene_file`)::
 
     source = "palm.scf"
     width = 800
@@ -31,6 +31,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -181,17 +182,15 @@ TERMS = Numbers(3, "three finite numbers >= 0", lambda c: all(v >= 0 for v in c)
 FRAME = Numbers(4, "four finite numbers cx, cy, cz, radius with radius > 0", lambda f: f[3] > 0)
 
 
-class Background(Check):
-    """``"environment"``, ``"transparent"``, or an RGB triple from ``"r,g,b"``,
-    ``"#rrggbb"`` or a list."""
+class Color(Check):
+    """An RGB triple in [0, 1] from ``"r,g,b"``, ``"#rrggbb"`` (its bytes over 255, as
+    given) or a list."""
 
-    what = "environment, transparent, r,g,b in [0, 1] or #rrggbb"
+    what = "r,g,b in [0, 1] or #rrggbb"
 
     def __call__(self, value):
         if isinstance(value, str):
             text = value.strip().lower()
-            if text in ("environment", "transparent"):
-                return text
             if text.startswith("#") and len(text) == 7:
                 try:
                     return tuple(int(text[i:i + 2], 16) / 255 for i in (1, 3, 5))
@@ -203,6 +202,75 @@ class Background(Check):
             return RGB(value)
         except Invalid:
             self.refuse(value)
+
+
+class Background(Color):
+    """``"environment"``, ``"transparent"``, or a :class:`Color`."""
+
+    what = "environment, transparent, r,g,b in [0, 1] or #rrggbb"
+
+    def __call__(self, value):
+        if isinstance(value, str) and value.strip().lower() in ("environment", "transparent"):
+            return value.strip().lower()
+        return super().__call__(value)
+
+
+class Names(Check):
+    """Names from ``"H,water"``, a list, or one name or whole number (a TOML ``type = 2``),
+    as a tuple of strings."""
+
+    what = "names (H,water), a list of them, or one"
+
+    def __call__(self, value):
+        if isinstance(value, str):
+            value = value.replace(";", ",").split(",")
+        elif isinstance(value, numbers.Integral) and not isinstance(value, bool):
+            value = [str(value)]
+        if not isinstance(value, (list, tuple)):
+            self.refuse(value)
+        names = []
+        for v in value:
+            if isinstance(v, numbers.Integral) and not isinstance(v, bool):
+                v = str(v)
+            if not isinstance(v, str) or not v.strip():
+                self.refuse(value)
+            names.append(v.strip())
+        return tuple(names)
+
+
+class Pairs(Check):
+    """``KEY=VALUE`` pairs, or a table ``{KEY = VALUE}``, as a tuple of ``(key, value)``
+    pairs, each value checked by ``value``; ``keys``: the keys allowed (None: any name).
+    In text, pairs are separated by commas, semicolons or spaces, and a value may hold
+    commas itself: ``O=1,0,0,N=0.2,0.2,1`` is two pairs. A key given twice is refused."""
+
+    SPLIT = re.compile(r"[,;\s]\s*(?=[^=,;\s]+\s*=)")
+
+    def __init__(self, value: Check, what: str, keys=None):
+        self.value, self.what, self.keys = value, what, keys
+
+    def __call__(self, value):
+        if isinstance(value, str):
+            pairs = [item.split("=", 1) for item in self.SPLIT.split(value.strip()) if item]
+        elif isinstance(value, Mapping):
+            pairs = list(value.items())
+        elif isinstance(value, (tuple, list)):  # as given back, or a TOML list of pairs
+            pairs = list(value)
+        else:
+            self.refuse(value)
+        out = []
+        for pair in pairs:
+            if len(pair) != 2 or not isinstance(pair[0], str) or not pair[0].strip() \
+                    or (self.keys is not None and pair[0].strip() not in self.keys):
+                self.refuse(value)
+            item = pair[1].strip() if isinstance(pair[1], str) else pair[1]
+            try:
+                out.append((pair[0].strip(), self.value(item)))
+            except Invalid:
+                self.refuse(value)
+        if len({key for key, _ in out}) != len(out):
+            self.refuse(value)
+        return tuple(out)
 
 
 class Optional(Check):
@@ -458,7 +526,7 @@ def preview_layer(settings: RenderSettings) -> dict:
 
 
 # --------------------------------------------------------------------------- scene files
-SCENE_TABLES = ("spherize", "cloud", "golden")
+SCENE_TABLES = ("spherize", "cloud", "atoms", "golden")
 SCENE_ARRAYS = ("materials",)  # arrays of tables: [[materials]] (holorender.material_groups)
 
 
@@ -466,7 +534,7 @@ SCENE_ARRAYS = ("materials",)  # arrays of tables: [[materials]] (holorender.mat
 class SceneFile:
     """A scene file read: its ``path``, the ``source`` it names (resolved against the file's
     folder), its render ``settings`` (checked, by key) and its ``tables`` (``[spherize]``,
-    ``[cloud]``, ``[golden]``, the list of ``[[materials]]``; raw, for the tools that read
+    ``[cloud]``, ``[atoms]``, ``[golden]``, the list of ``[[materials]]``; raw, for the tools that read
     them)."""
     path: Path
     source: Path

@@ -12,6 +12,21 @@ one color (or all of them) a preset, parameters, an opacity or a glow::
     [[materials]]               # no color: every sphere
     opacity = 0.8
 
+The spheres of atoms (molecules, crystals, simulations) are also picked by their atoms'
+``element``, ``type`` or ``chain``, each a name or a list of names; a group that gives
+several keys picks the spheres that match them all (and a ``color``, if given)::
+
+    [[materials]]
+    element = ["Fe", "Ni"]      # the atoms and half-bonds of iron and nickel
+    material = "metal"
+
+    [[materials]]
+    chain = "B"
+    opacity = 0.3
+
+Which atom a sphere is comes with the spheres (:class:`Labels`, from
+:func:`holorender.atoms.style.to_spheres`), not in the :class:`~holorender.spheres.SphereSet`.
+
 Groups apply in order, a later one over an earlier one where both match. A group that
 sets ``roughness``, ``metallic`` or ``transmission`` makes its spheres ``principled``; the
 spheres no group's material touches keep the ``material`` setting's preset.
@@ -24,7 +39,8 @@ from typing import Callable
 
 import numpy as np
 
-from .config import RGB, TRIPLE, Check, Choice, Invalid, Number, Optional, Options, setting
+from .config import RGB, TRIPLE, Check, Choice, Invalid, Names, Number, Optional, Options, \
+    setting
 from .errors import InputError
 from .spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, SphereSet
 
@@ -49,6 +65,22 @@ class Emission(Check):
 
 
 UNIT = Number(at_least=0, at_most=1, what="a number in [0, 1]")
+#: What a group can pick atoms by, besides color.
+CATEGORIES = ("element", "type", "chain")
+
+
+@dataclass(frozen=True, eq=False)
+class Labels:
+    """Whose the spheres are: ``owner`` int64 ``(N,)``, each sphere's atom (a row of
+    ``values``' arrays; -1: no atom's, as a cell's edges), and ``values``, the atoms'
+    categories ``{"element" | "type" | "chain": (A,) str}`` that the file has."""
+    owner: np.ndarray
+    values: dict
+
+    def picks(self, key: str, names: tuple) -> np.ndarray:
+        """bool ``(N,)``: the spheres whose atom's ``key`` is one of ``names``."""
+        atoms = np.append(np.isin(self.values[key], names), False)  # [-1]: no atom
+        return atoms[self.owner]
 
 
 @dataclass(frozen=True)
@@ -59,6 +91,11 @@ class MaterialGroup(Options):
     KIND = "materials "
 
     color: tuple | None = setting(None, Optional(RGB), "the spheres of this color", "scene")
+    element: tuple | None = setting(None, Optional(Names()), "the atoms of these elements",
+                                    "scene")
+    type: tuple | None = setting(None, Optional(Names()), "the atoms of these types", "scene")
+    chain: tuple | None = setting(None, Optional(Names()), "the atoms of these chains",
+                                  "scene")
     tolerance: float = setting(1e-3, Number(at_least=0), "how far a color may be from "
                                "``color`` in each channel", "scene")
     material: str | None = setting(None, Optional(Choice(MATERIAL_PRESETS)), "their preset",
@@ -70,11 +107,33 @@ class MaterialGroup(Options):
     emission: float | tuple | None = setting(None, Optional(Emission()), "their glow",
                                              "scene")
 
-    def selects(self, colors: np.ndarray) -> np.ndarray:
-        """Which of the spheres of ``colors`` (N, 3) the group is for: bool (N,)."""
-        if self.color is None:
-            return np.ones(len(colors), bool)
-        return (np.abs(colors - np.asarray(self.color, np.float32)) <= self.tolerance).all(1)
+    def selects(self, colors: np.ndarray, labels: Labels | None = None,
+                where: str = "materials") -> np.ndarray:
+        """Which of the spheres of ``colors`` (N, 3) the group is for: bool (N,); by
+        category from ``labels`` (:class:`InputError` naming ``where`` and the key if the
+        spheres have no such category)."""
+        chosen = np.ones(len(colors), bool)
+        if self.color is not None:
+            chosen &= (np.abs(colors - np.asarray(self.color, np.float32))
+                       <= self.tolerance).all(1)
+        for key in CATEGORIES:
+            names = getattr(self, key)
+            if names is None:
+                continue
+            if labels is None or key not in labels.values:
+                have = "spheres of no atoms" if labels is None else \
+                    "atoms of no " + ("chains" if key == "chain" else key + "s")
+                raise InputError(f"{where}: {key}: the source has {have}")
+            chosen &= labels.picks(key, names)
+        return chosen
+
+    def said(self) -> str:
+        """What the group picks, in words (``the color 1, 0, 0``, ``element Fe, Ni``)."""
+        parts = [f"{key} {', '.join(getattr(self, key))}" for key in CATEGORIES
+                 if getattr(self, key) is not None]
+        if self.color is not None:
+            parts.insert(0, f"the color {', '.join(f'{c:g}' for c in self.color)}")
+        return " and ".join(parts) or "any color"
 
 
 def read_groups(tables, name: Callable[[int, str], str], where: str) -> list[MaterialGroup]:
@@ -88,10 +147,13 @@ def read_groups(tables, name: Callable[[int, str], str], where: str) -> list[Mat
 
 
 def apply_groups(spheres: SphereSet, groups: list[MaterialGroup], preset: str,
-                 source: str, announce: Callable[[str], None] | None = None) -> SphereSet:
+                 source: str, announce: Callable[[str], None] | None = None,
+                 labels: Labels | None = None, names: list[str] | None = None) -> SphereSet:
     """``spheres`` with each group's materials given to the spheres it selects; ``preset``:
-    the ``material`` setting, which the others keep. ``announce`` hears of a group that
-    selects no sphere (a mistyped color)."""
+    the ``material`` setting, which the others keep; ``labels``: the spheres' atoms, for
+    groups by element, type or chain. ``announce`` hears of a group that selects no sphere
+    (a mistyped color or element); ``names``: how it and errors name each group (default
+    ``[[materials]] 1``, ...)."""
     if not groups:
         return spheres
     n = len(spheres)
@@ -102,11 +164,11 @@ def apply_groups(spheres: SphereSet, groups: list[MaterialGroup], preset: str,
              "emission": (np.zeros((n, 3), np.float32) if spheres.emission is None
                           else spheres.emission)}
     arrays = {}
-    for number, group in enumerate(groups, start=1):
-        chosen = group.selects(spheres.colors)
+    names = names or [f"[[materials]] {number}" for number in range(1, len(groups) + 1)]
+    for name, group in zip(names, groups):
+        chosen = group.selects(spheres.colors, labels, f"{source}: {name}")
         if not chosen.any() and announce is not None:
-            announce(f"{source}: [[materials]] {number}: no sphere has the color "
-                     f"{', '.join(f'{c:g}' for c in group.color)}")
+            announce(f"{source}: {name}: no sphere has {group.said()}")
         given = {key: getattr(group, key) for key in (*MATERIAL_DEFAULTS, "opacity")
                  if getattr(group, key) is not None}
         if group.material is not None or set(given) & set(MATERIAL_DEFAULTS):

@@ -17,13 +17,13 @@ linear: the rendered image then shows matplotlib's colors. ``position`` coloring
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable, ClassVar, Mapping
+from typing import Callable, ClassVar
 
 import numpy as np
 
 from .colors import srgb_to_linear
-from .config import RGB, Boolean, Check, Choice, Number, Optional, Options, Text, Whole, \
-    setting
+from .config import RGB, Boolean, Check, Choice, Number, Optional, Options, Pairs, Text, \
+    Whole, setting
 from .errors import InputError
 from .spheres import SphereSet
 
@@ -75,31 +75,10 @@ class Colormap(Check):
         return value
 
 
-class PropertyMap(Check):
-    """``PARAM=PROP,...`` (or a table ``{PARAM = "PROP"}``): sphere parameters each set from
-    a property of the points, as a tuple of ``(param, prop)`` pairs."""
-
-    what = ("PARAM=PROP pairs, PARAM one of " + ", ".join(MAPPABLE)
-            + " (roughness=intensity,emission=temperature)")
-
-    def __call__(self, value):
-        if isinstance(value, str):
-            pairs = [item.split("=", 1) for item in value.split(",") if item.strip()]
-        elif isinstance(value, Mapping):
-            pairs = list(value.items())
-        elif isinstance(value, tuple):
-            pairs = list(value)
-        else:
-            self.refuse(value)
-        out = []
-        for pair in pairs:
-            if len(pair) != 2 or not all(isinstance(v, str) and v.strip() for v in pair) \
-                    or pair[0].strip() not in MAPPABLE:
-                self.refuse(value)
-            out.append((pair[0].strip(), pair[1].strip()))
-        if len({param for param, _ in out}) != len(out):
-            self.refuse(value)
-        return tuple(out)
+#: ``PARAM=PROP,...`` (or a table ``{PARAM = "PROP"}``): sphere parameters each set from a
+#: property of the points, as a tuple of ``(param, prop)`` pairs.
+PROPERTY_MAP = Pairs(Text(), "PARAM=PROP pairs, PARAM one of " + ", ".join(MAPPABLE)
+                     + " (roughness=intensity,emission=temperature)", MAPPABLE)
 
 
 @dataclass(frozen=True)
@@ -134,7 +113,7 @@ class CloudOptions(Options):
                                         key="property", shown="none")
     color: tuple = setting((0.8, 0.8, 0.8), RGB, "every point's color for --color-by color",
                            "cloud", metavar="R,G,B")
-    map: tuple = setting((), PropertyMap(),
+    map: tuple = setting((), PROPERTY_MAP,
                          "set sphere parameters from point properties, each scaled to "
                          "[0, 1] over its range (material: the preset index as it is): "
                          "roughness, metallic, transmission, opacity, emission, material",
@@ -222,9 +201,17 @@ def _coloring(cloud, points, options, announce, up) -> np.ndarray:
         values = points[:, 1 if up == "y" else 2]
     else:
         values = _property(cloud, options.property_name, "to color by")
-    cmap = _colormap(options.colormap)
-    rgb = np.asarray(cmap(_unit(values[:, None])[:, 0]), dtype=np.float64)[:, :3]
-    return srgb_to_linear(rgb).astype(np.float32)
+    return colormapped(values, options.colormap).astype(np.float32)
+
+
+def colormapped(values: np.ndarray, name: str, span: tuple | None = None) -> np.ndarray:
+    """float64 ``(N, 3)`` linear RGB: ``values`` ``(N,)`` through the matplotlib colormap
+    ``name``, scaled to [0, 1] over ``span`` ``(lo, hi)`` (clipped) or their own range."""
+    if span is None:
+        unit = _unit(values[:, None])[:, 0]
+    else:
+        unit = np.clip((values - span[0]) / (span[1] - span[0]), 0, 1)
+    return srgb_to_linear(np.asarray(_colormap(name)(unit), dtype=np.float64)[:, :3])
 
 
 def _mapped(cloud, options, colors) -> dict:
@@ -237,9 +224,8 @@ def _mapped(cloud, options, colors) -> dict:
         elif param == "emission":
             glow = _unit(values[:, None])
             if options.emission_colormap is not None:
-                cmap = _colormap(options.emission_colormap)
-                rgb = np.asarray(cmap(glow[:, 0]), dtype=np.float64)[:, :3]
-                out[param] = glow * srgb_to_linear(rgb) * options.emission_strength
+                out[param] = (glow * colormapped(values, options.emission_colormap)
+                              * options.emission_strength)
             else:
                 out[param] = glow * colors * options.emission_strength
         else:

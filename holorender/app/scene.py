@@ -2,9 +2,11 @@
 
 A source is any file holorender reads (:mod:`holorender.formats`): a sphere file, an object
 to spherize (mesh, ``.iof``, ``.tfo``), a point cloud, one cloud of a batch (``clouds.npy[2]``),
-or a ``.toml`` scene file that names one. :func:`load_scene` merges, in this order, the
-defaults, the scene file's settings and its ``[spherize]`` and ``[cloud]`` tables, and
-overrides -- keyword values in Python, flags on the command line::
+atoms (a molecule, a crystal, a simulation: one frame of it), or a ``.toml`` scene file that
+names one. :func:`load_scene` merges, in this order, the defaults (for atoms, the look of
+their field's pictures: :data:`ATOM_LOOK`), the scene file's settings and its
+``[spherize]``, ``[cloud]`` and ``[atoms]`` tables, and overrides -- keyword values in
+Python, flags on the command line::
 
     scene = load_scene("scenes/palm.toml", spp=128, material="plastic")
     scene.settings.spp            # 128
@@ -26,8 +28,11 @@ from typing import Callable, Mapping
 from .. import formats
 from ..config import RenderSettings, SceneFile, plain, preview_layer, read_scene_file
 from ..errors import InputError
+from ..atoms.frames import AtomFrames, Atoms
+from ..atoms.style import AtomOptions, material_groups as atom_groups
+from ..atoms.style import to_spheres as atom_spheres
 from ..geometry.normals import smooth_triangles
-from ..material_groups import MaterialGroup, apply_groups, read_groups
+from ..material_groups import Labels, MaterialGroup, apply_groups, read_groups
 from ..formats.iof import write_iof
 from ..objects import SpherizeOptions, Surface
 from ..objects import spherize as spherize_object
@@ -37,13 +42,17 @@ from ..pointcloud import CloudOptions, sized_by_spacing, to_spheres
 from ..spheres import SphereSet
 
 BATCH = re.compile(r"^(.*)\[(\d+)\]$")  # "clouds.npy[2]": the third cloud of a batch
-OPTION_GROUPS = (RenderSettings, SpherizeOptions, CloudOptions)
+OPTION_GROUPS = (RenderSettings, SpherizeOptions, CloudOptions, AtomOptions)
+# Atoms look as their field's pictures do (OVITO, VESTA, ASE's viewer, figures in papers):
+# on white, floating (no floor), glossy under the studio light. Under the shaded look only:
+# the other looks have backdrops and materials of their own.
+ATOM_LOOK = {"background": (1.0, 1.0, 1.0), "ground": False, "material": "plastic"}
 
 
 @dataclass(frozen=True)
 class Overrides:
     """Values over a scene file's, by key, for any of the option groups (render settings,
-    spherizing, point clouds); ``None`` values are left out. A key two groups share
+    spherizing, point clouds, atoms); ``None`` values are left out. A key two groups share
     (``color``, ``seed``) goes to both. ``name(key)`` says how an error names a value:
     by its key in Python, ``--spp`` for a flag."""
     values: Mapping = dataclasses.field(default_factory=dict)
@@ -77,6 +86,8 @@ class Scene:
         settings: the :class:`~holorender.config.RenderSettings`.
         spherize: the :class:`~holorender.objects.SpherizeOptions` for objects.
         cloud: the :class:`~holorender.pointcloud.CloudOptions` for point clouds.
+        atoms: the :class:`~holorender.atoms.style.AtomOptions` for molecules, crystals
+            and simulations (``frame``: which of a file's frames).
         index: which cloud of a batch file (``clouds.npy[2]``), or None.
         given: the source as given (``scenes/palm.toml``, ``clouds.npy[2]``), for messages.
         file: the scene file read, if there was one.
@@ -91,6 +102,7 @@ class Scene:
     given: str = ""
     file: SceneFile | None = None
     materials: tuple[MaterialGroup, ...] = ()
+    atoms: AtomOptions = AtomOptions()
 
     @property
     def name(self) -> str:
@@ -109,18 +121,29 @@ class Scene:
         """``(spheres, spaced)``: :meth:`spheres` (with the scene file's ``[[materials]]``),
         and whether a point cloud's radius came from the spacing of its points (a figure
         may then give its clouds one radius)."""
-        spheres, spaced = self._read(announce)
-        return apply_groups(spheres, list(self.materials), self.settings.material,
-                            self.given or os.fspath(self.source), announce), spaced
+        spheres, spaced, labels = self._read(announce)
+        groups = list(self.materials)
+        names = [f"[[materials]] {i}" for i in range(1, len(groups) + 1)]
+        if labels is not None:  # --atom-materials: groups after the scene file's
+            groups += atom_groups(self.atoms, labels)
+            names += [f"atom_materials {name}" for name, _ in self.atoms.atom_materials]
+        return apply_groups(spheres, groups, self.settings.material,
+                            self.given or os.fspath(self.source), announce, labels,
+                            names), spaced
 
-    def _read(self, announce) -> tuple[SphereSet, bool]:
+    def _read(self, announce) -> tuple[SphereSet, bool, Labels | None]:
+        """``(spheres, spaced, labels)``: see :meth:`load`; ``labels``: whose atom each
+        sphere is, for a source of atoms (else None)."""
         name = os.fspath(self.source)
         kind, data = formats.read(self.source)
         if kind == "spheres":
-            return data, False
+            return data, False, None
+        if kind == "atoms":
+            spheres, labels = atom_spheres(self._frame(data), self.atoms, announce)
+            return spheres, False, labels
         if kind != "clouds":
             return spherize_object(kind, data, self._shading(kind, data), name,
-                                   announce), False
+                                   announce), False, None
         if self.index is None and len(data) > 1:
             raise InputError(f"{self.given or name}: holds a batch of {len(data)} point "
                              "clouds; render it with --out-dir (one image each)")
@@ -129,7 +152,17 @@ class Scene:
                              f"not {self.index + 1}")
         cloud = data[self.index or 0]
         return (to_spheres(cloud, self.cloud, announce, self.settings.up),
-                sized_by_spacing(cloud, self.cloud))
+                sized_by_spacing(cloud, self.cloud), None)
+
+    def _frame(self, frames: AtomFrames) -> Atoms:
+        """The frame of ``frames`` that ``atoms.frame`` asks for (negative: from the end);
+        past the end, :class:`InputError` naming the file and how many it holds."""
+        count, index = len(frames), self.atoms.frame
+        if not -count <= index < count:
+            raise InputError(f"{self.given or os.fspath(self.source)}: frame {index}: the file "
+                             f"holds {count} frame{'' if count == 1 else 's'} "
+                             f"(0 to {count - 1})")
+        return frames[index]
 
     def surface(self, scheduler: str | None = None) -> Surface | None:
         """The source's own triangles when ``settings.as_mesh`` asks for them (a mesh or an
@@ -169,29 +202,61 @@ def load_scene(source, overrides: Overrides | Mapping | None = None, *,
     given = os.fspath(source)
     batch = BATCH.match(given)
     file, materials = None, ()
+    tables = {"spherize": SpherizeOptions, "cloud": CloudOptions, "atoms": AtomOptions}
+    file_layers = {table: {} for table in tables}
     if batch:
-        path, index, file_layers = Path(batch[1]), int(batch[2]), ({}, {}, {})
+        path, index, file_settings = Path(batch[1]), int(batch[2]), {}
     elif Path(given).suffix.lower() == ".toml":
         file = read_scene_file(given)
-        path, index = file.source, None
-        file_layers = (file.settings,
-                       SpherizeOptions.check(file.tables.get("spherize", {}),
-                                             lambda k: file.name(k, "spherize"), given),
-                       CloudOptions.check(file.tables.get("cloud", {}),
-                                          lambda k: file.name(k, "cloud"), given))
+        path, index, file_settings = file.source, None, file.settings
+        file_layers = {table: group.check(file.tables.get(table, {}),
+                                          lambda k, t=table: file.name(k, t), given)
+                       for table, group in tables.items()}
         materials = tuple(read_groups(file.tables.get("materials", []),
                                       lambda i, k: f"{given}: [[materials]] {i + 1}: {k}",
                                       given))
     else:
-        path, index, file_layers = Path(given), None, ({}, {}, {})
-    settings_layers = [file_layers[0]]
+        path, index, file_settings = Path(given), None, {}
+    settings_layers = [file_settings]
+    if _holds_atoms(path):
+        look = RenderSettings.from_layers(file_settings, overrides.layer(RenderSettings)).look
+        if look == "shaded":
+            settings_layers.insert(0, ATOM_LOOK)
     if profile is not None:
         settings_layers.append(profile(RenderSettings.from_layers(*settings_layers)))
     settings = RenderSettings.from_layers(*settings_layers, overrides.layer(RenderSettings))
-    return Scene(path, settings,
-                 SpherizeOptions.from_layers(file_layers[1], overrides.layer(SpherizeOptions)),
-                 CloudOptions.from_layers(file_layers[2], overrides.layer(CloudOptions)),
-                 index, given, file, materials)
+    options = {table: group.from_layers(file_layers[table], overrides.layer(group))
+               for table, group in tables.items()}
+    return Scene(path, settings, options["spherize"], options["cloud"], index, given, file,
+                 materials, options["atoms"])
+
+
+def _holds_atoms(path: Path) -> bool:
+    """Whether the file at ``path`` is a molecule, crystal or simulation (by its format;
+    a file that cannot be told is not, and says what is wrong when it is read)."""
+    try:
+        return formats.format_of(path).kind == "atoms"
+    except InputError:
+        return False
+
+
+def load_spheres(path, **options) -> SphereSet:
+    """The spheres of a sphere file (``.scf``, a ``.ply`` of spheres), or of one frame of a
+    molecule, crystal or simulation file under the atom ``options`` (``frame``: which,
+    the first by default; ``atom_style``, ``hide``, ... see
+    :class:`~holorender.atoms.style.AtomOptions`)::
+
+        spheres = load_spheres("1crn.cif", atom_style="ball-and-stick", hide="water")
+
+    :class:`InputError` for any other file (a mesh, a point cloud: load it with
+    :func:`load_scene`) or an option other than the atoms'."""
+    if _holds_atoms(Path(path)):
+        AtomOptions.check(options, where=os.fspath(path))  # an unknown key, named
+        return load_scene(path, options).spheres()
+    if options:
+        raise InputError(f"{os.fspath(path)}: {sorted(options)[0]}: options are for "
+                         "molecule, crystal and simulation files")
+    return formats.load_spheres(path)
 
 
 def preview(source, overrides: Overrides | Mapping | None = None, **values) -> Scene:

@@ -289,8 +289,8 @@ class Viewer:
 
     def save_view(self, view: View, path) -> Path:
         """Write a scene file (``.toml``) that renders ``view``: the source (relative to
-        the file's folder), every render setting, the spherize or cloud options that are
-        not the defaults. Atomic; returns the path."""
+        the file's folder), every render setting, the spherize, cloud or atom options that
+        are not the defaults. Atomic; returns the path."""
         path = Path(path)
         if path.suffix.lower() != ".toml":
             raise InputError(f"{path}: a view is saved as a .toml scene file")
@@ -304,7 +304,8 @@ class Viewer:
                  f"source = {_toml(Path(source).as_posix())}"]
         lines += [f"{key} = {_toml(value)}" for key, value in
                   self.view_settings(view).values().items() if value is not None]
-        for table, options in (("spherize", self.scene.spherize), ("cloud", self.scene.cloud)):
+        for table, options in (("spherize", self.scene.spherize), ("cloud", self.scene.cloud),
+                               ("atoms", self.scene.atoms)):
             defaults = type(options)().values()
             changed = {k: v for k, v in options.values().items()
                        if v is not None and v != defaults[k]}

@@ -24,6 +24,7 @@ from ..app.stills import render_batch
 from ..app.turntable import turntable as render_turntable
 from ..app.turntable import video as write_video
 from ..app.view import Viewer
+from ..atoms.style import AtomOptions
 from ..errors import InputError, to_stderr
 from ..formats import SPHERE_WRITERS, save_spheres
 from ..objects import SpherizeOptions
@@ -111,7 +112,7 @@ def spherize(args) -> int:
         raise InputError(f"{output}: spheres are written as .scf or .ply, not '{output.suffix}'")
     started = time.perf_counter()
     spheres = spherize_source(args.source, announcer(args),
-                              overrides(args, (SpherizeOptions,)))
+                              overrides(args, (SpherizeOptions, AtomOptions)))
     save_spheres(output, spheres)
     if not args.quiet:
         say(f"{output}: {len(spheres):,} spheres from {args.source} "

@@ -1,6 +1,6 @@
 """The ``holorender`` command's flags: every subcommand, with an example in its ``--help``.
 
-The flags of the settings -- render settings, spherizing, point clouds -- are made from the
+The flags of the settings -- render settings, spherizing, point clouds, atoms -- are made from the
 option classes' fields (:mod:`holorender.config`): their help text and default come from
 there, and so does the check of a flag's text, so ``--spp 0`` and ``--spp high`` are refused
 as ``--spp: must be a whole number >= 1, got ...``. Any error in the command line is one line
@@ -16,6 +16,7 @@ import textwrap
 from .. import __version__
 from ..anim.frames import FRAME_TYPES
 from ..anim.video import DEFAULT_FPS, FPS
+from ..atoms.style import AtomOptions
 from ..app.stills import FORMATS
 from ..app.turntable import DEGREES, FRAMES
 from ..config import Boolean, Choice, Invalid, Number, Optional, RenderSettings, Whole
@@ -28,10 +29,14 @@ GROUP_TITLES = {
     "scene": "scene",
     "spherize": "spherizing objects (meshes, .iof, .tfo)",
     "cloud": "point clouds (.ply without radius, .npy .npz .xyz .txt .csv .las)",
+    "atoms": "molecules, crystals and simulations (PDB, mmCIF, CIF, extended XYZ, POSCAR, "
+             "LAMMPS dumps, GSD): --atom-style ball-and-stick --hide water,hydrogen "
+             "--atom-color-by chain --atom-colors O=1,0,0 --atom-materials Fe=metal",
 }
-SCENE_OPTIONS = (RenderSettings, SpherizeOptions, CloudOptions)
+SCENE_OPTIONS = (RenderSettings, SpherizeOptions, CloudOptions, AtomOptions)
 SOURCE_HELP = ("sphere file (.scf, .ply), object file to spherize on the way (mesh, .iof, "
-               ".tfo), point cloud, or scene file (.toml naming its source)")
+               ".tfo), point cloud, molecule, crystal or simulation (one frame: --frame), or "
+               "scene file (.toml naming its source)")
 
 
 class UsageError(Exception):
@@ -165,6 +170,9 @@ def build_parser() -> Parser:
                "  holorender render scenes/fig15-mesh-filled.toml --as-mesh -o mesh.png\n"
                "  holorender render scenes/fig15-mesh-filled.toml --compare -o fig15.png\n"
                "  holorender render scenes/molecule.toml -o molecule.png\n"
+               "  holorender render 1crn.cif --hide water --atom-color-by chain -o 1crn.png\n"
+               "  holorender render quartz.cif --atom-style ball-and-stick -o quartz.png\n"
+               "  holorender render melt.dump --frame -1 --atom-colors 1=0.9,0.5,0.1 -o melt.png\n"
                "  holorender render scan.ply --map emission=temperature --emission-colormap "
                "inferno -o scan.png")
     add_sources(cmd)
@@ -200,17 +208,20 @@ def build_parser() -> Parser:
         "spherize", help="turn a mesh, .iof or .tfo into a sphere scene file",
         description="Build objects of spheres (the thesis' CreateSceneFile): a mesh (.off .obj "
                     ".ply .stl .glb), an .iof or a .tfo file becomes spheres, each "
-                    "Phong-shaded, written as .scf (or a .ply of spheres).",
+                    "Phong-shaded, written as .scf (or a .ply of spheres); a molecule, "
+                    "crystal or simulation file becomes its atoms' (and bonds') spheres.",
         epilog="examples:\n"
                "  holorender spherize scenes/bunny_adaptive.off -o bunny.scf --quality 3 --radius 0.002\n"
                "  holorender spherize scenes/tetrahedron-solid.tfo -o tet.scf --quality 2\n"
                "  holorender spherize scenes/chamfer-cube.off -o cube.scf --fill thesis   # FilledTriangle3\n"
-               "  holorender spherize model.off -o model.scf --fill frame --shading flat --color 0.9,0.5,0.1")
-    cmd.add_argument("source", metavar="SOURCE", help="mesh, .iof or .tfo file")
+               "  holorender spherize model.off -o model.scf --fill frame --shading flat --color 0.9,0.5,0.1\n"
+               "  holorender spherize 1crn.cif -o 1crn.scf --atom-style ball-and-stick")
+    cmd.add_argument("source", metavar="SOURCE",
+                     help="mesh, .iof or .tfo file, or a molecule, crystal or simulation")
     cmd.add_argument("-o", "--output", required=True, metavar="SPHERES",
                      help="sphere file to write, .scf or .ply")
     add_quiet(cmd)
-    add_option_flags(cmd, (SpherizeOptions,))
+    add_option_flags(cmd, (SpherizeOptions, AtomOptions))
     cmd.set_defaults(run="spherize")
 
     cmd = commands.add_parser(

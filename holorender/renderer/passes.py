@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import io
 import itertools
 import time
 from dataclasses import dataclass, field
@@ -35,7 +36,7 @@ from ..errors import to_stderr
 from ..progress import STOP_NOTICE, PassProgress, StopRequest, stop_after_pass
 from ..spheres import SphereSet
 from . import aovs
-from .film import Accumulator, composite_background, save_image
+from .film import Accumulator, composite_background, display_image, save_image
 from .scene import build_scene, from_y_up
 from .variant import resolve_backend, use_variant
 
@@ -95,6 +96,13 @@ class RenderResult:
             if self.samples is not None:
                 layers["spp"] = self.samples
         return save_image(path, self.rgb, self.alpha, layers, self.exposure)
+
+    def _repr_png_(self) -> bytes:
+        """The image as a PNG file's bytes (sRGB, the exposure applied, as :meth:`save`
+        writes it): a notebook shows a result inline."""
+        buffer = io.BytesIO()
+        display_image(self.rgb, self.alpha, self.exposure).save(buffer, format="PNG")
+        return buffer.getvalue()
 
 
 @dataclass(frozen=True)

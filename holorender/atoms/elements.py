@@ -1,0 +1,83 @@
+"""The tables atoms are drawn by: element colors and radii from ASE, palettes for categories.
+
+Every number comes from ASE's tables (``ase.data``), never typed here:
+
+* colors: Jmol's CPK colors (``ase.data.colors.jmol_colors``). They are display colors
+  (sRGB-encoded), so they are decoded to linear RGB: the image then shows Jmol's colors;
+* van der Waals radii (``ase.data.vdw_radii``, Å): space-filling models. The table has
+  none (NaN) for most transition metals, lanthanides and actinides; those get their covalent
+  radius times :data:`VDW_PER_COVALENT`, the median ratio of the two radii over the elements
+  that have both (about 1.42), so a missing radius is as big as its neighbours' in the table;
+* covalent radii (``ase.data.covalent_radii``, Å): bonds, and ``atom_radius = covalent``.
+
+A symbol the table does not know (``""``, ``"X"``, a force field's ``"CA1"``) is element 0:
+Jmol's deep pink for unknown atoms, and the median radius of the known ones.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from ase.data import atomic_numbers, covalent_radii, vdw_radii
+from ase.data.colors import jmol_colors
+
+from ..colors import srgb_to_linear
+
+_HAS_VDW = ~np.isnan(vdw_radii)
+_HAS_VDW[0] = False  # "X", the dummy atom
+#: The factor from a covalent radius to a van der Waals radius where the table has none.
+VDW_PER_COVALENT = float(np.median(vdw_radii[_HAS_VDW]
+                                   / covalent_radii[:len(vdw_radii)][_HAS_VDW]))
+#: Jmol's color for atoms of no known element (#FF1493), linear.
+UNKNOWN_COLOR = srgb_to_linear(np.array([255, 20, 147]) / 255)
+# radii by atomic number (Å), the missing van der Waals radii filled in
+_vdw = np.full(len(covalent_radii), np.nan)
+_vdw[:len(vdw_radii)] = vdw_radii
+_RADII = {"vdw": np.where(np.isnan(_vdw), covalent_radii * VDW_PER_COVALENT, _vdw),
+          "covalent": np.asarray(covalent_radii, np.float64)}
+_COLORS = srgb_to_linear(np.asarray(jmol_colors, np.float64))
+# deuterium and tritium, as PDB files name them, are hydrogen
+_SYMBOLS = {**atomic_numbers, "D": 1, "T": 1}
+
+
+def atomic_numbers_of(symbols: np.ndarray) -> np.ndarray:
+    """int64 ``(N,)`` atomic numbers of the element ``symbols`` ``(N,)`` (any case:
+    ``"FE"`` is iron); 0 for a symbol the table does not know (or has no color for)."""
+    names, inverse = np.unique(np.asarray(symbols, dtype=str), return_inverse=True)
+    # one lookup per distinct symbol, not per atom
+    numbers = np.array([_SYMBOLS.get(n[:1].upper() + n[1:].lower(), 0) for n in names],
+                       np.int64)
+    numbers[numbers >= len(_COLORS)] = 0
+    return numbers[inverse.reshape(-1)]
+
+
+def element_colors(numbers: np.ndarray) -> np.ndarray:
+    """float64 ``(N, 3)`` linear RGB: Jmol's color of each atomic number (``UNKNOWN_COLOR``
+    for 0)."""
+    return np.where(numbers[:, None] > 0, _COLORS[numbers], UNKNOWN_COLOR)
+
+
+def element_radii(numbers: np.ndarray, kind: str) -> np.ndarray:
+    """float64 ``(N,)`` radii in Å of ``kind`` ``"vdw"`` or ``"covalent"`` for each atomic
+    number; the unknown (0) get the median of the known ones' (1.5 Å if none is known)."""
+    radii = _RADII[kind][numbers]
+    known = numbers > 0
+    return np.where(known, radii, np.median(radii[known]) if known.any() else 1.5)
+
+
+def category_colors(values: np.ndarray) -> np.ndarray:
+    """float64 ``(N, 3)`` linear RGB: one color per distinct value of ``values`` ``(N,)``
+    (types, chains, residues) from matplotlib's qualitative ``tab10`` (``tab20`` for more
+    than ten, repeating beyond twenty), in natural order: type ``"2"`` before ``"10"``."""
+    import matplotlib  # only when categories are colored
+
+    names, inverse = np.unique(np.asarray(values, dtype=str), return_inverse=True)
+    order = sorted(range(len(names)), key=lambda k: _natural(names[k]))
+    rank = np.empty(len(names), np.int64)
+    rank[order] = np.arange(len(names))
+    palette = np.asarray(matplotlib.colormaps["tab10" if len(names) <= 10 else "tab20"].colors)
+    return srgb_to_linear(palette[rank % len(palette)])[inverse.reshape(-1)]
+
+
+def _natural(name: str):
+    """A sort key that puts numbers first, in numeric order, then names."""
+    return (0, int(name), "") if name.isdigit() else (1, 0, name)

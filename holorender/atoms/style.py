@@ -1,0 +1,335 @@
+"""How atoms become spheres: the look of each field's pictures, by default.
+
+:func:`to_spheres` turns one frame (:class:`~holorender.atoms.frames.Atoms`) into a
+:class:`~holorender.spheres.SphereSet` under :class:`AtomOptions` (a scene file's
+``[atoms]`` table, the ``--atom-*`` flags), every step vectorized:
+
+1. ``hide``: atoms left out by element (or type), ``hydrogen`` or ``water``;
+2. ``wrap``: atoms moved into a periodic cell (fractional coordinates mod 1);
+3. size: ``atom_radius`` (van der Waals, covalent, the file's, a number) times
+   ``atom_scale``, and the style's share of it (ball-and-stick: :data:`BALL_SCALE`);
+4. color: ``atom_color_by`` element (Jmol's colors), type or any category (chain, residue:
+   a qualitative palette) or per-atom property (b_factor, charge: a colormap), then
+   ``atom_colors`` recolors elements or types;
+5. bonds (the file's, or by distance, :mod:`~holorender.atoms.bonds`) and the cell's
+   twelve edges as the thesis' lines of spheres.
+
+A *name* in ``hide``, ``atom_colors`` and ``atom_materials`` is an element where the file
+has elements (``O``, ``Fe``, as the file spells them), else a type (``1``, ``A``).
+
+The spheres come with their :class:`~holorender.material_groups.Labels`: whose atom each
+sphere is (a half-bond is its atom's), and the atoms' elements, types and chains, so that
+``[[materials]]`` groups can pick atoms by them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, ClassVar
+
+import numpy as np
+
+from ..config import Boolean, Check, Choice, Color, Names, Number, Numbers, Optional, \
+    Options, Pairs, Text, Whole, setting
+from ..errors import InputError
+from ..material_groups import Labels, MaterialGroup
+from ..pointcloud import Colormap, automatic_radius, colormapped
+from ..spheres import MATERIAL_PRESETS, SphereSet
+from .bonds import bond_spheres, bond_vectors, cell_spheres, distance_bonds, wrap
+from .elements import atomic_numbers_of, category_colors, element_colors, element_radii
+from .frames import Atoms
+
+STYLES = ("spacefill", "ball-and-stick", "sticks")
+BONDS = ("auto", "off", "file", "distance")
+CELLS = ("auto", "on", "off")
+#: Ball-and-stick: the balls' share of the space-filling radius.
+BALL_SCALE = 0.25
+#: Ball-and-stick: the bonds' radius as a share of the median ball's (a carbon's van der
+#: Waals ball 0.43 Å, its bonds 0.17 Å).
+BOND_SCALE = 0.4
+#: Sticks: bonds and atoms of one radius, this share of the median space-filling radius
+#: (0.26 Å among carbons, as licorice models).
+STICK_SCALE = 0.15
+#: The cell's edges: this share of the median space-filling radius, or
+#: :data:`CELL_LENGTHS` of the sum of the cell vectors' lengths if that is thicker (a box
+#: of many small particles).
+CELL_SCALE = 0.08
+CELL_LENGTHS = 0.001
+#: The residue names of water (PDB, AMBER, GROMACS, CHARMM).
+WATER = ("HOH", "WAT", "H2O", "DOD", "SOL", "TIP", "TIP3", "TIP4", "T3P", "T4P", "SPC")
+
+
+class AtomRadius(Check):
+    """``auto``, ``vdw``, ``covalent``, ``file`` or a number > 0."""
+
+    what = "auto, vdw, covalent, file or a number > 0"
+    WORDS = ("auto", "vdw", "covalent", "file")
+
+    def __call__(self, value):
+        if value in self.WORDS:
+            return value
+        return Number(positive=True, what=self.what)(value)
+
+    def parse(self, text):
+        return text if text in self.WORDS else Number(positive=True, what=self.what).parse(text)
+
+
+SPAN = Numbers(2, "two numbers lo,hi with lo < hi", lambda s: s[0] < s[1])
+
+
+@dataclass(frozen=True)
+class AtomOptions(Options):
+    """How atoms become spheres (a scene file's ``[atoms]`` table); lengths in the file's
+    units (Å for molecules and crystals)."""
+
+    KIND: ClassVar[str] = "atoms "
+
+    frame: int = setting(0, Whole(), "which frame of a file of many (0: the first; -1: the "
+                         "last)", "atoms")
+    atom_style: str = setting("spacefill", Choice(STYLES),
+                              "spacefill (atoms at their van der Waals radii), ball-and-stick "
+                              f"(balls at {BALL_SCALE:g} of that, bonds), sticks (bonds and "
+                              "atoms of one thin radius)", "atoms")
+    atom_radius: str | float = setting(
+        "auto", AtomRadius(), "vdw, covalent, file (the file's radii) or one radius; auto: "
+        "vdw where the file has elements, else the file's radii, else half the median "
+        "nearest-neighbour distance", "atoms", metavar="{auto,vdw,covalent,file,R}")
+    atom_scale: float = setting(1.0, Number(positive=True), "every atom's radius times this",
+                                "atoms")
+    atom_color_by: str = setting(
+        "element", Text(), "element (Jmol's colors; types where the file has no elements), "
+        "type, a category of the file (chain, residue: a palette) or a per-atom property "
+        "(b_factor, charge: a colormap)", "atoms", metavar="BY")
+    atom_colormap: str | None = setting(
+        None, Optional(Colormap()), "matplotlib colormap for a property", "atoms",
+        metavar="NAME", shown="coolwarm for b_factor, as PyMOL's blue-white-red, else viridis")
+    atom_color_range: tuple | None = setting(
+        None, Optional(SPAN), "the property values at the colormap's ends", "atoms",
+        metavar="LO,HI", shown="the values' range")
+    atom_colors: tuple = setting(
+        (), Pairs(Color(), "NAME=R,G,B pairs (O=1,0,0,Fe=#e06633), linear RGB or #rrggbb"),
+        "recolor elements or types", "atoms", metavar="NAME=R,G,B,...", shown="none")
+    atom_materials: tuple = setting(
+        (), Pairs(Choice(MATERIAL_PRESETS), "NAME=PRESET pairs (Fe=metal,O=glass), PRESET one "
+                  "of " + ", ".join(MATERIAL_PRESETS)),
+        "material presets for elements or types, as [[materials]] groups after the scene "
+        "file's", "atoms", metavar="NAME=PRESET,...", shown="none")
+    hide: tuple = setting((), Names(), "leave out these elements or types, hydrogen, water "
+                          "(residues HOH, WAT, SOL, ...)", "atoms", metavar="NAME,...",
+                          shown="none")
+    bonds: str = setting("auto", Choice(BONDS), "file (the file's bonds), distance (ASE's "
+                         "covalent-radius rule), off; auto: the file's, else by distance, "
+                         "for ball-and-stick and sticks", "atoms")
+    bond_tolerance: float = setting(
+        1.2, Number(positive=True), "bonded when closer than this times the sum of the "
+        "covalent radii (ASE's natural_cutoffs factor)", "atoms")
+    bond_radius: float | None = setting(
+        None, Optional(Number(positive=True)), "the bonds' radius", "atoms", metavar="R",
+        shown=f"{BOND_SCALE:g} of the median ball's")
+    bond_quality: float = setting(4.0, Number(positive=True),
+                                  "the bonds' and cell's spheres 2r/q apart (the line "
+                                  "primitive's quality)", "atoms", metavar="Q")
+    cell: str = setting("auto", Choice(CELLS), "draw the periodic cell's edges; auto: for "
+                        "crystals and simulation boxes (a periodic cell, no chains)", "atoms")
+    cell_radius: float | None = setting(
+        None, Optional(Number(positive=True)), "the cell's edges' radius", "atoms",
+        metavar="R", shown="thin")
+    cell_color: tuple = setting((0.2, 0.2, 0.2), Color(), "the cell's edges' color", "atoms",
+                                metavar="R,G,B")
+    wrap: bool | None = setting(None, Optional(Boolean()), "move atoms into the periodic "
+                                "cell along its periodic axes (bonds across its faces are "
+                                "drawn as two halves, one at each face)", "atoms", shown="on")
+
+
+def to_spheres(atoms: Atoms, options: AtomOptions | None = None,
+               announce: Callable[[str], None] | None = None) -> tuple[SphereSet, Labels]:
+    """The spheres of one frame of ``atoms`` under ``options`` (see the module docstring),
+    with their :class:`~holorender.material_groups.Labels`. :class:`InputError` names
+    the frame's source."""
+    options = options or AtomOptions()
+    source = atoms.source
+    say = announce or (lambda message: None)
+    if len(atoms) == 0:
+        raise InputError(f"{source}: no atoms")
+    if options.hide:
+        atoms = atoms.subset(~_hidden(atoms, options.hide, say))
+        if len(atoms) == 0:
+            raise InputError(f"{source}: hide: every atom is hidden")
+    periodic = atoms.cell is not None and bool(np.any(atoms.pbc))
+    positions = np.asarray(atoms.positions, np.float64)
+    if options.wrap is not False and periodic:
+        positions = wrap(positions, atoms.cell, atoms.origin, atoms.pbc)
+    numbers = _numbers(atoms)
+    full = _radii(atoms, positions, numbers, options) * options.atom_scale
+    colors = _colors(atoms, numbers, options, say)
+
+    style = options.atom_style
+    bond_radius = options.bond_radius
+    if style == "sticks":
+        radii = np.full(len(atoms), bond_radius or STICK_SCALE * float(np.median(full)))
+        bond_radius = radii[0]
+    else:
+        radii = full * (BALL_SCALE if style == "ball-and-stick" else 1.0)
+        bond_radius = bond_radius or BOND_SCALE * float(np.median(radii))
+    centers, owners = [positions], [np.arange(len(atoms))]
+    pairs, vectors = _bonds(atoms, positions, numbers, options, say)
+    if len(pairs):
+        bond_centers, bond_atoms = bond_spheres(positions, pairs, vectors,
+                                                options.bond_quality, bond_radius)
+        centers.append(bond_centers)
+        owners.append(bond_atoms)
+    owner = np.concatenate(owners)
+    all_radii = np.concatenate([radii, np.full(len(owner) - len(atoms), bond_radius)])
+    all_colors = colors[owner]
+    if _draws_cell(atoms, options, periodic):
+        edge = options.cell_radius or max(
+            CELL_SCALE * float(np.median(full)),
+            CELL_LENGTHS * float(np.linalg.norm(atoms.cell, axis=1).sum()))
+        cell = cell_spheres(atoms.cell, atoms.origin, options.bond_quality, edge)
+        centers.append(cell)
+        owner = np.concatenate([owner, np.full(len(cell), -1)])
+        all_radii = np.concatenate([all_radii, np.full(len(cell), edge)])
+        all_colors = np.concatenate([all_colors, np.broadcast_to(options.cell_color,
+                                                                 cell.shape)])
+    spheres = SphereSet(np.concatenate(centers), all_radii, all_colors).validate(source)
+    return spheres, Labels(owner, _categories(atoms))
+
+
+def material_groups(options: AtomOptions, labels: Labels) -> list[MaterialGroup]:
+    """The ``atom_materials`` of ``options`` as ``[[materials]]`` groups, each picking
+    the atoms of its name (an element where ``labels`` has elements, else a type)."""
+    key = "element" if "element" in labels.values else "type"
+    return [MaterialGroup(material=preset, **{key: (name,)})
+            for name, preset in options.atom_materials]
+
+
+# ---------------------------------------------------------------------------------------------
+# The steps
+
+
+def _numbers(atoms: Atoms) -> np.ndarray | None:
+    """The atoms' atomic numbers ``(N,)``, or None for a file of types only."""
+    if atoms.elements is None or not np.any(atoms.elements != ""):
+        return None
+    return atomic_numbers_of(atoms.elements)
+
+
+def _named(atoms: Atoms, names) -> tuple[np.ndarray, str]:
+    """``(chosen (N,) bool, what)``: the atoms of ``names`` (elements where the file has
+    them, else types), and what the names were taken for."""
+    if _numbers(atoms) is not None:
+        return np.isin(atoms.elements, list(names)), "element"
+    if atoms.types is not None:
+        return np.isin(atoms.types, list(names)), "type"
+    return np.zeros(len(atoms), bool), "element or type"
+
+
+def _hidden(atoms: Atoms, names: tuple, say) -> np.ndarray:
+    """Which atoms ``hide``'s ``names`` leave out: ``(N,)`` bool."""
+    hidden = np.zeros(len(atoms), bool)
+    for name in names:  # a few names, each a vectorized test
+        if name == "hydrogen":
+            numbers = _numbers(atoms)
+            chosen = np.zeros(len(atoms), bool) if numbers is None else numbers == 1
+        elif name == "water":
+            residues = atoms.labels.get("residue")
+            chosen = (np.zeros(len(atoms), bool) if residues is None else
+                      np.isin(np.char.upper(np.asarray(residues, str)), WATER))
+        else:
+            chosen, what = _named(atoms, (name,))
+        if not chosen.any():
+            say(f"{atoms.source}: hide: no atom is {name}"
+                + ("" if name in ("hydrogen", "water") else f" (as {what})"))
+        hidden |= chosen
+    return hidden
+
+
+def _radii(atoms, positions, numbers, options) -> np.ndarray:
+    """The space-filling radius of each atom, ``(N,)`` float64 (before ``atom_scale``)."""
+    how = options.atom_radius
+    if how == "auto":
+        how = "vdw" if numbers is not None else "file" if atoms.radii is not None else None
+    if how is None:  # particles of types alone: sized by their spacing, as point clouds
+        return np.full(len(atoms), automatic_radius(positions, 0.5, atoms.source))
+    if how == "file":
+        if atoms.radii is None:
+            raise InputError(f"{atoms.source}: atom_radius: the file gives no radii (use auto, "
+                             "vdw, covalent or a number)")
+        return np.asarray(atoms.radii, np.float64)
+    if how in ("vdw", "covalent"):
+        if numbers is None:
+            raise InputError(f"{atoms.source}: atom_radius: {how} radii need elements; the "
+                             "file has none (use auto, file or a number)")
+        return element_radii(numbers, how)
+    return np.full(len(atoms), float(how))
+
+
+def _colors(atoms, numbers, options, say) -> np.ndarray:
+    """Each atom's linear RGB, ``(N, 3)`` float64."""
+    by = options.atom_color_by
+    if by == "element" and numbers is not None:
+        colors = element_colors(numbers)
+    elif by in ("element", "type"):
+        if by == "type" and atoms.types is None:
+            raise InputError(f"{atoms.source}: atom_color_by: the file has no types")
+        colors = category_colors(atoms.types if atoms.types is not None
+                                 else np.full(len(atoms), ""))
+    elif by in atoms.labels:
+        colors = category_colors(atoms.labels[by])
+    elif by in atoms.properties:
+        name = options.atom_colormap or ("coolwarm" if by == "b_factor" else "viridis")
+        colors = colormapped(np.asarray(atoms.properties[by], np.float64), name,
+                             options.atom_color_range)
+    else:
+        have = ", ".join(["element", "type", *sorted(atoms.labels), *sorted(atoms.properties)])
+        raise InputError(f"{atoms.source}: atom_color_by: the file has no {by!r} "
+                         f"(it has: {have})")
+    for name, rgb in options.atom_colors:  # a few names
+        chosen, what = _named(atoms, (name,))
+        if not chosen.any():
+            say(f"{atoms.source}: atom_colors: no atom is {name} (as {what})")
+        colors[chosen] = rgb
+    return colors
+
+
+def _bonds(atoms, positions, numbers, options, say) -> tuple[np.ndarray, np.ndarray]:
+    """``(pairs (B, 2), vectors (B, 3))`` of the bonds asked for (none: empty)."""
+    none = np.zeros((0, 2), np.int64), np.zeros((0, 3))
+    how = options.bonds
+    has_file = atoms.bonds is not None and len(atoms.bonds) > 0
+    if how == "auto":
+        if options.atom_style == "spacefill":
+            return none
+        how = "file" if has_file else "distance" if numbers is not None else None
+        if how is None:
+            say(f"{atoms.source}: no bonds in the file and no elements to find them by; "
+                "drawing atoms alone")
+            return none
+    if how == "off":
+        return none
+    if how == "file":
+        if not has_file:
+            raise InputError(f"{atoms.source}: bonds: the file lists no bonds (use distance)")
+        pairs = np.asarray(atoms.bonds, np.int64)
+        return pairs, bond_vectors(positions, pairs, atoms.cell, atoms.pbc)
+    if numbers is None:
+        raise InputError(f"{atoms.source}: bonds: finding bonds by distance needs elements; "
+                         "the file has types only (use file)")
+    return distance_bonds(positions, element_radii(numbers, "covalent"),
+                          options.bond_tolerance, atoms.cell, atoms.origin, atoms.pbc)
+
+
+def _draws_cell(atoms: Atoms, options: AtomOptions, periodic: bool) -> bool:
+    if options.cell == "on" and atoms.cell is None:
+        raise InputError(f"{atoms.source}: cell: the file has no cell")
+    if options.cell == "auto":
+        # a macromolecule's cell is its crystal's, not part of its picture
+        return periodic and "chain" not in atoms.labels
+    return options.cell == "on"
+
+
+def _categories(atoms: Atoms) -> dict[str, np.ndarray]:
+    """The atoms' categories a group can pick by, ``{name: (N,) str}``."""
+    found = {"element": atoms.elements if _numbers(atoms) is not None else None,
+             "type": atoms.types, "chain": atoms.labels.get("chain")}
+    return {k: np.asarray(v, str) for k, v in found.items() if v is not None}
