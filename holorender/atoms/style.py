@@ -32,6 +32,7 @@ import numpy as np
 from ..config import Boolean, Check, Choice, Color, Names, Number, Numbers, Optional, \
     Options, Pairs, Text, Whole, setting
 from ..errors import InputError
+from ..formats.pdb import WATERS, is_hydrogen, is_water
 from ..material_groups import Labels, MaterialGroup
 from ..pointcloud import Colormap, automatic_radius, colormapped
 from ..spheres import MATERIAL_PRESETS, SphereSet
@@ -50,13 +51,11 @@ BOND_SCALE = 0.4
 #: Sticks: bonds and atoms of one radius, this share of the median space-filling radius
 #: (0.26 Å among carbons, as licorice models).
 STICK_SCALE = 0.15
-#: The cell's edges: this share of the median space-filling radius, or
+#: The cell's edges: this share of the median atom's drawn radius, or
 #: :data:`CELL_LENGTHS` of the sum of the cell vectors' lengths if that is thicker (a box
 #: of many small particles).
-CELL_SCALE = 0.08
+CELL_SCALE = 0.1
 CELL_LENGTHS = 0.001
-#: The residue names of water (PDB, AMBER, GROMACS, CHARMM).
-WATER = ("HOH", "WAT", "H2O", "DOD", "SOL", "TIP", "TIP3", "TIP4", "T3P", "T4P", "SPC")
 
 
 class AtomRadius(Check):
@@ -115,8 +114,8 @@ class AtomOptions(Options):
         "material presets for elements or types, as [[materials]] groups after the scene "
         "file's", "atoms", metavar="NAME=PRESET,...", shown="none")
     hide: tuple = setting((), Names(), "leave out these elements or types, hydrogen, water "
-                          "(residues HOH, WAT, SOL, ...)", "atoms", metavar="NAME,...",
-                          shown="none")
+                          f"(residues {', '.join(WATERS[:3])}, ...)", "atoms",
+                          metavar="NAME,...", shown="none")
     bonds: str = setting("auto", Choice(BONDS), "file (the file's bonds), distance (ASE's "
                          "covalent-radius rule), off; auto: the file's, else by distance, "
                          "for ball-and-stick and sticks", "atoms")
@@ -137,8 +136,9 @@ class AtomOptions(Options):
     cell_color: tuple = setting((0.2, 0.2, 0.2), Color(), "the cell's edges' color", "atoms",
                                 metavar="R,G,B")
     wrap: bool | None = setting(None, Optional(Boolean()), "move atoms into the periodic "
-                                "cell along its periodic axes (bonds across its faces are "
-                                "drawn as two halves, one at each face)", "atoms", shown="on")
+                                "cell along its periodic axes (a bond across a face is "
+                                "drawn as two halves, each from its atom out)", "atoms",
+                                shown="on")
 
 
 def to_spheres(atoms: Atoms, options: AtomOptions | None = None,
@@ -183,7 +183,7 @@ def to_spheres(atoms: Atoms, options: AtomOptions | None = None,
     all_colors = colors[owner]
     if _draws_cell(atoms, options, periodic):
         edge = options.cell_radius or max(
-            CELL_SCALE * float(np.median(full)),
+            CELL_SCALE * float(np.median(radii)),
             CELL_LENGTHS * float(np.linalg.norm(atoms.cell, axis=1).sum()))
         cell = cell_spheres(atoms.cell, atoms.origin, options.bond_quality, edge)
         centers.append(cell)
@@ -229,12 +229,9 @@ def _hidden(atoms: Atoms, names: tuple, say) -> np.ndarray:
     hidden = np.zeros(len(atoms), bool)
     for name in names:  # a few names, each a vectorized test
         if name == "hydrogen":
-            numbers = _numbers(atoms)
-            chosen = np.zeros(len(atoms), bool) if numbers is None else numbers == 1
+            chosen = is_hydrogen(atoms)
         elif name == "water":
-            residues = atoms.labels.get("residue")
-            chosen = (np.zeros(len(atoms), bool) if residues is None else
-                      np.isin(np.char.upper(np.asarray(residues, str)), WATER))
+            chosen = is_water(atoms)
         else:
             chosen, what = _named(atoms, (name,))
         if not chosen.any():
