@@ -159,7 +159,7 @@ def test_color_by_chain_and_by_a_property_through_a_colormap_and_its_range():
     assert np.allclose(colors[:2], srgb_to_linear(viridis(0.0)[:3]), atol=1e-6)  # clipped
     assert np.allclose(colors[2:], srgb_to_linear(viridis(1.0)[:3]), atol=1e-6)
     with pytest.raises(InputError, match=r"^pdb: atom_color_by: the file has no 'charge' "
-                                         r"\(it has: element, type, chain, b_factor\)"):
+                                         r"\(it has: element, chain, b_factor\)"):
         atom_spheres(atoms, atom_color_by="charge")
 
 

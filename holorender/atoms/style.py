@@ -278,7 +278,9 @@ def _colors(atoms, numbers, options, say) -> np.ndarray:
         colors = colormapped(np.asarray(atoms.properties[by], np.float64), name,
                              options.atom_color_range)
     else:
-        have = ", ".join(["element", "type", *sorted(atoms.labels), *sorted(atoms.properties)])
+        have = ", ".join([*(["element"] if numbers is not None else []),
+                          *(["type"] if atoms.types is not None else []),
+                          *sorted(atoms.labels), *sorted(atoms.properties)])
         raise InputError(f"{atoms.source}: atom_color_by: the file has no {by!r} "
                          f"(it has: {have})")
     for name, rgb in options.atom_colors:  # a few names

@@ -30,8 +30,7 @@ GROUP_TITLES = {
     "spherize": "spherizing objects (meshes, .iof, .tfo)",
     "cloud": "point clouds (.ply without radius, .npy .npz .xyz .txt .csv .las)",
     "atoms": "molecules, crystals and simulations (PDB, mmCIF, CIF, extended XYZ, POSCAR, "
-             "LAMMPS dumps, GSD): --atom-style ball-and-stick --hide water,hydrogen "
-             "--atom-color-by chain --atom-colors O=1,0,0 --atom-materials Fe=metal",
+             "LAMMPS dumps, GSD; a NAME is an element, or a type in a file of types)",
 }
 SCENE_OPTIONS = (RenderSettings, SpherizeOptions, CloudOptions, AtomOptions)
 SOURCE_HELP = ("sphere file (.scf, .ply), object file to spherize on the way (mesh, .iof, "
