@@ -249,6 +249,30 @@ def test_atoms_are_wrapped_into_a_periodic_cell_along_its_periodic_axes():
     assert np.allclose(atom_spheres(atoms, cell="off", wrap=False)[0].centers[:2], positions)
 
 
+def test_repeat_makes_a_supercell_whose_file_bonds_join_the_copies():
+    cell = np.diag([10.0, 4.0, 4.0])
+    atoms = Atoms(np.array([[0.5, 1, 1], [9.5, 1, 1]]), np.array(["C", "C"]), cell=cell,
+                  pbc=np.ones(3, bool), bonds=np.array([[0, 1]]),
+                  labels={"chain": np.array(["A", "B"])}, source="chain")
+    block = atoms.repeat((2, 1, 3))
+    assert len(block) == 12 and np.allclose(block.cell, np.diag([20.0, 4.0, 12.0]))
+    assert list(block.labels["chain"][:4]) == ["A", "B", "A", "B"]
+    assert np.allclose(block.positions[2], [0.5, 1, 5]) and np.allclose(block.positions[6],
+                                                                         [10.5, 1, 1])
+    # the bond crosses the face x = 0: each atom 0 joins the copy of atom 1 behind it,
+    # across the block's face or between the copies, never the one in its own copy
+    assert len(block.bonds) == 6
+    joined = {tuple(sorted(block.positions[b][:, 0].round(6))) for b in block.bonds}
+    assert joined == {(0.5, 19.5), (9.5, 10.5)}
+    spheres, labels = atom_spheres(atoms, repeat="2,1,3", cell="off", bonds="file",
+                                   atom_style="ball-and-stick")
+    assert (labels.owner[12:] >= 0).all() and len(spheres) > 12
+    with pytest.raises(InputError, match="^water: repeat: the file has no cell"):
+        atom_spheres(water(), repeat="2,2,2")
+    with pytest.raises(InputError, match=r"^repeat: must be three whole numbers >= 1"):
+        AtomOptions(repeat="2,0,1")
+
+
 # --------------------------------------------------------------------------- material groups
 def test_material_groups_pick_atoms_by_element_type_and_chain_with_their_half_bonds():
     atoms = Atoms(water().positions, water().elements, types=np.array(["1", "2", "2"]),

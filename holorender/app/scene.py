@@ -118,9 +118,10 @@ class Scene:
         return self.load(announce)[0]
 
     def load(self, announce=None) -> tuple[SphereSet, bool]:
-        """``(spheres, spaced)``: :meth:`spheres` (with the scene file's ``[[materials]]``),
-        and whether a point cloud's radius came from the spacing of its points (a figure
-        may then give its clouds one radius)."""
+        """``(spheres, spaced)``: :meth:`spheres` (with the scene file's ``[[materials]]``,
+        then for atoms the ``atom_materials`` groups, picked by the atoms' labels), and
+        whether a point cloud's radius came from the spacing of its points (a figure may
+        then give its clouds one radius)."""
         spheres, spaced, labels = self._read(announce)
         groups = list(self.materials)
         names = [f"[[materials]] {i}" for i in range(1, len(groups) + 1)]

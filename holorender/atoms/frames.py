@@ -84,6 +84,35 @@ class Atoms:
                      self.cell, self.origin, self.pbc, bonds, self.timestep, self.source)
 
 
+    def repeat(self, counts) -> "Atoms":
+        """The atoms of ``counts`` (three whole numbers >= 1) copies of the cell along a, b
+        and c, as ``ase.Atoms.repeat``: copy ``(i, j, k)`` shifted by ``i a + j b + k c``,
+        copy after copy, every per-atom array repeated alike; the cell becomes the whole
+        block. A bond of the file joins an atom to the copy of its partner across the face
+        it crosses (the nearest image along periodic axes), so bonds between copies join."""
+        counts = np.asarray(counts, np.int64)
+        copies = np.stack(np.meshgrid(*map(np.arange, counts), indexing="ij"),
+                          axis=-1).reshape(-1, 3)
+        n, k = len(self), len(copies)
+        positions = (self.positions[None] + (copies @ self.cell)[:, None]).reshape(-1, 3)
+        def tile(a):
+            return None if a is None else np.tile(a, k)
+        bonds = None
+        if self.bonds is not None:
+            i, j = self.bonds[:, 0], self.bonds[:, 1]
+            f = np.linalg.solve(self.cell.T, (self.positions[j] - self.positions[i]).T).T
+            crossed = np.where(self.pbc, -np.round(f), 0).astype(np.int64)  # (B, 3)
+            partner = (copies[:, None] + crossed[None]) % counts              # (k, B, 3)
+            copy_of = np.ravel_multi_index(partner.reshape(-1, 3).T, counts).reshape(k, -1)
+            bonds = np.stack([i[None] + n * np.arange(k)[:, None], j[None] + n * copy_of],
+                             axis=-1).reshape(-1, 2)
+        return Atoms(positions, tile(self.elements), tile(self.types), tile(self.radii),
+                     tile(self.ids), {key: np.tile(v, k) for key, v in self.properties.items()},
+                     {key: np.tile(v, k) for key, v in self.labels.items()},
+                     self.cell * counts[:, None], self.origin, self.pbc, bonds, self.timestep,
+                     self.source)
+
+
 class AtomFrames(Sequence):
     """The frames of one file, each read when it is asked for.
 

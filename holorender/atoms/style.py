@@ -5,7 +5,8 @@
 ``[atoms]`` table, the ``--atom-*`` flags), every step vectorized:
 
 1. ``hide``: atoms left out by element (or type), ``hydrogen`` or ``water``;
-2. ``wrap``: atoms moved into a periodic cell (fractional coordinates mod 1);
+2. ``wrap``: atoms moved into a periodic cell (fractional coordinates mod 1), and
+   ``repeat``: copies of the cell (a supercell);
 3. size: ``atom_radius`` (van der Waals, covalent, the file's, a number) times
    ``atom_scale``, and the style's share of it (ball-and-stick: :data:`BALL_SCALE`);
 4. color: ``atom_color_by`` element (Jmol's colors), type or any category (chain, residue:
@@ -24,6 +25,7 @@ sphere is (a half-bond is its atom's), and the atoms' elements, types and chains
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Callable, ClassVar
 
@@ -74,6 +76,8 @@ class AtomRadius(Check):
 
 
 SPAN = Numbers(2, "two numbers lo,hi with lo < hi", lambda s: s[0] < s[1])
+REPEAT = Numbers(3, "three whole numbers >= 1 (2,2,1)",
+                 lambda n: all(v >= 1 and v == int(v) for v in n))
 
 
 @dataclass(frozen=True)
@@ -135,6 +139,9 @@ class AtomOptions(Options):
         metavar="R", shown="thin")
     cell_color: tuple = setting((0.2, 0.2, 0.2), Color(), "the cell's edges' color", "atoms",
                                 metavar="R,G,B")
+    repeat: tuple = setting((1, 1, 1), REPEAT, "copies of the cell along a, b, c (a "
+                            "supercell; the cell drawn is the whole block)", "atoms",
+                            metavar="NA,NB,NC")
     wrap: bool | None = setting(None, Optional(Boolean()), "move atoms into the periodic "
                                 "cell along its periodic axes (a bond across a face is "
                                 "drawn as two halves, each from its atom out)", "atoms",
@@ -156,9 +163,14 @@ def to_spheres(atoms: Atoms, options: AtomOptions | None = None,
         if len(atoms) == 0:
             raise InputError(f"{source}: hide: every atom is hidden")
     periodic = atoms.cell is not None and bool(np.any(atoms.pbc))
-    positions = np.asarray(atoms.positions, np.float64)
     if options.wrap is not False and periodic:
-        positions = wrap(positions, atoms.cell, atoms.origin, atoms.pbc)
+        atoms = dataclasses.replace(atoms, positions=wrap(atoms.positions, atoms.cell,
+                                                          atoms.origin, atoms.pbc))
+    if options.repeat != (1, 1, 1):
+        if atoms.cell is None:
+            raise InputError(f"{source}: repeat: the file has no cell")
+        atoms = atoms.repeat(options.repeat)
+    positions = np.asarray(atoms.positions, np.float64)
     numbers = _numbers(atoms)
     full = _radii(atoms, positions, numbers, options) * options.atom_scale
     colors = _colors(atoms, numbers, options, say)
