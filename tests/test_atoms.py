@@ -401,3 +401,14 @@ def test_a_molecule_file_renders_with_its_oxygen_red_on_white(ethanol_file):
     red = (rgb[..., 0] > 0.05) & (rgb[..., 0] > 5 * rgb[..., 1:].max(axis=2))
     gray = (np.ptp(rgb, axis=2) < 0.02) & (rgb.mean(axis=2) < 0.5)
     assert red.sum() > 10 and gray.sum() > 10                     # oxygen and carbon
+
+
+def test_bonds_across_periodic_faces_of_a_slab_open_along_one_axis():
+    slab = bulk("Cu", "fcc", a=3.6, cubic=True).repeat((2, 2, 2))
+    slab.pbc = [True, True, False]
+    slab.positions[:, 2] += 20.0  # beyond the cell along the open axis
+    atoms = of_ase(slab)
+    pairs, _ = distance_bonds(atoms.positions, covalent_radii[slab.numbers], 1.2, atoms.cell,
+                              atoms.origin, atoms.pbc)
+    i, _, _ = neighbor_list("ijd", slab, natural_cutoffs(slab, mult=1.2))
+    assert len(pairs) == len(i) // 2 > 0

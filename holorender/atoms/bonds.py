@@ -84,7 +84,7 @@ def _with_ghosts(positions, cell, origin, pbc, reach):
         if not s.any():
             continue
         g = f + s
-        near = np.all((g >= -margin) & (g < 1 + margin), axis=1)
+        near = np.all((g >= -margin) & (g < 1 + margin) | ~pbc, axis=1)
         points.append(g[near])
         owner.append(np.nonzero(near)[0])
         shifts.append(np.broadcast_to(s, (int(near.sum()), 3)))

@@ -162,7 +162,9 @@ def to_spheres(atoms: Atoms, options: AtomOptions | None = None,
         atoms = atoms.subset(~_hidden(atoms, options.hide, say))
         if len(atoms) == 0:
             raise InputError(f"{source}: hide: every atom is hidden")
-    periodic = atoms.cell is not None and bool(np.any(atoms.pbc))
+    # (a flat cell, of a vector 0 along an open axis, has no fractional coordinates)
+    periodic = atoms.cell is not None and bool(np.any(atoms.pbc)) \
+        and abs(np.linalg.det(atoms.cell)) > 0
     if options.wrap is not False and periodic:
         atoms = dataclasses.replace(atoms, positions=wrap(atoms.positions, atoms.cell,
                                                           atoms.origin, atoms.pbc))

@@ -170,7 +170,7 @@ def build_parser() -> Parser:
                "  holorender render scenes/fig15-mesh-filled.toml --compare -o fig15.png\n"
                "  holorender render scenes/molecule.toml -o molecule.png\n"
                "  holorender render 1crn.cif --hide water --atom-color-by chain -o 1crn.png\n"
-               "  holorender render quartz.cif --atom-style ball-and-stick -o quartz.png\n"
+               "  holorender render quartz.cif --atom-style ball-and-stick --repeat 2,2,2 -o quartz.png\n"
                "  holorender render melt.dump --frame -1 --atom-colors 1=0.9,0.5,0.1 -o melt.png\n"
                "  holorender render scan.ply --map emission=temperature --emission-colormap "
                "inferno -o scan.png")
