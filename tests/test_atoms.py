@@ -203,6 +203,23 @@ def test_bonds_are_lines_of_spheres_split_at_their_midpoints():
                            else spheres.colors[np.nonzero(o)[0][0]])
 
 
+def test_auto_bonds_are_the_files_and_those_by_distance_each_once():
+    atoms = of_ase(molecule("CH3CH2OH"))
+    far = int(np.argmax(np.linalg.norm(atoms.positions - atoms.positions[0], axis=1)))
+    listed = Atoms(atoms.positions, atoms.elements, bonds=np.array([[0, far], [1, 0]]),
+                   source="pdb")  # one bond no distance finds, one it finds too
+    by_distance = distance_bonds(atoms.positions, covalent_radii[molecule("CH3CH2OH").numbers],
+                                 1.2)[0].tolist()
+    assert [0, 1] in by_distance and [0, far] not in by_distance
+    count = {how: len(atom_spheres(listed, atom_style="ball-and-stick", bonds=how,
+                                   bond_radius=0.1)[0]) - len(listed)
+             for how in ("auto", "file", "distance")}
+    p = atoms.positions
+    long_bond = line_sphere_count(p[[0]], p[[far]], 4.0, 0.1) - 2
+    assert count["file"] == long_bond + line_sphere_count(p[[0]], p[[1]], 4.0, 0.1) - 2
+    assert count["auto"] == count["distance"] + long_bond
+
+
 def test_a_bond_across_a_periodic_face_is_two_halves_each_from_its_atom_out():
     cell = np.eye(3) * 10.0
     atoms = Atoms(np.array([[0.5, 5, 5], [9.6, 5, 5]]), np.array(["C", "C"]), cell=cell,
@@ -391,8 +408,9 @@ def test_render_results_show_inline_in_notebooks_as_png():
     assert image.shape == (4, 6, 3) and (image[..., 0] == 255).all() and image[..., 1:].max() == 0
 
 
-def test_a_molecule_file_renders_with_its_oxygen_red_on_white(ethanol_file):
-    result = hr.render(ethanol_file, width=64, height=48, spp=4, progress=False)
+def test_a_real_molecule_renders_with_its_oxygen_red_on_white():
+    result = hr.render(ROOT / "scenes" / "1yjp.cif", width=64, height=48, spp=4,
+                       progress=False)
     png = result._repr_png_()
     assert png.startswith(b"\x89PNG")
     rgb = result.rgb

@@ -12,7 +12,7 @@
 4. color: ``atom_color_by`` element (Jmol's colors), type or any category (chain, residue:
    a qualitative palette) or per-atom property (b_factor, charge: a colormap), then
    ``atom_colors`` recolors elements or types;
-5. bonds (the file's, or by distance, :mod:`~holorender.atoms.bonds`) and the cell's
+5. bonds (the file's and/or by distance, :mod:`~holorender.atoms.bonds`) and the cell's
    twelve edges as the thesis' lines of spheres.
 
 A *name* in ``hide``, ``atom_colors`` and ``atom_materials`` is an element where the file
@@ -121,8 +121,9 @@ class AtomOptions(Options):
                           f"(residues {', '.join(WATERS[:3])}, ...)", "atoms",
                           metavar="NAME,...", shown="none")
     bonds: str = setting("auto", Choice(BONDS), "file (the file's bonds), distance (ASE's "
-                         "covalent-radius rule), off; auto: the file's, else by distance, "
-                         "for ball-and-stick and sticks", "atoms")
+                         "covalent-radius rule), off; auto: for ball-and-stick and sticks, "
+                         "the file's and those by distance where the file has elements "
+                         "(a PDB's CONECT records list only the unusual ones)", "atoms")
     bond_tolerance: float = setting(
         1.2, Number(positive=True), "bonded when closer than this times the sum of the "
         "covalent radii (ASE's natural_cutoffs factor)", "atoms")
@@ -310,26 +311,29 @@ def _bonds(atoms, positions, numbers, options, say) -> tuple[np.ndarray, np.ndar
     none = np.zeros((0, 2), np.int64), np.zeros((0, 3))
     how = options.bonds
     has_file = atoms.bonds is not None and len(atoms.bonds) > 0
-    if how == "auto":
-        if options.atom_style == "spacefill":
-            return none
-        how = "file" if has_file else "distance" if numbers is not None else None
-        if how is None:
-            say(f"{atoms.source}: no bonds in the file and no elements to find them by; "
-                "drawing atoms alone")
-            return none
-    if how == "off":
+    if how == "off" or (how == "auto" and options.atom_style == "spacefill"):
         return none
-    if how == "file":
-        if not has_file:
-            raise InputError(f"{atoms.source}: bonds: the file lists no bonds (use distance)")
-        pairs = np.asarray(atoms.bonds, np.int64)
-        return pairs, bond_vectors(positions, pairs, atoms.cell, atoms.pbc)
-    if numbers is None:
+    if how == "auto" and numbers is None and not has_file:
+        say(f"{atoms.source}: no bonds in the file and no elements to find them by; "
+            "drawing atoms alone")
+        return none
+    if how == "file" and not has_file:
+        raise InputError(f"{atoms.source}: bonds: the file lists no bonds (use distance)")
+    if how == "distance" and numbers is None:
         raise InputError(f"{atoms.source}: bonds: finding bonds by distance needs elements; "
                          "the file has types only (use file)")
-    return distance_bonds(positions, element_radii(numbers, "covalent"),
-                          options.bond_tolerance, atoms.cell, atoms.origin, atoms.pbc)
+    found = [none]
+    if has_file and how in ("auto", "file"):
+        pairs = np.sort(np.asarray(atoms.bonds, np.int64), axis=1)
+        found.append((pairs, bond_vectors(positions, pairs, atoms.cell, atoms.pbc)))
+    if numbers is not None and how in ("auto", "distance"):
+        found.append(distance_bonds(positions, element_radii(numbers, "covalent"),
+                                    options.bond_tolerance, atoms.cell, atoms.origin,
+                                    atoms.pbc))
+    pairs, vectors = (np.concatenate(parts) for parts in zip(*found))
+    # a bond both in the file and found by distance is drawn once
+    _, first = np.unique(pairs[:, 0] * len(atoms) + pairs[:, 1], return_index=True)
+    return pairs[first], vectors[first]
 
 
 def _draws_cell(atoms: Atoms, options: AtomOptions, periodic: bool) -> bool:
