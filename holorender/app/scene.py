@@ -247,7 +247,7 @@ def load_spheres(path, **options) -> SphereSet:
     the first by default; ``atom_style``, ``hide``, ... see
     :class:`~holorender.atoms.style.AtomOptions`)::
 
-        spheres = load_spheres("1crn.cif", atom_style="ball-and-stick", hide="water")
+        spheres = load_spheres("scenes/4e43.pdb.gz", frame=0, hide="water")
 
     :class:`InputError` for any other file (a mesh, a point cloud: load it with
     :func:`load_scene`) or an option other than the atoms'."""

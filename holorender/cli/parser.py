@@ -169,9 +169,9 @@ def build_parser() -> Parser:
                "  holorender render scenes/fig15-mesh-filled.toml --as-mesh -o mesh.png\n"
                "  holorender render scenes/fig15-mesh-filled.toml --compare -o fig15.png\n"
                "  holorender render scenes/molecule.toml -o molecule.png\n"
-               "  holorender render 1crn.cif --hide water --atom-color-by chain -o 1crn.png\n"
-               "  holorender render quartz.cif --atom-style ball-and-stick --repeat 2,2,2 -o quartz.png\n"
-               "  holorender render melt.dump --frame -1 --atom-colors 1=0.9,0.5,0.1 -o melt.png\n"
+               "  holorender render scenes/4e43.pdb.gz --hide water --atom-color-by chain -o 4e43.png\n"
+               "  holorender render scenes/cristobalite.cif --atom-style ball-and-stick --repeat 2,2,2 -o sio2.png\n"
+               "  holorender render scenes/lj.dump --frame -1 --atom-colors 1=0.9,0.5,0.1 -o lj.png\n"
                "  holorender render scan.ply --map emission=temperature --emission-colormap "
                "inferno -o scan.png")
     add_sources(cmd)
@@ -214,7 +214,7 @@ def build_parser() -> Parser:
                "  holorender spherize scenes/tetrahedron-solid.tfo -o tet.scf --quality 2\n"
                "  holorender spherize scenes/chamfer-cube.off -o cube.scf --fill thesis   # FilledTriangle3\n"
                "  holorender spherize model.off -o model.scf --fill frame --shading flat --color 0.9,0.5,0.1\n"
-               "  holorender spherize 1crn.cif -o 1crn.scf --atom-style ball-and-stick")
+               "  holorender spherize scenes/2juy.pdb.gz -o 2juy.scf --atom-style ball-and-stick")
     cmd.add_argument("source", metavar="SOURCE",
                      help="mesh, .iof or .tfo file, or a molecule, crystal or simulation")
     cmd.add_argument("-o", "--output", required=True, metavar="SPHERES",
