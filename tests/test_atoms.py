@@ -430,3 +430,50 @@ def test_bonds_across_periodic_faces_of_a_slab_open_along_one_axis():
                               atoms.origin, atoms.pbc)
     i, _, _ = neighbor_list("ijd", slab, natural_cutoffs(slab, mult=1.2))
     assert len(pairs) == len(i) // 2 > 0
+
+
+def test_scene_file_groups_by_chain_and_type_on_real_files(tmp_path):
+    from holorender import formats
+
+    protein = formats.read(ROOT / "scenes" / "4e43.pdb.gz")[1][0]
+    chain_b = int((protein.labels["chain"] == "B").sum())
+    toml = tmp_path / "protein.toml"
+    toml.write_text(f'source = "{ROOT / "scenes" / "4e43.pdb.gz"}"\n'
+                    '[[materials]]\nchain = "B"\nopacity = 0.5\n')
+    spheres = hr.load_scene(toml).spheres()
+    assert len(spheres) == len(protein) and (spheres.opacity == 0.5).sum() == chain_b > 0
+    liquid = formats.read(ROOT / "scenes" / "lj.dump")[1][0]
+    toml.write_text(f'source = "{ROOT / "scenes" / "lj.dump"}"\n'
+                    '[[materials]]\ntype = 2\nmaterial = "metal"\n')
+    spheres = hr.load_scene(toml).spheres()
+    metal = spheres.material == MATERIAL_PRESETS.index("metal")
+    assert metal.sum() == (liquid.types == "2").sum() > 0
+    spheres = hr.load_scene(ROOT / "scenes" / "lj.dump", atom_materials="1=glass").spheres()
+    assert (spheres.material == MATERIAL_PRESETS.index("glass")).sum() == \
+        (liquid.types == "1").sum()
+
+
+def test_the_spherize_command_takes_atom_flags(tmp_path):
+    out = tmp_path / "peptide.scf"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    run = subprocess.run([sys.executable, "-m", "holorender", "spherize",
+                          str(ROOT / "scenes" / "1yjp.cif"), "-o", str(out), "--hide", "water",
+                          "--atom-radius", "0.5", "-q"], capture_output=True, text=True,
+                         env=env, timeout=600)
+    assert run.returncode == 0, run.stderr
+    spheres = hr.load_spheres(out)
+    assert len(spheres) == 59 and np.allclose(spheres.radii, 0.5)  # 66 atoms less 7 waters
+
+
+def test_a_saved_view_keeps_the_atom_options(tmp_path):
+    from holorender.app.view import Viewer
+
+    scene = hr.load_scene(ROOT / "scenes" / "1yjp.cif", width=32, height=24, spp=1,
+                          atom_style="ball-and-stick", hide="water", atom_colors="O=0,0,1",
+                          atom_materials="N=metal", atom_color_range="1,2")
+    viewer = Viewer(scene, lambda message: None)
+    path = viewer.save_view(viewer.new_view(), tmp_path / "view.toml")
+    assert "[atoms]" in path.read_text()
+    again = hr.load_scene(path)
+    assert again.atoms == scene.atoms
+    assert np.array_equal(again.spheres().colors, scene.spheres().colors)
