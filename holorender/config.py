@@ -2,10 +2,10 @@
 
 There are four groups of options, each a frozen dataclass whose fields are made by
 :func:`setting`: :class:`RenderSettings` (here), :class:`~holorender.objects.SpherizeOptions`,
-:class:`~holorender.pointcloud.CloudOptions` and :class:`~holorender.atoms.style.AtomOptions`. A field carries its default, a check (which
-also turns accepted spellings into one value: ``"1,2,3"`` into ``(1.0, 2.0, 3.0)``) and its
-help text; the command line builds its flags and their help from these, so a default is
-written once.
+:class:`~holorender.pointcloud.CloudOptions` and :class:`~holorender.atoms.style.AtomOptions`.
+A field carries its default, a check (which also turns accepted spellings into one value:
+``"1,2,3"`` into ``(1.0, 2.0, 3.0)``) and its help text; the command line builds its flags
+and their help from these, so a default is written once.
 
 Values come in layers -- the defaults, a scene file (TOML), overrides -- each checked on its
 own so that an error names where the value came from: ``scenes/x.toml: spp: must be a whole
@@ -16,7 +16,8 @@ number >= 1, got 0``, ``--spp: ...`` for a flag, ``spp: ...`` in Python::
 
 A scene file is TOML; ``source`` names the sphere file (relative to the TOML file's folder),
 every other top-level key is a :class:`RenderSettings` field, and the tables ``[spherize]``,
-``[cloud]``, ``[atoms]`` and ``[golden]`` hold the options of their tools (:func:`read_scene_file`)::
+``[cloud]``, ``[atoms]`` and ``[golden]`` hold the options of their tools
+(:func:`read_scene_file`)::
 
     source = "palm.scf"
     width = 800
@@ -534,8 +535,8 @@ SCENE_ARRAYS = ("materials",)  # arrays of tables: [[materials]] (holorender.mat
 class SceneFile:
     """A scene file read: its ``path``, the ``source`` it names (resolved against the file's
     folder), its render ``settings`` (checked, by key) and its ``tables`` (``[spherize]``,
-    ``[cloud]``, ``[atoms]``, ``[golden]``, the list of ``[[materials]]``; raw, for the tools that read
-    them)."""
+    ``[cloud]``, ``[atoms]``, ``[golden]``, the list of ``[[materials]]``; raw, for the tools
+    that read them)."""
     path: Path
     source: Path
     settings: dict

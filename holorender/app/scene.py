@@ -26,11 +26,11 @@ from pathlib import Path
 from typing import Callable, Mapping
 
 from .. import formats
-from ..config import RenderSettings, SceneFile, plain, preview_layer, read_scene_file
-from ..errors import InputError
 from ..atoms.frames import AtomFrames, Atoms
 from ..atoms.style import AtomOptions, material_groups as atom_groups
 from ..atoms.style import to_spheres as atom_spheres
+from ..config import RenderSettings, SceneFile, plain, preview_layer, read_scene_file
+from ..errors import InputError
 from ..geometry.normals import smooth_triangles
 from ..material_groups import Labels, MaterialGroup, apply_groups, read_groups
 from ..formats.iof import write_iof

@@ -169,9 +169,12 @@ def build_parser() -> Parser:
                "  holorender render scenes/fig15-mesh-filled.toml --as-mesh -o mesh.png\n"
                "  holorender render scenes/fig15-mesh-filled.toml --compare -o fig15.png\n"
                "  holorender render scenes/molecule.toml -o molecule.png\n"
-               "  holorender render scenes/4e43.pdb.gz --hide water --atom-color-by chain -o 4e43.png\n"
-               "  holorender render scenes/cristobalite.cif --atom-style ball-and-stick --repeat 2,2,2 -o sio2.png\n"
-               "  holorender render scenes/lj.dump --frame -1 --atom-colors 1=0.9,0.5,0.1 -o lj.png\n"
+               "  holorender render scenes/4e43.pdb.gz --hide water --atom-color-by chain "
+               "-o 4e43.png\n"
+               "  holorender render scenes/cristobalite.cif --atom-style ball-and-stick "
+               "--repeat 2,2,2 -o sio2.png\n"
+               "  holorender render scenes/lj.dump --frame -1 --atom-colors 1=0.9,0.5,0.1 "
+               "-o lj.png\n"
                "  holorender render scan.ply --map emission=temperature --emission-colormap "
                "inferno -o scan.png")
     add_sources(cmd)
@@ -204,7 +207,7 @@ def build_parser() -> Parser:
                      compare=False)
 
     cmd = commands.add_parser(
-        "spherize", help="turn a mesh, .iof or .tfo into a sphere scene file",
+        "spherize", help="turn a mesh, .iof, .tfo or atoms into a sphere scene file",
         description="Build objects of spheres (the thesis' CreateSceneFile): a mesh (.off .obj "
                     ".ply .stl .glb), an .iof or a .tfo file becomes spheres, each "
                     "Phong-shaded, written as .scf (or a .ply of spheres); a molecule, "
