@@ -2,9 +2,10 @@
 
 Bonds by distance follow ASE's rule (``ase.neighborlist.natural_cutoffs``): atoms ``i`` and
 ``j`` are bonded when closer than ``tolerance * (r_i + r_j)``, ``r`` their covalent radii.
-ASE's ``neighbor_list`` itself took 7.4 s for the bonds of 101,080 silicon atoms in a
-periodic cell (2 cores) and, without a cell, tried to allocate 152 GiB for its pairs; the same
-rule through one ``scipy.spatial.cKDTree`` takes a fraction of a second, so it is used here.
+ASE's ``neighbor_list`` itself took 7.4 s and 15 s (two runs, 2 shared cores) for the bonds
+of 101,080 silicon atoms in a periodic cell and, without a cell, tried to allocate 152 GiB
+for its pairs; the same rule through one ``scipy.spatial.cKDTree`` takes 0.6 s (0.3 s
+without a cell) and finds the same bonds, so it is used here (``benchmarks/bench_bonds.py``).
 Periodic cells (any shape) are handled with ghost atoms: the images, within the largest
 cutoff of the cell, of the atoms near its faces.
 
