@@ -17,10 +17,13 @@ Cartesian with the box); ``id`` the ids, ``type`` the types (numbers or LAMMPS t
 column (image flags ``ix iy iz``, ``q``, ``vx``, ``c_pe``, ...) a numeric property by its
 name. The atom count may change from frame to frame.
 
-The numeric block is parsed in bulk by pandas' C parser: 1,000,000 atoms of ``id type x y
-z`` at full precision (a 66 MB frame) in about 0.4 s on 2 cores, OVITO's ``import_file`` +
-``compute`` 0.38 s on the same file; NumPy's ``fromstring`` 2.3 s, ``loadtxt`` 2.2 s,
-orjson over the block made JSON 0.9 s (see ``benchmarks/bench_science.py``).
+The atom lines are parsed in bulk by pandas' C parser, in chunks straight from the file (a
+frame's bytes are never held whole): 1,000,000 atoms of ``id type x y z`` at full precision
+(a 64 MB frame) in 0.26–0.9 s on 2 busy cores, against OVITO 3.17's ``import_file`` +
+``compute`` 0.20–0.76 s on the same file in the same runs; NumPy's ``fromstring`` took 2.3 s,
+``loadtxt`` 2.2 s, orjson over the lines made JSON 0.9 s (``benchmarks/bench_science.py``).
+Lines of single spaces, as LAMMPS writes them, are split on one space (twice as fast);
+any other spacing is read again by runs of whitespace.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from __future__ import annotations
 import io
 import mmap
 import os
+import warnings
 
 import numpy as np
 
@@ -38,6 +42,7 @@ from .base import read_error
 
 _TIMESTEP = b"ITEM: TIMESTEP"
 _POSITIONS = (("x", "y", "z"), ("xu", "yu", "zu"), ("xs", "ys", "zs"), ("xsu", "ysu", "zsu"))
+_HEAD = 1 << 16  # bytes read first for a frame's header
 _STRINGS = ("element",)  # columns of words
 _WORDS = ("element", "type")  # type may be words too (LAMMPS type labels)
 
@@ -52,7 +57,9 @@ def read_dump(path) -> AtomFrames:
                 raise InputError(f"{name}: no atoms (the file is empty)")
             with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as mm:
                 offsets = _frame_offsets(mm)
-                if not offsets or mm[:offsets[0]].strip():
+                # dump_modify units / time put their items before the first TIMESTEP
+                before = mm[:offsets[0]].strip() if offsets else b""
+                if not offsets or (before and not before.startswith(b"ITEM:")):
                     raise InputError(f"{name}:1: not a LAMMPS dump (expected "
                                      "'ITEM: TIMESTEP')")
     except OSError as e:
@@ -79,9 +86,15 @@ class _Place:
         self.name, self.index, self.start = name, index, start
 
     def line(self, offset_in_frame: int = 0) -> int:
+        left, lines = self.start + offset_in_frame, 1
         with open(self.name, "rb") as f:
-            before = f.read(self.start + offset_in_frame)
-        return before.count(b"\n") + 1
+            while left > 0:  # in pieces: the frame may be gigabytes into the file
+                piece = f.read(min(left, 1 << 24))
+                if not piece:
+                    break
+                lines += piece.count(b"\n")
+                left -= len(piece)
+        return lines
 
     def error(self, message: str, offset_in_frame: int = 0, lines_after: int = 0):
         line = self.line(offset_in_frame) + lines_after
@@ -93,20 +106,21 @@ def _frame(name: str, index: int, start: int, end: int) -> Atoms:
     try:
         with open(name, "rb") as f:
             f.seek(start)
-            block = f.read(end - start)
+            head = f.read(min(end - start, _HEAD))
+            atoms_at = head.find(b"\nITEM: ATOMS")
+            body_at = head.find(b"\n", atoms_at + 1) if atoms_at >= 0 else -1
+            if body_at < 0 and len(head) < end - start:  # a header longer than _HEAD
+                head += f.read(end - start - len(head))
+                atoms_at = head.find(b"\nITEM: ATOMS")
+                body_at = head.find(b"\n", atoms_at + 1) if atoms_at >= 0 else -1
+            if atoms_at < 0:
+                raise place.error("no 'ITEM: ATOMS' line (the file is truncated?)")
+            body_at = end - start if body_at < 0 else body_at + 1
+            header = _header(head[:atoms_at].decode("ascii", errors="replace"), place)
+            columns = head[atoms_at + 13:body_at].decode("ascii", errors="replace").split()
+            table = _table(f, start + body_at, end, columns, header["count"], place, body_at)
     except OSError as e:
         raise read_error(name, e) from None
-    if len(block) < end - start:
-        raise place.error("the file is shorter than when it was scanned")
-    atoms_at = block.find(b"\nITEM: ATOMS")
-    if atoms_at < 0:
-        raise place.error("no 'ITEM: ATOMS' line (the file is truncated?)")
-    body_at = block.find(b"\n", atoms_at + 1)
-    body_at = len(block) if body_at < 0 else body_at + 1
-    header = _header(block[:atoms_at].decode("ascii", errors="replace"), place)
-    columns = block[atoms_at + 13:body_at].decode("ascii", errors="replace").split()
-    table = _table(block, body_at, columns, header["count"], place)
-    del block
     cell, origin, pbc = header["box"]
     positions = _positions(table, columns, cell, origin, place, atoms_at, body_at)
     bad = ~np.isfinite(positions).all(axis=1)
@@ -125,8 +139,7 @@ def _frame(name: str, index: int, start: int, end: int) -> Atoms:
                  elements=normal_case(table["element"]) if "element" in table else None,
                  types=_words(table["type"]) if "type" in table else None,
                  radii=radii,
-                 ids=_numeric(table, "id", place, body_at).astype(np.int64)
-                 if "id" in table else None,
+                 ids=_ids(table, place, body_at) if "id" in table else None,
                  properties=properties, cell=cell, origin=origin, pbc=pbc,
                  timestep=header["timestep"], source=f"{name}[{index}]")
 
@@ -185,9 +198,29 @@ def _box(rows: np.ndarray, flags: list[str]):
     return np.diag(rows[:, 1] - rows[:, 0]), rows[:, 0].copy(), pbc
 
 
-def _table(block: bytes, body_at: int, columns: list[str], count: int, place: _Place):
-    """The frame's atom lines (``block`` from byte ``body_at`` on) as a pandas DataFrame of
-    the named columns, ``count`` rows."""
+class _Range(io.RawIOBase):
+    """The bytes ``start:end`` of an open file, read from it as they are asked for: pandas
+    parses a frame in chunks, never the whole frame held twice, nor past its end."""
+
+    def __init__(self, file, start: int, end: int):
+        super().__init__()
+        self.file, self.left = file, end - start
+        file.seek(start)
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, buffer) -> int:
+        size = min(len(buffer), self.left)
+        got = self.file.readinto(memoryview(buffer)[:size]) if size > 0 else 0
+        self.left -= got
+        return got
+
+
+def _table(file, start: int, end: int, columns: list[str], count: int, place: _Place,
+           body_at: int):
+    """The frame's atom lines (bytes ``start:end`` of ``file``) as a pandas DataFrame of the
+    named columns, ``count`` rows."""
     import pandas as pd
 
     if count == 0:
@@ -195,26 +228,35 @@ def _table(block: bytes, body_at: int, columns: list[str], count: int, place: _P
     if len(set(columns)) != len(columns) or not columns:
         raise place.error(f"ITEM: ATOMS: the column names {' '.join(columns)!r} are "
                           "missing or repeated", body_at - 1)
-    stream = io.BytesIO(block)  # shares the bytes: the block is not copied
     # one space between words, as LAMMPS writes them, parses twice as fast as runs of
     # whitespace; any other spacing shows as a ParserError or a column of words ("" where
     # two spaces meet), and is read again
+    table = None
     for sep in (" ", r"\s+"):
-        stream.seek(body_at)
-        try:
-            table = pd.read_csv(stream, sep=sep, header=None, names=columns, nrows=count,
-                                dtype={c: str for c in _STRINGS if c in columns},
-                                engine="c", na_filter=False, index_col=False)
-        except pd.errors.ParserError:
-            continue
-        except pd.errors.EmptyDataError:
-            break
+        stream = io.BufferedReader(_Range(file, start, end), 1 << 20)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", pd.errors.ParserWarning)
+            try:
+                parsed = pd.read_csv(stream, sep=sep, header=None, names=columns,
+                                     nrows=count, engine="c", na_filter=False,
+                                     index_col=False,
+                                     dtype={c: str for c in _STRINGS if c in columns})
+            except pd.errors.ParserError:
+                continue
+            except pd.errors.EmptyDataError:
+                break
+        if any(issubclass(w.category, pd.errors.ParserWarning) for w in caught):
+            continue  # more words on the lines than names: pandas would drop the last
+        table = parsed
         words = [c for c in columns if table[c].dtype.kind == "O" and c not in _WORDS]
         if len(table) == count and not words:
             return table
-    error = _shape_error(block[body_at:], len(columns), count, place, body_at)
+    file.seek(start)  # the error path: the lines one by one
+    error = _shape_error(file.read(end - start), len(columns), count, place, body_at)
     if error is not None:
         raise error
+    if table is None:
+        raise place.error("the atom lines could not be read", body_at)
     return table  # a word where a number belongs: the column says which
 
 
@@ -249,6 +291,14 @@ def _numeric(table, column: str, place: _Place, body_at: int) -> np.ndarray:
         raise place.error(f"{column}: {values[bad[0]]!r} is not a number", body_at,
                           int(bad[0]))
     return converted
+
+
+def _ids(table, place: _Place, body_at: int) -> np.ndarray:
+    """The ``id`` column as int64, exact (LAMMPS' 64-bit ids may pass 2^53)."""
+    values = table["id"].to_numpy()
+    if values.dtype.kind in "iu":
+        return values.astype(np.int64, copy=False)
+    return _numeric(table, "id", place, body_at).astype(np.int64)
 
 
 def _words(values) -> np.ndarray:

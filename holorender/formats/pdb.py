@@ -6,7 +6,8 @@ file has none), ``ids`` (the atom serials), ``properties`` ``b_factor`` (Å²), 
 and ``residue_number`` (the author's), ``labels`` ``atom_name``, ``residue`` (its three-letter
 name) and ``chain`` (the author's chain id), the crystal's ``cell`` where the file gives one
 (CRYST1 / ``_cell``; ``pbc`` stays False: the atoms are the asymmetric unit, not a periodic
-system) and, for a PDB file, the ``bonds`` of its CONECT records.
+system) and the ``bonds`` the file lists: a PDB file's CONECT records, an mmCIF's
+``_struct_conn`` (disulfides, links, metal coordination; not those to symmetry mates).
 
 Alternate locations are resolved per residue: the conformer of highest occupancy (summed over
 the residue's atoms; the first letter on a tie) is kept, the others dropped. Hydrogens and
@@ -32,7 +33,7 @@ import numpy as np
 
 from ..atoms import AtomFrames, Atoms
 from ..errors import InputError
-from .atom_common import check_positions, head, library_error, normal_case
+from .atom_common import check_positions, head, library_error, normal_case, read_text_bytes
 
 WATERS = ("HOH", "WAT", "H2O", "DOD", "D2O", "SOL", "TIP", "TIP3", "TIP4", "SPC")
 HYDROGENS = ("H", "D")  # deuterium too: neutron structures
@@ -43,12 +44,20 @@ _TAGS = ("id", "type_symbol", "label_atom_id", "label_alt_id", "label_comp_id",
 _NUMBERS = {"id", "auth_seq_id", "Cartn_x", "Cartn_y", "Cartn_z", "occupancy",
             "B_iso_or_equiv", "pdbx_PDB_model_num"}
 _DDL2_TAG = re.compile(rb"^\s*_[A-Za-z0-9_\[\]]+\.[A-Za-z0-9_]", re.M)
+_MMCIF_ATOMS = re.compile(rb"^\s*_atom_site\.", re.M)
+_CRYSTAL_ATOMS = re.compile(rb"^\s*_atom_site_", re.M)
 
 
 def cif_is_macromolecule(path) -> bool:
-    """Whether a ``.cif`` is PDBx/mmCIF (``_category.item`` tags, as ``_atom_site.Cartn_x``)
-    rather than a small-molecule crystal's CIF (``_atom_site_fract_x``, no dots)."""
-    return bool(_DDL2_TAG.search(head(path)))
+    """Whether a ``.cif`` is PDBx/mmCIF (``_atom_site.Cartn_x``) rather than a small-molecule
+    crystal's CIF (``_atom_site_fract_x``): by its atom tags where its first 64 kB show them,
+    else by its other tags (mmCIF's are all ``_category.item``)."""
+    text = head(path)
+    if _MMCIF_ATOMS.search(text):
+        return True
+    if _CRYSTAL_ATOMS.search(text):
+        return False
+    return bool(_DDL2_TAG.search(text))
 
 
 def is_hydrogen(atoms: Atoms) -> np.ndarray:
@@ -88,16 +97,23 @@ def read_macromolecule(path, hydrogens: bool = True, waters: bool = True) -> Ato
     import gemmi
 
     try:
-        if cif_is_macromolecule(name) and not _is_pdb_name(name):
+        mmcif = cif_is_macromolecule(name) and not _is_pdb_name(name)
+        if mmcif:
             block = gemmi.cif.read(name).sole_block()
-            conect = {}
+            conect = None
         else:
             structure = gemmi.read_structure(name, merge_chain_parts=False)
-            block = structure.make_mmcif_block(gemmi.MmcifOutputGroups(False, atoms=True, cell=True))
+            groups = gemmi.MmcifOutputGroups(False, atoms=True, cell=True)
+            block = structure.make_mmcif_block(groups)
             conect = structure.conect_map
     except (RuntimeError, ValueError) as e:  # gemmi's parse errors, one line
         raise library_error(name, None, e) from None
     columns = _columns(block)
+    if columns is not None and not mmcif:
+        # gemmi numbers the block's atoms 1, 2, ...: the file's serials are its own
+        serials = _pdb_serials(name, len(columns["id"]))
+        if serials is not None:
+            columns["id"] = serials
     cell = _cell(block, gemmi)
     if columns is None:
         raise InputError(f"{name}: no atoms (no ATOM/HETATM records or _atom_site loop)")
@@ -109,7 +125,12 @@ def read_macromolecule(path, hydrogens: bool = True, waters: bool = True) -> Ato
     keep = _altloc_kept(columns, numbers)
     models, first = np.unique(numbers["pdbx_PDB_model_num"], return_index=True)
     models = models[np.argsort(first)]  # in the file's order
-    bonds = _conect_pairs(conect)
+    # bonds: a PDB file's CONECT serials, an mmCIF's struct_conn partners (by atom key)
+    bonds, key = _conect_pairs(conect) if conect is not None else _struct_conn(block), None
+    if conect is None and len(bonds):
+        key = _atom_key(columns["auth_asym_id"],
+                        numbers["auth_seq_id"].astype(np.int64).astype(str),
+                        columns["pdbx_PDB_ins_code"], columns["label_atom_id"])
     many = len(models) > 1
 
     def frame(i: int) -> Atoms:
@@ -130,7 +151,8 @@ def read_macromolecule(path, hydrogens: bool = True, waters: bool = True) -> Ato
             labels={"atom_name": columns["label_atom_id"][rows],
                     "residue": columns["label_comp_id"][rows],
                     "chain": columns["auth_asym_id"][rows]},
-            cell=cell, bonds=_rows_of(bonds, ids), source=source)
+            cell=cell, bonds=_rows_of(bonds, ids if key is None else key[rows]),
+            source=source)
         if not hydrogens:
             atoms = without_hydrogens(atoms)
         if not waters:
@@ -138,6 +160,22 @@ def read_macromolecule(path, hydrogens: bool = True, waters: bool = True) -> Ato
         return atoms
 
     return AtomFrames(len(models), frame, name)
+
+
+def _pdb_serials(name: str, count: int) -> list[str] | None:
+    """The serial numbers of a PDB file's ATOM/HETATM records, in file order (the order of
+    gemmi's block, chain parts not merged); None if they are not all decimal (hybrid-36) or
+    do not match the block's ``count`` atoms."""
+    data = np.frombuffer(read_text_bytes(name), np.uint8)
+    starts = np.concatenate([[0], np.flatnonzero(data == 10) + 1])
+    starts = starts[starts + 11 <= len(data)]
+    fields = data[starts[:, None] + np.arange(11)].view("S11").ravel()
+    records = np.strings.slice(fields, 0, 6)
+    serials = np.char.strip(np.strings.slice(fields[(records == b"ATOM  ") |
+                                                    (records == b"HETATM")], 6, 11))
+    if len(serials) != count or not np.char.isdigit(serials).all():
+        return None
+    return serials.astype(str).tolist()
 
 
 def _is_pdb_name(name: str) -> bool:
@@ -229,6 +267,30 @@ def _cell(block, gemmi) -> np.ndarray | None:
     return np.array(cell.orth.mat.tolist(), dtype=np.float64).T
 
 
+def _atom_key(chain, number, code, atom) -> np.ndarray:
+    """``(N,)`` str keys naming atoms as struct_conn does: chain, residue number, insertion
+    code, atom name (one conformer of each is kept, so the key is one atom of a model)."""
+    code = np.where(np.isin(code, ("?", ".")), "", code)
+    return np.char.add(np.char.add(np.char.add(chain, "/"), np.char.add(number, code)),
+                       np.char.add("/", atom))
+
+
+def _struct_conn(block) -> np.ndarray:
+    """An mmCIF's ``_struct_conn`` partners as ``(B, 2)`` atom keys (:func:`_atom_key`);
+    links to a symmetry mate (not ``1_555``) are left out: their partner is not in the file."""
+    sides = [[f"ptnr{k}_auth_asym_id", f"ptnr{k}_auth_seq_id", f"pdbx_ptnr{k}_PDB_ins_code",
+              f"ptnr{k}_label_atom_id", f"ptnr{k}_symmetry"] for k in (1, 2)]
+    tags = [t for side in sides for t in side]
+    table = block.find("_struct_conn.", [tags[0], *("?" + t for t in tags[1:])])
+    if not table.width() or not len(table):
+        return np.zeros((0, 2), str)
+    values = [_strings(list(table.column(k))) if table.has_column(k)
+              else np.full(len(table), "?") for k in range(len(tags))]
+    keys = [_atom_key(*values[5 * k:5 * k + 4]) for k in (0, 1)]
+    same = (np.isin(values[4], ("1_555", "?", ".")) & np.isin(values[9], ("1_555", "?", ".")))
+    return np.column_stack(keys)[same]
+
+
 def _conect_pairs(conect: dict) -> np.ndarray:
     """The CONECT records as ``(B, 2)`` serial pairs, each bond once."""
     pairs = np.array([(a, b) for a, partners in conect.items() for b in partners],
@@ -238,7 +300,8 @@ def _conect_pairs(conect: dict) -> np.ndarray:
 
 
 def _rows_of(pairs: np.ndarray, ids: np.ndarray) -> np.ndarray | None:
-    """Serial pairs as pairs of rows of this frame (bonds to atoms not in it dropped)."""
+    """Pairs of serials (or atom keys) as pairs of rows of this frame, where ``ids`` are the
+    rows' serials (keys); bonds to atoms not in it dropped."""
     if not len(pairs):
         return None
     order = np.argsort(ids, kind="stable")
