@@ -4,7 +4,7 @@ coloring (holorender.pointcloud), and a scene file's [cloud] table."""
 import numpy as np
 import pytest
 
-from holorender import formats
+from holorender import formats, pointcloud
 from holorender.app.scene import Overrides, load_scene
 from holorender.colors import srgb_to_linear
 from holorender.errors import InputError
@@ -252,6 +252,18 @@ def test_automatic_radius_on_a_lattice():
     np.testing.assert_allclose(spheres.radii, 0.05, rtol=1e-6)
     spheres = to_spheres(Cloud(lattice()), CloudOptions(radius_fraction=0.25))
     np.testing.assert_allclose(spheres.radii, 0.025, rtol=1e-6)
+
+
+def test_automatic_radius_of_a_large_cloud_from_a_sample_of_its_points(monkeypatch):
+    # past RADIUS_SAMPLE points the median comes from a seeded sample: close to the whole
+    # cloud's, and the same every time
+    points = np.random.default_rng(5).uniform(size=(40_000, 3))
+    whole = pointcloud.automatic_radius(points)
+    monkeypatch.setattr(pointcloud, "RADIUS_SAMPLE", 4_000)
+    sampled = pointcloud.automatic_radius(points)
+    assert sampled != whole  # the sample was used
+    assert sampled == pytest.approx(whole, rel=0.02)
+    assert pointcloud.automatic_radius(points) == sampled
 
 
 def test_subsampling_reproducible_and_exact():

@@ -42,12 +42,23 @@ _SYMBOLS = {**atomic_numbers, "D": 1, "T": 1}
 def atomic_numbers_of(symbols: np.ndarray) -> np.ndarray:
     """int64 ``(N,)`` atomic numbers of the element ``symbols`` ``(N,)`` (any case:
     ``"FE"`` is iron); 0 for a symbol the table does not know (or has no color for)."""
-    names, inverse = np.unique(np.asarray(symbols, dtype=str), return_inverse=True)
+    names, inverse = distinct(symbols)
     # one lookup per distinct symbol, not per atom
     numbers = np.array([_SYMBOLS.get(n[:1].upper() + n[1:].lower(), 0) for n in names],
                        np.int64)
     numbers[numbers >= len(_COLORS)] = 0
-    return numbers[inverse.reshape(-1)]
+    return numbers[inverse]
+
+
+def distinct(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(names, inverse)``: the distinct strings of ``values`` ``(N,)``, sorted, and the
+    index of each value's name, int64 ``(N,)``, as ``np.unique(..., return_inverse=True)``
+    gives them; pandas' hashing takes 0.1 s over a million types where NumPy's sort of
+    strings takes 0.9 s."""
+    import pandas  # only when there are names to tell apart
+
+    inverse, names = pandas.factorize(np.asarray(values, dtype=str), sort=True)
+    return np.asarray(names, dtype=str), inverse.astype(np.int64)
 
 
 def element_colors(numbers: np.ndarray) -> np.ndarray:
@@ -70,12 +81,12 @@ def category_colors(values: np.ndarray) -> np.ndarray:
     than ten, repeating beyond twenty), in natural order: type ``"2"`` before ``"10"``."""
     import matplotlib  # only when categories are colored
 
-    names, inverse = np.unique(np.asarray(values, dtype=str), return_inverse=True)
+    names, inverse = distinct(values)
     order = sorted(range(len(names)), key=lambda k: _natural(names[k]))
     rank = np.empty(len(names), np.int64)
     rank[order] = np.arange(len(names))
     palette = np.asarray(matplotlib.colormaps["tab10" if len(names) <= 10 else "tab20"].colors)
-    return srgb_to_linear(palette[rank % len(palette)])[inverse.reshape(-1)]
+    return srgb_to_linear(palette[rank % len(palette)])[inverse]
 
 
 def _natural(name: str):
