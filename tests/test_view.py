@@ -191,8 +191,11 @@ def test_the_pickers_rebuild_and_refuse_bad_values(pile_file):
 @pytest.fixture
 def served(viewer, tmp_path):
     """``(server, url)``: a ViewServer over ``viewer`` on a free port, its loop on a
-    thread; stopped afterwards."""
-    server = ViewServer(viewer, folder=tmp_path)
+    thread, writing into ``tmp_path``; the lines it says are ``server.said``. Stopped
+    afterwards."""
+    said = []
+    server = ViewServer(viewer, folder=tmp_path, announce=said.append)
+    server.said = said
     loop = asyncio.new_event_loop()
     url = loop.run_until_complete(server.start(listen(0)))
     thread = threading.Thread(target=loop.run_forever, daemon=True)
@@ -203,12 +206,20 @@ def served(viewer, tmp_path):
     thread.join(10)
 
 
-def talk(url, script):
-    """Open a WebSocket to the server at ``url`` and run ``script(ws)`` (a coroutine
-    function) against it; its result."""
+def socket_url(url, token=None) -> str:
+    """The socket's URL of the page at ``url`` (``http://HOST:PORT/?token=T``), with the
+    page's token or ``token``."""
+    base, _, given = url.partition("/?token=")
+    return f"{base}/ws?token={given if token is None else token}"
+
+
+def talk(url, script, **connect):
+    """Open a WebSocket to the server whose page is at ``url``, as its page does (with the
+    token) but for ``connect``'s arguments to ``ws_connect`` (``headers``, ``origin``), and
+    run ``script(ws)`` (a coroutine function) against it; its result."""
     async def run():
         async with aiohttp.ClientSession() as session:
-            async with session.ws_connect(url + "ws") as ws:
+            async with session.ws_connect(socket_url(url), **connect) as ws:
                 return await script(ws)
     return asyncio.run(run())
 
@@ -250,6 +261,7 @@ def test_the_server_listens_on_loopback_and_answers_bad_requests_with_errors(ser
     assert replies[5].startswith("look: must be one of")
     assert "outside the 48x36 image" in replies[6]
     assert replies[7] == "save: needs a file name"
+    assert server.said == []  # nothing refused
     assert frame["spp"] >= 1 and len(frame["camera"]["look_from"]) == 3
 
 
@@ -281,7 +293,7 @@ def test_two_tabs_see_one_scene_and_a_closed_tab_is_dropped(served):
     async def script(ws):
         await next_message(ws, "frame")
         async with aiohttp.ClientSession() as session:
-            async with session.ws_connect(url + "ws") as other:
+            async with session.ws_connect(socket_url(url)) as other:
                 await next_message(other, "frame")
                 tabs = len(server.tabs)
                 await other.send_str(json.dumps({"op": "set", "key": "lighting",
@@ -408,8 +420,8 @@ def test_the_command_prints_the_url_serves_the_page_and_stops_on_ctrl_c(pile_fil
     process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
     try:
         line = process.stderr.readline()
-        url = re.fullmatch(r"holorender view: (http://127\.0\.0\.1:\d+/) \(Ctrl-C stops\)\n",
-                           line)[1]
+        url = re.fullmatch(r"holorender view: (http://127\.0\.0\.1:\d+/\?token=[\w-]{43}) "
+                           r"\(Ctrl-C stops\)\n", line)[1]
         with urllib.request.urlopen(url, timeout=30) as response:
             page = response.read().decode()
         assert "<title>holorender view</title>" in page

@@ -173,11 +173,15 @@ def video(args) -> int:
 # --------------------------------------------------------------------------- the viewer
 def view(args) -> int:
     """``holorender view``: serve the page until Ctrl-C."""
+    from ..view.security import OutputFolder
     from ..view.server import ViewServer, listen  # aiohttp is loaded for this command alone
 
-    sock = listen(args.port)  # a port in use says so before the scene is built
+    sock = listen(args.port)  # a port in use, or a bad folder, says so before the scene is built
+    folder = OutputFolder(args.out_dir)
     announce = announcer(args)
-    server = ViewServer(Viewer(load_scene(args.sources[0], overrides(args)), announce))
+    # refusals are said even with --quiet: someone tried to use the server
+    server = ViewServer(Viewer(load_scene(args.sources[0], overrides(args)), announce),
+                        folder, args.token, announce=to_stderr)
 
     def ready(url):
         say(f"holorender view: {url} (Ctrl-C stops)")

@@ -21,6 +21,7 @@ from ..app.turntable import DEGREES, FRAMES
 from ..config import Boolean, Choice, Invalid, Number, Optional, RenderSettings, Whole
 from ..objects import SpherizeOptions
 from ..pointcloud import CloudOptions
+from ..view.security import TOKEN, TOKEN_RULE
 
 GROUP_TITLES = {
     "image": "image",
@@ -73,6 +74,13 @@ def text_type(check):
         except Invalid as exc:
             raise argparse.ArgumentTypeError(str(exc)) from None
     return parse
+
+
+def token_type(text: str) -> str:
+    """``--token``'s check; its error does not repeat the secret."""
+    if not TOKEN.fullmatch(text):
+        raise argparse.ArgumentTypeError(f"must be {TOKEN_RULE} (it goes in the URL as it is)")
+    return text
 
 
 def shown_default(f) -> str:
@@ -271,18 +279,35 @@ def build_parser() -> Parser:
                     "camera moves, quick frames follow it; when it stops, samples gather up "
                     "to --spp. Pickers change the look, material, lighting and background; "
                     "'Save view' writes a .toml scene file that 'holorender render' renders "
-                    "as seen, 'Render' renders the still from the page. The render flags set "
-                    "the image size, the samples and the rest; Ctrl-C stops the server.",
+                    "as seen, 'Render' renders the still from the page; both go into one "
+                    "folder, by file name, and replace a file the server did not write only "
+                    "once the page confirms. The render flags set the image size, the "
+                    "samples and the rest; Ctrl-C stops the server.\n\n"
+                    "The server answers only the page it handed out: the URL it prints (and "
+                    "opens) carries a token made for this launch, and requests that lack it, "
+                    "or come from another web page or host name, are refused.",
         epilog="examples:\n"
                "  holorender view scenes/palm.toml\n"
                "  holorender view scenes/atoms.scf --width 480 --height 360 --spp 256 "
                "--port 8800 --no-browser\n"
-               "  holorender view scenes/bunny_adaptive.off --quality 2")
+               "  holorender view scenes/bunny_adaptive.off --quality 2\n"
+               "  holorender view scenes/palm.toml --out-dir shots/   # views and stills "
+               "go into shots/\n"
+               "  holorender view scenes/palm.toml --port 8800 --token palm-bookmark-0123456789"
+               "   # a URL that stays the same")
     add_sources(cmd, many=False)
     cmd.add_argument("--port", type=text_type(Whole(0, 65536, "a port, 0 .. 65535")), default=0,
                      help="port on 127.0.0.1 (default: a free one)")
     cmd.add_argument("--browser", action=argparse.BooleanOptionalAction, default=True,
                      help="open the page in the default browser (default: on)")
+    cmd.add_argument("--token", type=token_type, metavar="TOKEN",
+                     help="the secret the page's URL carries (default: a new random one each "
+                          f"launch); {TOKEN_RULE}. A fixed one keeps a bookmark working from "
+                          "launch to launch; mind that other users of the machine can read a "
+                          "command line (ps)")
+    cmd.add_argument("--out-dir", metavar="DIR",
+                     help="the folder the page's saved views and stills go into, by file name "
+                          "(default: the folder view is started in; created if missing)")
     add_quiet(cmd)
     add_option_flags(cmd)
     cmd.set_defaults(run="view")

@@ -1,18 +1,29 @@
 """``holorender view``'s web server: the page, and a WebSocket per tab for its frames.
 
-Bound to 127.0.0.1 only. Each tab that opens the page gets a
-:class:`~holorender.app.view.View` of the one :class:`~holorender.app.view.Viewer` (so all
-tabs see the same scene, each with its own camera) and a WebSocket: the page sends what the
-user does as JSON (``{"op": "orbit", "azimuth": -3, "elevation": 1}``), the server sends
-each frame as a JSON line of numbers followed by the PNG itself. Every render runs on one
-thread, in turn (Dr.Jit already uses every core); a tab with nothing left to refine costs
-nothing, and a closed tab's view is dropped.
+Bound to 127.0.0.1 only, and answering only the page it handed out (:mod:`.security`: the
+``Host`` and ``Origin`` checks and the launch's token, which the URL of :meth:`ViewServer.start`
+carries). Each tab that opens the page gets a :class:`~holorender.app.view.View` of the one
+:class:`~holorender.app.view.Viewer` (so all tabs see the same scene, each with its own
+camera) and a WebSocket: the page sends what the user does as JSON (``{"op": "orbit",
+"azimuth": -3, "elevation": 1}``), the server sends each frame as a JSON line of numbers
+followed by the PNG itself. Every render runs on one thread, in turn (Dr.Jit already uses
+every core); a tab with nothing left to refine costs nothing, and a closed tab's view is
+dropped.
 
 The operations (``op``): ``orbit`` (``azimuth``, ``elevation`` in degrees), ``zoom``
 (``factor``), ``pan`` (``right``, ``up``: fractions of the distance), ``recenter`` (``x``,
 ``y``: image pixels), ``reset``, ``set`` (``key``, ``value``: look, material, lighting,
-background), ``save`` (``path`` of a .toml scene file), ``render`` (``path`` of a PNG or EXR
-still). A bad one is answered ``{"type": "error", "message": ...}``; the server goes on.
+background), ``save`` (``path``: the name of a .toml scene file), ``render`` (``path``: the
+name of a PNG or EXR still). Files go into the server's folder by name; a file there that the
+server did not write is answered ``{"type": "exists", ...}`` and replaced only when the page
+sends the request again with ``"overwrite": true``. A bad request is answered ``{"type":
+"error", "message": ...}``; the server goes on.
+
+What a tab may cost is bounded: a message of at most :data:`MAX_MESSAGE` bytes (a longer one
+closes that socket), :data:`MAX_TABS` tabs at once, :data:`INBOX` requests waiting per tab
+(camera moves in a row merge into one; beyond that the socket is not read, and TCP makes the
+sender wait), one still at a time per tab, and a tab whose page stops reading for
+:data:`SEND_TIMEOUT` seconds is dropped.
 
     ViewServer(viewer).serve_forever(listen(0), on_ready=print)   # until Ctrl-C
 """
@@ -20,6 +31,7 @@ still). A bad one is answered ``{"type": "error", "message": ...}``; the server 
 from __future__ import annotations
 
 import asyncio
+import collections
 import contextlib
 import io
 import json
@@ -30,15 +42,25 @@ from concurrent.futures import ThreadPoolExecutor
 from importlib.resources import files
 from pathlib import Path
 
-from aiohttp import WSMsgType, web
+from aiohttp import WSCloseCode, WSMsgType, web
 
 from ..app.view import View, Viewer
-from ..errors import InputError
+from ..errors import InputError, to_stderr
+from .security import Gate, OutputFolder, Refusals, Unasked, checked_token, new_token, shown
 
 HOST = "127.0.0.1"
 PAGE = files(__package__).joinpath("page.html")
 CAMERA_OPS = {"orbit": ("azimuth", "elevation"), "zoom": ("factor",), "pan": ("right", "up")}
 OPS = (*CAMERA_OPS, "reset", "recenter", "set", "save", "render")
+MAX_MESSAGE = 1 << 12  # bytes: the page's requests are tens of bytes, a file name at most 255
+MAX_TABS = 8  # open at once: each holds its samples, width x height x channels float64
+INBOX = 32  # requests of a tab waiting while it does one
+SEND_TIMEOUT = 10.0  # seconds a message may wait for a tab's page to read; then it is dropped
+PAGE_HEADERS = {  # see .security: the token in the page's URL stays there; no page frames it
+    "Referrer-Policy": "no-referrer", "Cache-Control": "no-store",
+    "X-Content-Type-Options": "nosniff", "X-Frame-Options": "DENY",
+    "Content-Security-Policy": "frame-ancestors 'none'; base-uri 'none'; form-action 'none'; "
+                               "object-src 'none'"}
 
 
 def listen(port: int = 0) -> socket.socket:
@@ -58,34 +80,42 @@ class StillStopped(Exception):
 
 
 class ViewServer:
-    """The page and the tabs' WebSockets over one :class:`Viewer`. ``folder``: where
-    relative paths of saved views and stills go (default: the working folder)."""
+    """The page and the tabs' WebSockets over one :class:`Viewer`. ``folder``: where the
+    page's saved views and stills go (a path or an :class:`~.security.OutputFolder`;
+    default: the working folder); ``token``: the secret the page and the socket must carry
+    (default: a new one, :func:`~.security.new_token`); ``announce``: the one-line notices of
+    refused requests and dropped tabs (default stderr)."""
 
-    def __init__(self, viewer: Viewer, folder=None):
+    def __init__(self, viewer: Viewer, folder=None, token: str | None = None, announce=None):
         self.viewer = viewer
-        self.folder = Path(folder or ".")
+        self.folder = folder if isinstance(folder, OutputFolder) else OutputFolder(folder)
+        self.token = new_token() if token is None else checked_token(token)
+        self.refused = Refusals(announce or to_stderr)
         self.pool = ThreadPoolExecutor(1, thread_name_prefix="holorender-view")
         self.tabs: set[Tab] = set()
+        self.opening = 0  # tabs past the gate whose views are not made yet
         self.stopping = False
-        self.runner = None
+        self.runner = self.gate = None
 
     # ---------------------------------------------------------------- serving
     async def start(self, sock: socket.socket) -> str:
-        """Serve on ``sock``; returns the page's URL."""
-        app = web.Application()
+        """Serve on ``sock``; returns the page's URL, with the token."""
+        port = sock.getsockname()[1]
+        self.gate = Gate(port, self.token)
+        app = web.Application(middlewares=[self.guard])
         app.router.add_get("/", self.page)
         app.router.add_get("/ws", self.socket)
         app.router.add_get("/favicon.ico", self.no_icon)
         self.runner = web.AppRunner(app, handle_signals=False, access_log=None)
         await self.runner.setup()
         await web.SockSite(self.runner, sock).start()
-        return f"http://{HOST}:{sock.getsockname()[1]}/"
+        return f"http://{HOST}:{port}/?token={self.token}"
 
     async def stop(self) -> None:
         """Close the tabs and the server; the render thread finishes its frame."""
         self.stopping = True
         for tab in list(self.tabs):
-            await tab.ws.close()
+            await tab.close()
         if self.runner is not None:
             await self.runner.cleanup()
         self.pool.shutdown(wait=True, cancel_futures=True)
@@ -106,16 +136,41 @@ class ViewServer:
             asyncio.run(main())
 
     # ---------------------------------------------------------------- handlers
+    @web.middleware
+    async def guard(self, request, handler):
+        """Every request passes the gate (see :mod:`.security`) or is refused with a 403."""
+        refusal = self.gate.refusal(request.headers.get("Host"), request.headers.get("Origin"),
+                                    request.query.get("token"),
+                                    needs_token=request.path in ("/", "/ws"))
+        if refusal is None:
+            return await handler(request)
+        kind, why = refusal
+        self.refused(kind, f"holorender view: refused {request.method} "
+                           f"{shown(request.path)}: {why}")
+        return web.Response(status=403, text=f"holorender view: refused: {why}\n")
+
     async def page(self, request) -> web.Response:
-        return web.Response(text=PAGE.read_text(encoding="utf-8"), content_type="text/html")
+        return web.Response(text=PAGE.read_text(encoding="utf-8"), content_type="text/html",
+                            headers=PAGE_HEADERS)
 
     async def no_icon(self, request) -> web.Response:
         return web.Response(status=204)
 
     async def socket(self, request) -> web.WebSocketResponse:
-        ws = web.WebSocketResponse(heartbeat=30, max_msg_size=1 << 16)
+        # no compression: frames are PNGs already, and nothing to inflate past the size limit
+        ws = web.WebSocketResponse(heartbeat=30, max_msg_size=MAX_MESSAGE, compress=False)
         await ws.prepare(request)
-        tab = Tab(self, ws, await self.run(self.viewer.new_view))
+        if len(self.tabs) + self.opening >= MAX_TABS:
+            self.refused("tabs", f"holorender view: refused a tab: {MAX_TABS} are open")
+            await ws.close(code=WSCloseCode.TRY_AGAIN_LATER,
+                           message=f"{MAX_TABS} tabs are open; close one".encode())
+            return ws
+        self.opening += 1
+        try:
+            view = await self.run(self.viewer.new_view)
+        finally:
+            self.opening -= 1
+        tab = Tab(self, ws, view, request.transport)
         self.tabs.add(tab)
         try:
             await tab.serve()
@@ -133,28 +188,39 @@ class ViewServer:
 
 
 class Tab:
-    """One open page: its view, its WebSocket, the loop that sends its frames."""
+    """One open page: its view, its WebSocket, and three loops: one reads its requests
+    into its :class:`Inbox`, one does them, one sends its frames."""
 
-    def __init__(self, server: ViewServer, ws, view: View):
-        self.server, self.ws, self.view = server, ws, view
+    def __init__(self, server: ViewServer, ws, view: View, transport):
+        self.server, self.ws, self.view, self.transport = server, ws, view, transport
+        self.inbox = Inbox()
         self.wake = asyncio.Event()
-        self.sent_at = 0.0
+        self.still = None  # the task of the still being rendered
 
     async def serve(self) -> None:
         await self.send({"type": "hello", **self.describe()})
-        frames = asyncio.create_task(self.frames())
+        loops = [asyncio.create_task(self.frames()), asyncio.create_task(self.work())]
         try:
             async for message in self.ws:
                 if message.type != WSMsgType.TEXT:
                     continue
                 try:
-                    await self.handle(json.loads(message.data))
+                    request = parse(message.data)
                 except Exception as exc:  # noqa: BLE001 -- a bad request: said on the page
                     await self.send({"type": "error", "message": _message(exc)})
+                    continue
+                await self.inbox.put(request)
         finally:
-            frames.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await frames
+            for loop in loops:
+                loop.cancel()
+            await asyncio.gather(*loops, return_exceptions=True)
+
+    async def close(self) -> None:
+        """Close the socket; a page that does not answer within SEND_TIMEOUT is cut off."""
+        try:
+            await asyncio.wait_for(self.ws.close(), SEND_TIMEOUT)
+        except asyncio.TimeoutError:
+            self.transport.abort()
 
     def describe(self) -> dict:
         viewer = self.server.viewer
@@ -162,23 +228,40 @@ class Tab:
         return {"source": viewer.scene.given or str(viewer.scene.source),
                 "width": viewer.width, "height": viewer.height,
                 "options": viewer.options(), "save": f"{name}-view.toml",
-                "still": f"{name}-view.png", "spheres": len(viewer.spheres)}
+                "still": f"{name}-view.png", "folder": str(self.server.folder.path),
+                "spheres": len(viewer.spheres)}
 
-    async def send(self, message: dict) -> None:
-        if not self.ws.closed:
-            await self.ws.send_str(json.dumps(message))
+    async def send(self, message: dict | bytes) -> None:
+        """Send ``message`` (JSON, or a frame's PNG). A page that has not taken it within
+        SEND_TIMEOUT seconds has stopped reading: its tab is dropped, not waited for."""
+        if self.ws.closed or self.transport.is_closing():  # closed, or dropped
+            return
+        sending = (self.ws.send_bytes(message) if isinstance(message, bytes)
+                   else self.ws.send_str(json.dumps(message)))
+        try:
+            await asyncio.wait_for(sending, SEND_TIMEOUT)
+        except asyncio.TimeoutError:
+            self.server.refused("slow", "holorender view: dropped a tab that stopped reading")
+            self.transport.abort()
 
     # ---------------------------------------------------------------- what the page asks
+    async def work(self) -> None:
+        """Do the inbox's requests in turn; a failure is said on the page."""
+        while True:
+            request = await self.inbox.get()
+            try:
+                await self.handle(request)
+            except Unasked as exc:
+                await self.send({"type": "exists", "op": request["op"],
+                                 "name": request["path"].strip(), "path": str(exc.path)})
+            except Exception as exc:  # noqa: BLE001 -- a bad request: said on the page
+                await self.send({"type": "error", "message": _message(exc)})
+
     async def handle(self, message: dict) -> None:
-        if not isinstance(message, dict):
-            raise ValueError("a message is a JSON object with an 'op'")
-        op = message.get("op")
+        op = message["op"]
         server, viewer, view = self.server, self.server.viewer, self.view
         if op in CAMERA_OPS:
-            values = [_number(message, key) for key in CAMERA_OPS[op]]
-            if op == "zoom" and not values[0] > 0:
-                raise ValueError(f"zoom: factor must be > 0, got {values[0]:g}")
-            await server.run(getattr(view, op), *values)
+            await server.run(getattr(view, op), *(message[key] for key in CAMERA_OPS[op]))
         elif op == "reset":
             await server.run(view.reset)
         elif op == "recenter":
@@ -191,19 +274,22 @@ class Tab:
                 await tab.send({"type": "options", "options": viewer.options()})
             server.wake_all()
         elif op == "save":
-            path = await server.run(viewer.save_view, view, self.path(message))
+            path = await server.run(viewer.save_view, view, self.target(message))
+            server.folder.wrote(path)
             await self.send({"type": "saved", "path": str(path)})
         elif op == "render":
-            await self.render(self.path(message))
-        else:
-            raise ValueError(f"unknown op {op!r} (one of {', '.join(OPS)})")
+            if self.still is not None and not self.still.done():
+                raise ValueError("render: this tab's still is not finished yet")
+            self.still = asyncio.create_task(self.render(self.target(message)))
         self.wake.set()
 
-    def path(self, message: dict) -> Path:
-        path = Path(str(message.get("path") or "").strip())
-        if not str(path) or str(path) == ".":
-            raise ValueError(f"{message.get('op')}: needs a file name")
-        return path if path.is_absolute() else self.server.folder / path
+    def target(self, message: dict) -> Path:
+        """The checked path in the server's folder of the file ``message`` names."""
+        overwrite = message.get("overwrite") is True  # only the page's confirm sends it
+        try:
+            return self.server.folder.target(message.get("path"), overwrite)
+        except ValueError as exc:
+            raise ValueError(f"{message['op']}: {exc}") from None
 
     async def render(self, path: Path) -> None:
         """A still of the view into ``path``, its passes reported as they finish; the
@@ -225,6 +311,10 @@ class Tab:
             await self.server.run(self.server.viewer.render_still, self.view, path, on_pass)
         except StillStopped:
             return
+        except Exception as exc:  # noqa: BLE001 -- a still that fails: said on the page
+            await self.send({"type": "error", "message": f"render: {_message(exc)}"})
+            return
+        self.server.folder.wrote(path)
         await self.send({"type": "rendered", "path": str(path),
                          "seconds": round(time.perf_counter() - start, 2)})
 
@@ -247,10 +337,8 @@ class Tab:
                 self.wake.clear()
                 await self.wake.wait()
                 continue
-            if self.ws.closed:
-                break
             await self.send(described)
-            await self.ws.send_bytes(png)
+            await self.send(png)
 
     def render_frame(self) -> tuple[dict, bytes]:
         """On the render thread: the next frame, described, and its PNG."""
@@ -260,6 +348,67 @@ class Tab:
         return ({"type": "frame", "spp": frame.spp, "cap": frame.cap, "moving": frame.moving,
                  "seconds": round(frame.seconds, 4), "camera": self.view.camera()},
                 buffer.getvalue())
+
+
+class Inbox:
+    """A tab's requests not yet done, in order. A camera move merges into a move of the same
+    kind waiting before it (a burst of them is one move); at most :data:`INBOX` wait, and
+    then :meth:`put` waits: the socket is not read meanwhile, so TCP holds the sender back
+    and nothing piles up here."""
+
+    def __init__(self):
+        self.waiting = collections.deque()
+        self.changed = asyncio.Condition()
+
+    async def put(self, request: dict) -> None:
+        async with self.changed:
+            if self.waiting and _merged(self.waiting[-1], request):
+                return
+            await self.changed.wait_for(lambda: len(self.waiting) < INBOX)
+            self.waiting.append(request)
+            self.changed.notify_all()
+
+    async def get(self) -> dict:
+        async with self.changed:
+            await self.changed.wait_for(lambda: self.waiting)
+            request = self.waiting.popleft()
+            self.changed.notify_all()
+            return request
+
+
+def parse(text: str) -> dict:
+    """A request from the page, its shape checked: a JSON object with a known ``op``; a
+    camera move's numbers finite (and a zoom's factor > 0). ValueError says what is wrong."""
+    message = json.loads(text)
+    if not isinstance(message, dict):
+        raise ValueError("a message is a JSON object with an 'op'")
+    op = message.get("op")
+    if op not in OPS:
+        raise ValueError(f"unknown op {op!r} (one of {', '.join(OPS)})")
+    if op in CAMERA_OPS:
+        message.update((key, _number(message, key)) for key in CAMERA_OPS[op])
+        if op == "zoom" and not message["factor"] > 0:
+            raise ValueError(f"zoom: factor must be > 0, got {message['factor']:g}")
+    return message
+
+
+def _merged(waiting: dict, request: dict) -> bool:
+    """Fold camera move ``request`` into ``waiting``, a move of the same kind; False where
+    they are not. The sums are kept finite: angles wrap, a zoom stays within 1e-12 .. 1e12
+    and a pan within a million distances (past those the camera would hold infinities)."""
+    op = request["op"]
+    if op not in CAMERA_OPS or waiting["op"] != op:
+        return False
+    if op == "zoom":
+        waiting["factor"] = min(max(waiting["factor"] * request["factor"], 1e-12), 1e12)
+    elif op == "orbit":
+        waiting["azimuth"] = (waiting["azimuth"] + request["azimuth"]) % 360.0
+        waiting["elevation"] = min(max(waiting["elevation"] + request["elevation"], -180.0),
+                                   180.0)
+    else:
+        for key in CAMERA_OPS[op]:
+            waiting[key] = min(max(waiting[key] + request[key], -1e6), 1e6)
+    return True
 
 
 def _number(message: dict, key: str) -> float:
