@@ -8,7 +8,10 @@ Playwright and skip, saying why, where either is missing.
 from __future__ import annotations
 
 import asyncio
+import base64
+import contextlib
 import json
+import os
 import re
 import shutil
 import signal
@@ -16,6 +19,9 @@ import socket
 import subprocess
 import sys
 import threading
+import time
+import urllib.error
+import urllib.parse
 import urllib.request
 from io import BytesIO
 from pathlib import Path
@@ -32,6 +38,7 @@ from holorender.cli import main
 from holorender.errors import InputError
 from holorender.formats import save_spheres
 from holorender.renderer.film import read_exr
+from holorender.view import server as view_server
 from holorender.view.server import ViewServer, listen
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
@@ -213,13 +220,13 @@ def socket_url(url, token=None) -> str:
     return f"{base}/ws?token={given if token is None else token}"
 
 
-def talk(url, script, **connect):
-    """Open a WebSocket to the server whose page is at ``url``, as its page does (with the
-    token) but for ``connect``'s arguments to ``ws_connect`` (``headers``, ``origin``), and
-    run ``script(ws)`` (a coroutine function) against it; its result."""
+def talk(url, script, token=None, **connect):
+    """Open a WebSocket to the server whose page is at ``url``, as its page does (with its
+    token) but for ``token`` and ``connect``'s arguments to ``ws_connect`` (``headers``,
+    ``origin``), and run ``script(ws)`` (a coroutine function) against it; its result."""
     async def run():
         async with aiohttp.ClientSession() as session:
-            async with session.ws_connect(socket_url(url), **connect) as ws:
+            async with session.ws_connect(socket_url(url, token), **connect) as ws:
                 return await script(ws)
     return asyncio.run(run())
 
@@ -309,6 +316,314 @@ def test_two_tabs_see_one_scene_and_a_closed_tab_is_dropped(served):
     tabs, changed, left = talk(url, script)
     assert tabs == 2 and changed == ["sun", "sun"] and left == 1
     server.viewer.set_option("lighting", "studio")
+
+
+# ----------------------------------------------------------------------------------------
+# Who may talk to the server, and where the page may write: attacks, through real sockets
+# ----------------------------------------------------------------------------------------
+
+def port_of(url) -> int:
+    return int(re.match(r"http://[^:/]+:(\d+)/", url)[1])
+
+
+def handshake(url, **connect) -> int:
+    """The status a WebSocket handshake to ``url`` is answered with (101: let in)."""
+    async def run():
+        async with aiohttp.ClientSession() as session:
+            try:
+                async with session.ws_connect(url, **connect):
+                    return 101
+            except aiohttp.WSServerHandshakeError as exc:
+                return exc.status
+    return asyncio.run(run())
+
+
+def get_status(url, headers=None) -> int:
+    """The status a GET of ``url`` is answered with."""
+    try:
+        with urllib.request.urlopen(urllib.request.Request(url, headers=headers or {}),
+                                    timeout=30) as response:
+            return response.status
+    except urllib.error.HTTPError as exc:
+        return exc.code
+
+
+def test_the_issues_attack_is_refused_and_the_file_stays(served, tmp_path_factory):
+    """The report of issue 20: a script with a forged Origin and Host asked to save a scene
+    file over a project's pyproject.toml, and did."""
+    server, url = served
+    project = tmp_path_factory.mktemp("project") / "pyproject.toml"
+    project.write_text("[project]\nname = 'theirs'\n")
+
+    async def script(ws):
+        await next_message(ws, "hello")
+        await ws.send_str(json.dumps({"op": "save", "path": str(project)}))
+        return await next_message(ws, "saved")
+
+    for token in ("", server.token):  # not even the right token gets a foreign page in
+        with pytest.raises(aiohttp.WSServerHandshakeError, match="403"):
+            talk(url, script, token, origin="http://evil.example",
+                 headers={"Host": "attacker.example:8877"})
+    assert project.read_text() == "[project]\nname = 'theirs'\n"
+    assert len(server.said) == 1 and "refused GET '/ws': Host 'attacker.example:8877'" in \
+        server.said[0]
+
+
+FORGED = {  # what a request carries (besides its token) -> the line the server says
+    "a foreign page's Origin": ({"origin": "http://evil.example"},
+                                "Origin 'http://evil.example' is not this server's page"),
+    "another local port's Origin": ({"origin": "http://127.0.0.1:9"},
+                                    "Origin 'http://127.0.0.1:9' is not this server's page"),
+    "a sandboxed page's Origin": ({"origin": "null"}, "Origin 'null' is not this server's page"),
+    "a rebinding name's Host": ({"headers": {"Host": "attacker.example:{port}"}},
+                                "Host 'attacker.example:{port}' is not 127.0.0.1:{port} or "
+                                "localhost:{port} (DNS rebinding?)"),
+    "a Host of another port": ({"headers": {"Host": "127.0.0.1:9"}}, "Host '127.0.0.1:9'"),
+}
+
+
+@pytest.mark.parametrize("forged", FORGED)
+def test_a_forged_origin_or_host_is_refused_with_403_and_a_line(served, forged):
+    server, url = served
+    port = port_of(url)
+    connect, said = FORGED[forged]
+    connect = json.loads(json.dumps(connect).replace("{port}", str(port)))
+    assert handshake(socket_url(url), **connect) == 403  # with the right token, even
+    assert len(server.said) == 1
+    assert server.said[0].startswith("holorender view: refused GET '/ws': "
+                                     + said.replace("{port}", str(port)))
+    assert server.token not in server.said[0]
+
+
+@pytest.mark.parametrize("token", ["", "wrong-but-well-formed-token-0123456789abcdefgh", "tökén"])
+def test_no_token_or_a_wrong_one_is_refused_for_the_socket_and_the_page(served, token):
+    server, url = served
+    base = url.partition("?")[0]
+    assert handshake(socket_url(url, token)) == 403
+    assert handshake(base + "ws") == 403  # no token at all
+    assert get_status(f"{base}?token={urllib.parse.quote(token)}") == 403
+    assert get_status(base) == 403
+    why = "a wrong token" if token else "no token (open the URL printed at the start)"
+    assert server.said == [f"holorender view: refused GET '/ws': {why}"]  # then the 10th...
+    assert server.token not in server.said[0] and (not token or token not in server.said[0])
+
+
+def test_the_servers_own_page_and_a_client_without_origin_are_let_in(served):
+    server, url = served
+    port = port_of(url)
+    assert get_status(url) == 200
+    assert handshake(socket_url(url), origin=f"http://127.0.0.1:{port}") == 101
+    assert handshake(socket_url(url).replace("127.0.0.1", "localhost"),
+                     origin=f"http://localhost:{port}") == 101
+    assert handshake(socket_url(url)) == 101  # no Origin: not a browser; it has the token
+    assert get_status(url.partition("?")[0] + "favicon.ico") == 204  # asks no token
+    assert server.said == []
+
+
+def test_a_scan_of_the_port_says_a_few_lines_not_hundreds(served):
+    server, url = served
+    base = url.partition("?")[0]
+
+    async def scan():
+        async with aiohttp.ClientSession() as session:
+            for _ in range(250):
+                async with session.get(base) as response:
+                    assert response.status == 403
+    asyncio.run(scan())
+    assert server.said == ["holorender view: refused GET '/': no token (open the URL printed "
+                           "at the start)"] + [
+        f"holorender view: refused GET '/': no token (open the URL printed at the start) "
+        f"({n} of these so far)" for n in (10, 100)]
+
+
+def ask(url, *requests, until=("saved", "rendered", "error", "exists")):
+    """Send ``requests`` to the server one after the other, each answered (a reply of a type
+    in ``until``) before the next; the replies."""
+    async def script(ws):
+        await next_message(ws, "hello")
+        replies = []
+        for request in requests:
+            await ws.send_str(json.dumps(request))
+            while True:
+                message = await asyncio.wait_for(ws.receive(), 60)
+                if message.type.name == "TEXT" and json.loads(message.data)["type"] in until:
+                    replies.append(json.loads(message.data))
+                    break
+        return replies
+    return talk(url, script)
+
+
+def test_writes_outside_the_folder_are_refused(served, tmp_path, tmp_path_factory):
+    server, url = served
+    outside = tmp_path_factory.mktemp("outside")
+    victim = outside / "pyproject.toml"
+    victim.write_text("theirs\n")
+    image = outside / "photo.png"
+    image.write_bytes(b"their photo")
+    (tmp_path / "link.toml").symlink_to(victim)
+    (tmp_path / "link.png").symlink_to(outside / "new.png")  # a link to nothing yet, outside
+    (tmp_path / "up").symlink_to(outside)
+    (tmp_path / "sub").mkdir()
+    requests = [("save", "../victim.toml"), ("save", str(victim)), ("render", str(image)),
+                ("save", "link.toml"), ("render", "link.png"), ("save", "up/pyproject.toml"),
+                ("render", "sub/still.png"), ("save", "sub\\x.toml"), ("save", ".."),
+                ("render", "sub"), ("save", "bell\a.toml")]
+    replies = ask(url, *({"op": op, "path": path} for op, path in requests))
+    assert [r["type"] for r in replies] == ["error"] * len(requests)
+    said = [r["message"] for r in replies]
+    folder = tmp_path.resolve()
+    assert said[0] == (f"save: '../victim.toml' leads out of the folder: views and stills go "
+                       f"into {folder}, by file name (--out-dir chooses the folder)")
+    assert said[1].startswith(f"save: '{victim}' is an absolute path: views and stills go "
+                              f"into {folder}")
+    assert said[2].startswith(f"render: '{image}' is an absolute path")
+    assert said[3] == (f"save: {folder / 'link.toml'} is a symbolic link (to {victim}): "
+                       "holorender view writes plain files only")
+    assert said[4].startswith(f"render: {folder / 'link.png'} is a symbolic link")
+    assert said[5].startswith("save: 'up/pyproject.toml' names a folder")
+    assert said[6].startswith("render: 'sub/still.png' names a folder")
+    assert said[7].startswith("save: 'sub\\\\x.toml' names a folder")
+    assert said[8].startswith("save: '..' leads out of the folder")
+    assert said[9] == f"render: {folder / 'sub'} is a folder"
+    assert said[10] == "save: 'bell\\x07.toml': a file name has no control characters"
+    assert victim.read_text() == "theirs\n" and image.read_bytes() == b"their photo"
+    assert sorted(p.name for p in outside.iterdir()) == ["photo.png", "pyproject.toml"]
+    assert not (tmp_path.parent / "victim.toml").exists() and list((tmp_path / "sub").iterdir()) == []
+
+
+def test_a_file_the_server_did_not_write_is_replaced_only_when_asked(served, tmp_path):
+    server, url = served
+    notes, photo = tmp_path / "notes.toml", tmp_path / "shot.png"
+    notes.write_text("# my notes\n")
+    photo.write_bytes(b"my photo")
+    replies = ask(url, {"op": "save", "path": "notes.toml"},
+                  {"op": "save", "path": "notes.toml", "overwrite": "yes"},  # only true asks
+                  {"op": "render", "path": " shot.png"})
+    assert [(r["type"], r.get("name"), r.get("path")) for r in replies] == [
+        ("exists", "notes.toml", str(notes.resolve())),
+        ("exists", "notes.toml", str(notes.resolve())), ("exists", "shot.png", str(photo.resolve()))]
+    assert notes.read_text() == "# my notes\n" and photo.read_bytes() == b"my photo"
+
+    replies = ask(url, {"op": "save", "path": "notes.toml", "overwrite": True},
+                  {"op": "save", "path": "notes.toml"},  # its own file: replaced unasked
+                  {"op": "render", "path": "shot.png", "overwrite": True},
+                  {"op": "render", "path": "shot.png"})
+    assert [r["type"] for r in replies] == ["saved", "saved", "rendered", "rendered"]
+    assert notes.read_text().startswith("# saved by holorender view")
+    assert Image.open(photo).size == (48, 36)
+    with notes.open("a") as f:  # edited since: no longer the server's to replace
+        f.write("# my edit\n")
+    assert [r["type"] for r in ask(url, {"op": "save", "path": "notes.toml"})] == ["exists"]
+    assert notes.read_text().endswith("# my edit\n")
+
+
+# ----------------------------------------------------------------------------------------
+# The server under abuse
+# ----------------------------------------------------------------------------------------
+
+def stalled_client(url, receive_buffer=4096) -> socket.socket:
+    """A WebSocket client on a plain socket that, after the handshake, never reads (its
+    receive buffer small, so the server's frames back up soon)."""
+    port = port_of(url)
+    sock = socket.socket()
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, receive_buffer)
+    sock.connect(("127.0.0.1", port))
+    sock.sendall((f"GET {socket_url(url).split(str(port), 1)[1]} HTTP/1.1\r\n"
+                  f"Host: 127.0.0.1:{port}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                  f"Sec-WebSocket-Key: {base64.b64encode(os.urandom(16)).decode()}\r\n"
+                  "Sec-WebSocket-Version: 13\r\n\r\n").encode())
+    answer = b""
+    while b"\r\n\r\n" not in answer:
+        answer += sock.recv(1)
+    assert answer.startswith(b"HTTP/1.1 101")
+    return sock
+
+
+def text_frame(text: str) -> bytes:
+    """``text`` as a client's (masked) WebSocket frame."""
+    payload = text.encode()
+    n = len(payload)
+    length = bytes([0x80 | n]) if n < 126 else bytes([0x80 | 126]) + n.to_bytes(2, "big")
+    mask = os.urandom(4)
+    return bytes([0x81]) + length + mask + bytes(np.frombuffer(payload, np.uint8)
+                                                 ^ np.resize(np.frombuffer(mask, np.uint8), n))
+
+
+def flood_unread(sock, bursts=100) -> None:
+    """Send bursts of orbit steps (each a frame to send) and of one-byte requests (each
+    answered with an error of some 80 bytes), and read nothing: the server's messages back
+    up until it cuts the socket off (or stops reading it: then the sending stops)."""
+    burst = text_frame(json.dumps({"op": "orbit", "azimuth": 2, "elevation": 0})) \
+        + text_frame("x") * 1000
+    sock.settimeout(5)
+    with contextlib.suppress(OSError):  # reset by the server, or a send that waits
+        for _ in range(bursts):
+            sock.sendall(burst)
+
+
+def test_a_tab_that_stops_reading_is_dropped_and_the_others_go_on(served, monkeypatch):
+    server, url = served
+    monkeypatch.setattr(view_server, "SEND_TIMEOUT", 0.5)
+    sock = stalled_client(url)
+    try:
+        flood_unread(sock)
+        for _ in range(600):
+            if server.said and not server.tabs:
+                break
+            time.sleep(0.05)
+        assert server.said == ["holorender view: dropped a tab that stopped reading"]
+        assert not server.tabs
+
+        async def script(ws):  # the server still answers
+            await next_message(ws, "hello")
+            return await next_message(ws, "frame")
+        assert talk(url, script)["spp"] >= 1
+    finally:
+        sock.close()
+
+
+def test_a_message_over_the_limit_closes_that_socket_only(served):
+    server, url = served
+
+    async def script(ws):
+        await next_message(ws, "hello")
+        await ws.send_str(json.dumps({"op": "save", "path": "x" * view_server.MAX_MESSAGE}))
+        while (await asyncio.wait_for(ws.receive(), 30)).type.name not in ("CLOSE", "CLOSED"):
+            pass
+        return ws.close_code
+
+    assert talk(url, script) == aiohttp.WSCloseCode.MESSAGE_TOO_BIG
+
+    async def after(ws):
+        return await next_message(ws, "hello")
+    assert talk(url, after)["width"] == 48
+
+
+def test_tabs_past_the_limit_are_told_so_and_a_burst_of_moves_is_one_move(served):
+    server, url = served
+    limit = view_server.MAX_TABS
+
+    async def script(ws):
+        hello = await next_message(ws, "hello")
+        start = (await next_message(ws, "frame"))["camera"]["azimuth"]
+        async with aiohttp.ClientSession() as session:  # the limit: one open here already
+            others = [await session.ws_connect(socket_url(url)) for _ in range(limit + 2)]
+            closed = [(await o.receive()).type.name == "CLOSE" and o.close_code for o in others]
+            for other in others:
+                await other.close()
+        for _ in range(10_000):  # 10 degrees in thousandths, as fast as the socket takes them
+            await ws.send_str('{"op": "orbit", "azimuth": 0.001, "elevation": 0}')
+        await ws.send_str(json.dumps({"op": "recenter", "x": 1e6, "y": 0}))  # after the moves
+        error = await next_message(ws, "error")
+        await ws.send_str(json.dumps({"op": "zoom", "factor": 1}))  # a frame of the last camera
+        camera = (await next_message(ws, "frame"))["camera"]
+        return hello, start, closed, error, camera
+
+    hello, start, closed, error, camera = talk(url, script)
+    assert closed == [False] * (limit - 1) + [aiohttp.WSCloseCode.TRY_AGAIN_LATER] * 3
+    assert server.said == ["holorender view: refused a tab: 8 are open"]
+    assert "outside the 48x36 image" in error["message"]
+    assert (camera["azimuth"] - start) % 360 == pytest.approx(10, abs=1e-6)
 
 
 # ----------------------------------------------------------------------------------------
