@@ -10,12 +10,14 @@ from __future__ import annotations
 import asyncio
 import base64
 import contextlib
+import http.server
 import json
 import os
 import re
 import shutil
 import signal
 import socket
+import struct
 import subprocess
 import sys
 import threading
@@ -44,7 +46,7 @@ from holorender.view.server import ViewServer, listen
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                  "--disable-background-networking", "--disable-component-update",
-                 "--disable-sync"]
+                 "--disable-sync", "--host-resolver-rules=MAP evil.example 127.0.0.1"]
 SETTINGS = dict(width=48, height=36, spp=8, lighting="studio", max_depth=4)
 
 
@@ -521,12 +523,14 @@ def test_a_file_the_server_did_not_write_is_replaced_only_when_asked(served, tmp
 # The server under abuse
 # ----------------------------------------------------------------------------------------
 
-def stalled_client(url, receive_buffer=4096) -> socket.socket:
-    """A WebSocket client on a plain socket that, after the handshake, never reads (its
-    receive buffer small, so the server's frames back up soon)."""
+def raw_tab(url, receive_buffer=None) -> tuple[socket.socket, bytes]:
+    """A WebSocket client on a plain socket, past the handshake, and the first byte the
+    server sent on it (``b"\\x81"``: a text frame, the hello; ``b"\\x88"``: a close frame).
+    ``receive_buffer``: the socket's receive buffer (None: the system's)."""
     port = port_of(url)
     sock = socket.socket()
-    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, receive_buffer)
+    if receive_buffer is not None:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, receive_buffer)
     sock.connect(("127.0.0.1", port))
     sock.sendall((f"GET {socket_url(url).split(str(port), 1)[1]} HTTP/1.1\r\n"
                   f"Host: 127.0.0.1:{port}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
@@ -536,7 +540,20 @@ def stalled_client(url, receive_buffer=4096) -> socket.socket:
     while b"\r\n\r\n" not in answer:
         answer += sock.recv(1)
     assert answer.startswith(b"HTTP/1.1 101")
-    return sock
+    return sock, sock.recv(1)
+
+
+def stalled_client(url) -> socket.socket:
+    """A tab that, past the first byte of its hello, never reads (its receive buffer small,
+    so that the server's messages back up soon). Refused while the tabs are all taken, it
+    tries again until one is free."""
+    for _ in range(300):
+        sock, first = raw_tab(url, receive_buffer=4096)
+        if first == b"\x81":
+            return sock
+        sock.close()
+        time.sleep(0.1)
+    raise AssertionError("no tab was free")
 
 
 def text_frame(text: str) -> bytes:
@@ -624,6 +641,98 @@ def test_tabs_past_the_limit_are_told_so_and_a_burst_of_moves_is_one_move(served
     assert server.said == ["holorender view: refused a tab: 8 are open"]
     assert "outside the 48x36 image" in error["message"]
     assert (camera["azimuth"] - start) % 360 == pytest.approx(10, abs=1e-6)
+
+
+# ----------------------------------------------------------------------------------------
+# The flood, against the command, its memory measured
+# ----------------------------------------------------------------------------------------
+
+FLOOD_SETTINGS = dict(width=96, height=72, spp=4, lighting="studio", max_depth=2)
+RSS_MARGIN = 8 << 20  # bytes; measured: +0.3 .. +1.1 MiB over two floods, of 182 MiB
+
+
+def resident(pid: int) -> int:
+    """The resident memory of process ``pid``, in bytes (``/proc/PID/statm``)."""
+    with open(f"/proc/{pid}/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def flood(url, said) -> None:
+    """The abuse of issue 20, once, against the server whose page is at ``url`` (``said``:
+    the lines on its terminal, as they come): a message over the size limit, 10,000
+    messages in a burst, a hundred tabs opened and dropped, a tab that stops reading. Each
+    time the server answers or drops that client, and then still serves a new tab."""
+    async def oversized(ws):
+        await next_message(ws, "hello")
+        await ws.send_str("x" * (1 << 20))
+        while (await asyncio.wait_for(ws.receive(), 30)).type.name not in ("CLOSE", "CLOSED"):
+            pass
+        return ws.close_code
+    assert talk(url, oversized) == aiohttp.WSCloseCode.MESSAGE_TOO_BIG
+
+    async def burst(ws):
+        await next_message(ws, "hello")
+        for i in range(10_000):
+            await ws.send_str('{"op": "orbit", "azimuth": 0.01, "elevation": 0}' if i % 2
+                              else "x")
+        await ws.send_str(json.dumps({"op": "recenter", "x": 1e6, "y": 0}))
+        while "outside" not in (await next_message(ws, "error"))["message"]:
+            pass
+    talk(url, burst)
+
+    tabs = [raw_tab(url)[0] for _ in range(100)]  # all open at once, then cut off
+    for tab in tabs:
+        tab.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))  # a reset
+        tab.close()
+
+    dropped = said.count("holorender view: dropped a tab that stopped reading")
+    with contextlib.closing(stalled_client(url)) as stalled:  # once the hundred are gone
+        flood_unread(stalled)
+        for _ in range(600):
+            if said.count("holorender view: dropped a tab that stopped reading") > dropped:
+                break
+            time.sleep(0.05)
+        else:
+            raise AssertionError(f"the tab that stopped reading was not dropped: {said}")
+
+    async def served(ws):  # and a new tab is served to the last sample
+        await next_message(ws, "hello")
+        while (await next_message(ws, "frame"))["spp"] < FLOOD_SETTINGS["spp"]:
+            pass
+    talk(url, served)
+
+
+def test_the_server_stays_up_under_a_flood_and_its_memory_stays_bounded(pile_file, tmp_path):
+    command = [sys.executable, "-c", "import sys; from holorender.cli import main; "
+               "import holorender.view.server as s; s.SEND_TIMEOUT = 1.0; "  # quicker drops
+               "sys.exit(main(sys.argv[1:]))", "view", str(pile_file), "--no-browser",
+               "--out-dir", str(tmp_path),
+               *[f"--{k.replace('_', '-')}={v}" for k, v in FLOOD_SETTINGS.items()]]
+    process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
+    said = []
+    try:
+        url = re.search(r"(http://\S+)", process.stderr.readline())[1]
+        threading.Thread(target=lambda: said.extend(line.rstrip("\n")
+                                                    for line in process.stderr),
+                         daemon=True).start()
+        flood(url, said)  # once, so that what a flood first allocates is there before
+        before = resident(process.pid)
+        for _ in range(2):
+            flood(url, said)
+        after = resident(process.pid)
+        print(f"resident memory: {before / 2**20:.1f} MiB before, {after / 2**20:.1f} MiB "
+              f"after two more floods ({(after - before) / 2**20:+.1f} MiB)")
+        assert after - before < RSS_MARGIN
+        assert process.poll() is None
+        process.send_signal(signal.SIGINT)
+        assert process.wait(30) == 0
+    finally:
+        process.kill()
+    # one line for the first refused tab and its 10th, 100th; one for each dropped tab
+    assert said[:2] == ["holorender view: refused a tab: 8 are open",
+                        "holorender view: refused a tab: 8 are open (10 of these so far)"]
+    assert said.count("holorender view: dropped a tab that stopped reading") == 3
+    assert len(said) <= 8
 
 
 # ----------------------------------------------------------------------------------------
@@ -724,25 +833,119 @@ def test_the_page_follows_a_drag_and_the_pickers_and_saves_the_view(served, brow
     server.viewer.set_option("look", "shaded")
 
 
+def test_the_page_asks_before_replacing_a_file_it_did_not_write(served, browser, tmp_path):
+    server, url = served
+    mine = tmp_path / "mine.toml"
+    mine.write_text("# my notes\n")
+    page = browser.new_page()
+    errors, dialogs = [], []
+    page.on("pageerror", lambda error: errors.append(str(error)))
+    page.goto(url)
+    page.wait_for_function("document.getElementById('folder').textContent !== ''")
+    assert page.inner_text("#folder") == f"files go into {tmp_path.resolve()}"
+    page.fill("#save-path", "mine.toml")
+    answers = [False, True]  # the user's answers to the dialogs, in turn; then no more
+
+    def answer(dialog):
+        dialogs.append((dialog.type, dialog.message))
+        dialog.accept() if answers and answers.pop(0) else dialog.dismiss()
+
+    def save_and_wait(start):
+        page.evaluate("document.getElementById('job').textContent = ''")
+        page.click("#save")
+        page.wait_for_function(f"document.getElementById('job').textContent.startsWith('{start}')")
+
+    page.on("dialog", answer)
+    save_and_wait("not")
+    assert page.inner_text("#job") == f"not replaced: {mine.resolve()}"
+    assert mine.read_text() == "# my notes\n"
+    save_and_wait("saved")
+    assert mine.read_text().startswith("# saved by holorender view")
+    save_and_wait("saved")  # the server's own file now: no question
+    assert dialogs == [("confirm", f"{mine.resolve()} is already there (holorender view did "
+                                   "not write it). Replace it?")] * 2
+    page.fill("#save-path", "../mine.toml")
+    page.click("#save")
+    page.wait_for_function("document.getElementById('error').textContent !== ''")
+    assert page.inner_text("#error").startswith("save: '../mine.toml' leads out of the folder")
+    assert errors == []
+
+
+class ForeignSite(http.server.BaseHTTPRequestHandler):
+    """A page from another origin (``evil.example``, or another port of 127.0.0.1) that has
+    learned the viewer's port and even its token: ``page`` is its HTML."""
+    page = ""
+
+    def do_GET(self):
+        body = self.page.encode()
+        self.send_response(200)
+        self.send_header("Content-Type", "text/html")
+        self.send_header("Content-Length", str(len(body)))
+        self.end_headers()
+        self.wfile.write(body)
+
+    def log_message(self, *args):
+        pass
+
+
+def test_another_site_in_the_browser_cannot_reach_the_viewer(served, browser):
+    server, url = served
+    port = port_of(url)
+    ForeignSite.page = f"""<script>
+      const ws = new WebSocket("ws://127.0.0.1:{port}/ws?token={server.token}");
+      ws.onmessage = (e) => {{ document.title = "reached " + String(e.data).slice(0, 20); }};
+      ws.onclose = (e) => {{ if (!document.title) document.title = "closed " + e.code; }};
+    </script>"""
+    site = http.server.ThreadingHTTPServer(("127.0.0.1", 0), ForeignSite)
+    threading.Thread(target=site.serve_forever, daemon=True).start()
+    try:
+        page = browser.new_page()
+        page.goto(f"http://evil.example:{site.server_port}/")  # --host-resolver-rules
+        page.wait_for_function("document.title !== ''")
+        assert page.title() == "closed 1006"  # refused at the handshake
+        # DNS rebinding: evil.example now resolves to the viewer itself
+        assert page.goto(f"http://evil.example:{port}/?token={server.token}").status == 403
+        assert page.goto(url.partition("?")[0]).status == 403  # the page without the token
+        assert page.goto(url).status == 200
+    finally:
+        site.shutdown()
+    assert server.said == [
+        f"holorender view: refused GET '/ws': Origin 'http://evil.example:{site.server_port}' "
+        "is not this server's page",
+        f"holorender view: refused GET '/': Host 'evil.example:{port}' is not 127.0.0.1:{port} "
+        f"or localhost:{port} (DNS rebinding?)",
+        "holorender view: refused GET '/': no token (open the URL printed at the start)"]
+
+
 # ----------------------------------------------------------------------------------------
 # The command
 # ----------------------------------------------------------------------------------------
 
-def test_the_command_prints_the_url_serves_the_page_and_stops_on_ctrl_c(pile_file):
+def test_the_command_prints_the_url_serves_the_page_and_stops_on_ctrl_c(pile_file, tmp_path):
+    token = "a-token-of-my-own-0123456789"
     command = [sys.executable, "-c", "import sys; from holorender.cli import main; "
                "sys.exit(main(sys.argv[1:]))", "view", str(pile_file), "--no-browser",
+               "--token", token, "--out-dir", str(tmp_path / "shots"), "--quiet",
                *[f"--{k.replace('_', '-')}={v}" for k, v in SETTINGS.items()]]
     process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
     try:
         line = process.stderr.readline()
-        url = re.fullmatch(r"holorender view: (http://127\.0\.0\.1:\d+/\?token=[\w-]{43}) "
+        url = re.fullmatch(r"holorender view: (http://127\.0\.0\.1:\d+/\?token=[\w-]+) "
                            r"\(Ctrl-C stops\)\n", line)[1]
+        assert url.endswith("?token=" + token)
         with urllib.request.urlopen(url, timeout=30) as response:
             page = response.read().decode()
         assert "<title>holorender view</title>" in page
+        assert get_status(url.partition("?")[0]) == 403
+
+        async def script(ws):
+            return await next_message(ws, "hello")
+        assert talk(url, script)["folder"] == str((tmp_path / "shots").resolve())
         process.send_signal(signal.SIGINT)
         assert process.wait(30) == 0
-        assert process.stderr.read() == "holorender view: stopped\n"
+        # --quiet, but a refusal is said: someone tried
+        assert process.stderr.read() == ("holorender view: refused GET '/': no token (open "
+                                         "the URL printed at the start)\n")
     finally:
         process.kill()
 
@@ -759,3 +962,20 @@ def test_the_command_refuses_a_bad_port_and_a_missing_source(pile_file, capsys):
         assert main(["view", str(pile_file), "--port", str(port), "--no-browser"]) == 2
     assert capsys.readouterr().err.startswith(
         f"holorender: error: --port {port}: cannot listen on 127.0.0.1:{port} (")
+    assert main(["view", str(pile_file), "--token", "secret", "--no-browser"]) == 2
+    assert capsys.readouterr().err == (
+        "holorender: error: --token: must be at least 16 letters, digits, '-' or '_' (it goes "
+        "in the URL as it is); see 'holorender view --help'\n")
+    assert main(["view", str(pile_file), "--out-dir", str(pile_file), "--no-browser"]) == 2
+    assert capsys.readouterr().err.startswith(
+        f"holorender: error: {pile_file}: cannot be the folder for saved views and stills (")
+
+
+def test_the_views_help_explains_the_token_and_the_folder(capsys):
+    with pytest.raises(SystemExit):
+        main(["view", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--token TOKEN the secret the page's URL carries" in text
+    assert "--out-dir DIR the folder the page's saved views and stills go into" in text
+    assert "holorender view scenes/palm.toml --out-dir shots/" in text
+    assert "--port 8800 --token palm-bookmark-0123456789" in text

@@ -84,13 +84,15 @@ class ViewServer:
     page's saved views and stills go (a path or an :class:`~.security.OutputFolder`;
     default: the working folder); ``token``: the secret the page and the socket must carry
     (default: a new one, :func:`~.security.new_token`); ``announce``: the one-line notices of
-    refused requests and dropped tabs (default stderr)."""
+    refused requests (counted, :class:`~.security.Refusals`) and of dropped tabs (each: at
+    most one a tab per SEND_TIMEOUT) (default stderr)."""
 
     def __init__(self, viewer: Viewer, folder=None, token: str | None = None, announce=None):
         self.viewer = viewer
         self.folder = folder if isinstance(folder, OutputFolder) else OutputFolder(folder)
         self.token = new_token() if token is None else checked_token(token)
-        self.refused = Refusals(announce or to_stderr)
+        self.announce = announce or to_stderr
+        self.refused = Refusals(self.announce)
         self.pool = ThreadPoolExecutor(1, thread_name_prefix="holorender-view")
         self.tabs: set[Tab] = set()
         self.opening = 0  # tabs past the gate whose views are not made yet
@@ -241,7 +243,7 @@ class Tab:
         try:
             await asyncio.wait_for(sending, SEND_TIMEOUT)
         except asyncio.TimeoutError:
-            self.server.refused("slow", "holorender view: dropped a tab that stopped reading")
+            self.server.announce("holorender view: dropped a tab that stopped reading")
             self.transport.abort()
 
     # ---------------------------------------------------------------- what the page asks
