@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import shlex
 import sys
+import tempfile
 import time
 import webbrowser
 from pathlib import Path
@@ -173,7 +174,7 @@ def video(args) -> int:
 # --------------------------------------------------------------------------- the viewer
 def view(args) -> int:
     """``holorender view``: serve the page until Ctrl-C."""
-    from ..view.security import OutputFolder
+    from ..view.security import OutputFolder, opener
     from ..view.server import ViewServer, listen  # aiohttp is loaded for this command alone
 
     sock = listen(args.port)  # a port in use, or a bad folder, says so before the scene is built
@@ -183,12 +184,13 @@ def view(args) -> int:
     server = ViewServer(Viewer(load_scene(args.sources[0], overrides(args)), announce),
                         folder, args.token, announce=to_stderr)
 
-    def ready(url):
-        say(f"holorender view: {url} (Ctrl-C stops)")
-        if args.browser:
-            webbrowser.open(url)
+    with tempfile.TemporaryDirectory(prefix="holorender-view-") as private:  # mode 0700
+        def ready(url):
+            say(f"holorender view: {url} (Ctrl-C stops)")
+            if args.browser:
+                webbrowser.open(opener(url, private))
 
-    server.serve_forever(sock, ready)
+        server.serve_forever(sock, ready)
     if not args.quiet:
         say("holorender view: stopped")
     return 0
