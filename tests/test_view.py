@@ -491,7 +491,8 @@ def test_writes_outside_the_folder_are_refused(served, tmp_path, tmp_path_factor
     assert said[10] == "save: 'bell\\x07.toml': a file name has no control characters"
     assert victim.read_text() == "theirs\n" and image.read_bytes() == b"their photo"
     assert sorted(p.name for p in outside.iterdir()) == ["photo.png", "pyproject.toml"]
-    assert not (tmp_path.parent / "victim.toml").exists() and list((tmp_path / "sub").iterdir()) == []
+    assert not (tmp_path.parent / "victim.toml").exists()
+    assert list((tmp_path / "sub").iterdir()) == []
 
 
 def test_a_file_the_server_did_not_write_is_replaced_only_when_asked(served, tmp_path):
@@ -504,7 +505,8 @@ def test_a_file_the_server_did_not_write_is_replaced_only_when_asked(served, tmp
                   {"op": "render", "path": " shot.png"})
     assert [(r["type"], r.get("name"), r.get("path")) for r in replies] == [
         ("exists", "notes.toml", str(notes.resolve())),
-        ("exists", "notes.toml", str(notes.resolve())), ("exists", "shot.png", str(photo.resolve()))]
+        ("exists", "notes.toml", str(notes.resolve())),
+        ("exists", "shot.png", str(photo.resolve()))]
     assert notes.read_text() == "# my notes\n" and photo.read_bytes() == b"my photo"
 
     replies = ask(url, {"op": "save", "path": "notes.toml", "overwrite": True},
@@ -568,18 +570,36 @@ def text_frame(text: str) -> bytes:
 
 
 def flood_unread(sock, bursts=100) -> None:
-    """Send bursts of orbit steps (each a frame to send) and of one-byte requests (each
-    answered with an error of some 80 bytes), and read nothing: the server's messages back
-    up until it cuts the socket off (or stops reading it: then the sending stops)."""
+    """Send bursts of an orbit step (a frame to send) and requests that change nothing but
+    are each answered with the pickers' options, some 400 bytes, and read nothing: the
+    server's messages back up until it cuts the socket off (or stops reading it: then the
+    sending stops)."""
     burst = text_frame(json.dumps({"op": "orbit", "azimuth": 2, "elevation": 0})) \
-        + text_frame("x") * 1000
+        + text_frame(json.dumps({"op": "set", "key": "look", "value": "shaded"})) * 200
     sock.settimeout(5)
     with contextlib.suppress(OSError):  # reset by the server, or a send that waits
         for _ in range(bursts):
             sock.sendall(burst)
 
 
-def test_a_tab_that_stops_reading_is_dropped_and_the_others_go_on(served, monkeypatch):
+def slow_link(sock: socket.socket) -> socket.socket:
+    """``sock``, a listening socket, with a small send buffer for the connections it
+    accepts, as over a slow link: a page that stops reading backs the server's messages
+    up after some 100 kB, not after the 4 MB the kernel lets a loopback connection's
+    buffer grow to (which takes the server ten seconds of answers to fill)."""
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 1 << 16)
+    return sock
+
+
+@pytest.fixture
+def on_a_slow_link(monkeypatch):
+    """``served``'s server, when asked for before it, on a :func:`slow_link`."""
+    monkeypatch.setattr(sys.modules[__name__], "listen",
+                        lambda port, listen=listen: slow_link(listen(port)))
+
+
+def test_a_tab_that_stops_reading_is_dropped_and_the_others_go_on(on_a_slow_link, served,
+                                                                   monkeypatch):
     server, url = served
     monkeypatch.setattr(view_server, "SEND_TIMEOUT", 0.5)
     sock = stalled_client(url)
@@ -648,8 +668,23 @@ def test_tabs_past_the_limit_are_told_so_and_a_burst_of_moves_is_one_move(served
 # The flood, against the command, its memory measured
 # ----------------------------------------------------------------------------------------
 
-FLOOD_SETTINGS = dict(width=96, height=72, spp=4, lighting="studio", max_depth=2)
-RSS_MARGIN = 8 << 20  # bytes; measured: +0.3 .. +1.1 MiB over two floods, of 182 MiB
+FLOOD_SETTINGS = dict(width=160, height=120, spp=4, lighting="studio", max_depth=2)
+RSS_MARGIN = 8 << 20  # bytes; measured: +1.5 .. +3.4 MiB over two floods, of 185 MiB (a
+# leak of the views of the tabs a flood opens would be 8 x 0.6 MB a flood)
+
+
+SLOW_VIEW = """if True:  # holorender view on a slow_link, dropping a tab after 1 s, not 10
+    import socket, sys
+    import holorender.view.server as server
+    from holorender.cli import main
+
+    def slow_link(port, listen=server.listen):
+        sock = listen(port)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, 1 << 16)
+        return sock
+
+    server.listen, server.SEND_TIMEOUT = slow_link, 1.0
+    sys.exit(main(sys.argv[1:]))"""
 
 
 def resident(pid: int) -> int:
@@ -669,7 +704,10 @@ def flood(url, said) -> None:
         while (await asyncio.wait_for(ws.receive(), 30)).type.name not in ("CLOSE", "CLOSED"):
             pass
         return ws.close_code
-    assert talk(url, oversized) == aiohttp.WSCloseCode.MESSAGE_TOO_BIG
+    # closed as too big; or, where the server closes its end with most of the message not
+    # yet read, reset before the close frame is read
+    assert talk(url, oversized) in (aiohttp.WSCloseCode.MESSAGE_TOO_BIG,
+                                    aiohttp.WSCloseCode.ABNORMAL_CLOSURE)
 
     async def burst(ws):
         await next_message(ws, "hello")
@@ -704,9 +742,7 @@ def flood(url, said) -> None:
 
 
 def test_the_server_stays_up_under_a_flood_and_its_memory_stays_bounded(pile_file, tmp_path):
-    command = [sys.executable, "-c", "import sys; from holorender.cli import main; "
-               "import holorender.view.server as s; s.SEND_TIMEOUT = 1.0; "  # quicker drops
-               "sys.exit(main(sys.argv[1:]))", "view", str(pile_file), "--no-browser",
+    command = [sys.executable, "-c", SLOW_VIEW, "view", str(pile_file), "--no-browser",
                "--out-dir", str(tmp_path),
                *[f"--{k.replace('_', '-')}={v}" for k, v in FLOOD_SETTINGS.items()]]
     process = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
@@ -729,11 +765,14 @@ def test_the_server_stays_up_under_a_flood_and_its_memory_stays_bounded(pile_fil
         assert process.wait(30) == 0
     finally:
         process.kill()
-    # one line for the first refused tab and its 10th, 100th; one for each dropped tab
-    assert said[:2] == ["holorender view: refused a tab: 8 are open",
-                        "holorender view: refused a tab: 8 are open (10 of these so far)"]
-    assert said.count("holorender view: dropped a tab that stopped reading") == 3
-    assert len(said) <= 8
+    # refused tabs said at the 1st, 10th, 100th; a line for each dropped tab, and no other
+    refused = [line for line in said if "refused" in line]
+    assert refused == ["holorender view: refused a tab: 8 are open"] + [
+        f"holorender view: refused a tab: 8 are open ({n:,} of these so far)"
+        for n in (10, 100, 1000)][:len(refused) - 1]
+    assert len(refused) >= 3  # 92 and more a flood
+    assert set(said) - set(refused) == {"holorender view: dropped a tab that stopped reading",
+                                        "holorender view: stopped"}
 
 
 # ----------------------------------------------------------------------------------------

@@ -25,9 +25,9 @@ mean to make. A token on the URL is known only to a page this server handed out,
 handshake that lacks it is refused before a view is made for it. The page goes out with
 ``Referrer-Policy: no-referrer`` (its URL, token and all, goes nowhere), ``Cache-Control:
 no-store`` and a Content-Security-Policy that forbids framing it (no other page can put the
-overwrite dialog under a user's click). The token is printed in full only in that URL; refusals never echo a token, right or wrong; and the
-browser is sent to it through a file only the user can read (:func:`opener`), not given it on
-its command line.
+overwrite dialog under a user's click). The token is printed in full only in that URL;
+refusals never echo a token, right or wrong; and the browser is sent to the URL through a
+file only the user can read (:func:`opener`), not given it on its command line.
 
 **Where the page writes** (:class:`OutputFolder`): into one folder, by file name. A name with
 a path separator, ``..``, an absolute path, a symbolic link (it would lead elsewhere or be

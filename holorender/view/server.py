@@ -84,8 +84,8 @@ class ViewServer:
     page's saved views and stills go (a path or an :class:`~.security.OutputFolder`;
     default: the working folder); ``token``: the secret the page and the socket must carry
     (default: a new one, :func:`~.security.new_token`); ``announce``: the one-line notices of
-    refused requests (counted, :class:`~.security.Refusals`) and of dropped tabs (each: at
-    most one a tab per SEND_TIMEOUT) (default stderr)."""
+    refused requests (counted, :class:`~.security.Refusals`) and of dropped tabs (default
+    stderr)."""
 
     def __init__(self, viewer: Viewer, folder=None, token: str | None = None, announce=None):
         self.viewer = viewer
@@ -116,8 +116,7 @@ class ViewServer:
     async def stop(self) -> None:
         """Close the tabs and the server; the render thread finishes its frame."""
         self.stopping = True
-        for tab in list(self.tabs):
-            await tab.close()
+        await asyncio.gather(*(tab.close() for tab in list(self.tabs)))
         if self.runner is not None:
             await self.runner.cleanup()
         self.pool.shutdown(wait=True, cancel_futures=True)
@@ -217,6 +216,11 @@ class Tab:
                 loop.cancel()
             await asyncio.gather(*loops, return_exceptions=True)
 
+    @property
+    def gone(self) -> bool:
+        """The page closed the socket, or the tab was dropped."""
+        return self.ws.closed or self.transport.is_closing()
+
     async def close(self) -> None:
         """Close the socket; a page that does not answer within SEND_TIMEOUT is cut off."""
         try:
@@ -236,13 +240,24 @@ class Tab:
     async def send(self, message: dict | bytes) -> None:
         """Send ``message`` (JSON, or a frame's PNG). A page that has not taken it within
         SEND_TIMEOUT seconds has stopped reading: its tab is dropped, not waited for."""
-        if self.ws.closed or self.transport.is_closing():  # closed, or dropped
+        if self.gone:
             return
         sending = (self.ws.send_bytes(message) if isinstance(message, bytes)
                    else self.ws.send_str(json.dumps(message)))
         try:
             await asyncio.wait_for(sending, SEND_TIMEOUT)
         except asyncio.TimeoutError:
+            self.drop()
+        except asyncio.CancelledError:
+            if asyncio.current_task().cancelling():  # this loop is being stopped
+                raise
+            # a send that waited beside one that timed out: aiohttp's sends share one wait
+            # for the socket to drain, and that timeout cancelled it
+            self.drop()
+
+    def drop(self) -> None:
+        """Cut the connection of a page that stopped reading, and say so once."""
+        if not self.transport.is_closing():
             self.server.announce("holorender view: dropped a tab that stopped reading")
             self.transport.abort()
 
@@ -324,7 +339,7 @@ class Tab:
     async def frames(self) -> None:
         """Send frames while the view has something to show; then wait to be woken."""
         viewer, view = self.server.viewer, self.view
-        while not self.ws.closed:
+        while not self.gone:
             if viewer.moving(view) and not view.dirty:  # this camera's quick frame is sent
                 await asyncio.sleep(viewer.moving_for)
                 continue
