@@ -41,7 +41,6 @@ from holorender.errors import InputError
 from holorender.formats import save_spheres
 from holorender.renderer.film import read_exr
 from holorender.view import server as view_server
-from holorender.view.security import opener
 from holorender.view.server import ViewServer, listen
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
@@ -909,18 +908,6 @@ def test_the_page_asks_before_replacing_a_file_it_did_not_write(served, browser,
     page.wait_for_function("document.getElementById('error').textContent !== ''")
     assert page.inner_text("#error").startswith("save: '../mine.toml' leads out of the folder")
     assert errors == []
-
-
-def test_the_browser_opens_the_page_through_a_file_not_its_command_line(served, browser,
-                                                                        tmp_path_factory):
-    server, url = served
-    opened = opener(url, tmp_path_factory.mktemp("private"))
-    assert opened.startswith("file:///") and server.token not in opened
-    page = browser.new_page()
-    page.goto(opened)
-    page.wait_for_url(url)
-    page.wait_for_function("document.getElementById('folder').textContent !== ''")
-    assert server.said == []
 
 
 class ForeignSite(http.server.BaseHTTPRequestHandler):

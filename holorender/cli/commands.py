@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import shlex
 import sys
-import tempfile
 import time
 import webbrowser
 from pathlib import Path
@@ -174,7 +173,7 @@ def video(args) -> int:
 # --------------------------------------------------------------------------- the viewer
 def view(args) -> int:
     """``holorender view``: serve the page until Ctrl-C."""
-    from ..view.security import OutputFolder, opener
+    from ..view.security import OutputFolder
     from ..view.server import ViewServer, listen  # aiohttp is loaded for this command alone
 
     sock = listen(args.port)  # a port in use, or a bad folder, says so before the scene is built
@@ -184,13 +183,12 @@ def view(args) -> int:
     server = ViewServer(Viewer(load_scene(args.sources[0], overrides(args)), announce),
                         folder, args.token, announce=to_stderr)
 
-    with tempfile.TemporaryDirectory(prefix="holorender-view-") as private:  # mode 0700
-        def ready(url):
-            say(f"holorender view: {url} (Ctrl-C stops)")
-            if args.browser:
-                webbrowser.open(opener(url, private))
+    def ready(url):
+        say(f"holorender view: {url} (Ctrl-C stops)")
+        if args.browser:
+            webbrowser.open(url)
 
-        server.serve_forever(sock, ready)
+    server.serve_forever(sock, ready)
     if not args.quiet:
         say("holorender view: stopped")
     return 0

@@ -26,8 +26,10 @@ handshake that lacks it is refused before a view is made for it. The page goes o
 ``Referrer-Policy: no-referrer`` (its URL, token and all, goes nowhere), ``Cache-Control:
 no-store`` and a Content-Security-Policy that forbids framing it (no other page can put the
 overwrite dialog under a user's click). The token is printed in full only in that URL;
-refusals never echo a token, right or wrong; and the browser is sent to the URL through a
-file only the user can read (:func:`opener`), not given it on its command line.
+refusals never echo a token, right or wrong. (The browser gets the URL on its command line,
+which other users of a shared machine can read for a moment; Jupyter opens a redirecting
+file instead, but a file in a private folder is out of reach of the sandboxed browsers
+of Snap and Flatpak. On a shared machine, ``--no-browser``.)
 
 **Where the page writes** (:class:`OutputFolder`): into one folder, by file name. A name with
 a path separator, ``..``, an absolute path, a symbolic link (it would lead elsewhere or be
@@ -38,7 +40,6 @@ the page asks again with ``overwrite`` (the page's confirm dialog).
 from __future__ import annotations
 
 import hmac
-import html
 import os
 import re
 import secrets
@@ -62,17 +63,6 @@ def checked_token(token: str) -> str:
     if not TOKEN.fullmatch(token):
         raise InputError(f"a token must be {TOKEN_RULE} (it goes in the URL as it is)")
     return token
-
-
-def opener(url: str, folder) -> str:
-    """The ``file:`` URL of a page, written into the private ``folder``, that sends the
-    browser on to ``url``. Opening it rather than ``url`` keeps the token out of the
-    browser's command line, which every user of the machine can read (Jupyter does the same)."""
-    path = Path(folder) / "open.html"
-    target = html.escape(url)
-    path.write_text(f'<!doctype html><meta http-equiv="refresh" content="0; url={target}">'
-                    f'<a href="{target}">holorender view</a>\n', encoding="utf-8")
-    return path.as_uri()
 
 
 def shown(text: str, limit: int = 60) -> str:
