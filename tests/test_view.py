@@ -1,8 +1,10 @@
 """``holorender view``: the viewer's model, its server, and the page in a real browser.
 
 The model and the server run in this process on small images (48x36 .. 96x72, a few
-samples); the browser tests drive Debian's Chromium (installed by ``.ci/run``) with
-Playwright and skip, saying why, where either is missing.
+samples); the flood runs against the command in a subprocess (160x120), whose memory it
+measures; the browser tests drive Debian's Chromium (installed by ``.ci/run``) with
+Playwright and skip, saying why, where either is missing. The tests of issue 20 attack the
+server as a foreign page or script would: through real sockets, and in Chromium.
 """
 
 from __future__ import annotations
