@@ -16,8 +16,10 @@ alone:
   (read, spheres, scene build, kernels, passes) against OVITO's ``import_file`` +
   ``Viewport.render_image`` of the same size with ``TachyonRenderer(antialiasing_samples=16)``
   and ``OSPRayRenderer(samples_per_pixel=16, refinement_iterations=1)``; the three images
-  are saved side by side as ``stills_<N>.png`` in ``--out``. The cameras are each program's
-  own framing of the whole box, not the same view.
+  are saved side by side as ``stills_<N>.png`` in ``--out``. Every particle has OVITO's
+  default radius, 0.5, on both sides (holorender's own default for particles of types alone,
+  half the median nearest-neighbour distance, is 0.28 in these uniformly random boxes). The
+  cameras and lights are each program's own: the same spheres, not the same image.
 
 Run from the repository root::
 
@@ -49,6 +51,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 DENSITY = 0.8
 WIDTH, HEIGHT, SPP = 640, 480, 16
+RADIUS = 0.5  # OVITO's default particle radius, given to holorender too: the same spheres
 
 
 def make_dump(path: Path, n: int, seed: int = 0) -> Path:
@@ -114,7 +117,7 @@ def holorender_still(job: dict) -> dict:
 
     start = time.perf_counter()
     result = holorender.render(job["path"], width=WIDTH, height=HEIGHT, spp=SPP,
-                               progress=False)
+                               atom_radius=RADIUS, progress=False)
     seconds = time.perf_counter() - start
     holorender.save_image(job["image"], result.rgb, result.alpha, exposure=result.exposure)
     return {"seconds": seconds, "peak_mb": peak_mb()}
