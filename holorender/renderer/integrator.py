@@ -88,6 +88,11 @@ RAY_OFFSET = 1e-4
 # a shadow ray to a glowing sphere stops this many of its radii short of it (the shape's
 # capsule around the sphere is that much larger, in float32)
 SPHERE_LIGHT_MARGIN = 0.02
+# sun glints (see HolorenderPathIntegrator.sample_glint): the GGX roughness of the normals
+# drawn around a sphere's mirror point (the presets' glossy coats are 0.12 .. 0.25), and the
+# fixed-point steps that find that point from a vertex near the sphere
+GLINT_ALPHA = 0.15
+GLINT_STEPS = 2
 
 
 def mis_weight(pdf_a, pdf_b):
@@ -121,6 +126,8 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         self.track_inside = False
         self.passes = False
         self.catcher = None
+        self.glossy_power = None  # each sphere's r^2 where its BSDF has a glossy coat
+        self.sun = None           # the direction towards the sun, where glints are sampled
 
     def set_spheres(self, shape, centers: np.ndarray, radii: np.ndarray,
                     colors: np.ndarray, emission: np.ndarray | None = None,
@@ -147,6 +154,11 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         # only light that enters a sphere needs its way out found
         self.track_inside = any(mi.has_flag(bsdf.flags(), mi.BSDFFlags.Transmission)
                                 for bsdf in bsdfs or [shape.bsdf()])
+        glossy = np.array([mi.has_flag(bsdf.flags(), mi.BSDFFlags.GlossyReflection)
+                           for bsdf in bsdfs or [shape.bsdf()]])
+        self.glossy_power = (np.asarray(radii, np.float64) ** 2
+                             * glossy[slots if bsdfs is not None else 0])
+        self.sun = None
         self.passes = opacity is not None and bool((opacity < 1).any())  # some let rays pass
         if self.passes:
             self.opacity = mi.Float(np.ascontiguousarray(opacity, np.float32))
@@ -162,6 +174,22 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
                 self.light_index = mi.UInt32(glowing.astype(np.uint32))
                 self.light_pick = mi.DiscreteDistribution(mi.Float(power[glowing]))
                 self.light_pmf = mi.Float((power / power.sum()).astype(np.float32))
+
+    def set_sun(self, direction) -> None:
+        """Sample the sun's glints off the spheres' glossy coats (see :meth:`sample_glint`)
+        towards ``direction`` (world space, towards the sun); None: none. Off where no
+        sphere is glossy and where spheres let rays pass (their opacity)."""
+        self.sun = None
+        if direction is None or self.passes or not (self.glossy_power > 0).any():
+            return
+        self.sun = mi.Vector3f(*(float(v) for v in np.asarray(direction) /
+                                 np.linalg.norm(direction)))
+        dr.make_opaque(self.sun)
+        self.glint_pick = mi.DiscreteDistribution(mi.Float(self.glossy_power))
+        self.glint_pmf = mi.Float((self.glossy_power / self.glossy_power.sum())
+                                  .astype(np.float32))
+        self.glint_normals = mi.MicrofacetDistribution(mi.MicrofacetType.GGX, GLINT_ALPHA,
+                                                       sample_visible=False)
 
     def move_spheres(self, centers: np.ndarray) -> None:
         """New centers ``(N, 3)`` for the spheres (the shape's data is moved alike)."""
@@ -400,6 +428,66 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         emitted = dr.gather(mi.Color3f, self.emission, index, active)
         return ray, d, dr.select(active & (pdf > 0), emitted / pdf, 0), pdf
 
+    def glint_axis(self, p, index, active):
+        """Of sphere ``index`` seen from points ``p``: its center, radius and the normal
+        of its mirror point, where the sun's light reflects towards ``p`` (the half vector
+        of the ways to ``p`` and to the sun, found in GLINT_STEPS fixed-point steps)."""
+        center = dr.gather(mi.Point3f, self.centers, index, active)
+        radius = dr.gather(mi.Float, self.radii, index, active)
+        axis = dr.normalize(dr.normalize(p - center) + self.sun)
+        for _ in range(GLINT_STEPS):
+            axis = dr.normalize(dr.normalize(p - dr.fma(axis, radius, center)) + self.sun)
+        return center, radius, axis
+
+    def glint_pdf(self, p, index, y, n, active):
+        """The solid-angle density at ``p`` of :meth:`sample_glint` choosing the point
+        ``y`` (normal ``n``) of sphere ``index``; 0 where it is not facing ``p``."""
+        _, radius, axis = self.glint_axis(p, index, active)
+        to_y = y - p
+        dist2 = dr.squared_norm(to_y)
+        cos_y = -dr.dot(n, to_y) * dr.rsqrt(dist2)
+        normal_pdf = self.glint_normals.pdf(mi.Vector3f(0, 0, 1), mi.Frame3f(axis).to_local(n))
+        pmf = dr.gather(mi.Float, self.glint_pmf, index, active)
+        pdf = pmf * normal_pdf * dist2 / (dr.square(radius) * cos_y)
+        return dr.select(active & (cos_y > 0) & dr.isfinite(pdf), pdf, 0)
+
+    def sample_glint(self, scene, sampler, si, bsdf, inside, active):
+        """The sun's glints off the glossy spheres, by next-event estimation through them:
+        the light that reaches ``si`` by one reflection off a sphere, lit there by a shadow
+        ray.
+
+        A diffuse floor finds the sun's mirror image in a glossy sphere only by the rare
+        BSDF sample that lands on the sphere's small highlight: a path of a few radiance
+        units, the fireflies on a sunlit floor. Here a sphere is chosen by its area
+        (of the glossy ones), a normal around its mirror point seen from ``si``
+        (GGX, :data:`GLINT_ALPHA`), and the point with that normal is lit as any vertex is;
+        the BSDF-sampled paths that reach the same point weigh their shadow ray by the
+        power heuristic against this density (:meth:`glint_pdf`). Returns the radiance, the
+        shadow ray's weight included, over the density, MIS-weighted."""
+        ctx = mi.BSDFContext()
+        active = mi.Bool(active)  # (&= below would change the caller's mask in place)
+        index = self.glint_pick.sample(sampler.next_1d(), active)
+        center, radius, axis = self.glint_axis(si.p, index, active)
+        normal, _ = self.glint_normals.sample(mi.Vector3f(0, 0, 1), sampler.next_2d())
+        y = dr.fma(mi.Frame3f(axis).to_world(normal), radius, center)
+        wo = dr.normalize(y - si.p)
+        active &= dr.norm(si.p - center) > radius
+        ray = si.spawn_ray(wo)
+        hit, on_sphere, exits, _ = self.intersect(scene, ray, inside, active)
+        # (the chosen point is the ray's first hit: else something is in the way)
+        active &= on_sphere & ~exits & (hit.prim_index == index)
+        pdf = self.glint_pdf(si.p, index, hit.p, hit.n, active)
+        hit_bsdf = self.bsdf(hit, on_sphere, ray)
+        active &= (pdf > 0) & mi.has_flag(hit_bsdf.flags(), mi.BSDFFlags.Smooth)
+        em_d, em_pdf, em_delta, em_weight = self.sample_light(scene, sampler, hit, on_sphere,
+                                                              active)
+        active &= em_pdf != 0
+        value_em, pdf_em = hit_bsdf.eval_pdf(ctx, hit, hit.to_local(em_d), active)
+        value, bsdf_pdf = bsdf.eval_pdf(ctx, si, si.to_local(wo), active)
+        weight = mis_weight(pdf, bsdf_pdf) / pdf
+        mis_em = dr.select(em_delta, 1, mis_weight(em_pdf, pdf_em))
+        return dr.select(active, value * weight * value_em * em_weight * mis_em, 0)
+
     def first_hit_aovs(self, si, on_sphere, bsdf) -> dict:
         """albedo, shading normal and distance of the camera ray's first hit, by channel."""
         valid = si.is_valid()
@@ -491,6 +579,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         prev_bsdf_pdf = mi.Float(1)
         prev_bsdf_delta = mi.Bool(True)
         prev_sampled_lights = mi.Bool(False)  # the last vertex sent a shadow ray
+        prev_glints = mi.Bool(False)          # the last vertex sampled the sun's glints
 
         # ---------------- First hit: alpha and AOVs ----------------
         si, on_sphere, exits, slot = self.intersect(scene, ray, inside, active, coherent=True)
@@ -556,6 +645,18 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
             bsdf_value_em, bsdf_pdf_em, bs, bsdf_weight = bsdf.eval_pdf_sample(
                 bsdf_ctx, si, si.to_local(em_d), sample_1, sample_2, active_next)
             mis_em = dr.select(em_delta, 1, mis_weight(em_pdf, bsdf_pdf_em))
+            glints = mi.Bool(False)
+            if self.sun is not None:
+                # a shadow ray from a sphere point that the last vertex's glints could
+                # have chosen, weighed against them
+                glinted = (active_em & prev_glints & on_sphere & ~exits & ~prev_bsdf_delta)
+                glint_pdf = self.glint_pdf(prev_si.p, si.prim_index, si.p, si.n, glinted)
+                mis_em[glinted] *= mis_weight(prev_bsdf_pdf, glint_pdf)
+                # the glints, from off the spheres (where they show) and where the sphere
+                # point sends a shadow ray
+                glints = active_em & ~on_sphere & (depth + 2 < self.max_depth)
+                L[glints] += self.clamped(β * self.sample_glint(scene, sampler, si, bsdf,
+                                                                inside, glints), depth + 1)
             L[active_em] += self.clamped(β * mis_em * bsdf_value_em * em_weight, depth)
 
             # ----------------------- BSDF sampling ------------------------
@@ -571,6 +672,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
             prev_bsdf_pdf[bounced] = bs.pdf
             prev_bsdf_delta[bounced] = mi.has_flag(bs.sampled_type, mi.BSDFFlags.Delta)
             prev_sampled_lights[bounced] = sampled_lights
+            prev_glints[bounced] = glints
 
             # ---------------------- Russian roulette ----------------------
             depth[bounced] += 1

@@ -38,6 +38,7 @@ SUN_SKY_RADIANCE = 0.3
 SUN_PLACE = (45.0, math.degrees(math.atan(1 / math.sqrt(2))))  # (azimuth from the camera's,
                                                               # elevation): from (1, 1, 1)
 SUNSKY_SCALE = 1.0
+SUNSKY_PLACE = (-50.0, 45.0)  # the sunsky sun's (azimuth from the camera's, elevation)
 # paper: a (2 * 5 R)^2 light 10 R above the center, tilted a little towards the camera's left
 # so that the soft shadow falls beside the spheres and not only under them; high enough that
 # a camera at the usual elevations does not see it
@@ -63,13 +64,13 @@ def lighting_dicts(mi, preset: str, center, radius: float, camera_azimuth: float
                                            distance),
                   "fill_light": _sky(STUDIO_FILL_RADIANCE)}
     elif preset == "sun":
-        towards_sun = orbit_direction(camera_azimuth + SUN_PLACE[0], SUN_PLACE[1])
+        towards_sun = sun_direction(preset, camera_azimuth)
         lights = {"sun": ({"type": "directional", "direction": (-towards_sun).tolist(),
                            "irradiance": {"type": "rgb", "value": SUN_IRRADIANCE}},
                           sampling_weight(SUN_IRRADIANCE, 0.0)),
                   "sky": _sky(SUN_SKY_RADIANCE)}
     elif preset == "sunsky":  # one emitter: Mitsuba shares its rays between sun and sky
-        sun = orbit_direction(camera_azimuth - 50, 45)
+        sun = sun_direction(preset, camera_azimuth)
         lights = {"sun_and_sky": ({"type": "sunsky", "sun_direction": sun.tolist(),
                                    "to_world": mi.ScalarTransform4f(SUNSKY_Z_UP_TO_Y_UP),
                                    "sun_scale": SUNSKY_SCALE, "sky_scale": SUNSKY_SCALE}, 1.0)}
@@ -87,6 +88,16 @@ def lighting_dicts(mi, preset: str, center, radius: float, camera_azimuth: float
     for light, weight in lights.values():
         (light["emitter"] if "emitter" in light else light)["sampling_weight"] = weight
     return {name: light for name, (light, _) in lights.items()}
+
+
+def sun_direction(preset: str, camera_azimuth: float) -> np.ndarray | None:
+    """The unit direction towards the sun of ``preset`` (``sun``, ``sunsky``), None for the
+    presets without one."""
+    if preset == "sun":
+        return orbit_direction(camera_azimuth + SUN_PLACE[0], SUN_PLACE[1])
+    if preset == "sunsky":
+        return orbit_direction(camera_azimuth + SUNSKY_PLACE[0], SUNSKY_PLACE[1])
+    return None
 
 
 def sampling_weight(irradiance: float, projected_solid_angle: float) -> float:

@@ -23,7 +23,7 @@ import numpy as np
 from ..errors import InputError
 from ..spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, PRINCIPLED, SphereSet
 from .camera import camera_pose, sensor_dict
-from .lights import lighting_dicts
+from .lights import lighting_dicts, sun_direction
 from .materials import material_dict, paper_ground_dict, sphere_bsdf_dict
 from .shapes import VERTEX_COLOR, ground_plane_dict, set_sphere_curves, sphere_curves_dict, \
     sphere_dicts, sphere_transform, surface_mesh
@@ -238,6 +238,9 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
         loaded.integrator().set_spheres(shape, centers, radii, spheres.colors, emission,
                                         bsdfs if len(bsdfs) > 1 else None, slots,
                                         spheres.opacity, lights=not look.emits)
+        if look.lit:
+            loaded.integrator().set_sun(sun_direction(look.lighting or settings.lighting,
+                                                      settings.azimuth))
     else:
         scene.update(sphere_dicts(centers, radii, spheres, look, settings.material,
                                   emission))
