@@ -5,6 +5,9 @@ Run it from the repository root::
     python benchmarks/fireflies.py                                  # palm.toml as it ships
     python benchmarks/fireflies.py scenes/*.toml --width 320 --height 240
     python benchmarks/fireflies.py scenes/palm.toml --max-depth 2 --clamp 0
+    python benchmarks/fireflies.py scenes/*.toml --scale 0.5 --save refs/     # the catalogue
+    python benchmarks/fireflies.py scenes/*.toml --scale 0.5 --reference-from refs/  # again,
+                                                          # other code against those references
 
 For each scene it renders the image at the scene's own samples (``--spp`` to change) and a
 reference at ``--ref-factor`` times as many (4: palm's 64 against 256) with another seed,
@@ -31,6 +34,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from PIL import Image
 from scipy.ndimage import maximum_filter, median_filter, minimum_filter
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -88,7 +92,6 @@ def render8(source: str, spp: int, seed: int, overrides: dict) -> np.ndarray:
 
 def save_pngs(folder: Path, name: str, image: np.ndarray, reference: np.ndarray) -> None:
     """The image, its reference and a map of its outliers (> the first threshold) as PNGs."""
-    from PIL import Image
     folder.mkdir(parents=True, exist_ok=True)
     Image.fromarray(image.astype(np.uint8)).save(folder / f"{name}.png")
     Image.fromarray(reference.astype(np.uint8)).save(folder / f"{name}-ref.png")
@@ -101,6 +104,7 @@ def main() -> int:
     parser.add_argument("scenes", nargs="*", default=[str(ROOT / "scenes" / "palm.toml")])
     parser.add_argument("--width", type=int, help="image width (default: the scene's)")
     parser.add_argument("--height", type=int, help="image height (default: the scene's)")
+    parser.add_argument("--scale", type=float, help="each scene's own size times this")
     parser.add_argument("--spp", type=int, help="samples of the image (default: the scene's)")
     parser.add_argument("--ref-factor", type=int, default=4,
                         help="the reference's samples over the image's (default 4)")
@@ -109,6 +113,9 @@ def main() -> int:
     parser.add_argument("--max-depth", type=int, help="longest path (default: the scene's)")
     parser.add_argument("--clamp", type=float, help="the indirect clamp (default: the scene's)")
     parser.add_argument("--lighting", help="a lighting preset (default: the scene's)")
+    parser.add_argument("--reference-from", metavar="DIR", help="take the references from "
+                        "the NAME-ref.png files of an earlier --save there (no reference "
+                        "render)")
     parser.add_argument("--save", metavar="DIR", help="also write NAME.png, NAME-ref.png and "
                         "NAME-outliers.png (the flat pixels > 10 levels up, white) there")
     args = parser.parse_args()
@@ -125,10 +132,19 @@ def main() -> int:
     print("| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
     for source in args.scenes:
         settings = load_scene(source, **overrides).settings
+        sized = dict(overrides)
+        if args.scale:
+            sized.update(width=max(1, round(settings.width * args.scale)),
+                         height=max(1, round(settings.height * args.scale)))
+            settings = settings.replace(**sized)
         spp = args.spp or settings.spp
         start = time.perf_counter()
-        image = render8(source, spp, args.seed, overrides)
-        reference = render8(source, spp * args.ref_factor, args.seed + 1, overrides)
+        image = render8(source, spp, args.seed, sized)
+        if args.reference_from:
+            reference = np.asarray(Image.open(Path(args.reference_from) /
+                                              f"{Path(source).stem}-ref.png"), np.int16)
+        else:
+            reference = render8(source, spp * args.ref_factor, args.seed + 1, sized)
         m = measure(image, reference)
         if args.save:
             save_pngs(Path(args.save), Path(source).stem, image, reference)

@@ -102,6 +102,13 @@ BLOCKS_BEYOND_BOUND = 0.01    # share of 4x4 blocks (any channel) beyond 4 sigma
 LUMINANCE_BOUND = 0.01
 CHANNEL_BOUND = 0.02
 BLOCK_BOUND = 0.025           # image_stats' block figure (the same-backend units test)
+# A standard error below this share of a pixel's value counts as this share: a pixel whose
+# passes all agree may still miss light its paths never find. The far floor under a sun
+# gets 1e-5 of its light from the sun's glints off the spheres; the fast path samples them
+# (see the integrator's sample_glint), the reference's passes never do and show no spread
+# (measured: 3.4 % of the pixels of plastic/sun beyond 4 sigma, all of them far floor,
+# 1.2e-5 brighter, at a variance of 1e-12). 1e-4 is a fortieth of an 8-bit level.
+SIGMA_FLOOR = 1e-4
 
 
 def sigma_stats(test, ref) -> dict:
@@ -109,7 +116,8 @@ def sigma_stats(test, ref) -> dict:
     than SIGMAS standard errors: the share of pixels, and of 4x4 blocks (their means'
     variance is the pixels' summed over 256), where any channel does."""
     diff = test.rgb.astype(np.float64) - ref.rgb
-    var = test.variance.astype(np.float64) + ref.variance
+    var = np.maximum(test.variance.astype(np.float64) + ref.variance,
+                     np.square(SIGMA_FLOOR * np.abs(ref.rgb)))
     h, w = diff.shape[:2]
     block_diff = diff.reshape(h // 4, 4, w // 4, 4, 3).mean(axis=(1, 3))
     block_var = var.reshape(h // 4, 4, w // 4, 4, 3).sum(axis=(1, 3)) / 256

@@ -13,12 +13,15 @@ from pathlib import Path
 import mitsuba as mi
 import numpy as np
 import pytest
+from scipy.ndimage import maximum_filter, median_filter, minimum_filter
 
+from holorender.app.scene import load_scene
+from holorender.app.stills import render as render_scene
 from holorender.cli import main
 from holorender.config import RenderSettings
 from holorender.formats import load_spheres
 from holorender.renderer import lights, passes
-from holorender.renderer.film import read_exr
+from holorender.renderer.film import read_exr, to_srgb8
 from holorender.renderer.passes import Pass, Renderer, render
 from holorender.renderer.variant import use_variant
 from holorender.spheres import SphereSet
@@ -169,6 +172,29 @@ def test_the_default_clamp_removes_the_sun_caustics():
                   for seed in range(4)]
         peaks[clamp] = max(img.max() / np.percentile(img, 99.9) for img in images)
     assert peaks[0] > 30 and peaks[RenderSettings().clamp] < 3, peaks
+
+
+def sunlit_floor_outliers(image: np.ndarray) -> tuple[int, int]:
+    """Isolated bright pixels of an 8-bit sRGB ``image`` (H, W, 3) where it is flat: pixels
+    more than 10 and 15 levels above their 5x5 median, counted where the image's 3x3 median
+    (which fireflies do not reach) ranges less than 4 levels over 7x7 pixels (the sand, the
+    sky; benchmarks/fireflies.py takes that range from a reference render instead)."""
+    image = image.astype(np.int16)
+    median = median_filter(image, (3, 3, 1), mode="nearest")
+    flat = (maximum_filter(median, (7, 7, 1)) - minimum_filter(median, (7, 7, 1))).max(axis=2) < 4
+    above = (image - median_filter(image, (5, 5, 1), mode="nearest")).max(axis=2)[flat]
+    return int((above > 10).sum()), int((above > 15).sum())
+
+
+def test_the_suns_glints_off_glossy_spheres_make_no_fireflies_on_the_sand():
+    # palm.toml's metal palm at 160x120, 16 spp: a BSDF sample from the sand that lands on a
+    # sphere's highlight of the sun used to be its only way to find that light (measured:
+    # 43 and 46 pixels more than 10 levels up, 25 and 24 more than 15, seeds 0 and 1);
+    # the sampled glints leave 3 .. 8 and 0 .. 2
+    scene = load_scene(PALM, material="metal", width=160, height=120, spp=16, seed=0)
+    result = render_scene(scene, progress=False, aovs=False)
+    above_10, above_15 = sunlit_floor_outliers(to_srgb8(result.rgb, result.exposure))
+    assert above_10 <= 15 and above_15 <= 6, (above_10, above_15)
 
 
 # ----------------------------------------------------------------------------------------
