@@ -94,10 +94,13 @@ RAY_OFFSET = 1e-4
 # capsule around the sphere is that much larger, in float32)
 SPHERE_LIGHT_MARGIN = 0.02
 # sun glints (see HolorenderPathIntegrator.sample_glint): the GGX roughness of the normals
-# drawn around a sphere's mirror point (the presets' glossy coats are 0.12 .. 0.25), and the
-# fixed-point steps that find that point from a vertex near the sphere
+# drawn around a sphere's mirror point (the presets' glossy coats are 0.12 .. 0.25), the
+# fixed-point steps that find that point from a vertex near the sphere, and the share of
+# the vertices that sample them (its density weighed by that share; measured on palm.toml,
+# CPU time: +85 % at every vertex, +60 % at a quarter, no firefly left in either)
 GLINT_ALPHA = 0.15
 GLINT_STEPS = 2
+GLINT_SHARE = 0.25
 
 
 def mis_weight(pdf_a, pdf_b):
@@ -467,8 +470,9 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         (of the glossy ones), a normal around its mirror point seen from ``si``
         (GGX, :data:`GLINT_ALPHA`), and the point with that normal is lit as any vertex is;
         the BSDF-sampled paths that reach the same point weigh their shadow ray by the
-        power heuristic against this density (:meth:`glint_pdf`). Returns the radiance, the
-        shadow ray's weight included, over the density, MIS-weighted."""
+        power heuristic against this density (:meth:`glint_pdf`) times
+        :data:`GLINT_SHARE`, the chance that a vertex samples glints at all. Returns the
+        radiance, the shadow ray's weight included, over that density, MIS-weighted."""
         ctx = mi.BSDFContext()
         active = mi.Bool(active)  # (&= below would change the caller's mask in place)
         index = self.glint_pick.sample(sampler.next_1d(), active)
@@ -489,6 +493,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         active &= em_pdf != 0
         value_em, pdf_em = hit_bsdf.eval_pdf(ctx, hit, hit.to_local(em_d), active)
         value, bsdf_pdf = bsdf.eval_pdf(ctx, si, si.to_local(wo), active)
+        pdf *= GLINT_SHARE
         weight = mis_weight(pdf, bsdf_pdf) / pdf
         mis_em = dr.select(em_delta, 1, mis_weight(em_pdf, pdf_em))
         return dr.select(active, value * weight * value_em * em_weight * mis_em, 0)
@@ -656,12 +661,13 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
                 # have chosen, weighed against them
                 glinted = (active_em & prev_glints & on_sphere & ~exits & ~prev_bsdf_delta)
                 glint_pdf = self.glint_pdf(prev_si.p, si.prim_index, si.p, si.n, glinted)
-                mis_em[glinted] *= mis_weight(prev_bsdf_pdf, glint_pdf)
+                mis_em[glinted] *= mis_weight(prev_bsdf_pdf, GLINT_SHARE * glint_pdf)
                 # the glints, from off the spheres (where they show) and where the sphere
-                # point sends a shadow ray
+                # point sends a shadow ray; sampled at a share of those vertices
                 glints = active_em & ~on_sphere & (depth + 2 < self.max_depth)
-                L[glints] += self.clamped(β * self.sample_glint(scene, sampler, si, bsdf,
-                                                                inside, glints), depth + 1)
+                chosen = glints & (sampler.next_1d() < GLINT_SHARE)
+                L[chosen] += self.clamped(β * self.sample_glint(scene, sampler, si, bsdf,
+                                                                inside, chosen), depth + 1)
             L[active_em] += self.clamped(β * mis_em * bsdf_value_em * em_weight, depth)
 
             # ----------------------- BSDF sampling ------------------------
