@@ -97,7 +97,7 @@ SPHERE_LIGHT_MARGIN = 0.02
 # drawn around a sphere's mirror point (the presets' glossy coats are 0.12 .. 0.25), the
 # fixed-point steps that find that point from a vertex near the sphere, and the share of
 # the vertices that sample them (its density weighed by that share; measured on palm.toml,
-# CPU time: +85 % at every vertex, +60 % at a quarter, no firefly left in either)
+# CPU time: +80..120 % at every vertex, +60..80 % at a quarter, no firefly left in either)
 GLINT_ALPHA = 0.15
 GLINT_STEPS = 2
 GLINT_SHARE = 0.25
