@@ -40,9 +40,10 @@ spheres' shape a set of spheres:
   1M spheres, 2 % of them glowing under sunsky, for the lamp's shadow rays it halves);
 * a sun (:meth:`set_sun`: the ``sun`` and ``sunsky`` presets) mirrored in a glossy sphere
   lights a floor as a small, bright spot that a BSDF sample from the floor finds only by
-  chance -- the fireflies on sunlit sand. Off the spheres, each vertex also samples that
-  light (:meth:`sample_glint`: a sphere, a point near its mirror image of the sun, a shadow
-  ray from there), weighed by MIS against the BSDF samples that reach the same point;
+  chance -- the fireflies on sunlit sand. Off the spheres, a share of the vertices also
+  sample that light (:meth:`sample_glint`: a sphere, a point near its mirror image of the
+  sun, a shadow ray from there), weighed by MIS against the BSDF samples that reach the
+  same point;
 * spheres may have materials of their own: a table of BSDFs and each sphere's entry
   (:meth:`set_spheres`), picked by ``prim_index`` at each hit; a sphere's opacity lets the
   rest of the rays that meet it pass, untouched: chosen at random where a path meets it
