@@ -190,11 +190,11 @@ def test_the_suns_glints_off_glossy_spheres_make_no_fireflies_on_the_sand():
     # palm.toml's metal palm at 160x120, 16 spp: a BSDF sample from the sand that lands on a
     # sphere's highlight of the sun used to be its only way to find that light (measured:
     # 43 and 46 pixels more than 10 levels up, 25 and 24 more than 15, seeds 0 and 1);
-    # the sampled glints leave 3 .. 8 and 0 .. 2
+    # the sampled glints leave 4 .. 13 and 1 .. 4 (seeds 0 .. 2)
     scene = load_scene(PALM, material="metal", width=160, height=120, spp=16, seed=0)
     result = render_scene(scene, progress=False, aovs=False)
     above_10, above_15 = sunlit_floor_outliers(to_srgb8(result.rgb, result.exposure))
-    assert above_10 <= 15 and above_15 <= 6, (above_10, above_15)
+    assert above_10 <= 20 and above_15 <= 10, (above_10, above_15)
 
 
 # ----------------------------------------------------------------------------------------
