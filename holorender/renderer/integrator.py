@@ -98,7 +98,8 @@ SPHERE_LIGHT_MARGIN = 0.02
 # drawn around a sphere's mirror point (the presets' glossy coats are 0.12 .. 0.25), the
 # fixed-point steps that find that point from a vertex near the sphere, and the share of
 # the vertices that sample them (its density weighed by that share; measured on palm.toml,
-# CPU time: +80..120 % at every vertex, +60..80 % at a quarter, no firefly left in either)
+# 640x480, 64 spp: no firefly left, 1.2-1.3x the time with the sampling in a symbolic `if`
+# that packets of no chosen vertex skip, 1.4x with it masked alone, 1.8-2.2x at every vertex)
 GLINT_ALPHA = 0.15
 GLINT_STEPS = 2
 GLINT_SHARE = 0.25
@@ -667,8 +668,9 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
                 # point sends a shadow ray; sampled at a share of those vertices
                 glints = active_em & ~on_sphere & (depth + 2 < self.max_depth)
                 chosen = glints & (sampler.next_1d() < GLINT_SHARE)
-                L[chosen] += self.clamped(β * self.sample_glint(scene, sampler, si, bsdf,
-                                                                inside, chosen), depth + 1)
+                if chosen:
+                    L += self.clamped(β * self.sample_glint(scene, sampler, si, bsdf,
+                                                            inside, chosen), depth + 1)
             L[active_em] += self.clamped(β * mis_em * bsdf_value_em * em_weight, depth)
 
             # ----------------------- BSDF sampling ------------------------
