@@ -249,10 +249,11 @@ def test_the_pickers_rebuild_and_refuse_bad_values(pile_file):
 # ----------------------------------------------------------------------------------------
 
 @pytest.fixture
-def served(viewer, tmp_path):
-    """``(server, url)``: a ViewServer over ``viewer`` on a free port, its loop on a
-    thread, writing into ``tmp_path``; the lines it says are ``server.said``. Stopped
-    afterwards."""
+def served(request, tmp_path):
+    """``(server, url)``: a ViewServer over ``viewer`` (or the viewer fixture named by an
+    indirect parameter) on a free port, its loop on a thread, writing into ``tmp_path``;
+    the lines it says are ``server.said``. Stopped afterwards."""
+    viewer = request.getfixturevalue(getattr(request, "param", "viewer"))
     said = []
     server = ViewServer(viewer, folder=tmp_path, announce=said.append)
     server.said = said
@@ -303,7 +304,9 @@ def test_the_server_listens_on_loopback_and_answers_bad_requests_with_errors(ser
                     json.dumps({"op": "zoom", "factor": -1}),
                     json.dumps({"op": "set", "key": "look", "value": "sepia"}),
                     json.dumps({"op": "recenter", "x": 1e6, "y": 0}),
-                    json.dumps({"op": "save", "path": ""})]:
+                    json.dumps({"op": "save", "path": ""}),
+                    json.dumps({"op": "view", "name": "above"}),
+                    json.dumps({"op": "focus", "x": 1, "y": 1})]:
             await ws.send_str(bad)
             replies.append((await next_message(ws, "error"))["message"])
         await ws.send_str(json.dumps({"op": "orbit", "azimuth": 10, "elevation": 0}))
@@ -321,6 +324,9 @@ def test_the_server_listens_on_loopback_and_answers_bad_requests_with_errors(ser
     assert replies[5].startswith("look: must be one of")
     assert "outside the 48x36 image" in replies[6]
     assert replies[7] == "save: needs a file name"
+    assert replies[8].startswith("view: must be one of top, bottom, front")
+    assert replies[9].startswith("focus: the camera has no lens")
+    assert hello["views"] == ["top", "bottom", "front", "back", "left", "right", "iso"]
     assert server.said == []  # nothing refused
     assert frame["spp"] >= 1 and len(frame["camera"]["look_from"]) == 3
 
@@ -1005,6 +1011,48 @@ def test_another_site_in_the_browser_cannot_reach_the_viewer(served, browser):
         f"holorender view: refused GET '/': Host 'evil.example:{port}' is not 127.0.0.1:{port} "
         f"or localhost:{port} (DNS rebinding?)",
         "holorender view: refused GET '/': no token (open the URL printed at the start)"]
+
+
+@pytest.fixture(scope="module")
+def lens_viewer(pile_file):
+    return Viewer(load_scene(pile_file, aperture=0.15, **SETTINGS),
+                  announce=lambda message: None)
+
+
+@pytest.mark.parametrize("served", ["lens_viewer"], indirect=True)
+def test_the_page_turns_to_standard_views_by_key_and_focuses_on_shift_double_click(
+        served, browser):
+    server, url = served
+    page = browser.new_page(viewport={"width": 900, "height": 600})
+    errors = []
+    page.on("pageerror", lambda error: errors.append(str(error)))
+    page.goto(url)
+    wait_converged(page)
+    keys = page.inner_text("#view-keys")
+    assert keys.startswith("1: top") and "7: iso" in keys
+    assert "focus     auto" in page.inner_text("#camera")
+
+    page.keyboard.press("1")  # the top view
+    page.wait_for_function(
+        "document.getElementById('camera').textContent.includes('elevation 90.0')")
+    wait_converged(page)
+    box = page.locator("#frame").bounding_box()
+    page.keyboard.down("Shift")
+    page.mouse.dblclick(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    page.keyboard.up("Shift")
+    page.wait_for_function(
+        "/focus +[0-9]/.test(document.getElementById('camera').textContent)")
+    (tab,) = server.tabs
+    assert tab.view.focus is not None and tab.view.elevation == pytest.approx(90)
+    focus = float(re.search(r"focus\s+([\d.]+)", page.inner_text("#camera"))[1])
+    assert focus == pytest.approx(tab.view.camera()["focus"], abs=1e-3)
+    assert tab.view.camera()["look_at"] == pytest.approx(  # focusing does not recenter
+        server.viewer.new_view().camera()["look_at"])
+
+    page.keyboard.press("3")  # the front view
+    page.wait_for_function(
+        "document.getElementById('camera').textContent.includes('elevation 0.0')")
+    assert errors == []
 
 
 # ----------------------------------------------------------------------------------------

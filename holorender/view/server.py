@@ -12,9 +12,11 @@ dropped.
 
 The operations (``op``): ``orbit`` (``azimuth``, ``elevation`` in degrees), ``zoom``
 (``factor``), ``pan`` (``right``, ``up``: fractions of the distance), ``recenter`` (``x``,
-``y``: image pixels), ``reset``, ``set`` (``key``, ``value``: look, material, lighting,
-background), ``save`` (``path``: the name of a .toml scene file), ``render`` (``path``: the
-name of a PNG or EXR still). Files go into the server's folder by name; a file there that the
+``y``: image pixels), ``focus`` (``x``, ``y``: a lens focused on the point there),
+``view`` (``name``: a standard view, one of the hello's ``views``), ``reset``, ``set``
+(``key``, ``value``: look, material, lighting, background), ``save`` (``path``: the name
+of a .toml scene file), ``render`` (``path``: the name of a PNG or EXR still). Files go
+into the server's folder by name; a file there that the
 server did not write is answered ``{"type": "exists", ...}`` and replaced only when the page
 sends the request again with ``"overwrite": true``. A bad request is answered ``{"type":
 "error", "message": ...}``; the server goes on.
@@ -45,13 +47,14 @@ from pathlib import Path
 from aiohttp import WSCloseCode, WSMsgType, web
 
 from ..app.view import View, Viewer
+from ..config import STANDARD_VIEWS
 from ..errors import InputError, to_stderr
 from .security import Gate, OutputFolder, Refusals, Unasked, checked_token, new_token, shown
 
 HOST = "127.0.0.1"
 PAGE = files(__package__).joinpath("page.html")
 CAMERA_OPS = {"orbit": ("azimuth", "elevation"), "zoom": ("factor",), "pan": ("right", "up")}
-OPS = (*CAMERA_OPS, "reset", "recenter", "set", "save", "render")
+OPS = (*CAMERA_OPS, "reset", "recenter", "focus", "view", "set", "save", "render")
 MAX_MESSAGE = 1 << 12  # bytes: the page's requests are tens of bytes, a file name at most 255
 MAX_TABS = 8  # open at once: each holds its samples, width x height x channels float64
 INBOX = 32  # requests of a tab waiting while it does one
@@ -235,7 +238,7 @@ class Tab:
                 "width": viewer.width, "height": viewer.height,
                 "options": viewer.options(), "save": f"{name}-view.toml",
                 "still": f"{name}-view.png", "folder": str(self.server.folder.path),
-                "spheres": len(viewer.spheres)}
+                "spheres": len(viewer.spheres), "views": list(STANDARD_VIEWS)}
 
     async def send(self, message: dict | bytes) -> None:
         """Send ``message`` (JSON, or a frame's PNG). A page that has not taken it within
@@ -285,6 +288,12 @@ class Tab:
             if not await server.run(viewer.recenter, view, _number(message, "x"),
                                     _number(message, "y")):
                 raise ValueError("nothing there to center on")
+        elif op == "focus":
+            if not await server.run(viewer.focus_at, view, _number(message, "x"),
+                                    _number(message, "y")):
+                raise ValueError("nothing there to focus on")
+        elif op == "view":
+            await server.run(view.standard, str(message["name"]))
         elif op == "set":
             await server.run(viewer.set_option, str(message["key"]), str(message["value"]))
             for tab in list(server.tabs):
