@@ -176,6 +176,55 @@ def test_double_click_centers_on_the_sphere_under_the_cursor(viewer, pile):
         viewer.pick(view, 60, 5)
 
 
+def test_orthographic_zoom_standard_views_and_focus_at_a_point(pile_file, pile, tmp_path):
+    """An orthographic view zooms by its height (its camera stays), turns to a standard
+    view and is saved with its height; a lens focuses on the point under the cursor, its
+    distance along the view's axis, and is saved with that focus; the saved views render
+    as the converged frames."""
+    ortho = Viewer(load_scene(pile_file, projection="orthographic", **SETTINGS),
+                   announce=lambda message: None)
+    view = ortho.new_view()
+    start = view.camera()
+    view.zoom(0.5)
+    assert view.camera()["view_height"] == pytest.approx(start["view_height"] / 2)
+    assert view.camera()["distance"] == pytest.approx(start["distance"])
+    view.standard("top")
+    assert view.camera()["elevation"] == pytest.approx(90)
+    np.testing.assert_allclose(np.subtract(view.camera()["look_from"], start["look_at"]),
+                               [0, start["distance"], 0], atol=1e-6)
+    view.pan(0.1, 0.0)  # from the top too: along the image's right, +x
+    moved = np.subtract(view.camera()["look_at"], start["look_at"])
+    np.testing.assert_allclose(moved, [0.1 * start["view_height"] / 2, 0, 0], atol=1e-6)
+    with pytest.raises(InputError, match="view: must be one of top, bottom"):
+        view.standard("above")
+    converge(ortho, view)
+    saved = ortho.save_view(view, tmp_path / "top.toml")
+    assert "view_height = " in saved.read_text() and "standard_view" not in saved.read_text()
+    assert main(["render", str(saved), "-o", str(tmp_path / "top.exr"), "--quiet"]) == 0
+    assert_agrees(tmp_path / "top.exr", ortho.converged(view)[0])
+
+    lens = Viewer(load_scene(pile_file, aperture=0.15, **SETTINGS),
+                  announce=lambda message: None)
+    view = lens.new_view()
+    with pytest.raises(InputError, match="no lens"):
+        Viewer(load_scene(pile_file, **SETTINGS), announce=lambda m: None).focus_at(
+            view, 10, 10)
+    assert lens.focus_at(view, 24, 18)
+    point = lens.pick(view, 24, 18)
+    forward = view.target - view.origin
+    expected = (point - view.origin) @ forward / np.linalg.norm(forward) * \
+        lens.renderer.built.unit
+    assert view.camera()["focus"] == pytest.approx(expected)
+    sky = lens.new_view()
+    sky.orbit(0, -25)  # the top left sees the sky: nothing to focus on, nothing changes
+    assert not lens.focus_at(sky, 0, 0) and sky.focus is None
+    converge(lens, view)
+    saved = lens.save_view(view, tmp_path / "lens.toml")
+    assert f"focus = {view.camera()['focus']!r}" in saved.read_text()
+    assert main(["render", str(saved), "-o", str(tmp_path / "lens.exr"), "--quiet"]) == 0
+    assert_agrees(tmp_path / "lens.exr", lens.converged(view)[0])
+
+
 def test_the_pickers_rebuild_and_refuse_bad_values(pile_file):
     viewer = Viewer(load_scene(pile_file, **SETTINGS), announce=lambda message: None)
     view = viewer.new_view()
@@ -200,10 +249,11 @@ def test_the_pickers_rebuild_and_refuse_bad_values(pile_file):
 # ----------------------------------------------------------------------------------------
 
 @pytest.fixture
-def served(viewer, tmp_path):
-    """``(server, url)``: a ViewServer over ``viewer`` on a free port, its loop on a
-    thread, writing into ``tmp_path``; the lines it says are ``server.said``. Stopped
-    afterwards."""
+def served(request, tmp_path):
+    """``(server, url)``: a ViewServer over ``viewer`` (or the viewer fixture named by an
+    indirect parameter) on a free port, its loop on a thread, writing into ``tmp_path``;
+    the lines it says are ``server.said``. Stopped afterwards."""
+    viewer = request.getfixturevalue(getattr(request, "param", "viewer"))
     said = []
     server = ViewServer(viewer, folder=tmp_path, announce=said.append)
     server.said = said
@@ -254,7 +304,9 @@ def test_the_server_listens_on_loopback_and_answers_bad_requests_with_errors(ser
                     json.dumps({"op": "zoom", "factor": -1}),
                     json.dumps({"op": "set", "key": "look", "value": "sepia"}),
                     json.dumps({"op": "recenter", "x": 1e6, "y": 0}),
-                    json.dumps({"op": "save", "path": ""})]:
+                    json.dumps({"op": "save", "path": ""}),
+                    json.dumps({"op": "view", "name": "above"}),
+                    json.dumps({"op": "focus", "x": 1, "y": 1})]:
             await ws.send_str(bad)
             replies.append((await next_message(ws, "error"))["message"])
         await ws.send_str(json.dumps({"op": "orbit", "azimuth": 10, "elevation": 0}))
@@ -272,6 +324,9 @@ def test_the_server_listens_on_loopback_and_answers_bad_requests_with_errors(ser
     assert replies[5].startswith("look: must be one of")
     assert "outside the 48x36 image" in replies[6]
     assert replies[7] == "save: needs a file name"
+    assert replies[8].startswith("view: must be one of top, bottom, front")
+    assert replies[9].startswith("focus: the camera has no lens")
+    assert hello["views"] == ["top", "bottom", "front", "back", "left", "right", "iso"]
     assert server.said == []  # nothing refused
     assert frame["spp"] >= 1 and len(frame["camera"]["look_from"]) == 3
 
@@ -956,6 +1011,48 @@ def test_another_site_in_the_browser_cannot_reach_the_viewer(served, browser):
         f"holorender view: refused GET '/': Host 'evil.example:{port}' is not 127.0.0.1:{port} "
         f"or localhost:{port} (DNS rebinding?)",
         "holorender view: refused GET '/': no token (open the URL printed at the start)"]
+
+
+@pytest.fixture(scope="module")
+def lens_viewer(pile_file):
+    return Viewer(load_scene(pile_file, aperture=0.15, **SETTINGS),
+                  announce=lambda message: None)
+
+
+@pytest.mark.parametrize("served", ["lens_viewer"], indirect=True)
+def test_the_page_turns_to_standard_views_by_key_and_focuses_on_shift_double_click(
+        served, browser):
+    server, url = served
+    page = browser.new_page(viewport={"width": 900, "height": 600})
+    errors = []
+    page.on("pageerror", lambda error: errors.append(str(error)))
+    page.goto(url)
+    wait_converged(page)
+    keys = page.inner_text("#view-keys")
+    assert keys.startswith("1: top") and "7: iso" in keys
+    assert "focus     auto" in page.inner_text("#camera")
+
+    page.keyboard.press("1")  # the top view
+    page.wait_for_function(
+        "document.getElementById('camera').textContent.includes('elevation 90.0')")
+    wait_converged(page)
+    box = page.locator("#frame").bounding_box()
+    page.keyboard.down("Shift")
+    page.mouse.dblclick(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    page.keyboard.up("Shift")
+    page.wait_for_function(
+        "/focus +[0-9]/.test(document.getElementById('camera').textContent)")
+    (tab,) = server.tabs
+    assert tab.view.focus is not None and tab.view.elevation == pytest.approx(90)
+    focus = float(re.search(r"focus\s+([\d.]+)", page.inner_text("#camera"))[1])
+    assert focus == pytest.approx(tab.view.camera()["focus"], abs=1e-3)
+    assert tab.view.camera()["look_at"] == pytest.approx(  # focusing does not recenter
+        server.viewer.new_view().camera()["look_at"])
+
+    page.keyboard.press("3")  # the front view
+    page.wait_for_function(
+        "document.getElementById('camera').textContent.includes('elevation 0.0')")
+    assert errors == []
 
 
 # ----------------------------------------------------------------------------------------

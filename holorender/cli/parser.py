@@ -196,6 +196,9 @@ def build_parser() -> Parser:
                "  holorender render scenes/fig15-mesh-filled.toml --as-mesh -o mesh.png\n"
                "  holorender render scenes/fig15-mesh-filled.toml --compare -o fig15.png\n"
                "  holorender render scenes/molecule.toml -o molecule.png\n"
+               "  holorender render scenes/atoms.toml --projection orthographic "
+               "--standard-view front -o front.png\n"
+               "  holorender render scenes/palm.toml --aperture 0.15 --focus auto -o dof.png\n"
                "  holorender render scenes/4e43.pdb.gz --hide water --atom-color-by chain "
                "-o 4e43.png\n"
                "  holorender render scenes/cristobalite.cif --atom-style ball-and-stick "
@@ -278,6 +281,8 @@ def build_parser() -> Parser:
                "  holorender turntable scenes/palm.toml --frames 60 --out frames/ --spin --video palm.gif --fps 20\n"
                "  holorender turntable scenes/palm.scf --frames 120 --out frames/ --frames-range 0:60\n"
                "  holorender turntable scenes/palm.scf --frames 120 --out frames/ --resume --video palm.mp4\n"
+               "  holorender turntable scenes/atoms.toml --frames 60 --out frames/ "
+               "--projection orthographic\n"
                "  holorender turntable scenes/palm.toml --frames 120 --out frames/ "
                "--scheduler tls://HOST:8786 --tls-ca-file ca.pem --tls-cert me.pem "
                "--tls-key me-key.pem")
@@ -329,7 +334,9 @@ def build_parser() -> Parser:
                "  holorender view scenes/palm.toml --out-dir shots/   # views and stills "
                "go into shots/\n"
                "  holorender view scenes/palm.toml --port 8800 --token palm-bookmark-0123456789"
-               "   # a URL that stays the same")
+               "   # a URL that stays the same\n"
+               "  holorender view scenes/atoms.toml --projection orthographic\n"
+               "  holorender view scenes/dof.toml --aperture 0.2")
     add_sources(cmd, many=False)
     cmd.add_argument("--port", type=text_type(Whole(0, 65536, "a port, 0 .. 65535")), default=0,
                      help="port on 127.0.0.1 (default: a free one)")

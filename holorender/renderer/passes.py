@@ -61,7 +61,8 @@ class RenderResult:
         alpha: float32 ``(H, W)`` coverage in [0, 1] for a transparent background, else None.
         aovs: ``albedo`` ``(H, W, 3)``, ``normal`` ``(H, W, 3)`` (world space, in the
             data's own axes), ``depth`` ``(H, W)`` (distance along the camera ray, the
-            data's units; 0 where it misses); empty unless asked for.
+            data's units; orthographic: from the camera's plane; 0 where it misses);
+            empty unless asked for.
         variance: float32 ``(H, W, 3)`` variance of each pixel's mean (the square of its
             standard error), estimated from the spread of the passes; None with one pass.
         samples: float32 ``(H, W)`` samples each pixel got (fewer than ``spp`` where
@@ -192,7 +193,7 @@ class Renderer:
                                  surface)
         self.build_seconds = time.perf_counter() - start
         if (look.shadow_catcher and settings.background != "environment"
-                and settings.ground is not False and not self.built.shadow_catcher):
+                and settings.ground is not False and self.backend == "reference"):
             (announce or to_stderr)(
                 "holorender: no floor shadow: over a transparent or colored background the "
                 "paper look's shadow needs the fast path's shadow catcher")
