@@ -60,7 +60,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .anim.frames import plan_run
+from .anim.frames import plan_run, turntable_record
 from .anim.orbit import Turntable
 from .errors import InputError, to_stderr
 from .progress import STOP_FRAME_NOTICE, FrameProgress, stop_after_pass
@@ -318,6 +318,11 @@ class TurntableJob:
         h.update(repr((self.frames, self.degrees, self.spin, self.aovs)).encode())
         return h.hexdigest()[:20]
 
+    def build(self) -> Turntable:
+        """On a worker: the scene every frame of the job is rendered with."""
+        return Turntable(self.spheres, self.settings, self.frames, self.degrees, self.spin,
+                         announce=lambda message: None)
+
 
 def _job_task(job: TurntableJob) -> TurntableJob:
     """The job as a task's result: fetched by each worker once, recomputable if lost."""
@@ -352,15 +357,15 @@ def _built(key: str, build):
     return scene, new
 
 
-def render_frame_task(job: TurntableJob, key: str, index: int) -> dict:
-    """On a worker: frame ``index`` of ``job`` as arrays. The Turntable is built on the
-    first frame of a job and kept (``_BUILT``) for the next ones."""
+def render_frame_task(job, key: str, index: int) -> dict:
+    """On a worker: frame ``index`` of ``job`` (a :class:`TurntableJob`, a film's
+    :class:`~holorender.anim.trajectory.FilmJob`: anything with ``code`` and ``build()``)
+    as arrays. The scene is built on the first frame of a job and kept (``_BUILT``) for the
+    next ones."""
     _check_code(job.code)
     with _LOCK:
         began = time.perf_counter()
-        table, built = _built(key, lambda: Turntable(
-            job.spheres, job.settings, job.frames, job.degrees, job.spin,
-            announce=lambda message: None))
+        table, built = _built(key, job.build)
         result = table.render_frame(index, aovs=job.aovs)
         out = _result_arrays(result)
         out.update(index=index, built=built, setup_seconds=table.setup_seconds if built else 0.0,
@@ -412,7 +417,21 @@ def render_turntable_cluster(spheres, settings, out_dir, frames: int, degrees: f
     Ctrl-C: the first stops taking new frames (the frames that arrived are on disk,
     ``interrupted`` set), a second abandons at once; the cluster's work is cancelled.
     """
-    run, todo = plan_run(settings, out_dir, frames, degrees, spin, fmt, resume, frames_range)
+    run, todo = plan_run(settings, out_dir, frames, fmt, resume, frames_range,
+                         turntable_record(degrees, spin))
+    return render_job_cluster(
+        lambda: TurntableJob.of(spheres, settings, frames, degrees, spin, aovs=fmt == "exr"),
+        run, todo, progress, announce, scheduler, tls, client, on_frame)
+
+
+def render_job_cluster(make_job, run, todo: list[int], progress: bool | None = None,
+                       announce=None, scheduler: str | None = None, tls: TLS | None = None,
+                       client=None, on_frame=None):
+    """Render the frames ``todo`` of ``run`` (from
+    :func:`~holorender.anim.frames.plan_run`) on the cluster, one task a frame, the job
+    ``make_job()`` makes (asked for only if a frame is left): see
+    :func:`render_turntable_cluster`."""
+    settings = run.settings
     own = client is None
     if own:
         client = connect(scheduler, tls=tls)
@@ -422,8 +441,7 @@ def render_turntable_cluster(spheres, settings, out_dir, frames: int, degrees: f
         if _workers_of(client) == 0:
             (announce or to_stderr)(f"holorender: the scheduler at {client.scheduler.address} "
                                      f"has no workers yet; waiting for some")
-        job = TurntableJob.of(spheres, settings, frames, degrees, spin, aovs=fmt == "exr")
-        _frames_on_cluster(client, job, run, todo, settings, progress, on_frame)
+        _frames_on_cluster(client, make_job(), run, todo, settings, progress, on_frame)
     finally:
         if own:
             client.close()

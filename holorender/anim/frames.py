@@ -31,18 +31,21 @@ def frame_name(index: int, fmt: str = "png", frames: int = 0) -> str:
 
 
 def parse_frames_range(text: str, frames: int, name: str = "frames_range") -> range:
-    """``A:B`` in Python slice semantics (either end may be left out or negative) over the
-    frame indices ``0 .. frames-1``; raises InputError naming ``name`` for malformed or empty
-    ranges."""
+    """``A:B`` or ``A:B:STEP`` in Python slice semantics (either end may be left out or
+    negative) over the frame indices ``0 .. frames-1``; raises InputError naming ``name``
+    for malformed or empty ranges."""
     parts = str(text).split(":")
     try:
-        if len(parts) != 2:
+        if len(parts) not in (2, 3):
             raise ValueError
-        a, b = (int(p) if p.strip() else None for p in parts)
+        a, b, *step = (int(p) if p.strip() else None for p in parts)
+        step = step[0] if step else None
+        if step is not None and step < 1:
+            raise ValueError
     except ValueError:
-        raise InputError(f"{name}: must be A:B (frame indices, as a Python slice), "
-                         f"got {text!r}") from None
-    selected = range(frames)[slice(a, b)]
+        raise InputError(f"{name}: must be A:B or A:B:STEP (frame indices, as a Python slice, "
+                         f"STEP >= 1), got {text!r}") from None
+    selected = range(frames)[slice(a, b, step)]
     if len(selected) == 0:
         raise InputError(f"{name}: {text} selects no frame of 0..{frames - 1}")
     return selected
@@ -128,9 +131,9 @@ class TurntableRun:
         return self.out_dir / frame_name(index, self.fmt, self.frames)
 
 
-def _manifest(settings, frames: int, degrees: float, spin: bool, fmt: str) -> dict:
+def _manifest(settings, frames: int, fmt: str, record: dict) -> dict:
     values = dataclasses.asdict(settings)
-    values.update(frames=frames, degrees=float(degrees), spin=bool(spin), format=fmt)
+    values.update(frames=frames, format=fmt, **record)
     return json.loads(json.dumps(values))  # tuples as lists, as read back
 
 
@@ -148,17 +151,19 @@ def check_manifest(out_dir: Path, manifest: dict) -> None:
                              f"drop --resume to render them again, or use another --out")
 
 
-def plan_run(settings, out_dir, frames: int, degrees: float, spin: bool, fmt: str,
-             resume: bool, frames_range: range | None) -> tuple["TurntableRun", list[int]]:
-    """Check the request, write the run's manifest (after checking the old one when
-    resuming) and return the run and the frame indices still to render."""
+def plan_run(settings, out_dir, frames: int, fmt: str, resume: bool,
+             frames_range: range | None, record: dict) -> tuple["TurntableRun", list[int]]:
+    """Check the request, write the run's manifest (``settings``, ``frames``, ``fmt`` and
+    ``record``: what else makes the frames -- a turntable's degrees and spin, a film's
+    trajectory frames), after checking the old one when resuming, and return the run and the
+    frame indices still to render."""
     if fmt not in FRAME_TYPES:
         raise InputError(f"frame format must be png or exr, got {fmt!r}")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     selected = list(frames_range if frames_range is not None else range(frames))
     run = TurntableRun(out_dir, frames, selected, fmt=fmt, settings=settings)
-    manifest = _manifest(settings, frames, degrees, spin, fmt)
+    manifest = _manifest(settings, frames, fmt, record)
     if resume:
         check_manifest(out_dir, manifest)
     with atomic_write(out_dir / MANIFEST, "w") as f:
@@ -170,6 +175,11 @@ def plan_run(settings, out_dir, frames: int, degrees: float, spin: bool, fmt: st
         else:
             todo.append(index)
     return run, todo
+
+
+def turntable_record(degrees: float, spin: bool) -> dict:
+    """What a turntable's manifest records besides the settings."""
+    return {"degrees": float(degrees), "spin": bool(spin)}
 
 
 def render_turntable(spheres: SphereSet, settings, out_dir, frames: int, degrees: float = 360.0,
@@ -187,11 +197,26 @@ def render_turntable(spheres: SphereSet, settings, out_dir, frames: int, degrees
     finished frame stays). ``turntable``: a prepared :class:`Turntable` for these settings;
     ``surface``: the object's own triangles in place of its spheres (``--as-mesh``).
     """
-    run, todo = plan_run(settings, out_dir, frames, degrees, spin, fmt, resume, frames_range)
+    run, todo = plan_run(settings, out_dir, frames, fmt, resume, frames_range,
+                         turntable_record(degrees, spin))
+    if turntable is not None:
+        return render_frames(run, todo, lambda: turntable, progress, built=False)
+    return render_frames(run, todo, lambda: Turntable(spheres, settings, frames, degrees, spin,
+                                                      announce, surface), progress)
+
+
+def render_frames(run: TurntableRun, todo: list[int], build, progress: bool | None = None,
+                  built: bool = True) -> TurntableRun:
+    """Render the frames ``todo`` of ``run`` (from :func:`plan_run`) with the scene
+    ``build()`` makes -- a :class:`Turntable`, a film's
+    :class:`~holorender.anim.trajectory.Trajectory`: anything with ``render_frame(index,
+    aovs=, on_pass=)``, ``renderer`` and ``setup_seconds`` -- built only if a frame is left
+    (``built``: its setup counts as this run's). Ctrl-C as :func:`render_turntable`."""
     if not todo:
         return run
-    table = turntable or Turntable(spheres, settings, frames, degrees, spin, announce, surface)
-    run.setup_seconds = table.setup_seconds if turntable is None else 0.0
+    table = build()
+    run.setup_seconds = table.setup_seconds if built else 0.0
+    settings, fmt = run.settings, run.fmt
     run.backend = table.renderer.backend
     bar = FrameProgress(len(todo), settings.spp, progress)
     try:

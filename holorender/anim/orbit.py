@@ -101,6 +101,16 @@ class Turntable:
         else:
             self.renderer.built.aim_camera(*self.camera(index))
 
+    def set_centers(self, centers: np.ndarray) -> None:
+        """Move the spheres to ``centers`` ``(N, 3)`` (the scene's frame and units; radii and
+        colors kept): a film's next frame. With ``spin`` they turn into the frame's pose at
+        the next :meth:`pose`."""
+        self._centers = np.asarray(centers, np.float64)
+        if self.spin:
+            self._pose = None
+        else:
+            self.renderer.built.move_spheres(self._centers)
+
     def _spin_to(self, step: float) -> None:
         if step != self._pose:
             self.renderer.built.move_spheres(

@@ -25,10 +25,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Mapping
 
+import numpy as np
+
 from .. import formats
 from ..atoms.frames import AtomFrames, Atoms
 from ..atoms.style import AtomOptions, material_groups as atom_groups
-from ..atoms.style import to_spheres as atom_spheres
+from ..atoms.style import spheres_and_bonds
 from ..config import RenderSettings, SceneFile, plain, preview_layer, read_scene_file
 from ..errors import InputError
 from ..geometry.normals import smooth_triangles
@@ -123,24 +125,38 @@ class Scene:
         whether a point cloud's radius came from the spacing of its points (a figure may
         then give its clouds one radius)."""
         spheres, spaced, labels = self._read(announce)
+        return self._grouped(spheres, labels, announce), spaced
+
+    def frame_spheres(self, atoms: Atoms, announce=None,
+                      bonds=None) -> tuple[SphereSet, np.ndarray]:
+        """``(spheres, pairs)``: the spheres of ``atoms`` (a frame of this scene's source)
+        as :meth:`load` makes them, with the ``[[materials]]`` groups, and the bonds drawn
+        (``bonds``: draw these, see :func:`~holorender.atoms.style.spheres_and_bonds`)."""
+        spheres, labels, pairs = spheres_and_bonds(atoms, self.atoms, announce, bonds)
+        return self._grouped(spheres, labels, announce), pairs
+
+    def _grouped(self, spheres: SphereSet, labels: Labels | None, announce) -> SphereSet:
         groups = list(self.materials)
         names = [f"[[materials]] {i}" for i in range(1, len(groups) + 1)]
         if labels is not None:  # --atom-materials: groups after the scene file's
             groups += atom_groups(self.atoms, labels)
             names += [f"atom_materials {name}" for name, _ in self.atoms.atom_materials]
         return apply_groups(spheres, groups, self.settings.material,
-                            self.given or os.fspath(self.source), announce, labels,
-                            names), spaced
+                            self.given or os.fspath(self.source), announce, labels, names)
 
     def _read(self, announce) -> tuple[SphereSet, bool, Labels | None]:
         """``(spheres, spaced, labels)``: see :meth:`load`; ``labels``: whose atom each
         sphere is, for a source of atoms (else None)."""
         name = os.fspath(self.source)
+        if self.atoms.trajectory is not None:
+            spheres, labels, _ = spheres_and_bonds(self._frame(self.frames()), self.atoms,
+                                                   announce)
+            return spheres, False, labels
         kind, data = formats.read(self.source)
         if kind == "spheres":
             return data, False, None
         if kind == "atoms":
-            spheres, labels = atom_spheres(self._frame(data), self.atoms, announce)
+            spheres, labels, _ = spheres_and_bonds(self._frame(data), self.atoms, announce)
             return spheres, False, labels
         if kind != "clouds":
             return spherize_object(kind, data, self._shading(kind, data), name,
@@ -154,6 +170,20 @@ class Scene:
         cloud = data[self.index or 0]
         return (to_spheres(cloud, self.cloud, announce, self.settings.up),
                 sized_by_spacing(cloud, self.cloud), None)
+
+    def frames(self) -> AtomFrames:
+        """The frames of a source of atoms (with ``atoms.trajectory``: the trajectory's, the
+        source its topology), each read when asked for; :class:`InputError` for any other
+        source."""
+        if self.atoms.trajectory is not None:
+            from ..formats.md import read_trajectory
+
+            return read_trajectory(self.source, self.atoms.trajectory)
+        kind, data = formats.read(self.source)
+        if kind != "atoms":
+            raise InputError(f"{self.given or os.fspath(self.source)}: not a molecule, crystal "
+                             "or simulation file (its frames are what a film shows)")
+        return data
 
     def _frame(self, frames: AtomFrames) -> Atoms:
         """The frame of ``frames`` that ``atoms.frame`` asks for (negative: from the end);
@@ -219,15 +249,21 @@ def load_scene(source, overrides: Overrides | Mapping | None = None, *,
     else:
         path, index, file_settings = Path(given), None, {}
     settings_layers = [file_settings]
-    if _holds_atoms(path):
+    options = {table: group.from_layers(file_layers[table], overrides.layer(group))
+               for table, group in tables.items()}
+    trajectory = options["atoms"].trajectory
+    if trajectory is not None and file is not None and "trajectory" in file_layers["atoms"] \
+            and overrides.values.get("trajectory") is None:
+        # a scene file's trajectory is relative to it, as its source is
+        options["atoms"] = options["atoms"].replace(
+            trajectory=os.fspath(file.path.parent / trajectory))
+    if trajectory is not None or _holds_atoms(path):
         look = RenderSettings.from_layers(file_settings, overrides.layer(RenderSettings)).look
         if look == "shaded":
             settings_layers.insert(0, ATOM_LOOK)
     if profile is not None:
         settings_layers.append(profile(RenderSettings.from_layers(*settings_layers)))
     settings = RenderSettings.from_layers(*settings_layers, overrides.layer(RenderSettings))
-    options = {table: group.from_layers(file_layers[table], overrides.layer(group))
-               for table, group in tables.items()}
     return Scene(path, settings, options["spherize"], options["cloud"], index, given, file,
                  materials, options["atoms"])
 

@@ -76,16 +76,22 @@ def turntable(scene, out_dir, *, frames: int = 120, degrees: float = 360.0, spin
                                surface=surface)
     run.spheres = len(spheres)
     if video is not None and not run.interrupted:
-        on_disk = frames_on_disk(out_dir, fmt)
-        missing = [frame_name(i, fmt, frames) for i in range(frames) if i not in on_disk]
-        if missing:
-            more = f" and {len(missing) - 1} more frames of the orbit are" if len(missing) > 1 \
-                else " is"
-            raise InputError(f"{video}: not written: {missing[0]}{more} missing; render them, "
-                             f"then: holorender video {out_dir} -o {video}")
-        run.video = write_video([on_disk[i] for i in range(frames)], video, fps,
-                                scene.settings.exposure)
+        run.video = video_of_frames(out_dir, fmt, frames, video, fps, scene.settings.exposure)
     return run
+
+
+def video_of_frames(out_dir: Path, fmt: str, frames: int, video: Path, fps: float,
+                    exposure: float) -> Path:
+    """Write frames ``0 .. frames-1`` in ``out_dir`` as ``video``; :class:`InputError`
+    naming the first missing one, and the command that writes the video later, if any is
+    missing."""
+    on_disk = frames_on_disk(out_dir, fmt)
+    missing = [frame_name(i, fmt, frames) for i in range(frames) if i not in on_disk]
+    if missing:
+        more = f" and {len(missing) - 1} more frames are" if len(missing) > 1 else " is"
+        raise InputError(f"{video}: not written: {missing[0]}{more} missing; render them, "
+                         f"then: holorender video {out_dir} -o {video}")
+    return write_video([on_disk[i] for i in range(frames)], video, fps, exposure)
 
 
 def video(folder, output, fps: float = DEFAULT_FPS, fmt: str | None = None,

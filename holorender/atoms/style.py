@@ -89,6 +89,10 @@ class AtomOptions(Options):
 
     frame: int = setting(0, Whole(), "which frame of a file of many (0: the first; -1: the "
                          "last)", "atoms")
+    trajectory: str | None = setting(
+        None, Optional(Text()), "a trajectory (DCD, XTC, TRR, ...) of the source's atoms, the "
+        "source its topology (PSF, PDB, GRO, TPR), read through MDAnalysis (the md extra); "
+        "in a scene file, relative to it", "atoms", metavar="FILE", shown="none")
     atom_style: str = setting("spacefill", Choice(STYLES),
                               "spacefill (atoms at their van der Waals radii), ball-and-stick "
                               f"(balls at {BALL_SCALE:g} of that, bonds), sticks (bonds and "
@@ -154,6 +158,17 @@ def to_spheres(atoms: Atoms, options: AtomOptions | None = None,
     """The spheres of one frame of ``atoms`` under ``options`` (see the module docstring),
     with their :class:`~holorender.material_groups.Labels`. :class:`InputError` names
     the frame's source."""
+    return spheres_and_bonds(atoms, options, announce)[:2]
+
+
+def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
+                      announce: Callable[[str], None] | None = None,
+                      bonds: np.ndarray | None = None) -> tuple[SphereSet, Labels, np.ndarray]:
+    """:func:`to_spheres`, and the bonds drawn: ``(spheres, labels, pairs)``, ``pairs``
+    int64 ``(B, 2)`` rows of the atoms left after ``hide`` and ``repeat``. ``bonds``: draw
+    these pairs (another frame's ``pairs``, of as many atoms) instead of finding them -- a
+    film keeps its first frame's bonds, as finding them by distance costs more than the
+    rest of a frame's spheres."""
     options = options or AtomOptions()
     source = atoms.source
     say = announce or (lambda message: None)
@@ -187,7 +202,11 @@ def to_spheres(atoms: Atoms, options: AtomOptions | None = None,
         radii = full * (BALL_SCALE if style == "ball-and-stick" else 1.0)
         bond_radius = bond_radius or BOND_SCALE * float(np.median(radii))
     centers, owners = [positions], [np.arange(len(atoms))]
-    pairs, vectors = _bonds(atoms, positions, numbers, options, say)
+    if bonds is None:
+        pairs, vectors = _bonds(atoms, positions, numbers, options, say)
+    else:
+        pairs = bonds
+        vectors = bond_vectors(positions, pairs, atoms.cell, atoms.pbc)
     if len(pairs):
         bond_centers, bond_atoms = bond_spheres(positions, pairs, vectors,
                                                 options.bond_quality, bond_radius)
@@ -207,7 +226,7 @@ def to_spheres(atoms: Atoms, options: AtomOptions | None = None,
         all_colors = np.concatenate([all_colors, np.broadcast_to(options.cell_color,
                                                                  cell.shape)])
     spheres = SphereSet(np.concatenate(centers), all_radii, all_colors).validate(source)
-    return spheres, Labels(owner, _categories(atoms))
+    return spheres, Labels(owner, _categories(atoms)), pairs
 
 
 def material_groups(options: AtomOptions, labels: Labels) -> list[MaterialGroup]:
@@ -256,13 +275,23 @@ def _hidden(atoms: Atoms, names: tuple, say) -> np.ndarray:
     return hidden
 
 
+def spacing_radius(atoms: Atoms, options: AtomOptions) -> float | None:
+    """The radius ``atom_radius = auto`` gives ``atoms`` of types alone (no elements, no
+    radii in the file): half the median nearest-neighbour distance; None where ``auto``
+    means something else. A film fixes it at its first frame's, as it changes with the
+    spacing from frame to frame."""
+    if options.atom_radius != "auto" or _numbers(atoms) is not None or atoms.radii is not None:
+        return None
+    return automatic_radius(np.asarray(atoms.positions, np.float64), 0.5, atoms.source)
+
+
 def _radii(atoms, positions, numbers, options) -> np.ndarray:
     """The space-filling radius of each atom, ``(N,)`` float64 (before ``atom_scale``)."""
     how = options.atom_radius
     if how == "auto":
         how = "vdw" if numbers is not None else "file" if atoms.radii is not None else None
     if how is None:  # particles of types alone: sized by their spacing, as point clouds
-        return np.full(len(atoms), automatic_radius(positions, 0.5, atoms.source))
+        return np.full(len(atoms), spacing_radius(atoms, options))
     if how == "file":
         if atoms.radii is None:
             raise InputError(f"{atoms.source}: atom_radius: the file gives no radii (use auto, "

@@ -1,0 +1,243 @@
+"""Films of simulations: each frame of a trajectory one image, under one camera.
+
+:func:`plan_film` looks at the frames once, before any is rendered, for what must be the
+same in all of them: the camera's framing (the bounds of every frame, or of the first), so
+nothing jumps, and the range of a colormapped property over the whole film, so a color
+means the same value in every frame. :class:`Trajectory` then renders film frame ``k``
+(trajectory frame ``plan.indices[k]``) through a :class:`~holorender.anim.orbit.Turntable`
+built on the first frame: where the next frame has the same spheres but for their
+centers (the particle count holds, the colors are the same), the spheres are moved
+(:meth:`~holorender.renderer.scene.BuiltScene.move_spheres`), so the kernels compiled for
+the first frame serve the rest; where they differ (particles appear or vanish, colors by a
+per-frame property) the scene is built afresh for that frame.
+
+Bonds: finding bonds by distance (a k-d tree over the frame) costs more than the rest of a
+frame's spheres, so the first frame's bonds are kept while the atom count holds, and found
+again only in a frame whose count differs. Bonds that break or form during the film are
+therefore not shown; a file's own bonds (PSF, GSD) do not change anyway.
+
+Noise: a film at low spp must not shimmer where nothing moves. Each frame is rendered with
+the same seed (``seeds="same"``): a pixel whose paths meet the same spheres gets the same
+samples in every frame, so a still part of the scene stays still, where fresh seeds made it
+flicker with the noise (``benchmarks/bench_trajectory.py``: the mean frame-to-frame
+difference of static pixels, measured both ways). With ``orbit`` no pixel is static, and a
+noise pattern fixed to the screen over a moving picture reads as a dirty lens, so an
+orbiting film takes fresh seeds (``seeds="auto"``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..atoms.bonds import wrap
+from ..atoms.style import spacing_radius
+from ..atoms.frames import AtomFrames, Atoms
+from ..errors import InputError
+from ..renderer.scene import to_y_up
+from ..spheres import SphereSet
+from .orbit import Turntable, frame_seed
+
+FRAME_ON = ("all", "first")
+SEEDS = ("auto", "same", "fresh")
+
+
+@dataclass(frozen=True)
+class FilmPlan:
+    """What every frame of a film shares, found by :func:`plan_film`.
+
+    ``indices``: the trajectory frame of each film frame; ``frame_to``: the camera's
+    bounding sphere ``(cx, cy, cz, radius)`` in the file's units and axes; ``color_range``:
+    the colormapped property's ``(lo, hi)`` over the film, or None; ``counts``: the fewest
+    and most atoms in a frame (None: not looked at, ``frame_on="first"``); ``spheres``:
+    how many spheres the first frame has; ``atom_radius``: the radius of particles sized
+    by their spacing, fixed at the first frame's (:func:`~holorender.atoms.style.
+    spacing_radius`), or None.
+    """
+    indices: tuple[int, ...]
+    frame_to: tuple[float, float, float, float]
+    spheres: int
+    color_range: tuple[float, float] | None = None
+    counts: tuple[int, int] | None = None
+    atom_radius: float | None = None
+
+
+def sorted_by_id(atoms: Atoms) -> Atoms:
+    """``atoms`` in the order of their ids (a LAMMPS dump's order may change from step to
+    step; moving spheres needs atom ``i`` to be the same atom in every frame)."""
+    if atoms.ids is None or len(atoms) < 2 or bool(np.all(np.diff(atoms.ids) > 0)):
+        return atoms
+    return atoms.subset(np.argsort(atoms.ids, kind="stable"))
+
+
+def _colormapped(scene, atoms: Atoms) -> str | None:
+    """The property ``scene``'s atoms are colored by through a colormap, if any, without a
+    range given (the rules of :func:`~holorender.atoms.style.to_spheres`)."""
+    by = scene.atoms.atom_color_by
+    if scene.atoms.atom_color_range is not None or by in ("element", "type") \
+            or by in atoms.labels or by not in atoms.properties:
+        return None
+    return by
+
+
+def _placed(scene, atoms: Atoms) -> np.ndarray:
+    """The atoms' positions ``(N, 3)`` as drawn: wrapped into a periodic cell."""
+    periodic = atoms.cell is not None and bool(np.any(atoms.pbc)) \
+        and abs(np.linalg.det(atoms.cell)) > 0
+    if scene.atoms.wrap is not False and periodic:
+        return wrap(atoms.positions, atoms.cell, atoms.origin, atoms.pbc)
+    return np.asarray(atoms.positions, np.float64)
+
+
+def plan_film(scene, frames: AtomFrames, indices, frame_on: str = "all",
+              announce=None) -> FilmPlan:
+    """Look at the film's frames (``indices`` of ``frames``, the trajectory of ``scene``)
+    for what they share (see :class:`FilmPlan`). ``frame_on="all"`` reads every frame once
+    (its positions and the colormapped property), ``"first"`` only the first (but every
+    frame still when colors follow a property, for its range). ``announce`` is told once
+    if the particle count changes."""
+    if frame_on not in FRAME_ON:
+        raise InputError(f"frame_on: must be all or first, got {frame_on!r}")
+    indices = tuple(int(i) for i in indices)
+    first = frames[indices[0]]
+    radius = spacing_radius(first, scene.atoms)
+    if radius is not None:  # one size for the film: the first frame's spacing
+        scene = dataclasses.replace(scene, atoms=scene.atoms.replace(atom_radius=radius))
+    spheres, _ = scene.frame_spheres(sorted_by_id(first), lambda message: None)
+    lo, hi = spheres.bounds
+    lo, hi = lo.astype(np.float64), hi.astype(np.float64)
+    grow = float(spheres.radii.max())
+    prop = _colormapped(scene, first)
+    values, counts = [], None
+    if frame_on == "all" or prop is not None:
+        sizes = []
+        for i in indices:  # one frame in memory at a time
+            atoms = frames[i]
+            sizes.append(len(atoms))
+            if prop is not None:
+                v = np.asarray(atoms.properties[prop], np.float64)
+                values.append((float(np.nanmin(v)), float(np.nanmax(v))))
+            if frame_on == "all":
+                p = _placed(scene, atoms)
+                lo = np.minimum(lo, p.min(axis=0) - grow)
+                hi = np.maximum(hi, p.max(axis=0) + grow)
+        counts = (min(sizes), max(sizes))
+        if counts[0] != counts[1] and announce is not None:
+            announce(f"{frames.source}: the particle count changes between frames "
+                     f"({counts[0]:,} to {counts[1]:,}); the frames where it changes are "
+                     "built afresh")
+    center = (lo + hi) / 2
+    reach = max(float(np.linalg.norm(hi - lo)) / 2,
+                float((np.linalg.norm(spheres.centers - center, axis=1)
+                       + spheres.radii).max()))
+    color_range = None
+    if values:
+        lows, highs = zip(*values)
+        color_range = (min(lows), max(highs))
+        if not color_range[0] < color_range[1]:  # one value throughout: any range holds it
+            color_range = (color_range[0] - 0.5, color_range[0] + 0.5)
+    return FilmPlan(indices, (*map(float, center), reach), len(spheres), color_range, counts,
+                    radius)
+
+
+def _same_but_centers(a: SphereSet, b: SphereSet) -> bool:
+    """Whether ``b`` is ``a`` with the spheres moved: the same count, radii, colors and
+    materials."""
+    if len(a) != len(b):
+        return False
+    for f in dataclasses.fields(a):
+        if f.name == "centers":
+            continue
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if (x is None) != (y is None) or (x is not None and not np.array_equal(x, y)):
+            return False
+    return True
+
+
+class Trajectory:
+    """A film of ``scene``'s trajectory under ``plan``: ``render_frame(k)`` renders film
+    frame ``k`` (0-based, of ``len(plan.indices)``).
+
+    ``orbit``: degrees the camera turns about the scene's center over the film (0: it holds
+    still), the lights staying with the scene; ``lights_follow``: the spheres turn instead,
+    so the lights keep their place to the camera. ``seeds``: ``same`` (every frame the same
+    samples per pixel), ``fresh`` (each frame its own, as turntables), ``auto`` (same unless
+    the camera orbits; see the module). ``frames``: the scene's
+    :class:`~holorender.atoms.frames.AtomFrames`, if already open.
+
+    ``builds``: how many times a scene was built (1 while the spheres only move);
+    ``setup_seconds``: the first build.
+    """
+
+    def __init__(self, scene, plan: FilmPlan, orbit: float = 0.0, lights_follow: bool = False,
+                 seeds: str = "auto", frames: AtomFrames | None = None, announce=None):
+        if seeds not in SEEDS:
+            raise InputError(f"seeds: must be one of {', '.join(SEEDS)}, got {seeds!r}")
+        if not math.isfinite(orbit):
+            raise InputError(f"orbit: must be a finite number, got {orbit!r}")
+        start = time.perf_counter()
+        self.scene, self.plan = scene, plan
+        self.settings = scene.settings.replace(frame_to=plan.frame_to)
+        fixed = {"atom_color_range": plan.color_range, "atom_radius": plan.atom_radius}
+        self.scene = dataclasses.replace(scene, atoms=scene.atoms.replace(**fixed))
+        self.frames = frames if frames is not None else scene.frames()
+        self.orbit, self.lights_follow = float(orbit), bool(lights_follow)
+        self.same_seed = seeds == "same" or (seeds == "auto" and self.orbit == 0)
+        self.announce = announce
+        self.builds, self._told = 0, False
+        self._shown = None  # the trajectory frame the scene holds now
+        self._show(plan.indices[0])
+        self.setup_seconds = time.perf_counter() - start
+
+    @property
+    def renderer(self):
+        return self.table.renderer
+
+    def _show(self, index: int) -> None:
+        """Put trajectory frame ``index`` into the scene: its spheres moved in, or a scene
+        built for them."""
+        if index == self._shown:
+            return
+        atoms = sorted_by_id(self.frames[index])
+        keep = self._shown is not None and len(atoms) == self._atoms
+        spheres, pairs = self.scene.frame_spheres(atoms, lambda message: None,
+                                                  self._pairs if keep else None)
+        if keep and _same_but_centers(self.spheres, spheres):
+            built = self.table.renderer.built
+            self.table.set_centers(to_y_up(spheres.centers.astype(np.float64),
+                                           self.settings.up) / built.unit)
+        else:
+            if self._shown is not None and not self._told and self.announce is not None:
+                self.announce(f"{atoms.source}: its spheres differ from the frame before "
+                              f"({len(spheres):,} against {len(self.spheres):,}, or other "
+                              "colors); such frames are built afresh")
+                self._told = True
+            self.table = Turntable(spheres, self.settings, len(self.plan.indices), self.orbit,
+                                   self.lights_follow, announce=lambda message: None)
+            # moved (a float's step, and back) now, so that the first frame traces the
+            # kernel the moved frames use: the first real update of the spheres changes it
+            # (measured: a second compilation at frame 1 otherwise); Mitsuba skips updates
+            # to the same values
+            centers = self.table.renderer.built.centers
+            self.table.set_centers(np.nextafter(centers, np.float32(np.inf)))
+            self.table.set_centers(centers)
+            self.builds += 1
+        self.spheres, self._pairs, self._atoms = spheres, pairs, len(atoms)
+        self._shown = index
+
+    def render_frame(self, index: int, progress: bool | None = False, aovs: bool = False,
+                     on_pass=None, interruptible: bool = False):
+        """Render film frame ``index``: a :class:`~holorender.renderer.passes.RenderResult`
+        that depends on ``index`` and the film alone, not on the frames rendered before."""
+        count = len(self.plan.indices)
+        if not 0 <= index < count:
+            raise InputError(f"frame {index} is not one of 0..{count - 1}")
+        self._show(self.plan.indices[index])
+        self.table.pose(index)
+        seed = self.settings.seed if self.same_seed else frame_seed(self.settings.seed, index)
+        return self.table.renderer.render(seed=seed, progress=progress, aovs=aovs,
+                                          on_pass=on_pass, interruptible=interruptible)
