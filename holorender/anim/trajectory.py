@@ -204,8 +204,8 @@ class Trajectory:
             return
         atoms = sorted_by_id(self.frames[index])
         keep = self._shown is not None and len(atoms) == self._atoms
-        spheres, pairs = self.scene.frame_spheres(atoms, lambda message: None,
-                                                  self._pairs if keep else None)
+        spheres, bonds = self.scene.frame_spheres(atoms, lambda message: None,
+                                                  self._bonds if keep else None)
         if keep and _same_but_centers(self.spheres, spheres):
             built = self.table.renderer.built
             self.table.set_centers(to_y_up(spheres.centers.astype(np.float64),
@@ -226,7 +226,7 @@ class Trajectory:
             self.table.set_centers(np.nextafter(centers, np.float32(np.inf)))
             self.table.set_centers(centers)
             self.builds += 1
-        self.spheres, self._pairs, self._atoms = spheres, pairs, len(atoms)
+        self.spheres, self._bonds, self._atoms = spheres, bonds, len(atoms)
         self._shown = index
 
     def render_frame(self, index: int, progress: bool | None = False, aovs: bool = False,

@@ -22,7 +22,7 @@ from ..anim.frames import FRAME_TYPES, TurntableRun, parse_frames_range, plan_ru
     render_frames
 from ..anim.trajectory import FRAME_ON, SEEDS, FilmPlan, Trajectory, plan_film
 from ..anim.video import DEFAULT_FPS, check_fps, check_video_path
-from ..config import Number, checked
+from ..config import Number, checked, plain
 from ..errors import InputError
 from .scene import Overrides, Scene, load_scene
 from .turntable import video_of_frames
@@ -101,11 +101,12 @@ def animate(source, out_dir, *, frames=None, orbit: float = 0.0, frame_on: str =
         source = source.replace(**values)
     scene = source
     trajectory = scene.frames()
+    name = overrides.name if isinstance(overrides, Overrides) else plain  # --frames
     if isinstance(frames, str):
-        frames = parse_frames_range(frames, len(trajectory), "frames")
+        frames = parse_frames_range(frames, len(trajectory), name("frames"))
     indices = list(frames) if frames is not None else list(range(len(trajectory)))
     if not indices or not all(-len(trajectory) <= i < len(trajectory) for i in indices):
-        raise InputError(f"frames: {frames} is not within the {len(trajectory)} frames of "
+        raise InputError(f"{name('frames')}: {frames} is not within the {len(trajectory)} frames of "
                          f"{trajectory.source}")
     indices = [i % len(trajectory) for i in indices]
     plan = plan_film(scene, trajectory, indices, frame_on, announce)

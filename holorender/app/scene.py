@@ -25,9 +25,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Mapping
 
-import numpy as np
-
 from .. import formats
+from ..atoms.bonds import Bonds
 from ..atoms.frames import AtomFrames, Atoms
 from ..atoms.style import AtomOptions, material_groups as atom_groups
 from ..atoms.style import spheres_and_bonds
@@ -128,12 +127,13 @@ class Scene:
         return self._grouped(spheres, labels, announce), spaced
 
     def frame_spheres(self, atoms: Atoms, announce=None,
-                      bonds=None) -> tuple[SphereSet, np.ndarray]:
-        """``(spheres, pairs)``: the spheres of ``atoms`` (a frame of this scene's source)
-        as :meth:`load` makes them, with the ``[[materials]]`` groups, and the bonds drawn
-        (``bonds``: draw these, see :func:`~holorender.atoms.style.spheres_and_bonds`)."""
-        spheres, labels, pairs = spheres_and_bonds(atoms, self.atoms, announce, bonds)
-        return self._grouped(spheres, labels, announce), pairs
+                      bonds: Bonds | None = None) -> tuple[SphereSet, Bonds]:
+        """``(spheres, bonds)``: the spheres of ``atoms`` (a frame of this scene's source)
+        as :meth:`load` makes them, with the ``[[materials]]`` groups, and the
+        :class:`~holorender.atoms.bonds.Bonds` drawn (``bonds``: draw these, see
+        :func:`~holorender.atoms.style.spheres_and_bonds`)."""
+        spheres, labels, bonds = spheres_and_bonds(atoms, self.atoms, announce, bonds)
+        return self._grouped(spheres, labels, announce), bonds
 
     def _grouped(self, spheres: SphereSet, labels: Labels | None, announce) -> SphereSet:
         groups = list(self.materials)

@@ -15,11 +15,12 @@ Every function is vectorized over all atoms and bonds; lengths are in the file's
 from __future__ import annotations
 
 import itertools
+from typing import NamedTuple
 
 import numpy as np
 
 from ..errors import InputError
-from ..geometry.primitives import frame_spheres, line_spheres
+from ..geometry.primitives import _line_counts, frame_spheres, line_spheres
 
 
 def fractional(positions: np.ndarray, cell: np.ndarray, origin: np.ndarray) -> np.ndarray:
@@ -112,8 +113,23 @@ def bond_vectors(positions: np.ndarray, pairs: np.ndarray, cell: np.ndarray | No
     return vectors
 
 
+class Bonds(NamedTuple):
+    """The bonds drawn in a frame: ``pairs`` int64 ``(B, 2)`` of atom rows, and ``counts``
+    int64 ``(B,)`` the spheres of each bond's line (:func:`bond_counts`)."""
+    pairs: np.ndarray
+    counts: np.ndarray
+
+
+def bond_counts(vectors: np.ndarray, quality: float, radius: float) -> np.ndarray:
+    """int64 ``(B,)``: the spheres of the line of each bond ``vectors`` ``(B, 3)`` long, at
+    most ``2 radius / quality`` apart (:func:`~holorender.geometry.primitives.
+    line_spheres`)."""
+    return _line_counts(np.zeros_like(vectors), vectors, quality, radius).astype(np.int64)
+
+
 def bond_spheres(positions: np.ndarray, pairs: np.ndarray, vectors: np.ndarray,
-                 quality: float, radius: float) -> tuple[np.ndarray, np.ndarray]:
+                 quality: float, radius: float,
+                 counts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Each bond as the thesis' line of spheres, split at its midpoint: the half from
     each atom is that atom's (its color and labels), as ball-and-stick programs draw them.
 
@@ -123,14 +139,16 @@ def bond_spheres(positions: np.ndarray, pairs: np.ndarray, vectors: np.ndarray,
     ``q .. q - v`` from ``j`` at ``q`` with ``t <= 1/2`` are ``j``'s: together the same
     line once where ``j`` is the image itself, two half-lines where the bond crosses a
     periodic face. The spheres at the atoms' centers (``t = 0``) are left out: the atoms
-    cover them.
+    cover them. ``counts`` ``(B,)``: each bond's line of that many spheres (another
+    frame's :func:`bond_counts`), not of its length's.
 
     Returns ``(centers (M, 3) float64, atom (M,) int64)``: the spheres and whose each is.
     """
     i, j = pairs[:, 0], pairs[:, 1]
     starts = np.concatenate([positions[i], positions[j]])
     ends = starts + np.concatenate([vectors, -vectors])
-    centers, line, t = line_spheres(starts, ends, quality, radius)
+    lines = None if counts is None else np.concatenate([counts, counts])
+    centers, line, t = line_spheres(starts, ends, quality, radius, counts=lines)
     first_half = line < len(pairs)
     keep = (t > 0) & np.where(first_half, t < 0.5, t <= 0.5)
     return centers[keep], np.concatenate([i, j])[line[keep]]

@@ -38,7 +38,8 @@ from ..formats.pdb import WATERS, is_hydrogen, is_water
 from ..material_groups import Labels, MaterialGroup
 from ..pointcloud import Colormap, automatic_radius, colormapped
 from ..spheres import MATERIAL_PRESETS, SphereSet
-from .bonds import bond_spheres, bond_vectors, cell_spheres, distance_bonds, wrap
+from .bonds import Bonds, bond_counts, bond_spheres, bond_vectors, cell_spheres, \
+    distance_bonds, wrap
 from .elements import atomic_numbers_of, category_colors, element_colors, element_radii
 from .frames import Atoms
 
@@ -163,12 +164,13 @@ def to_spheres(atoms: Atoms, options: AtomOptions | None = None,
 
 def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
                       announce: Callable[[str], None] | None = None,
-                      bonds: np.ndarray | None = None) -> tuple[SphereSet, Labels, np.ndarray]:
-    """:func:`to_spheres`, and the bonds drawn: ``(spheres, labels, pairs)``, ``pairs``
-    int64 ``(B, 2)`` rows of the atoms left after ``hide`` and ``repeat``. ``bonds``: draw
-    these pairs (another frame's ``pairs``, of as many atoms) instead of finding them -- a
-    film keeps its first frame's bonds, as finding them by distance costs more than the
-    rest of a frame's spheres."""
+                      bonds: Bonds | None = None) -> tuple[SphereSet, Labels, Bonds]:
+    """:func:`to_spheres`, and the bonds drawn: ``(spheres, labels, bonds)``, the
+    :class:`~holorender.atoms.bonds.Bonds`' pairs rows of the atoms left after ``hide`` and
+    ``repeat``. ``bonds``: draw these (another frame's, of as many atoms: the same pairs,
+    each of as many spheres) instead of finding them -- a film keeps its first frame's
+    bonds, as finding them by distance costs more than the rest of a frame's spheres, and
+    a bond that stretches keeps its spheres, so the frame's spheres can be moved."""
     options = options or AtomOptions()
     source = atoms.source
     say = announce or (lambda message: None)
@@ -204,12 +206,14 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
     centers, owners = [positions], [np.arange(len(atoms))]
     if bonds is None:
         pairs, vectors = _bonds(atoms, positions, numbers, options, say)
+        bonds = Bonds(pairs, bond_counts(vectors, options.bond_quality, bond_radius))
     else:
-        pairs = bonds
+        pairs = bonds.pairs
         vectors = bond_vectors(positions, pairs, atoms.cell, atoms.pbc)
     if len(pairs):
         bond_centers, bond_atoms = bond_spheres(positions, pairs, vectors,
-                                                options.bond_quality, bond_radius)
+                                                options.bond_quality, bond_radius,
+                                                bonds.counts)
         centers.append(bond_centers)
         owners.append(bond_atoms)
     owner = np.concatenate(owners)
@@ -226,7 +230,7 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
         all_colors = np.concatenate([all_colors, np.broadcast_to(options.cell_color,
                                                                  cell.shape)])
     spheres = SphereSet(np.concatenate(centers), all_radii, all_colors).validate(source)
-    return spheres, Labels(owner, _categories(atoms)), pairs
+    return spheres, Labels(owner, _categories(atoms)), bonds
 
 
 def material_groups(options: AtomOptions, labels: Labels) -> list[MaterialGroup]:

@@ -18,6 +18,7 @@ import numpy as np
 from .. import cluster
 from .. import golden as golden_checks
 from ..anim.frames import frames_on_disk, parse_frames_range
+from ..app.film import animate as render_film
 from ..app.scene import Overrides, convert as convert_mesh, load_scene
 from ..app.scene import spherize as spherize_source
 from ..app.stills import compare as compare_mesh
@@ -137,21 +138,35 @@ def convert(args) -> int:
 
 # --------------------------------------------------------------------------- animations
 def turntable(args) -> int:
-    started = time.perf_counter()
     frames_range = (parse_frames_range(args.frames_range, args.frames, "--frames-range")
                     if args.frames_range is not None else None)
+    return _frames(args, lambda: render_turntable(
+        args.sources[0], args.out, frames=args.frames, degrees=args.degrees, spin=args.spin,
+        fmt=args.format, resume=args.resume, frames_range=frames_range, video=args.video,
+        fps=args.fps, scheduler=args.scheduler, tls=tls(args), progress=progress(args),
+        announce=announcer(args), overrides=overrides(args)))
+
+
+def animate(args) -> int:
+    return _frames(args, lambda: render_film(
+        args.sources[0], args.out, frames=args.frames, orbit=args.orbit,
+        frame_on=args.frame_on, lights_follow=args.lights_follow, seeds=args.seeds,
+        fmt=args.format, resume=args.resume, video=args.video, fps=args.fps,
+        scheduler=args.scheduler, tls=tls(args), progress=progress(args),
+        announce=announcer(args), overrides=overrides(args)))
+
+
+def _frames(args, render_run) -> int:
+    """Run a turntable's or a film's ``render_run()`` and say what it did: how to go on
+    after Ctrl-C (the same command with --resume), else the frames and their times."""
+    started = time.perf_counter()
     resume = "holorender " + shlex.join([a for a in args.argv if a != "--resume"] + ["--resume"])
     try:
-        run = render_turntable(args.sources[0], args.out, frames=args.frames,
-                               degrees=args.degrees, spin=args.spin, fmt=args.format,
-                               resume=args.resume, frames_range=frames_range, video=args.video,
-                               fps=args.fps, scheduler=args.scheduler, tls=tls(args),
-                               progress=progress(args),
-                               announce=announcer(args), overrides=overrides(args))
+        run = render_run()
     except KeyboardInterrupt:
         done = len(frames_on_disk(args.out, args.format))
-        say(f"holorender: interrupted; the frame in progress was not written, {done} of "
-            f"{args.frames} frames are in {args.out}; to go on: {resume}")
+        say(f"holorender: interrupted; the frame in progress was not written, {done} "
+            f"frames are in {args.out}; to go on: {resume}")
         return 130
     if run.interrupted:
         left = len(run.selected) - len(run.skipped) - len(run.rendered)
@@ -167,7 +182,7 @@ def turntable(args) -> int:
             f"{s.spp} spp, {run.spheres:,} spheres, {run.backend} path, setup "
             f"{run.setup_seconds:.1f} s{per}; {time.perf_counter() - started:.1f} s in all)")
         if run.video is not None:
-            say(f"{run.video}: {args.frames} frames at {args.fps:g} fps")
+            say(f"{run.video}: {run.frames} frames at {args.fps:g} fps")
     return 0
 
 

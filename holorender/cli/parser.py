@@ -18,6 +18,8 @@ from ..anim.frames import FRAME_TYPES
 from ..anim.video import DEFAULT_FPS, FPS
 from ..atoms.style import AtomOptions
 from ..app.stills import FORMATS
+from ..anim.trajectory import FRAME_ON, SEEDS
+from ..app.film import ORBIT
 from ..app.turntable import DEGREES, FRAMES
 from ..config import Boolean, Choice, Invalid, Number, Optional, RenderSettings, Whole
 from ..objects import SpherizeOptions
@@ -297,6 +299,56 @@ def build_parser() -> Parser:
     add_scheduler(cmd, "the frames")
     add_option_flags(cmd)
     cmd.set_defaults(run="turntable")
+
+    cmd = commands.add_parser(
+        "animate", help="a film of a simulation: one frame per timestep, and a video",
+        description="Render a film of a trajectory: each frame of a LAMMPS dump, GSD file, "
+                    "multi-frame extended XYZ or multi-model PDB (or of a topology's "
+                    "--trajectory: DCD, XTC, TRR, through MDAnalysis, pip install "
+                    "'holorender[md]') one image, OUT/frame_0000.png ... (atomically), under "
+                    "one camera framed on every frame's atoms, colors by a property over one "
+                    "range for the whole film; --video makes an MP4 or a looping GIF. The "
+                    "scene is built once and the spheres moved between frames. Every setting "
+                    "of 'render' applies. The first Ctrl-C finishes the current frame and "
+                    "stops; --resume then renders only the frames that are missing.",
+        epilog="examples:\n"
+               "  holorender animate scenes/lj.dump -o frames/ --video lj.mp4\n"
+               "  holorender animate scenes/tip125_tric_C36.psf --trajectory "
+               "scenes/tip125_tric_C36.dcd -o frames/ --orbit 90 --video water.gif --fps 10\n"
+               "  holorender animate traj.gsd -o frames/ --frames 0:1000:10 --atom-color-by "
+               "charge --video traj.mp4\n"
+               "  holorender animate scenes/water-film.toml -o frames/ --resume --video water.mp4\n"
+               "  holorender animate traj.dump -o frames/ --scheduler tcp://HOST:8786")
+    add_sources(cmd, many=False)
+    g = cmd.add_argument_group("film")
+    g.add_argument("-o", "--out", required=True, metavar="DIR",
+                   help="folder for the frames (created if missing)")
+    g.add_argument("--frames", metavar="START:STOP:STEP",
+                   help="the trajectory's frames to show, a Python slice (0:100:2, ::10, "
+                        "--frames=-50: for the last fifty; default: all)")
+    g.add_argument("--video", metavar="FILE", help="also write a video of the film: .mp4 or .gif")
+    g.add_argument("--fps", type=text_type(FPS), default=DEFAULT_FPS,
+                   help="video frame rate (default 30)")
+    g.add_argument("--orbit", type=text_type(ORBIT), default=0.0, metavar="DEGREES",
+                   help="the camera turns this far about the scene while time runs (default 0: "
+                        "it holds still); the lights stay with the scene")
+    g.add_argument("--lights-follow", action="store_true",
+                   help="with --orbit: the lights turn with the camera (the spheres turn in "
+                        "front of a still camera and lights)")
+    g.add_argument("--frame-on", choices=FRAME_ON, default="all",
+                   help="frame the camera on the bounds of all frames (default; reads every "
+                        "frame once first) or of the first")
+    g.add_argument("--seeds", choices=SEEDS, default="auto",
+                   help="the frames' samples: same (one seed for every frame: what does not "
+                        "move does not shimmer), fresh (a seed per frame), auto (same, fresh "
+                        "with --orbit; default)")
+    g.add_argument("--format", choices=FRAME_TYPES, default="png", help="frame type (default png)")
+    g.add_argument("--resume", action="store_true",
+                   help="keep the frames already complete in DIR, render the rest")
+    add_quiet(g)
+    add_scheduler(cmd, "the frames (the trajectory is read on the workers, at the same path)")
+    add_option_flags(cmd)
+    cmd.set_defaults(run="animate")
 
     cmd = commands.add_parser(
         "view", help="an interactive, path-traced viewer in the browser",

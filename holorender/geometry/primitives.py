@@ -160,7 +160,7 @@ def line_sphere_count(a, b, quality, radius) -> int:
     return _float_total_to_int(_line_counts(a, b, q, r), "lines")
 
 
-def line_spheres(a, b, quality, radius, *, max_spheres=MAX_SPHERES
+def line_spheres(a, b, quality, radius, *, max_spheres=MAX_SPHERES, counts=None
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Spheres along ``L`` lines from ``a (L,3)`` to ``b (L,3)``, both ends included.
 
@@ -170,6 +170,9 @@ def line_spheres(a, b, quality, radius, *, max_spheres=MAX_SPHERES
     pseudo-code uses ``q d / r`` spheres, which spaces them ``r/q`` apart and so overlaps
     them at ``q = 1``, against its own definition of quality; we follow the definition.)
 
+    ``counts`` ``(L,)``: the spheres of each line in place of its length's (a film's bonds
+    keep their first frame's, so that a bond that stretches keeps its spheres).
+
     Returns ``(centers (M,3), owner (M,) int64 line index, t (M,) in [0, 1])`` with
     ``center = a[owner] + t (b - a)[owner]``; spheres are grouped by line, in order of ``t``.
     """
@@ -177,7 +180,7 @@ def line_spheres(a, b, quality, radius, *, max_spheres=MAX_SPHERES
     a, b = as_points(a, (3,), "line starts"), as_points(b, (3,), "line ends")
     if a.shape != b.shape:
         raise InputError(f"lines: {len(a)} starts but {len(b)} ends")
-    counts = _line_counts(a, b, q, r)
+    counts = _line_counts(a, b, q, r) if counts is None else np.asarray(counts, np.float64)
     total = _float_total_to_int(counts, "lines")
     check_limit(total, max_spheres, "lines")
     counts = counts.astype(np.int64)
