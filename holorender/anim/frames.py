@@ -30,21 +30,23 @@ def frame_name(index: int, fmt: str = "png", frames: int = 0) -> str:
     return f"frame_{index:0{digits}d}.{fmt}"
 
 
-def parse_frames_range(text: str, frames: int, name: str = "frames_range") -> range:
-    """``A:B`` or ``A:B:STEP`` in Python slice semantics (either end may be left out or
-    negative) over the frame indices ``0 .. frames-1``; raises InputError naming ``name``
-    for malformed or empty ranges."""
+def parse_frames_range(text: str, frames: int, name: str = "frames_range",
+                       step: bool = False) -> range:
+    """``A:B`` (with ``step``, also ``A:B:STEP``) in Python slice semantics (either end may
+    be left out or negative) over the frame indices ``0 .. frames-1``; raises InputError
+    naming ``name`` for malformed or empty ranges."""
     parts = str(text).split(":")
+    form = "A:B or A:B:STEP" if step else "A:B"
     try:
-        if len(parts) not in (2, 3):
+        if len(parts) not in ((2, 3) if step else (2,)):
             raise ValueError
         a, b, *step = (int(p) if p.strip() else None for p in parts)
         step = step[0] if step else None
         if step is not None and step < 1:
             raise ValueError
     except ValueError:
-        raise InputError(f"{name}: must be A:B or A:B:STEP (frame indices, as a Python slice, "
-                         f"STEP >= 1), got {text!r}") from None
+        raise InputError(f"{name}: must be {form} (frame indices, as a Python slice"
+                         f"{', STEP >= 1' if step else ''}), got {text!r}") from None
     selected = range(frames)[slice(a, b, step)]
     if len(selected) == 0:
         raise InputError(f"{name}: {text} selects no frame of 0..{frames - 1}")

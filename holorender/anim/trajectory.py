@@ -108,8 +108,9 @@ def plan_film(scene, frames: AtomFrames, indices, frame_on: str = "all",
     if radius is not None:  # one size for the film: the first frame's spacing
         scene = dataclasses.replace(scene, atoms=scene.atoms.replace(atom_radius=radius))
     spheres, _ = scene.frame_spheres(sorted_by_id(first), lambda message: None)
-    lo, hi = spheres.bounds
-    lo, hi = lo.astype(np.float64), hi.astype(np.float64)
+    # the first frame's center; the reach of every frame from it (one pass, and as tight as
+    # the still's framing where the system stays put)
+    center, reach = spheres.bounding_sphere()
     grow = float(spheres.radii.max())
     prop = _colormapped(scene, first)
     values, counts = [], None
@@ -123,17 +124,12 @@ def plan_film(scene, frames: AtomFrames, indices, frame_on: str = "all",
                 values.append((float(np.nanmin(v)), float(np.nanmax(v))))
             if frame_on == "all":
                 p = _placed(scene, atoms)
-                lo = np.minimum(lo, p.min(axis=0) - grow)
-                hi = np.maximum(hi, p.max(axis=0) + grow)
+                reach = max(reach, float(np.linalg.norm(p - center, axis=1).max()) + grow)
         counts = (min(sizes), max(sizes))
         if counts[0] != counts[1] and announce is not None:
             announce(f"{frames.source}: the particle count changes between frames "
                      f"({counts[0]:,} to {counts[1]:,}); the frames where it changes are "
                      "built afresh")
-    center = (lo + hi) / 2
-    reach = max(float(np.linalg.norm(hi - lo)) / 2,
-                float((np.linalg.norm(spheres.centers - center, axis=1)
-                       + spheres.radii).max()))
     color_range = None
     if values:
         lows, highs = zip(*values)

@@ -103,7 +103,7 @@ def animate(source, out_dir, *, frames=None, orbit: float = 0.0, frame_on: str =
     trajectory = scene.frames()
     name = overrides.name if isinstance(overrides, Overrides) else plain  # --frames
     if isinstance(frames, str):
-        frames = parse_frames_range(frames, len(trajectory), name("frames"))
+        frames = parse_frames_range(frames, len(trajectory), name("frames"), step=True)
     indices = list(frames) if frames is not None else list(range(len(trajectory)))
     if not indices or not all(-len(trajectory) <= i < len(trajectory) for i in indices):
         raise InputError(f"{name('frames')}: {frames} is not within the {len(trajectory)} frames of "

@@ -144,7 +144,7 @@ def turntable(args) -> int:
         args.sources[0], args.out, frames=args.frames, degrees=args.degrees, spin=args.spin,
         fmt=args.format, resume=args.resume, frames_range=frames_range, video=args.video,
         fps=args.fps, scheduler=args.scheduler, tls=tls(args), progress=progress(args),
-        announce=announcer(args), overrides=overrides(args)))
+        announce=announcer(args), overrides=overrides(args)), args.frames)
 
 
 def animate(args) -> int:
@@ -156,16 +156,18 @@ def animate(args) -> int:
         announce=announcer(args), overrides=overrides(args)))
 
 
-def _frames(args, render_run) -> int:
-    """Run a turntable's or a film's ``render_run()`` and say what it did: how to go on
-    after Ctrl-C (the same command with --resume), else the frames and their times."""
+def _frames(args, render_run, total: int | None = None) -> int:
+    """Run a turntable's or a film's ``render_run()`` (``total`` frames, if known before)
+    and say what it did: how to go on after Ctrl-C (the same command with --resume), else
+    the frames and their times."""
     started = time.perf_counter()
     resume = "holorender " + shlex.join([a for a in args.argv if a != "--resume"] + ["--resume"])
     try:
         run = render_run()
     except KeyboardInterrupt:
         done = len(frames_on_disk(args.out, args.format))
-        say(f"holorender: interrupted; the frame in progress was not written, {done} "
+        of = f" of {total}" if total is not None else ""
+        say(f"holorender: interrupted; the frame in progress was not written, {done}{of} "
             f"frames are in {args.out}; to go on: {resume}")
         return 130
     if run.interrupted:
