@@ -7,7 +7,7 @@
 
 Everything the ``holorender`` command does is here: :func:`load_scene`, :func:`spherize`,
 :func:`render`, :func:`render_batch` and :func:`figure`, :func:`turntable` and :func:`video`,
-:func:`convert`,
+:func:`animate` (a film of a simulation's frames), :func:`convert`,
 and the :mod:`holorender.golden` checks. The names are imported when first used, so that
 ``import holorender.formats`` (the file readers) does not load the renderer.
 """
@@ -38,6 +38,7 @@ _EXPORTS = {
     "figure": "app.stills",
     "turntable": "app.turntable",
     "video": "app.turntable",
+    "animate": "app.film",
 }
 
 __all__ = sorted(_EXPORTS) + ["golden", "__version__"]
