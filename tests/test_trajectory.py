@@ -269,3 +269,7 @@ def test_the_command_refuses_bad_flags_in_one_line(tmp_path, capsys):
         assert main(["animate", source, "-o", str(tmp_path / "o"), *flags]) == 2
         err = capsys.readouterr().err.strip()
         assert said in err and len(err.splitlines()) == 1, err
+    # a trajectory named as the source: the line says how to name its topology
+    assert main(["animate", str(DCD), "-o", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--trajectory" in err and len(err.splitlines()) == 1, err

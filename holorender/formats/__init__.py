@@ -65,6 +65,8 @@ from .lammps import read_dump
 from .pdb import cif_is_macromolecule, read_macromolecule
 from .xyz import read_columns
 
+#: trajectories without their atoms, read with a topology (:mod:`.md`, ``--trajectory``)
+TRAJECTORIES = (".dcd", ".xtc", ".trr", ".nc", ".ncdf", ".mdcrd")
 KINDS = ("spheres", "mesh", "primitives", "triangles", "clouds", "atoms")
 
 
@@ -130,6 +132,9 @@ def format_of(path) -> Format:
     base = Path(name).name.upper()
     if base.startswith(("POSCAR", "CONTCAR")) or base.endswith((".POSCAR", ".CONTCAR")):
         return POSCAR
+    if ext in TRAJECTORIES:
+        raise InputError(f"{name}: a trajectory holds positions alone: give its topology as "
+                         f"the source and this file as --trajectory {name}")
     raise InputError(f"{name}: unknown file type '{ext or '(none)'}' (expected "
                      + ", ".join(e for e in EXTENSIONS if not e.endswith(".gz"))
                      + f" ({' '.join(GZIPPED)} gzipped too), POSCAR or CONTCAR, "
