@@ -458,7 +458,7 @@ def _frames_on_cluster(client, job, run, todo, settings, progress, on_frame) -> 
                for index in todo}
     written: set[int] = set()
     setups = []
-    bar = FrameProgress(len(todo), settings.spp, progress)
+    bar = FrameProgress(len(todo), settings.spp, progress, run.kind)
     pending = as_completed(list(futures), loop=client.loop)
     try:
         with stop_after_pass(notice=None if progress is False else STOP_FRAME_NOTICE) as stop:

@@ -64,13 +64,14 @@ class PassProgress:
 class FrameProgress:
     """A bar over the frames on stderr -- frame i of N, time per frame, time left -- with the
     current frame's samples per pixel folded in as its postfix. ``enabled=None``: only on a
-    terminal; ``False``: nothing."""
+    terminal; ``False``: nothing. ``desc``: what the frames are of."""
 
-    def __init__(self, total: int, spp: int, enabled: bool | None = None):
+    def __init__(self, total: int, spp: int, enabled: bool | None = None,
+                 desc: str = "turntable"):
         if enabled is None:
             enabled = sys.stderr is not None and sys.stderr.isatty()
         self.spp, self.done_spp, self.frame = spp, 0, None
-        self._bar = tqdm(total=total, desc="turntable", unit="frame", file=sys.stderr,
+        self._bar = tqdm(total=total, desc=desc, unit="frame", file=sys.stderr,
                          disable=not enabled, dynamic_ncols=True, mininterval=0, miniters=1,
                          smoothing=0.3,
                          bar_format="{desc}: frame {n_fmt}/{total_fmt} |{bar}| "

@@ -113,7 +113,8 @@ class TurntableRun:
     is on disk; the one in progress was not written); ``setup_seconds``: the build;
     ``frame_seconds``: each rendered frame's time (the first includes kernel compilation);
     ``spheres``: how many; ``video``: the video written of the frames, if one was;
-    ``settings``: the render settings.
+    ``settings``: the render settings; ``kind``: what the frames are of (the progress
+    bar's label: ``turntable``, ``film``).
     """
     out_dir: Path
     frames: int
@@ -128,6 +129,7 @@ class TurntableRun:
     spheres: int = 0
     video: Path | None = None
     settings: object = None
+    kind: str = "turntable"
 
     def path(self, index: int) -> Path:
         return self.out_dir / frame_name(index, self.fmt, self.frames)
@@ -220,7 +222,7 @@ def render_frames(run: TurntableRun, todo: list[int], build, progress: bool | No
     run.setup_seconds = table.setup_seconds if built else 0.0
     settings, fmt = run.settings, run.fmt
     run.backend = table.renderer.backend
-    bar = FrameProgress(len(todo), settings.spp, progress)
+    bar = FrameProgress(len(todo), settings.spp, progress, run.kind)
     try:
         with stop_after_pass(notice=None if progress is False else STOP_FRAME_NOTICE) as stop:
             for index in todo:

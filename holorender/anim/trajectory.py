@@ -29,10 +29,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 import time
 from dataclasses import dataclass
 
 import numpy as np
+from tqdm import tqdm
 
 from ..atoms.bonds import wrap
 from ..atoms.style import spacing_radius
@@ -94,12 +96,13 @@ def _placed(scene, atoms: Atoms) -> np.ndarray:
 
 
 def plan_film(scene, frames: AtomFrames, indices, frame_on: str = "all",
-              announce=None) -> FilmPlan:
+              announce=None, progress: bool | None = False) -> FilmPlan:
     """Look at the film's frames (``indices`` of ``frames``, the trajectory of ``scene``)
     for what they share (see :class:`FilmPlan`). ``frame_on="all"`` reads every frame once
     (its positions and the colormapped property), ``"first"`` only the first (but every
-    frame still when colors follow a property, for its range). ``announce`` is told once
-    if the particle count changes."""
+    frame still when colors follow a property, for its range), with a bar on stderr if
+    ``progress`` (None: on a terminal). ``announce`` is told once if the particle count
+    changes."""
     if frame_on not in FRAME_ON:
         raise InputError(f"frame_on: must be all or first, got {frame_on!r}")
     indices = tuple(int(i) for i in indices)
@@ -116,7 +119,11 @@ def plan_film(scene, frames: AtomFrames, indices, frame_on: str = "all",
     values, counts = [], None
     if frame_on == "all" or prop is not None:
         sizes = []
-        for i in indices:  # one frame in memory at a time
+        if progress is None:
+            progress = sys.stderr is not None and sys.stderr.isatty()
+        bar = tqdm(indices, desc="reading the frames", unit="frame", file=sys.stderr,
+                   disable=not progress or len(indices) < 2, dynamic_ncols=True)
+        for i in bar:  # one frame in memory at a time
             atoms = frames[i]
             sizes.append(len(atoms))
             if prop is not None:

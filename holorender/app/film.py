@@ -109,12 +109,13 @@ def animate(source, out_dir, *, frames=None, orbit: float = 0.0, frame_on: str =
         raise InputError(f"{name('frames')}: {frames} is not within the {len(trajectory)} frames of "
                          f"{trajectory.source}")
     indices = [i % len(trajectory) for i in indices]
-    plan = plan_film(scene, trajectory, indices, frame_on, announce)
+    plan = plan_film(scene, trajectory, indices, frame_on, announce, progress)
     count = len(indices)
     record = {"film": os.fspath(scene.source), "trajectory": scene.atoms.trajectory,
               "atoms": dataclasses.asdict(scene.atoms), "indices": indices, "orbit": orbit,
               "frame_on": frame_on, "lights_follow": bool(lights_follow), "seeds": seeds}
     run, todo = plan_run(scene.settings, out_dir, count, fmt, resume, None, record)
+    run.kind = "film"
     if scheduler:
         cluster.render_job_cluster(
             lambda: FilmJob(scene, plan, orbit, bool(lights_follow), seeds, fmt == "exr",
