@@ -120,8 +120,7 @@ def test_a_count_that_changes_builds_that_frame_afresh_and_says_so_once(tmp_path
     dump.write_text("\n".join(text) + "\n")
     run = animate(dump, tmp_path / "out", progress=False, announce=told.append, **SMALL)
     assert run.rendered == [0, 1, 2, 3]
-    said = [m for m in told if "particle count changes" in m]
-    assert len(said) == 1 and "60 to 64" in said[0]
+    assert len(told) == 1 and "particle count changes" in told[0] and "60 to 64" in told[0]
     scene = load_scene(dump, SMALL)
     film = Trajectory(scene, plan_film(scene, scene.frames(), range(4)))
     for k in range(4):

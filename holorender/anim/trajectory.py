@@ -214,7 +214,10 @@ class Trajectory:
             self.table.set_centers(to_y_up(spheres.centers.astype(np.float64),
                                            self.settings.up) / built.unit)
         else:
-            if self._shown is not None and not self._told and self.announce is not None:
+            # (said once: by the plan where it saw the count change)
+            told = self._told or (self.plan.counts is not None
+                                  and self.plan.counts[0] != self.plan.counts[1])
+            if self._shown is not None and not told and self.announce is not None:
                 self.announce(f"{atoms.source}: its spheres differ from the frame before "
                               f"({len(spheres):,} against {len(self.spheres):,}, or other "
                               "colors); such frames are built afresh")
