@@ -246,6 +246,22 @@ def test_a_topology_and_its_dcd_are_read_frame_by_frame():
     assert np.allclose(frames[0].positions, a.positions)  # and frame 0 reads back the same
 
 
+@pytest.mark.parametrize("kind", ["xtc", "trr"])
+def test_an_xtc_or_trr_is_read_frame_by_frame_too(tmp_path, kind):
+    mda = pytest.importorskip("MDAnalysis")
+    universe = mda.Universe(str(PSF), str(DCD))
+    path = tmp_path / f"water.{kind}"
+    with mda.Writer(str(path), universe.atoms.n_atoms) as writer:
+        for _ in universe.trajectory[:4]:
+            writer.write(universe.atoms)
+    frames = read_trajectory(PSF, path)
+    assert len(frames) == 4
+    # XTC keeps 3 decimals of nm (0.01 A); frames read out of order are still the right ones
+    for i in (3, 0, 2):
+        assert np.allclose(frames[i].positions, read_trajectory(PSF, DCD)[i].positions,
+                           atol=0.011)
+
+
 def test_without_mdanalysis_a_trajectory_is_one_line_naming_the_extra(monkeypatch):
     real = builtins.__import__
 
