@@ -95,36 +95,36 @@ def animate(source, out_dir, *, frames=None, orbit: float = 0.0, frame_on: str =
         raise InputError(f"{out_dir}: is a file, not a folder for frames")
     if not out_dir.exists() and not out_dir.parent.is_dir():
         raise InputError(f"{out_dir}: folder '{out_dir.parent}' does not exist")
-    if not isinstance(source, Scene):
-        source = load_scene(source, Overrides.of(overrides, values))
-    elif values:
-        source = source.replace(**values)
-    scene = source
+    if isinstance(source, Scene):
+        scene = source.replace(**values) if values else source
+    else:
+        scene = load_scene(source, Overrides.of(overrides, values))
     trajectory = scene.frames()
     name = overrides.name if isinstance(overrides, Overrides) else plain  # --frames
     if isinstance(frames, str):
         frames = parse_frames_range(frames, len(trajectory), name("frames"), step=True)
     indices = list(frames) if frames is not None else list(range(len(trajectory)))
     if not indices or not all(-len(trajectory) <= i < len(trajectory) for i in indices):
-        raise InputError(f"{name('frames')}: {frames} is not within the {len(trajectory)} frames of "
-                         f"{trajectory.source}")
+        raise InputError(f"{name('frames')}: {frames} is not within the {len(trajectory)} "
+                         f"frames of {trajectory.source}")
     indices = [i % len(trajectory) for i in indices]
-    plan = plan_film(scene, trajectory, indices, frame_on, announce, progress)
     count = len(indices)
     record = {"film": os.fspath(scene.source), "trajectory": scene.atoms.trajectory,
               "atoms": dataclasses.asdict(scene.atoms), "indices": indices, "orbit": orbit,
               "frame_on": frame_on, "lights_follow": bool(lights_follow), "seeds": seeds}
     run, todo = plan_run(scene.settings, out_dir, count, fmt, resume, None, record)
     run.kind = "film"
-    if scheduler:
-        cluster.render_job_cluster(
-            lambda: FilmJob(scene, plan, orbit, bool(lights_follow), seeds, fmt == "exr",
-                            cluster.code_digest()),
-            run, todo, progress, announce, scheduler, tls)
-    else:
-        render_frames(run, todo, lambda: Trajectory(scene, plan, orbit, lights_follow, seeds,
-                                                    trajectory, announce), progress)
-    run.spheres = plan.spheres
+    if todo:  # (the frames are read for the plan only when one is left to render)
+        plan = plan_film(scene, trajectory, indices, frame_on, announce, progress)
+        run.spheres = plan.spheres
+        if scheduler:
+            cluster.render_job_cluster(
+                lambda: FilmJob(scene, plan, orbit, bool(lights_follow), seeds, fmt == "exr",
+                                cluster.code_digest()),
+                run, todo, progress, announce, scheduler, tls)
+        else:
+            render_frames(run, todo, lambda: Trajectory(scene, plan, orbit, lights_follow,
+                                                        seeds, trajectory, announce), progress)
     if video is not None and not run.interrupted:
         run.video = video_of_frames(out_dir, fmt, count, video, fps, scene.settings.exposure)
     return run
