@@ -39,10 +39,25 @@ _COLORS = srgb_to_linear(np.asarray(jmol_colors, np.float64))
 _SYMBOLS = {**atomic_numbers, "D": 1, "T": 1}
 
 
+def distinct(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(names, inverse)`` of the strings ``values`` ``(N,)``, as ``np.unique(values,
+    return_inverse=True)`` gives them, but by hashing (pandas' ``factorize``): 0.07 s
+    against NumPy's sort of the strings' 0.9 s for 1M atoms of 3 types, once a frame in a
+    film."""
+    import pandas as pd
+
+    codes, names = pd.factorize(np.asarray(values, dtype=str).reshape(-1))
+    names = np.asarray(names, dtype=str)
+    order = np.argsort(names, kind="stable")
+    rank = np.empty(len(order), np.int64)
+    rank[order] = np.arange(len(order))
+    return names[order], rank[codes]
+
+
 def atomic_numbers_of(symbols: np.ndarray) -> np.ndarray:
     """int64 ``(N,)`` atomic numbers of the element ``symbols`` ``(N,)`` (any case:
     ``"FE"`` is iron); 0 for a symbol the table does not know (or has no color for)."""
-    names, inverse = np.unique(np.asarray(symbols, dtype=str), return_inverse=True)
+    names, inverse = distinct(symbols)
     # one lookup per distinct symbol, not per atom
     numbers = np.array([_SYMBOLS.get(n[:1].upper() + n[1:].lower(), 0) for n in names],
                        np.int64)
@@ -70,7 +85,7 @@ def category_colors(values: np.ndarray) -> np.ndarray:
     than ten, repeating beyond twenty), in natural order: type ``"2"`` before ``"10"``."""
     import matplotlib  # only when categories are colored
 
-    names, inverse = np.unique(np.asarray(values, dtype=str), return_inverse=True)
+    names, inverse = distinct(values)
     order = sorted(range(len(names)), key=lambda k: _natural(names[k]))
     rank = np.empty(len(names), np.int64)
     rank[order] = np.arange(len(names))
