@@ -107,6 +107,21 @@ def test_the_scene_is_built_once_and_moved_frames_are_the_fresh_build():
     assert np.abs(fresh - images[4]).mean() < 1e-3 * max(float(images[4].mean()), 1e-3)
 
 
+def test_colors_of_a_property_that_changes_are_set_not_rebuilt():
+    rng = np.random.default_rng(3)
+    energies = [rng.uniform(0, 1, 27) for _ in range(3)]
+    frames = lattice_frames([(0, 0, 0), (0.5, 0, 0), (1.0, 0, 0)], energies=energies)
+    scene = carbon_scene(atom_color_by="energy", spp=8)
+    plan = plan_film(scene, frames, range(3))
+    film = Trajectory(scene, plan, frames=frames)
+    images = [film.render_frame(k).rgb for k in range(3)]
+    assert film.builds == 1  # moved and recolored
+    alone = Trajectory(scene, dataclasses.replace(plan, indices=(2,)), frames=frames)
+    fresh = alone.render_frame(0).rgb
+    assert np.abs(fresh - images[2]).mean() < 1e-3 * float(images[2].mean())
+    assert np.abs(images[1] - images[2]).mean() > 10 * np.abs(fresh - images[2]).mean()
+
+
 def test_a_count_that_changes_builds_that_frame_afresh_and_says_so_once(tmp_path):
     told = []
     grid = np.stack(np.meshgrid(*[np.arange(4.0)] * 3, indexing="ij"), -1).reshape(-1, 3)

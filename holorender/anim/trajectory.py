@@ -147,13 +147,13 @@ def plan_film(scene, frames: AtomFrames, indices, frame_on: str = "all",
                     radius)
 
 
-def _same_but_centers(a: SphereSet, b: SphereSet) -> bool:
-    """Whether ``b`` is ``a`` with the spheres moved: the same count, radii, colors and
-    materials."""
+def _same_but(a: SphereSet, b: SphereSet, changed=("centers",)) -> bool:
+    """Whether ``b`` is ``a`` but for the fields ``changed``: the same count, and the same
+    radii, colors, materials... (whichever are not ``changed``)."""
     if len(a) != len(b):
         return False
     for f in dataclasses.fields(a):
-        if f.name == "centers":
+        if f.name in changed:
             continue
         x, y = getattr(a, f.name), getattr(b, f.name)
         if (x is None) != (y is None) or (x is not None and not np.array_equal(x, y)):
@@ -209,8 +209,10 @@ class Trajectory:
         keep = self._shown is not None and len(atoms) == self._atoms
         spheres, bonds = self.scene.frame_spheres(atoms, lambda message: None,
                                                   self._bonds if keep else None)
-        if keep and _same_but_centers(self.spheres, spheres):
+        if keep and self._movable(spheres):
             built = self.table.renderer.built
+            if not np.array_equal(self.spheres.colors, spheres.colors):
+                built.recolor(spheres.colors)
             self.table.set_centers(to_y_up(spheres.centers.astype(np.float64),
                                            self.settings.up) / built.unit)
         else:
@@ -220,7 +222,7 @@ class Trajectory:
             if self._shown is not None and not told and self.announce is not None:
                 self.announce(f"{atoms.source}: its spheres differ from the frame before "
                               f"({len(spheres):,} against {len(self.spheres):,}, or other "
-                              "colors); such frames are built afresh")
+                              "radii or materials); such frames are built afresh")
                 self._told = True
             self.table = Turntable(spheres, self.settings, len(self.plan.indices), self.orbit,
                                    self.lights_follow, announce=lambda message: None)
@@ -234,6 +236,14 @@ class Trajectory:
             self.builds += 1
         self.spheres, self._bonds, self._atoms = spheres, bonds, len(atoms)
         self._shown = index
+
+    def _movable(self, spheres: SphereSet) -> bool:
+        """Whether the scene can show ``spheres`` by moving (and recoloring) its own."""
+        # new colors can be set where they are the albedo alone, not the emission too
+        recolor = self.table.renderer.built.albedo is not None and spheres.emission is None \
+            and not self.settings.look_preset.emits
+        return _same_but(self.spheres, spheres,
+                         ("centers", "colors") if recolor else ("centers",))
 
     def render_frame(self, index: int, progress: bool | None = False, aovs: bool = False,
                      on_pass=None, interruptible: bool = False):

@@ -78,6 +78,7 @@ class BuiltScene:
     frame_radius: float        # the radius it was framed to fit
     view: object               # the settings with look_from, look_at, distance in units
     surface: bool = False      # the object's triangles are rendered, not its spheres
+    albedo: object = None      # the fast path's sphere_color texture (see recolor)
 
     @functools.cached_property
     def params(self):
@@ -108,6 +109,17 @@ class BuiltScene:
                 params[f"sphere_{i}.to_world"] = sphere_transform(mi, c, r)
             params.update()
         self.centers = centers
+
+    def recolor(self, colors: np.ndarray) -> None:
+        """New colors ``(N, 3)`` (linear RGB) for the spheres, on the fast path (a film's
+        next frame, colored by a property): the color texture and the albedo AOV's. The
+        glossy BSDFs keep the lobe weights they took from the first colors' mean (only their
+        sampling, not the image's expectation, depends on it)."""
+        if self.albedo is None:
+            raise InputError("recolor: only the fast path's spheres can be recolored")
+        columns = [np.ascontiguousarray(colors[:, c], dtype=np.float32) for c in range(3)]
+        self.albedo.data = mi.Color3f(*columns)
+        self.scene.integrator().colors = mi.Color3f(*columns)
 
 
 def _value_texture(values: np.ndarray):
@@ -217,6 +229,7 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
                            # rays)
                            {"type": "path" if spheres.opacity is None else "volpath",
                             "max_depth": settings.max_depth, "hide_emitters": hide})
+    sphere_albedo = None
     if surface is not None:  # the object's own triangles in place of its spheres
         scene["surface"] = surface_mesh(
             mi, to_y_up(surface.vertices, settings.up) / unit, surface.triangles,
@@ -228,7 +241,7 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
             loaded.integrator().set_surface(
                 next(s for s in loaded.shapes() if s.id() == "surface"))
     elif backend == "fast":
-        albedo = mi.load_dict({"type": TEXTURE_PLUGIN})
+        albedo = sphere_albedo = mi.load_dict({"type": TEXTURE_PLUGIN})
         albedo.set_colors(spheres.colors)
         bsdfs, slots = _sphere_bsdfs(spheres, spheres.presets(settings.material), look, albedo)
         with sphere_curves_dict(bsdfs[0]) as curves:
@@ -246,4 +259,4 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
         loaded.integrator().set_shadow_catcher(
             next(s for s in loaded.shapes() if s.id() == "ground"))
     return BuiltScene(loaded, backend, has_alpha, background, catcher, unit, centers,
-                      radii, center, radius, view, surface is not None)
+                      radii, center, radius, view, surface is not None, sphere_albedo)
