@@ -6,10 +6,11 @@ nothing jumps, and the range of a colormapped property over the whole film, so a
 means the same value in every frame. :class:`Trajectory` then renders film frame ``k``
 (trajectory frame ``plan.indices[k]``) through a :class:`~holorender.anim.orbit.Turntable`
 built on the first frame: where the next frame has the same spheres but for their
-centers (the particle count holds, the colors are the same), the spheres are moved
-(:meth:`~holorender.renderer.scene.BuiltScene.move_spheres`), so the kernels compiled for
-the first frame serve the rest; where they differ (particles appear or vanish, colors by a
-per-frame property) the scene is built afresh for that frame.
+centers and colors (the particle count holds, the radii are the same), the spheres are moved
+(:meth:`~holorender.renderer.scene.BuiltScene.move_spheres`) and recolored
+(:meth:`~holorender.renderer.scene.BuiltScene.recolor`), so the kernels compiled for the
+first frame serve the rest; where they differ (particles appear or vanish) the scene is
+built afresh for that frame.
 
 Bonds: finding bonds by distance (a k-d tree over the frame) costs more than the rest of a
 frame's spheres, so the first frame's bonds are kept while the atom count holds, and found
