@@ -160,6 +160,23 @@ def test_the_first_frames_bonds_are_kept_while_the_count_holds():
     assert len(scene.frame_spheres(frames[1])[0]) < n0  # a still of frame 1 has lost it
 
 
+def test_an_orbit_turns_the_camera_or_with_lights_follow_the_spheres():
+    frames = lattice_frames([(0, 0, 0)] * 3)
+    scene = carbon_scene(spp=8)
+    plan = plan_film(scene, frames, range(3))
+    still = Trajectory(scene, plan, frames=frames)
+    orbit = Trajectory(scene, plan, orbit=90, frames=frames)
+    spin = Trajectory(scene, plan, orbit=90, lights_follow=True, frames=frames)
+    images = {name: [film.render_frame(k).rgb for k in range(3)]
+              for name, film in (("still", still), ("orbit", orbit), ("spin", spin))}
+    assert np.abs(images["still"][2] - images["still"][0]).mean() < 1e-6  # nothing moves
+    for name in ("orbit", "spin"):
+        assert np.abs(images[name][2] - images[name][0]).mean() > 1e-3  # the view turns
+    assert spin.builds == orbit.builds == 1
+    # the spheres turned in front of the lights, or the camera about them: other shading
+    assert np.abs(images["spin"][2] - images["orbit"][2]).mean() > 1e-4
+
+
 # --------------------------------------------------------------------------- flicker
 def test_with_the_same_seed_what_does_not_move_does_not_shimmer():
     frames = lattice_frames([(0, 0, 0), (0, 0, 0)])
