@@ -148,11 +148,8 @@ class Scene:
         """``(spheres, spaced, labels)``: see :meth:`load`; ``labels``: whose atom each
         sphere is, for a source of atoms (else None)."""
         name = os.fspath(self.source)
-        if self.atoms.trajectory is not None:
-            spheres, labels, _ = spheres_and_bonds(self._frame(self.frames()), self.atoms,
-                                                   announce)
-            return spheres, False, labels
-        kind, data = formats.read(self.source)
+        kind, data = (("atoms", self.frames()) if self.atoms.trajectory is not None
+                      else formats.read(self.source))
         if kind == "spheres":
             return data, False, None
         if kind == "atoms":
