@@ -38,7 +38,8 @@ from ..formats.pdb import WATERS, is_hydrogen, is_water
 from ..material_groups import Labels, MaterialGroup
 from ..pointcloud import Colormap, automatic_radius, colormapped
 from ..spheres import MATERIAL_PRESETS, SphereSet
-from .bonds import bond_spheres, bond_vectors, cell_spheres, distance_bonds, wrap
+from .bonds import Bonds, bond_counts, bond_spheres, bond_vectors, cell_spheres, \
+    distance_bonds, wrap
 from .elements import atomic_numbers_of, category_colors, element_colors, element_radii
 from .frames import Atoms
 
@@ -89,6 +90,10 @@ class AtomOptions(Options):
 
     frame: int = setting(0, Whole(), "which frame of a file of many (0: the first; -1: the "
                          "last)", "atoms")
+    trajectory: str | None = setting(
+        None, Optional(Text()), "a trajectory (DCD, XTC, TRR, ...) of the source's atoms, the "
+        "source its topology (PSF, PDB, GRO, TPR), read through MDAnalysis (the md extra); "
+        "in a scene file, relative to it", "atoms", metavar="FILE", shown="none")
     atom_style: str = setting("spacefill", Choice(STYLES),
                               "spacefill (atoms at their van der Waals radii), ball-and-stick "
                               f"(balls at {BALL_SCALE:g} of that, bonds), sticks (bonds and "
@@ -154,6 +159,18 @@ def to_spheres(atoms: Atoms, options: AtomOptions | None = None,
     """The spheres of one frame of ``atoms`` under ``options`` (see the module docstring),
     with their :class:`~holorender.material_groups.Labels`. :class:`InputError` names
     the frame's source."""
+    return spheres_and_bonds(atoms, options, announce)[:2]
+
+
+def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
+                      announce: Callable[[str], None] | None = None,
+                      bonds: Bonds | None = None) -> tuple[SphereSet, Labels, Bonds]:
+    """:func:`to_spheres`, and the bonds drawn: ``(spheres, labels, bonds)``, the
+    :class:`~holorender.atoms.bonds.Bonds`' pairs rows of the atoms left after ``hide`` and
+    ``repeat``. ``bonds``: draw these (another frame's, of as many atoms: the same pairs,
+    each of as many spheres) instead of finding them -- a film keeps its first frame's
+    bonds, as finding them by distance costs more than the rest of a frame's spheres, and
+    a bond that stretches keeps its spheres, so the frame's spheres can be moved."""
     options = options or AtomOptions()
     source = atoms.source
     say = announce or (lambda message: None)
@@ -187,10 +204,16 @@ def to_spheres(atoms: Atoms, options: AtomOptions | None = None,
         radii = full * (BALL_SCALE if style == "ball-and-stick" else 1.0)
         bond_radius = bond_radius or BOND_SCALE * float(np.median(radii))
     centers, owners = [positions], [np.arange(len(atoms))]
-    pairs, vectors = _bonds(atoms, positions, numbers, options, say)
+    if bonds is None:
+        pairs, vectors = _bonds(atoms, positions, numbers, options, say)
+        bonds = Bonds(pairs, bond_counts(vectors, options.bond_quality, bond_radius))
+    else:
+        pairs = bonds.pairs
+        vectors = bond_vectors(positions, pairs, atoms.cell, atoms.pbc)
     if len(pairs):
         bond_centers, bond_atoms = bond_spheres(positions, pairs, vectors,
-                                                options.bond_quality, bond_radius)
+                                                options.bond_quality, bond_radius,
+                                                bonds.counts)
         centers.append(bond_centers)
         owners.append(bond_atoms)
     owner = np.concatenate(owners)
@@ -207,7 +230,7 @@ def to_spheres(atoms: Atoms, options: AtomOptions | None = None,
         all_colors = np.concatenate([all_colors, np.broadcast_to(options.cell_color,
                                                                  cell.shape)])
     spheres = SphereSet(np.concatenate(centers), all_radii, all_colors).validate(source)
-    return spheres, Labels(owner, _categories(atoms))
+    return spheres, Labels(owner, _categories(atoms)), bonds
 
 
 def material_groups(options: AtomOptions, labels: Labels) -> list[MaterialGroup]:
@@ -256,13 +279,23 @@ def _hidden(atoms: Atoms, names: tuple, say) -> np.ndarray:
     return hidden
 
 
+def spacing_radius(atoms: Atoms, options: AtomOptions) -> float | None:
+    """The radius ``atom_radius = auto`` gives ``atoms`` of types alone (no elements, no
+    radii in the file): half the median nearest-neighbour distance; None where ``auto``
+    means something else. A film fixes it at its first frame's, as it changes with the
+    spacing from frame to frame."""
+    if options.atom_radius != "auto" or _numbers(atoms) is not None or atoms.radii is not None:
+        return None
+    return automatic_radius(np.asarray(atoms.positions, np.float64), 0.5, atoms.source)
+
+
 def _radii(atoms, positions, numbers, options) -> np.ndarray:
     """The space-filling radius of each atom, ``(N,)`` float64 (before ``atom_scale``)."""
     how = options.atom_radius
     if how == "auto":
         how = "vdw" if numbers is not None else "file" if atoms.radii is not None else None
     if how is None:  # particles of types alone: sized by their spacing, as point clouds
-        return np.full(len(atoms), automatic_radius(positions, 0.5, atoms.source))
+        return np.full(len(atoms), spacing_radius(atoms, options))
     if how == "file":
         if atoms.radii is None:
             raise InputError(f"{atoms.source}: atom_radius: the file gives no radii (use auto, "
