@@ -12,8 +12,8 @@ import pytest
 from holorender import formats
 from holorender.atoms import AtomFrames, Atoms
 from holorender.errors import InputError
-from holorender.formats.pdb import (is_hydrogen, is_water, read_macromolecule,
-                                    without_hydrogens, without_waters)
+from holorender.atoms.selection import is_hydrogen, is_water, without_hydrogens, without_waters
+from holorender.formats.pdb import read_macromolecule
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 

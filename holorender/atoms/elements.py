@@ -65,17 +65,6 @@ def atomic_numbers_of(symbols: np.ndarray) -> np.ndarray:
     return numbers[inverse]
 
 
-def distinct(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(names, inverse)``: the distinct strings of ``values`` ``(N,)``, sorted, and the
-    index of each value's name, int64 ``(N,)``, as ``np.unique(..., return_inverse=True)``
-    gives them; pandas' hashing takes 0.1 s over a million types where NumPy's sort of
-    strings takes 0.9 s."""
-    import pandas  # only when there are names to tell apart
-
-    inverse, names = pandas.factorize(np.asarray(values, dtype=str), sort=True)
-    return np.asarray(names, dtype=str), inverse.astype(np.int64)
-
-
 def element_colors(numbers: np.ndarray) -> np.ndarray:
     """float64 ``(N, 3)`` linear RGB: Jmol's color of each atomic number (``UNKNOWN_COLOR``
     for 0)."""

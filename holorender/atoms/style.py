@@ -34,7 +34,6 @@ import numpy as np
 from ..config import Boolean, Check, Choice, Color, Names, Number, Numbers, Optional, \
     Options, Pairs, Text, Whole, setting
 from ..errors import InputError
-from ..formats.pdb import WATERS, is_hydrogen, is_water
 from ..material_groups import Labels, MaterialGroup
 from ..pointcloud import Colormap, automatic_radius, colormapped
 from ..spheres import MATERIAL_PRESETS, SphereSet
@@ -42,6 +41,7 @@ from .bonds import Bonds, bond_counts, bond_spheres, bond_vectors, cell_spheres,
     distance_bonds, wrap
 from .elements import atomic_numbers_of, category_colors, element_colors, element_radii
 from .frames import Atoms
+from .selection import WATERS, is_hydrogen, is_water
 
 STYLES = ("spacefill", "ball-and-stick", "sticks")
 BONDS = ("auto", "off", "file", "distance")

@@ -12,11 +12,8 @@ system) and the ``bonds`` the file lists: a PDB file's CONECT records, an mmCIF'
 Alternate locations are resolved per residue: the conformer of highest occupancy (summed over
 the residue's atoms; the first letter on a tie) is kept, the others dropped. Hydrogens and
 waters are kept unless the reader is told otherwise (``hydrogens=False``, ``waters=False``);
-the filters are also functions of any :class:`~holorender.atoms.Atoms` that has elements
-and residue names, for options applied after reading::
-
-    protein = without_waters(without_hydrogens(frames[0]))
-    mask = is_water(atoms)        # (N,) bool
+the filters are those of :mod:`holorender.atoms.selection`, for any
+:class:`~holorender.atoms.Atoms`.
 
 Why gemmi: it parses in C++ and hands over whole columns (``_atom_site``, which it also makes
 from a PDB file), so no step is taken per atom in Python. Measured on 2 cores (best of 3):
@@ -32,11 +29,10 @@ import re
 import numpy as np
 
 from ..atoms import AtomFrames, Atoms
+from ..atoms.selection import without_hydrogens, without_waters
 from ..errors import InputError
 from .atom_common import check_positions, head, library_error, normal_case, read_text_bytes
 
-WATERS = ("HOH", "WAT", "H2O", "DOD", "D2O", "SOL", "TIP", "TIP3", "TIP4", "SPC")
-HYDROGENS = ("H", "D")  # deuterium too: neutron structures
 
 _TAGS = ("id", "type_symbol", "label_atom_id", "label_alt_id", "label_comp_id",
          "auth_asym_id", "auth_seq_id", "pdbx_PDB_ins_code", "Cartn_x", "Cartn_y", "Cartn_z",
@@ -58,31 +54,6 @@ def cif_is_macromolecule(path) -> bool:
     if _CRYSTAL_ATOMS.search(text):
         return False
     return bool(_DDL2_TAG.search(text))
-
-
-def is_hydrogen(atoms: Atoms) -> np.ndarray:
-    """``(N,)`` bool: the hydrogen (and deuterium) atoms, by element."""
-    if atoms.elements is None:
-        return np.zeros(len(atoms), bool)
-    return np.isin(atoms.elements, HYDROGENS)
-
-
-def is_water(atoms: Atoms) -> np.ndarray:
-    """``(N,)`` bool: the atoms of water residues (``HOH``, ``WAT``, ``DOD``, ``SOL``, ...)."""
-    residue = atoms.labels.get("residue")
-    if residue is None:
-        return np.zeros(len(atoms), bool)
-    return np.isin(np.char.upper(residue), WATERS)
-
-
-def without_hydrogens(atoms: Atoms) -> Atoms:
-    """The atoms less hydrogens (bonds to them dropped)."""
-    return atoms.subset(~is_hydrogen(atoms))
-
-
-def without_waters(atoms: Atoms) -> Atoms:
-    """The atoms less waters (bonds to them dropped)."""
-    return atoms.subset(~is_water(atoms))
 
 
 def read_macromolecule(path, hydrogens: bool = True, waters: bool = True) -> AtomFrames:
