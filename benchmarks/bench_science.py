@@ -142,10 +142,11 @@ WORKERS = {"holorender_read": holorender_read, "ovito_read": ovito_read,
            "holorender_still": holorender_still, "ovito_still": ovito_still}
 
 
-def run(python: str, job: dict) -> dict:
-    """Run one worker in a fresh ``python`` process; its result, or ``{"error": ...}``."""
+def run(python: str, job: dict, script: str = __file__) -> dict:
+    """Run one worker of ``script`` (this file, or another benchmark's that keeps its workers
+    the same way) in a fresh ``python`` process; its result, or ``{"error": ...}``."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)} if python == sys.executable else None
-    done = subprocess.run([python, __file__, "--worker", json.dumps(job)], capture_output=True,
+    done = subprocess.run([python, script, "--worker", json.dumps(job)], capture_output=True,
                           text=True, check=False, env=env)
     for line in done.stdout.splitlines():
         if line.startswith("RESULT "):

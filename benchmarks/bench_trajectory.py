@@ -37,11 +37,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+import bench_science  # its worker runner (benchmarks/ is on the path of a script run here)
 
 ROOT = Path(__file__).resolve().parents[1]
 DENSITY = 0.8
@@ -169,15 +170,8 @@ WORKERS = {"holorender_moved": holorender_moved, "holorender_fresh": holorender_
 
 
 def run(python: str, job: dict) -> dict:
-    """Run one worker in a fresh ``python`` process; its result, or ``{"error": ...}``."""
-    env = {**os.environ, "PYTHONPATH": str(ROOT)} if python == sys.executable else None
-    done = subprocess.run([python, __file__, "--worker", json.dumps(job)], capture_output=True,
-                          text=True, check=False, env=env)
-    for line in done.stdout.splitlines():
-        if line.startswith("RESULT "):
-            return json.loads(line[len("RESULT "):])
-    tail = (done.stderr.strip().splitlines() or ["(no output)"])[-1]
-    return {"error": f"exit status {done.returncode}: {tail}"}
+    """One of this file's workers in a fresh ``python`` process (bench_science's runner)."""
+    return bench_science.run(python, job, __file__)
 
 
 def measure_speed(args) -> None:

@@ -25,7 +25,7 @@ from ..anim.video import DEFAULT_FPS, check_fps, check_video_path
 from ..config import Number, checked, plain
 from ..errors import InputError
 from .scene import Overrides, Scene, load_scene
-from .turntable import video_of_frames
+from .turntable import frames_folder, video_of_frames
 
 ORBIT = Number(what="a finite number of degrees")
 
@@ -90,11 +90,7 @@ def animate(source, out_dir, *, frames=None, orbit: float = 0.0, frame_on: str =
         raise InputError(f"format: must be one of {', '.join(FRAME_TYPES)}, got {fmt!r}")
     fps = check_fps(fps)
     video = check_video_path(video) if video is not None else None
-    out_dir = Path(out_dir)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise InputError(f"{out_dir}: is a file, not a folder for frames")
-    if not out_dir.exists() and not out_dir.parent.is_dir():
-        raise InputError(f"{out_dir}: folder '{out_dir.parent}' does not exist")
+    out_dir = frames_folder(out_dir)
     if isinstance(source, Scene):
         scene = source.replace(**values) if values else source
     else:

@@ -35,6 +35,7 @@ from ..errors import InputError
 from ..geometry.normals import smooth_triangles
 from ..material_groups import Labels, MaterialGroup, apply_groups, read_groups
 from ..formats.iof import write_iof
+from ..formats.md import read_trajectory
 from ..objects import SpherizeOptions, Surface
 from ..objects import spherize as spherize_object
 from ..objects import resolved_shading
@@ -173,8 +174,6 @@ class Scene:
         source its topology), each read when asked for; :class:`InputError` for any other
         source."""
         if self.atoms.trajectory is not None:
-            from ..formats.md import read_trajectory
-
             return read_trajectory(self.source, self.atoms.trajectory)
         kind, data = formats.read(self.source)
         if kind != "atoms":

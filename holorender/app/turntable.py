@@ -24,6 +24,17 @@ FRAMES = Whole(1)
 DEGREES = Number(nonzero=True, what="a finite number other than 0")
 
 
+
+def frames_folder(out_dir) -> Path:
+    """``out_dir`` as a Path, once it can hold frames (a folder, or one that can be made in
+    a folder that exists); InputError otherwise."""
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InputError(f"{out_dir}: is a file, not a folder for frames")
+    if not out_dir.exists() and not out_dir.parent.is_dir():
+        raise InputError(f"{out_dir}: folder '{out_dir.parent}' does not exist")
+    return out_dir
+
 def turntable(scene, out_dir, *, frames: int = 120, degrees: float = 360.0, spin: bool = False,
               fmt: str = "png", resume: bool = False, frames_range=None, video=None,
               fps: float = DEFAULT_FPS, scheduler: str | None = None,
@@ -54,11 +65,7 @@ def turntable(scene, out_dir, *, frames: int = 120, degrees: float = 360.0, spin
     if isinstance(frames_range, str):
         frames_range = parse_frames_range(frames_range, frames)
     video = check_video_path(video) if video is not None else None
-    out_dir = Path(out_dir)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise InputError(f"{out_dir}: is a file, not a folder for frames")
-    if not out_dir.exists() and not out_dir.parent.is_dir():
-        raise InputError(f"{out_dir}: folder '{out_dir.parent}' does not exist")
+    out_dir = frames_folder(out_dir)
     if not isinstance(scene, Scene):
         scene = load_scene(scene, Overrides.of(overrides, values))
     elif values:

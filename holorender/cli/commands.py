@@ -30,6 +30,7 @@ from ..atoms.style import AtomOptions
 from ..errors import InputError, to_stderr
 from ..formats import SPHERE_WRITERS, save_spheres
 from ..objects import SpherizeOptions
+from ..view.security import OutputFolder
 from .parser import SCENE_OPTIONS, flag
 
 
@@ -200,7 +201,6 @@ def video(args) -> int:
 # --------------------------------------------------------------------------- the viewer
 def view(args) -> int:
     """``holorender view``: serve the page until Ctrl-C."""
-    from ..view.security import OutputFolder
     from ..view.server import ViewServer, listen  # aiohttp is loaded for this command alone
 
     sock = listen(args.port)  # a port in use, or a bad folder, says so before the scene is built

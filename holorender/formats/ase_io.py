@@ -111,6 +111,9 @@ def read_poscar(path) -> AtomFrames:
     return _read_all(path, "vasp")
 
 
+_READ_AS = {"cif": "CIF crystal", "vasp": "VASP POSCAR"}
+
+
 def _read_all(path, fmt: str) -> AtomFrames:
     name = os.fspath(path)
     if not head(name, 4096).strip():  # also: no such file, one line
@@ -120,8 +123,8 @@ def _read_all(path, fmt: str) -> AtomFrames:
             warnings.simplefilter("ignore")
             import ase.io
             blocks = ase.io.read(name, index=":", format=fmt)
-    except Exception as e:  # ASE's many exceptions become one line
-        raise library_error(name, None, e) from None
+    except Exception as e:  # ASE's many exceptions become one line; ASE names no line
+        raise library_error(name, f"not a readable {_READ_AS[fmt]} (ASE said)", e) from None
     if not blocks:
         raise InputError(f"{name}: no atoms in the file")
     many = len(blocks) > 1
