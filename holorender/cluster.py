@@ -614,11 +614,10 @@ class SplitTracer:
         if work.index not in self.queued:
             count = min(self.chunks, max(1, len(work.pixels) // MIN_CHUNK_PIXELS))
             self.queued[work.index] = [
-                self.client.submit(trace_task, self.job, self.key,
-                                   dataclasses.replace(work, pixels=pixels), pure=True,
-                                   key=f"holorender-trace-{self.key}-{work.seed}-"
-                                       f"{work.index}-{i}-of-{count}")
-                for i, pixels in enumerate(np.array_split(work.pixels, count))]
+                self.client.submit(trace_task, self.job, self.key, work.of_pixels(part),
+                                   pure=True, key=f"holorender-trace-{self.key}-{work.seed}-"
+                                                  f"{work.index}-{i}-of-{count}")
+                for i, part in enumerate(np.array_split(np.arange(len(work.pixels)), count))]
             if self.on_pass is not None:
                 self.on_pass(work, self.queued[work.index])
         return self.queued[work.index]

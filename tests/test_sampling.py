@@ -20,7 +20,7 @@ from holorender.app.stills import render as render_scene
 from holorender.cli import main
 from holorender.config import RenderSettings
 from holorender.formats import load_spheres
-from holorender.renderer import lights, passes
+from holorender.renderer import lights, passes, splitting
 from holorender.renderer.film import read_exr, to_srgb8
 from holorender.renderer.passes import Pass, Renderer, render
 from holorender.renderer.variant import use_variant
@@ -140,6 +140,100 @@ def test_the_sun_lights_what_faces_it():
     assert sunlit > 2.5 * skylit
     # the sky alone: its radiance times the albedo, on every side turned from the sun
     assert skylit == pytest.approx(lights.SUN_SKY_RADIANCE * 0.8, rel=0.05)
+
+
+# ----------------------------------------------------------------------------------------
+# Splitting and roulette at the first bounce, learned per pixel
+# ----------------------------------------------------------------------------------------
+
+def trace_mean(renderer, splits, spp=256, seed=3):
+    """The mean image ``(P, 3)`` of one pass of ``spp`` samples with every pixel at
+    ``splits`` ((split, shadows), or None)."""
+    pixels = np.arange(renderer.settings.width * renderer.settings.height, dtype=np.uint32)
+    factors = None if splits is None else np.tile(np.float32(splits), (len(pixels), 1))
+    return renderer.trace(Pass(0, 0, spp, seed, pixels, factors))[:, :3] / spp
+
+
+@pytest.mark.parametrize("lighting", ["studio", "sunsky"])
+def test_splitting_roulette_and_more_shadow_rays_keep_the_image(pile, lighting):
+    """Any factors at the first bounce leave the image's expectation as it was: a roulette
+    (0.4), splitting (3), several shadow rays (3), both, each against one of each, on the
+    pile under an area light and under the sunsky (whose shadow rays may find nothing);
+    mean luminance within 1 % and every 6x6 block's within 8 % (measured: 0.17 % and
+    5.1 % at most; more shadow rays only where the first one found a light made the
+    sunsky's image 2 % darker)."""
+    renderer = Renderer(pile, settings(lighting=lighting, clamp=0))
+    plain = trace_mean(renderer, None)
+    blocks = plain.reshape(6, 6, 8, 6, 3).mean(axis=(1, 3)) @ LUMINANCE
+    for factors in [(0.4, 1), (3, 1), (1, 3), (2, 2)]:
+        image = trace_mean(renderer, factors, seed=4)
+        assert (image @ LUMINANCE).mean() == pytest.approx((plain @ LUMINANCE).mean(),
+                                                           rel=0.01), factors
+        theirs = image.reshape(6, 6, 8, 6, 3).mean(axis=(1, 3)) @ LUMINANCE
+        assert np.max(np.abs(theirs / blocks - 1)) < 0.08, factors
+
+
+def pilot_factors(renderer, spp=16):
+    """The factors a pilot pass of ``spp`` samples learns, ``(H, W, 2)``."""
+    width, height = renderer.settings.width, renderer.settings.height
+    pixels = np.arange(width * height, dtype=np.uint32)
+    sums = renderer.trace(Pass(0, 0, spp, 5, pixels, learn=True))
+    assert sums.shape[1] == len(renderer.channels()) + len(splitting.STATISTICS)
+    factors = splitting.learn(sums[:, :3], sums[:, len(renderer.channels()):], spp, width,
+                              height)
+    return factors.reshape(height, width, 2)
+
+
+def test_the_pilot_sends_more_shadow_rays_where_an_area_light_is_partly_hidden(pile):
+    """Under the studio's area light, shadow rays from the same point disagree (a soft
+    shadow), so the pilot gives more of them to the pixels where that spread counts; under
+    the sun (a direction: one point is lit or not) one is all it takes."""
+    studio = pilot_factors(Renderer(pile, settings(lighting="studio")))
+    assert studio[..., 1].max() >= 3 and (studio[..., 1] > 1).mean() > 0.2
+    sun = pilot_factors(Renderer(pile, settings(lighting="sun")))
+    assert (sun[..., 1] == 1).all()
+    for factors in (studio, sun):
+        assert np.isfinite(factors).all()
+        assert ((factors[..., 0] >= splitting.SPLIT_RANGE[0])
+                & (factors[..., 0] <= splitting.SPLIT_RANGE[1])).all()
+
+
+def test_a_branch_that_always_gives_the_same_is_neither_split_nor_rouletted():
+    """The learning's arithmetic on made-up statistics of 4 samples per pixel: a branch
+    with no spread from its vertex but a mean (a sky seen by every bounce off a convex
+    sphere) keeps split 1 -- a roulette would add its mean square to the error; a branch
+    that carries all the spread is split; a pixel whose branches give nothing (the sky seen
+    directly) is rouletted to the least; the same statistics give the same factors."""
+    n, width, height = 4, 15, 5
+    stats = np.zeros((width * height, len(splitting.STATISTICS)))
+    rgb = np.full((width * height, 3), 0.5 * n)
+    branch = {name: i for i, name in enumerate(splitting.STATISTICS)}
+    image = np.arange(width * height).reshape(height, width) % width
+    steady, spread, empty = (image < 5).ravel(), ((image >= 5) & (image < 10)).ravel(), \
+        (image >= 10).ravel()
+    stats[:, branch["luminance2"]] = n * 0.25            # every sample 0.5: no head spread
+    stats[steady, branch["branch_product"]] = n * 0.0625  # two branches of 0.25, no spread
+    stats[steady | spread, branch["branch_vertices"]] = 2 * n
+    stats[spread, branch["branch_spread"]] = n * 0.5    # branches spread widely
+    stats[spread, branch["luminance2"]] += n * 0.25
+    factors = splitting.learn(rgb, stats, n, width, height).reshape(height, width, 2)
+    assert (factors[:, :3, 0] == 1).all()
+    assert (factors[:, 7:8, 0] > 1).all()
+    assert (factors[:, 12:, 0] == splitting.SPLIT_RANGE[0]).all()
+    assert (factors[..., 1] == 1).all()
+    np.testing.assert_array_equal(splitting.learn(rgb, stats, n, width, height),
+                                  factors.reshape(-1, 2))
+
+
+def test_the_learned_factors_change_the_samples_not_the_image_and_can_be_turned_off(pile):
+    """A render with the pilot's factors and one without are the same image within noise
+    (mean luminance within 1 %), and each is the same again for its seed."""
+    learned = render(pile, settings(spp=64, seed=2), progress=False)
+    off = render(pile, settings(spp=64, seed=2, splitting="off"), progress=False)
+    assert not np.array_equal(learned.rgb, off.rgb)
+    assert luminance(learned) == pytest.approx(luminance(off), rel=0.01)
+    np.testing.assert_array_equal(render(pile, settings(spp=64, seed=2), progress=False).rgb,
+                                  learned.rgb)
 
 
 # ----------------------------------------------------------------------------------------

@@ -85,6 +85,7 @@ import numpy as np
 
 from . import aovs
 from .sampler import PatternSampler
+from .splitting import SHADOWS_MAX, SPLIT_RANGE
 from .variant import INTEGRATOR_PLUGIN
 
 INSIDE_SLOTS = 4  # nested (overlapping) glass spheres a path keeps track of
@@ -103,6 +104,9 @@ SPHERE_LIGHT_MARGIN = 0.02
 GLINT_ALPHA = 0.15
 GLINT_STEPS = 2
 GLINT_SHARE = 0.25
+# a pilot pass's factors at the first bounce (branches, shadow rays): two of each, whose
+# spread measures what more of them would take off the error (see .splitting)
+PILOT_SPLITS = (2.0, 2.0)
 
 
 def mis_weight(pdf_a, pdf_b):
@@ -233,14 +237,21 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
 
     # ------------------------------------------------------------------------------
     def trace(self, scene, pixels: np.ndarray, first: int, count: int, pattern: int,
-              seed: int, write_aovs: bool = False) -> np.ndarray:
+              seed: int, write_aovs: bool = False, splits: np.ndarray | None = None,
+              learn: bool = False) -> np.ndarray:
         """Samples ``first .. first + count - 1`` of each pixel's pattern of ``pattern``
         samples (:class:`~.sampler.PatternSampler`) in the pixels ``pixels`` (uint32 ids,
         row by row from the top left). Returns float32 ``(len(pixels), C)``: each pixel's
         sums over its samples of :meth:`channels` -- radiance, alpha (the share of samples
         that hit something, or see the environment), AOVs (the first hit's if
-        ``write_aovs``). A pixel's sums depend on the pixel, the samples and the seed alone,
-        not on the other pixels traced with it.
+        ``write_aovs``). A pixel's sums depend on the pixel, the samples, the seed and its
+        ``splits`` alone, not on the other pixels traced with it.
+
+        ``splits``: float32 ``(len(pixels), 2)``, each pixel's splitting factor of the path
+        at its first bounce and number of shadow rays there (see :meth:`sample`); None:
+        1 and 1. ``learn``: a pilot pass, every pixel at :data:`PILOT_SPLITS`, its sums
+        followed by those of :data:`~.splitting.STATISTICS` (what :mod:`.splitting` learns
+        the factors from).
         """
         self.write_aovs = write_aovs
         self.glow_lights = self.light_pick is not None and not scene.emitters()
@@ -252,6 +263,15 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         pixel = dr.gather(mi.UInt32, mi.UInt32(np.ascontiguousarray(pixels, np.uint32)), slot)
         sampler = PatternSampler(pixel, dr.opaque(mi.UInt32, first) + lane - slot * per_pixel,
                                  pattern, seed)
+        if learn:
+            splits = np.tile(np.float32(PILOT_SPLITS), (len(pixels), 1))
+        factors = None
+        if splits is not None:
+            # (within the factors' range: a shadow-ray count of 2^32 would never end)
+            split = np.clip(np.nan_to_num(splits[:, 0], nan=1), *SPLIT_RANGE)
+            shadows = np.clip(np.nan_to_num(splits[:, 1], nan=1), 1, SHADOWS_MAX)
+            factors = (dr.gather(mi.Float, mi.Float(split.astype(np.float32)), slot),
+                       dr.gather(mi.UInt32, mi.UInt32(np.rint(shadows).astype(np.uint32)), slot))
 
         # --------------------- Camera ray through the pixel ---------------------
         row = pixel // width
@@ -265,11 +285,14 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
                                         lens)
 
         # --------------------- The path, then each pixel's sums ---------------------
-        L, valid, aov_values = self.sample(scene, sampler, ray, None, mi.Bool(True))
+        L, valid, aov_values, statistics = self.sample(scene, sampler, ray, None, mi.Bool(True),
+                                                       factors, learn)
         L = L * weight
         lanes = dr.zeros(mi.Float, dr.width(lane))  # a constant (alpha 1: the sky) as wide
         values = [lanes + v for v in (L.x, L.y, L.z, dr.select(valid, mi.Float(1), 0),
                                       *aov_values)]
+        if learn:
+            values += [lanes + mi.luminance(L) ** 2, *(lanes + v for v in statistics)]
         dr.eval(values)  # one kernel for the paths: reductions of unevaluated outputs would
         sums = [dr.block_sum(v, count) for v in values]  # each run the paths again
         dr.eval(sums)
@@ -572,16 +595,48 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
             weight *= self.transmittance(scene, ray, active)
         return d, pdf, delta, weight
 
+    @dr.syntax
+    def extra_shadow_rays(self, scene, sampler, si, bsdf, on_sphere, active, count, β, depth):
+        """The radiance of ``count`` more shadow rays from ``si`` (each MIS-weighted against
+        the BSDF sample, as the vertex's first one), and the last one's luminance: the
+        shadow rays beyond the first of a vertex that sends several (see :meth:`sample`)."""
+        ctx = mi.BSDFContext()
+        L, last = mi.Spectrum(0), mi.Float(0)
+        j = mi.UInt32(0)
+        active = mi.Bool(active)
+        while active & (j < count):
+            em_d, em_pdf, em_delta, em_weight = self.sample_light(scene, sampler, si, on_sphere,
+                                                                  active)
+            lit = active & (em_pdf != 0)
+            value, bsdf_pdf = bsdf.eval_pdf(ctx, si, si.to_local(em_d), lit)
+            mis = dr.select(em_delta, 1, mis_weight(em_pdf, bsdf_pdf))
+            contribution = dr.select(lit, self.clamped(β * mis * value * em_weight, depth), 0)
+            L += contribution
+            last = mi.luminance(contribution)
+            j += 1
+        return L, last
+
     # ------------------------------------------------------------------------------
     @dr.syntax
-    def sample(self, scene, sampler, ray, medium=None, active=True):
+    def sample(self, scene, sampler, ray, medium=None, active=True, factors=None,
+               learn=False):
         """Trace one path from the camera ray ``ray``.
 
-        Returns ``(L, valid, aov_values)``: the radiance along it, whether the ray counts
-        for alpha (it hit something, or sees the environment), and the values of
-        :meth:`aov_names`, in that order.
+        ``factors``: ``(split, shadows)`` per lane, or None (1 and 1): at the path's first
+        bounce (its first vertex that does not let the ray pass) it sends ``shadows`` shadow
+        rays, each weighed ``1 / shadows``, and goes on in ``floor(split)`` branches, one
+        more with the chance of ``split``'s fraction (none at all where it is below 1: a
+        roulette), each weighed ``1 / split``: unbiased for any factors. ``learn``: also
+        return, for :mod:`.splitting`, the squared difference and the product of the first
+        two branches' luminance, the squared difference of the first two shadow rays', and
+        the vertices the branches reached.
+
+        Returns ``(L, valid, aov_values, statistics)``: the radiance along it, whether the
+        ray counts for alpha (it hit something, or sees the environment), the values of
+        :meth:`aov_names`, in that order, and the statistics (empty unless ``learn``).
         """
         bsdf_ctx = mi.BSDFContext()
+        split, shadows = factors if factors is not None else (mi.Float(1), mi.UInt32(1))
 
         # --------------------------- Loop state ---------------------------
         ray = mi.Ray3f(ray)
@@ -596,6 +651,18 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         prev_bsdf_delta = mi.Bool(True)
         prev_sampled_lights = mi.Bool(False)  # the last vertex sent a shadow ray
         prev_glints = mi.Bool(False)          # the last vertex sampled the sun's glints
+        # the first bounce's vertex, for the branches that start again from it
+        head = mi.Bool(True)                  # the path has not bounced yet
+        resumed = mi.Bool(False)              # this vertex is the first bounce's, again
+        branches = mi.UInt32(0)               # branches still to start from it
+        first_si = dr.zeros(mi.SurfaceInteraction3f)
+        first_on_sphere, first_exits, first_slot = mi.Bool(False), mi.Bool(False), mi.Int32(-1)
+        first_inside = mi.Vector4i(-1)
+        first_glints = mi.Bool(False)
+        # (learning: the branches' and the shadow rays' luminance, the vertices reached)
+        branch_start, first_branch, branch_spread = mi.Float(0), mi.Float(0), mi.Float(0)
+        branch_product, shadow_spread = mi.Float(0), mi.Float(0)
+        branch_vertices, branch_index = mi.Float(0), mi.UInt32(0)
 
         # ---------------- First hit: alpha and AOVs ----------------
         si, on_sphere, exits, slot = self.intersect(scene, ray, inside, active, coherent=True)
@@ -613,8 +680,10 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
 
         while active:
             # ---------------------- Direct emission ----------------------
+            # (a branch starting again from the first bounce found its light there already)
             if self.hide_emitters:
                 active &= ~((depth == 0) & ~si.is_valid())
+            fresh = active & ~resumed
 
             # Emitters hit by BSDF sampling, MIS-weighted against emitter sampling
             ds = mi.DirectionSample3f(scene, si=si, ref=prev_si)
@@ -622,12 +691,12 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
             # (light found at the hit after bounce d lit the path's hit d - 1)
             found_at = mi.Int32(depth) - 1
             L += self.clamped(β * mis_weight(prev_bsdf_pdf, em_pdf)
-                              * ds.emitter.eval(si, active & (prev_bsdf_pdf > 0)), found_at)
+                              * ds.emitter.eval(si, fresh & (prev_bsdf_pdf > 0)), found_at)
 
             # Self-luminous spheres: MIS-weighted where the last vertex sampled them too
-            glow = self.sphere_emission(si, on_sphere & ~exits & active)
+            glow = self.sphere_emission(si, on_sphere & ~exits & fresh)
             if self.glow_lights:
-                weighed = on_sphere & ~exits & active & prev_sampled_lights & ~prev_bsdf_delta
+                weighed = on_sphere & ~exits & fresh & prev_sampled_lights & ~prev_bsdf_delta
                 light_pdf = self.sphere_light_pdf(prev_si.p, si.prim_index, weighed)
                 glow[weighed] *= mis_weight(prev_bsdf_pdf, light_pdf)
             L += self.clamped(β * glow, found_at)
@@ -644,7 +713,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
             if self.passes:
                 near_side = active & on_sphere & ~exits
                 opacity = dr.gather(mi.Float, self.opacity, si.prim_index, near_side)
-                passing = near_side & (sampler.next_1d() >= opacity)
+                passing = near_side & (sampler.next_1d() >= opacity) & ~resumed
                 active_next &= ~passing
 
             # ---------------------- Emitter sampling ----------------------
@@ -652,6 +721,9 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
             active_em = active_next & mi.has_flag(bsdf.flags(), mi.BSDFFlags.Smooth)
             active_em &= dr.all(inside < 0)
             sampled_lights = mi.Bool(active_em)
+            first_bounce = head & ~passing
+            # (a resumed branch's vertex sent its shadow rays the first time)
+            active_em &= ~resumed
             em_d, em_pdf, em_delta, em_weight = self.sample_light(scene, sampler, si,
                                                                   on_sphere, active_em)
             active_em &= em_pdf != 0
@@ -670,16 +742,34 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
                 mis_em[glinted] *= mis_weight(prev_bsdf_pdf, GLINT_SHARE * glint_pdf)
                 # the glints, from off the spheres (where they show) and where the sphere
                 # point sends a shadow ray; sampled at a share of those vertices
-                glints = active_em & ~on_sphere & (depth + 2 < self.max_depth)
-                chosen = glints & (sampler.next_1d() < GLINT_SHARE)
+                glints = dr.select(resumed, first_glints,
+                                   active_em & ~on_sphere & (depth + 2 < self.max_depth))
+                chosen = glints & ~resumed & (sampler.next_1d() < GLINT_SHARE)
                 if chosen:
                     L += self.clamped(β * self.sample_glint(scene, sampler, si, bsdf,
                                                             inside, chosen), depth + 1)
-            L[active_em] += self.clamped(β * mis_em * bsdf_value_em * em_weight, depth)
+            # the first bounce's shadow rays: as many as its factor says, the mean of them
+            # (whatever the first one found)
+            several = first_bounce & sampled_lights & ~resumed
+            shadow_share = dr.select(several, dr.rcp(mi.Float(shadows)), 1)
+            direct = dr.select(active_em,
+                               self.clamped(β * mis_em * bsdf_value_em * em_weight, depth), 0)
+            L += direct * shadow_share
+            if dr.hint(factors is not None, mode="scalar"):
+                extra = mi.UInt32(0)
+                extra[several] = shadows - 1
+                more, last = self.extra_shadow_rays(scene, sampler, si, bsdf, on_sphere,
+                                                    several & (extra > 0), extra, β, depth)
+                L += more * shadow_share
+                if dr.hint(learn, mode="scalar"):
+                    shadow_spread[several] = dr.square(
+                        (mi.luminance(direct) - last) * shadow_share)
 
             # ----------------------- BSDF sampling ------------------------
             wo_world = dr.select(passing, ray.d, si.to_world(bs.wo))
             ray = si.spawn_ray(wo_world)
+            # (a branch from the first bounce starts from the spheres it was inside then)
+            first_inside[first_bounce & ~resumed] = inside
             inside = self.update_inside(inside, on_sphere, exits, slot, si.prim_index,
                                         dr.dot(wo_world, si.n) < 0, passing)
             valid |= active & si.is_valid() & ~passing
@@ -692,6 +782,26 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
             prev_sampled_lights[bounced] = sampled_lights
             prev_glints[bounced] = glints
 
+            # ------------- Splitting and roulette at the first bounce -------------
+            # floor(split) branches, one more with the chance of its fraction, each
+            # weighed 1 / split; the vertex is kept for the branches after this one
+            if dr.hint(factors is not None, mode="scalar"):
+                starts = first_bounce & active_next & ~resumed
+                count = mi.UInt32(dr.floor(split))
+                count[starts & (sampler.next_1d() < split - mi.Float(count))] += 1
+                branches[starts] = dr.select(count > 0, count - 1, 0)
+                active_next &= ~starts | (count > 0)
+                β[first_bounce] *= dr.rcp(split)
+                first_si[starts] = si
+                first_on_sphere[starts] = on_sphere
+                first_exits[starts] = exits
+                first_slot[starts] = slot
+                first_glints[starts] = glints
+                if dr.hint(learn, mode="scalar"):
+                    branch_start[first_bounce] = mi.luminance(L)
+            head &= passing
+            resumed = mi.Bool(False)
+
             # ---------------------- Russian roulette ----------------------
             depth[bounced] += 1
             β_max = dr.max(β)
@@ -703,8 +813,36 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
 
             # ------------------------- Next hit ---------------------------
             si, on_sphere, exits, slot = self.intersect(scene, ray, inside, active)
+
+            # ------ A branch ended: the next one starts from the first bounce ------
+            if dr.hint(factors is not None, mode="scalar"):
+                if dr.hint(learn, mode="scalar"):
+                    branch_vertices[active & ~head] += 1
+                    ended = ~active & ~head & (branch_index < 2)
+                    value = mi.luminance(L) - branch_start
+                    second = ended & (branch_index == 1)
+                    branch_spread[second] = dr.square(value - first_branch)
+                    branch_product[second] = value * first_branch
+                    first_branch[ended & (branch_index == 0)] = value
+                    branch_index[ended] += 1
+                    branch_start[ended] = mi.luminance(L)
+                again = ~active & ~head & (branches > 0)
+                branches[again] -= 1
+                si[again] = first_si
+                on_sphere[again] = first_on_sphere
+                exits[again] = first_exits
+                slot[again] = first_slot
+                inside[again] = first_inside
+                β[again] = 1
+                η[again] = 1
+                depth[again] = 0
+                head |= again
+                resumed |= again
+                active |= again
             bsdf = self.bsdf(si, on_sphere, ray)
 
-        return L, valid, [aov_values[name] for name in self.aov_names()]
+        statistics = ([branch_spread, branch_product, shadow_spread, branch_vertices]
+                      if learn else [])
+        return L, valid, [aov_values[name] for name in self.aov_names()], statistics
 
 mi.register_integrator(INTEGRATOR_PLUGIN, lambda props: HolorenderPathIntegrator(props))

@@ -22,6 +22,7 @@ what was rendered.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import functools
 import io
 import itertools
@@ -35,7 +36,7 @@ from scipy.ndimage import maximum_filter
 from ..errors import to_stderr
 from ..progress import STOP_NOTICE, PassProgress, StopRequest, stop_after_pass
 from ..spheres import SphereSet
-from . import aovs
+from . import aovs, splitting
 from .film import Accumulator, composite_background, display_image, save_image
 from .scene import build_scene, from_y_up
 from .variant import resolve_backend, use_variant
@@ -110,12 +111,21 @@ class RenderResult:
 class Pass:
     """One pass of a render: samples ``first .. first + count - 1`` of each of ``pixels``
     (uint32 ids, row by row; the reference path renders them all), the ``index``-th pass of
-    the render seeded ``seed``."""
+    the render seeded ``seed``. The fast path's ``splits``: float32 ``(len(pixels), 2)``,
+    each pixel's factors at the first bounce (:mod:`.splitting`), None: none; ``learn``: a
+    pilot pass, whose sums end with the statistics the factors are learned from."""
     index: int
     first: int
     count: int
     seed: int
     pixels: np.ndarray
+    splits: np.ndarray | None = None
+    learn: bool = False
+
+    def of_pixels(self, part: np.ndarray) -> "Pass":
+        """The pass for some of its pixels (their places in ``pixels``: a cluster's chunk)."""
+        return dataclasses.replace(self, pixels=self.pixels[part], splits=None
+                                   if self.splits is None else self.splits[part])
 
 
 def pass_size(spp_left: int, pixels: int, spp: int, requested: int | None = None,
@@ -207,7 +217,8 @@ class Renderer:
         scene = self.built.scene
         if self.backend == "fast":
             return scene.integrator().trace(scene, work.pixels, work.first, work.count,
-                                            self.pattern, work.seed, write_aovs=aovs)
+                                            self.pattern, work.seed, write_aovs=aovs,
+                                            splits=work.splits, learn=work.learn)
         # every pixel, a pattern of its own per pass
         image = mi.render(scene, spp=work.count, seed=pass_seed(work.seed, work.index))
         return np.array(image, dtype=np.float64).reshape(len(work.pixels), -1) * work.count
@@ -245,6 +256,7 @@ class Renderer:
         film = Accumulator(pixels, len(channels))
         active = np.arange(pixels, dtype=np.uint32)
         done = passes = 0
+        splits = None  # each pixel's factors at the first bounce, once the pilot has run
         time_limited = False
         bar = PassProgress(settings.spp, settings.width, settings.height,
                            enabled=False if on_pass is not None else progress)
@@ -252,10 +264,20 @@ class Renderer:
                     if interruptible else contextlib.nullcontext(StopRequest()))
         with bar, stopping as stop:
             while len(active) and done < settings.spp and not (stop.requested and done > 0):
-                work = Pass(passes, done, self._pass_size(done, len(active)), seed, active)
+                count = self._pass_size(done, len(active))
+                learn = passes == 0 and self._learns()
+                if learn:
+                    count = min(count, splitting.pilot_size(settings.spp))
+                work = Pass(passes, done, count, seed, active,
+                            None if splits is None else splits[active], learn)
                 if ahead is not None:
                     ahead(itertools.chain([work], self._passes_after(work)))
                 sums = tracer(work)
+                if work.learn:
+                    statistics = sums[:, len(channels):]
+                    sums = sums[:, :len(channels)]
+                    splits = splitting.learn(sums[:, :3], statistics, work.count,
+                                             settings.width, settings.height)
                 film.add(active, sums, work.count, self.finish(sums / work.count, channels)[0])
                 done += work.count
                 passes += 1
@@ -291,15 +313,22 @@ class Renderer:
                              settings.min_spp, settings.pass_spp, ADAPTIVE_MIN_PASSES)
         return pass_size(settings.spp - done, pixels, settings.spp, settings.pass_spp)
 
+    def _learns(self) -> bool:
+        """Whether the first pass is a pilot that learns the factors of the passes after it
+        (:mod:`.splitting`): on the fast path, where passes follow it."""
+        return (self.backend == "fast" and self.settings.splitting == "learned"
+                and splitting.pilot_size(self.settings.spp) < self.settings.spp)
+
     def _passes_after(self, work: Pass):
         """The passes that follow ``work`` whatever it and they give: while adaptive
-        sampling cannot stop a pixel (see :meth:`_unconverged`), each one's pixels are
-        ``work``'s. A generator; the time limit and Ctrl-C may still end the render first."""
+        sampling cannot stop a pixel (see :meth:`_unconverged`), each one's pixels (and
+        factors) are ``work``'s; after a pilot, none (their factors come from its sums). A
+        generator; the time limit and Ctrl-C may still end the render first."""
         settings = self.settings
         done, index = work.first + work.count, work.index + 1
-        while done < settings.spp and not self._may_stop(done, index):
+        while done < settings.spp and not self._may_stop(done, index) and not work.learn:
             count = self._pass_size(done, len(work.pixels))
-            yield Pass(index, done, count, work.seed, work.pixels)
+            yield Pass(index, done, count, work.seed, work.pixels, work.splits)
             done, index = done + count, index + 1
 
     def _may_stop(self, done: int, passes: int) -> bool:
