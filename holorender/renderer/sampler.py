@@ -116,3 +116,73 @@ class PatternSampler:
         fx, fy = dr.rcp(mi.Float(columns)), dr.rcp(mi.Float(rows))
         return mi.Point2f((mi.Float(x) + (mi.Float(sy) + self._jitter(seed, 2)) * fy) * fx,
                           (mi.Float(y) + (mi.Float(sx) + self._jitter(seed, 3)) * fx) * fy)
+
+
+# ----------------------------------------------------------------------------------------
+# Owen-scrambled Sobol'
+# ----------------------------------------------------------------------------------------
+
+def _sobol_directions(degree: int, coefficients: int, initial: list[int]) -> list[int]:
+    """The 32 direction numbers of one Sobol' dimension (Joe and Kuo's construction: its
+    primitive polynomial's ``degree`` and inner ``coefficients``, the ``initial`` m_k)."""
+    v = [m << (31 - k) for k, m in enumerate(initial)]
+    for k in range(degree, 32):
+        x = v[k - degree] ^ (v[k - degree] >> degree)
+        for j in range(1, degree):
+            if (coefficients >> (degree - 1 - j)) & 1:
+                x ^= v[k - j]
+        v.append(x)
+    return v
+
+
+def _reversed_bits(x: int) -> int:
+    return int(f"{x:032b}"[::-1], 2)
+
+
+# Sobol' dimension 1 (dimension 0 is van der Corput's: the index's bits reversed), its
+# direction numbers bit-reversed: the sampler works with reversed values, where an Owen
+# scramble is a hash that carries only towards the high bits
+SOBOL_1_REVERSED = [_reversed_bits(v) for v in _sobol_directions(1, 0, [1])]
+
+
+def laine_karras(x, seed):
+    """A hash of UInt32 ``x`` in which each bit depends only on the bits below it and the
+    seed (Laine and Karras 2011, Vegdahl's constants): on bit-reversed values, a base-2
+    Owen scramble."""
+    x = x ^ (x * 0x3D20ADEA)
+    x = x + seed
+    x = x * ((seed >> 16) | 1)
+    x = x ^ (x * 0x05526C56)
+    return x ^ (x * 0x53A22864)
+
+
+class SobolSampler(PatternSampler):
+    """Owen-scrambled Sobol' samples per pixel (Burley 2020, "Practical Hash-based Owen
+    Scrambling"), with :class:`PatternSampler`'s interface.
+
+    Each dimension (1D or 2D) of each pixel draws from Sobol' points 0 and 1, its own: the
+    sample's index shuffled by a nested uniform (Owen) scramble, which maps every aligned
+    run of ``2^k`` indices (a pass's, or the whole render's) to an aligned run of Sobol'
+    points, a (0, k, 2)-net; each coordinate then Owen-scrambled too. The scrambles' seeds
+    are hashes of the pixel, the render's seed and the dimension. ``pattern`` is not used:
+    the net holds for every power of two of samples at once.
+    """
+
+    def _sobol(self, seed, dimensions: int):
+        # the index shuffled (Owen-scrambled: brev(LK(brev(i)))); its van der Corput value
+        # is brev(index), so that value's scramble is brev(LK(index))
+        index = dr.brev(laine_karras(dr.brev(self.index), hash32(seed ^ 0x2545F491)))
+        x = laine_karras(index, hash32(seed ^ 0x8F1BBCDC))
+        if dimensions == 1:
+            return unit_float(dr.brev(x))
+        y = mi.UInt32(0)
+        for bit in range(32):
+            y = y ^ (((index >> bit) & 1) * SOBOL_1_REVERSED[bit])
+        y = laine_karras(y, hash32(seed ^ 0xCA62C1D6))
+        return mi.Point2f(unit_float(dr.brev(x)), unit_float(dr.brev(y)))
+
+    def next_1d(self, active=True):
+        return self._sobol(self._dimension_seed(), 1)
+
+    def next_2d(self, active=True):
+        return self._sobol(self._dimension_seed(), 2)
