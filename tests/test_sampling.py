@@ -69,8 +69,42 @@ def test_each_pixels_pattern_is_stratified_in_every_dimension():
         key, index, pattern, seed=3).next_2d().x))
 
 
-def test_a_pixels_sums_do_not_depend_on_the_other_pixels_or_the_pass_split(pile):
-    renderer = Renderer(pile, settings(spp=16))
+def test_each_pixels_sobol_samples_are_nets_in_every_dimension_and_pass():
+    use_variant("fast")
+    from holorender.renderer.sampler import SobolSampler
+
+    pixels, pattern = np.array([0, 7, 12345], np.uint32), 64
+    key = mi.UInt32(np.repeat(pixels, pattern))
+    index = mi.UInt32(np.tile(np.arange(pattern, dtype=np.uint32), len(pixels)))
+    sampler = SobolSampler(key, index, pattern, seed=3)
+    for dimension in range(3):
+        p = sampler.next_2d()
+        u = sampler.next_1d()
+        x, y, u = (np.asarray(v).reshape(len(pixels), pattern) for v in (p.x, p.y, u))
+        for i in range(len(pixels)):
+            # each pass of 4, 16 or all 64 consecutive samples is a (0, m, 2)-net: one
+            # sample in each of its n elementary intervals of every shape (n x 1 ... 1 x n)
+            for n in (4, 16, 64):
+                for first in range(0, pattern, n):
+                    xs, ys, us = (v[i, first:first + n] for v in (x, y, u))
+                    for columns in (1 << k for k in range(n.bit_length())):
+                        cells = (xs * columns).astype(int) * (n // columns) + \
+                            (ys * (n // columns)).astype(int)
+                        assert sorted(cells) == list(range(n)), (dimension, n, columns)
+                    assert sorted((us * n).astype(int)) == list(range(n)), (dimension, n)
+        # the dimensions are scrambled apart: no sample repeats another dimension's
+        assert abs(np.corrcoef(x.ravel(), u.ravel())[0, 1]) < 0.3
+    # another seed: other samples; the same seed: the same
+    first = np.asarray(SobolSampler(key, index, pattern, seed=3).next_2d().x)
+    assert not np.allclose(np.asarray(SobolSampler(key, index, pattern, seed=4).next_2d().x),
+                           first)
+    np.testing.assert_array_equal(
+        np.asarray(SobolSampler(key, index, pattern, seed=3).next_2d().x), first)
+
+
+@pytest.mark.parametrize("sampler", ["multijitter", "sobol"])
+def test_a_pixels_sums_do_not_depend_on_the_other_pixels_or_the_pass_split(pile, sampler):
+    renderer = Renderer(pile, settings(spp=16, sampler=sampler))
     everything = np.arange(48 * 36, dtype=np.uint32)
     whole = renderer.trace(Pass(0, 0, 16, 7, everything))
     some = everything[::5]

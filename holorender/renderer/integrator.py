@@ -84,7 +84,7 @@ import mitsuba as mi
 import numpy as np
 
 from . import aovs
-from .sampler import PatternSampler
+from .sampler import sampler_type
 from .variant import INTEGRATOR_PLUGIN
 
 INSIDE_SLOTS = 4  # nested (overlapping) glass spheres a path keeps track of
@@ -125,6 +125,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         self.rr_depth = props.get("rr_depth", 5)
         self.hide_emitters = props.get("hide_emitters", False)
         self.clamp = props.get("clamp", 0.0)
+        self.sampler = props.get("sampler", "multijitter")  # see .sampler's sampler_type
         self.write_aovs = True  # the first hit's albedo, normal and depth (up to 7 % of a sample);
                                 # trace() sets it as asked
         self.sphere_shape = None
@@ -250,8 +251,8 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         lane = dr.arange(mi.UInt32, len(pixels) * count)
         slot = lane // per_pixel
         pixel = dr.gather(mi.UInt32, mi.UInt32(np.ascontiguousarray(pixels, np.uint32)), slot)
-        sampler = PatternSampler(pixel, dr.opaque(mi.UInt32, first) + lane - slot * per_pixel,
-                                 pattern, seed)
+        sampler = sampler_type(self.sampler)(pixel, dr.opaque(mi.UInt32, first) + lane
+                                             - slot * per_pixel, pattern, seed)
 
         # --------------------- Camera ray through the pixel ---------------------
         row = pixel // width

@@ -122,27 +122,17 @@ class PatternSampler:
 # Owen-scrambled Sobol'
 # ----------------------------------------------------------------------------------------
 
-def _sobol_directions(degree: int, coefficients: int, initial: list[int]) -> list[int]:
-    """The 32 direction numbers of one Sobol' dimension (Joe and Kuo's construction: its
-    primitive polynomial's ``degree`` and inner ``coefficients``, the ``initial`` m_k)."""
-    v = [m << (31 - k) for k, m in enumerate(initial)]
-    for k in range(degree, 32):
-        x = v[k - degree] ^ (v[k - degree] >> degree)
-        for j in range(1, degree):
-            if (coefficients >> (degree - 1 - j)) & 1:
-                x ^= v[k - j]
-        v.append(x)
-    return v
-
-
-def _reversed_bits(x: int) -> int:
-    return int(f"{x:032b}"[::-1], 2)
-
-
-# Sobol' dimension 1 (dimension 0 is van der Corput's: the index's bits reversed), its
-# direction numbers bit-reversed: the sampler works with reversed values, where an Owen
-# scramble is a hash that carries only towards the high bits
-SOBOL_1_REVERSED = [_reversed_bits(v) for v in _sobol_directions(1, 0, [1])]
+def sobol_1_reversed(index):
+    """Sobol' dimension 1 of UInt32 ``index``, its bits reversed (dimension 0, van der
+    Corput's, is the index's bits reversed). Its generator matrix is Pascal's triangle mod
+    2: bit ``i`` of the reversed value is the parity of the index's bits ``j`` whose
+    positions hold ``i``'s bits (``j & i == i``, Lucas), summed over the five bits of the
+    positions in five steps."""
+    x = mi.UInt32(index)
+    for shift, mask in ((1, 0x55555555), (2, 0x33333333), (4, 0x0F0F0F0F), (8, 0x00FF00FF),
+                        (16, 0x0000FFFF)):
+        x = x ^ ((x >> shift) & mask)
+    return x
 
 
 def laine_karras(x, seed):
@@ -175,10 +165,7 @@ class SobolSampler(PatternSampler):
         x = laine_karras(index, hash32(seed ^ 0x8F1BBCDC))
         if dimensions == 1:
             return unit_float(dr.brev(x))
-        y = mi.UInt32(0)
-        for bit in range(32):
-            y = y ^ (((index >> bit) & 1) * SOBOL_1_REVERSED[bit])
-        y = laine_karras(y, hash32(seed ^ 0xCA62C1D6))
+        y = laine_karras(sobol_1_reversed(index), hash32(seed ^ 0xCA62C1D6))
         return mi.Point2f(unit_float(dr.brev(x)), unit_float(dr.brev(y)))
 
     def next_1d(self, active=True):
@@ -186,3 +173,10 @@ class SobolSampler(PatternSampler):
 
     def next_2d(self, active=True):
         return self._sobol(self._dimension_seed(), 2)
+
+
+def sampler_type(name: str):
+    """The fast path's sampler for the ``sampler`` setting: :class:`SobolSampler` for
+    ``sobol``, :class:`PatternSampler` for the others (``independent`` draws a pattern of
+    one sample: :attr:`~holorender.renderer.passes.Renderer.pattern`)."""
+    return SobolSampler if name == "sobol" else PatternSampler

@@ -271,7 +271,10 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
             "pixel_format": "rgba" if has_alpha else "rgb", "component_format": "float32",
             "rfilter": {"type": "box"}}
     # (the fast path brings its own sampler, see .sampler; Mitsuba's is never drawn from)
-    sampler = {"type": settings.sampler if backend == "reference" else "independent",
+    # (Mitsuba has no Owen-scrambled Sobol': its ldsampler, a scrambled (0, 2)-sequence,
+    # is the nearest)
+    sampler = {"type": ({"sobol": "ldsampler"}.get(settings.sampler, settings.sampler)
+                        if backend == "reference" else "independent"),
                "sample_count": pass_spp}
     posed = BuiltScene(None, backend, has_alpha, background, catcher, unit, centers, radii,
                        center, radius, view, surface is not None, view_height,
@@ -297,7 +300,8 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
     # would hide them too)
     hide = background != "environment" and emission is None
     scene["integrator"] = ({"type": INTEGRATOR_PLUGIN, "max_depth": settings.max_depth,
-                            "hide_emitters": hide, "clamp": settings.clamp}
+                            "hide_emitters": hide, "clamp": settings.clamp,
+                            "sampler": settings.sampler}
                            if backend == "fast" else
                            # (volpath: light passes spheres with an opacity, as it does
                            # on the fast path; path would take them for opaque in shadow
