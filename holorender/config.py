@@ -44,7 +44,7 @@ MATERIALS = ("matte", "plastic", "metal", "glass", "paper")
 LIGHTINGS = ("studio", "sun", "sunsky", "none")
 BACKENDS = ("fast", "reference")
 UP_AXES = ("y", "z")
-SAMPLERS = ("multijitter", "sobol", "stratified", "independent", "ldsampler")
+SAMPLERS = ("multijitter", "sobol", "sobol4", "sobolnested", "stratified", "independent", "ldsampler")
 PROJECTIONS = ("perspective", "orthographic")
 # the standard views (OVITO's Top, Front, Left ... viewports), in the data's up axis; iso
 # from the (1, 1, 1) diagonal (see holorender.renderer.camera.standard_direction)

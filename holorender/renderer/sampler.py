@@ -135,6 +135,17 @@ def sobol_1_reversed(index):
     return x
 
 
+def shuffle(index, high_bits, low_bits, seed):
+    """A hashed permutation of ``[0, 2^(high_bits + low_bits))``, elementwise: four
+    Feistel rounds on the index's low and high bits, each round's function a hash."""
+    low_mask, high_mask = (mi.UInt32(1) << low_bits) - 1, (mi.UInt32(1) << high_bits) - 1
+    low, high = index & low_mask, (index >> low_bits) & high_mask
+    for salt in (0x2545F491, 0x9E3779B9, 0x7F4A7C15, 0x61C88647):
+        low = low ^ (hash32(high ^ hash32(seed ^ salt)) & low_mask)
+        high = high ^ (hash32(low ^ hash32(seed ^ salt ^ 0x5BD1E995)) & high_mask)
+    return (high << low_bits) | low
+
+
 def laine_karras(x, seed):
     """A hash of UInt32 ``x`` in which each bit depends only on the bits below it and the
     seed (Laine and Karras 2011, Vegdahl's constants): on bit-reversed values, a base-2
@@ -161,12 +172,19 @@ class SobolSampler(PatternSampler):
     def _sobol(self, seed, dimensions: int):
         # the index shuffled (Owen-scrambled: brev(LK(brev(i)))); its van der Corput value
         # is brev(index), so that value's scramble is brev(LK(index))
-        index = dr.brev(laine_karras(dr.brev(self.index), hash32(seed ^ 0x2545F491)))
+        index = self._shuffled(seed)
         x = laine_karras(index, hash32(seed ^ 0x8F1BBCDC))
         if dimensions == 1:
             return unit_float(dr.brev(x))
         y = laine_karras(sobol_1_reversed(index), hash32(seed ^ 0xCA62C1D6))
         return mi.Point2f(unit_float(dr.brev(x)), unit_float(dr.brev(y)))
+
+    NESTED = False
+
+    def _shuffled(self, seed):
+        if self.NESTED:
+            return dr.brev(laine_karras(dr.brev(self.index), hash32(seed ^ 0x2545F491)))
+        return shuffle(self.index, self.shift_x, self.shift_y, seed)
 
     def next_1d(self, active=True):
         return self._sobol(self._dimension_seed(), 1)
@@ -179,4 +197,53 @@ def sampler_type(name: str):
     """The fast path's sampler for the ``sampler`` setting: :class:`SobolSampler` for
     ``sobol``, :class:`PatternSampler` for the others (``independent`` draws a pattern of
     one sample: :attr:`~holorender.renderer.passes.Renderer.pattern`)."""
-    return SobolSampler if name == "sobol" else PatternSampler
+    return {"sobol": SobolSampler, "sobol4": Sobol4Sampler, "sobolnested": SobolNestedSampler}.get(name, PatternSampler)
+
+
+def _sobol_directions(degree, coefficients, initial):
+    v = [m << (31 - k) for k, m in enumerate(initial)]
+    for k in range(degree, 32):
+        x = v[k - degree] ^ (v[k - degree] >> degree)
+        for j in range(1, degree):
+            if (coefficients >> (degree - 1 - j)) & 1:
+                x ^= v[k - j]
+        v.append(x)
+    return [int(f"{x:032b}"[::-1], 2) for x in v]
+
+
+SOBOL_2_REV = _sobol_directions(2, 1, [1, 3])
+SOBOL_3_REV = _sobol_directions(3, 1, [1, 3, 1])
+
+
+def _table(index, directions):
+    x = mi.UInt32(0)
+    for bit in range(32):
+        x = x ^ (((index >> bit) & 1) * directions[bit])
+    return x
+
+
+class Sobol4Sampler(SobolSampler):
+    def _point(self, dimensions):
+        odd = (self.dim & 1) == 1
+        seed = hash32(self.key + (self.dim >> 1) * 0x9E3779B9)
+        self.dim = self.dim + 1
+        index = self._shuffled(seed)
+        x = dr.select(odd, _table(index, SOBOL_2_REV), index)
+        x = laine_karras(x, hash32(seed ^ dr.select(odd, mi.UInt32(0x1B873593),
+                                                    mi.UInt32(0x8F1BBCDC))))
+        if dimensions == 1:
+            return unit_float(dr.brev(x))
+        y = dr.select(odd, _table(index, SOBOL_3_REV), sobol_1_reversed(index))
+        y = laine_karras(y, hash32(seed ^ dr.select(odd, mi.UInt32(0xE6546B64),
+                                                    mi.UInt32(0xCA62C1D6))))
+        return mi.Point2f(unit_float(dr.brev(x)), unit_float(dr.brev(y)))
+
+    def next_1d(self, active=True):
+        return self._point(1)
+
+    def next_2d(self, active=True):
+        return self._point(2)
+
+
+class SobolNestedSampler(SobolSampler):
+    NESTED = True
