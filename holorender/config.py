@@ -44,7 +44,7 @@ MATERIALS = ("matte", "plastic", "metal", "glass", "paper")
 LIGHTINGS = ("studio", "sun", "sunsky", "none")
 BACKENDS = ("fast", "reference")
 UP_AXES = ("y", "z")
-SAMPLERS = ("multijitter", "sobol", "sobol4", "sobolnested", "stratified", "independent", "ldsampler")
+SAMPLERS = ("multijitter", "sobol", "stratified", "independent", "ldsampler")
 PROJECTIONS = ("perspective", "orthographic")
 # the standard views (OVITO's Top, Front, Left ... viewports), in the data's up axis; iso
 # from the (1, 1, 1) diagonal (see holorender.renderer.camera.standard_direction)
@@ -485,7 +485,8 @@ class RenderSettings(Options):
                            "image")
     sampler: str = setting("multijitter", Choice(SAMPLERS),
                            "sample generator (the fast path: one stratified pattern per "
-                           "pixel for all passes, or independent samples)", "image")
+                           "pixel for all passes, Owen-scrambled Sobol' points (sobol), or "
+                           "independent samples)", "image")
     pass_spp: int | None = setting(None, Optional(Whole(1)),
                                    "samples per pixel per progress pass", "image",
                                    shown="automatic")

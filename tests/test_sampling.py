@@ -69,37 +69,57 @@ def test_each_pixels_pattern_is_stratified_in_every_dimension():
         key, index, pattern, seed=3).next_2d().x))
 
 
-def test_each_pixels_sobol_samples_are_nets_in_every_dimension_and_pass():
+def elementary_cells(points, splits) -> list[int]:
+    """Each sample's cell of the grid of ``splits[d]`` halvings along dimension ``d``."""
+    cells = np.zeros(len(points), int)
+    for d, k in enumerate(splits):
+        cells = (cells << k) + (points[:, d] * (1 << k)).astype(int)
+    return sorted(cells)
+
+
+def test_each_pixels_sobol_points_are_nets_in_pairs_of_dimensions():
     use_variant("fast")
     from holorender.renderer.sampler import SobolSampler
 
-    pixels, pattern = np.array([0, 7, 12345], np.uint32), 64
-    key = mi.UInt32(np.repeat(pixels, pattern))
-    index = mi.UInt32(np.tile(np.arange(pattern, dtype=np.uint32), len(pixels)))
-    sampler = SobolSampler(key, index, pattern, seed=3)
-    for dimension in range(3):
-        p = sampler.next_2d()
-        u = sampler.next_1d()
-        x, y, u = (np.asarray(v).reshape(len(pixels), pattern) for v in (p.x, p.y, u))
-        for i in range(len(pixels)):
-            # each pass of 4, 16 or all 64 consecutive samples is a (0, m, 2)-net: one
-            # sample in each of its n elementary intervals of every shape (n x 1 ... 1 x n)
-            for n in (4, 16, 64):
-                for first in range(0, pattern, n):
-                    xs, ys, us = (v[i, first:first + n] for v in (x, y, u))
-                    for columns in (1 << k for k in range(n.bit_length())):
-                        cells = (xs * columns).astype(int) * (n // columns) + \
-                            (ys * (n // columns)).astype(int)
-                        assert sorted(cells) == list(range(n)), (dimension, n, columns)
-                    assert sorted((us * n).astype(int)) == list(range(n)), (dimension, n)
-        # the dimensions are scrambled apart: no sample repeats another dimension's
-        assert abs(np.corrcoef(x.ravel(), u.ravel())[0, 1]) < 0.3
+    for pattern in (16, 64):
+        m = pattern.bit_length() - 1
+        pixels = np.array([0, 7, 12345], np.uint32)
+        key = mi.UInt32(np.repeat(pixels, pattern))
+        index = mi.UInt32(np.tile(np.arange(pattern, dtype=np.uint32), len(pixels)))
+        sampler = SobolSampler(key, index, pattern, seed=3)
+        draws = []
+        for _ in range(2):  # two pairs of draws: (2D, 2D), then (1D, 2D)
+            p, q = sampler.next_2d(), sampler.next_2d()
+            u, r = sampler.next_1d(), sampler.next_2d()
+            draws += [(p, q), (u, r)]
+        for first, second in draws:
+            arrays = ([first] if isinstance(first, mi.Float) else [first.x, first.y]) + \
+                [second.x, second.y]
+            points = np.stack([np.asarray(a).reshape(len(pixels), pattern) for a in arrays], 2)
+            for i in range(len(pixels)):
+                # every coordinate: a sample in each of the pattern's strata
+                for d in range(points.shape[2]):
+                    assert elementary_cells(points[i][:, [d]], [m]) == list(range(pattern))
+                if points.shape[2] < 4:
+                    continue
+                # the first draw a (0, m, 2)-net: one sample in each elementary interval,
+                # 1 x pattern ... pattern x 1
+                for k in range(m + 1):
+                    assert elementary_cells(points[i][:, :2], [k, m - k]) == \
+                        list(range(pattern)), (pattern, k)
+                # both draws stratified together in 4D: 2x2x2x2 cells (16 samples), 4x4
+                # by 2x2 (64)
+                splits = [1, 1, 1, 1] if pattern == 16 else [2, 2, 1, 1]
+                assert elementary_cells(points[i], splits) == list(range(pattern))
+    # another pair of draws, another pixel: samples paired apart (independent shuffles)
+    x, y = (np.asarray(v).reshape(len(pixels), pattern) for v in (draws[0][0].x, draws[2][0].x))
+    assert abs(np.corrcoef(x.ravel(), y.ravel())[0, 1]) < 0.3
+    assert not np.allclose(x[0], x[1])
     # another seed: other samples; the same seed: the same
-    first = np.asarray(SobolSampler(key, index, pattern, seed=3).next_2d().x)
+    again = np.asarray(SobolSampler(key, index, pattern, seed=3).next_2d().x)
+    np.testing.assert_array_equal(again, np.asarray(draws[0][0].x))
     assert not np.allclose(np.asarray(SobolSampler(key, index, pattern, seed=4).next_2d().x),
-                           first)
-    np.testing.assert_array_equal(
-        np.asarray(SobolSampler(key, index, pattern, seed=3).next_2d().x), first)
+                           again)
 
 
 @pytest.mark.parametrize("sampler", ["multijitter", "sobol"])

@@ -17,6 +17,17 @@ would have had in a full pass. The jitter comes from a hash of the pixel, the sa
 the dimension, never from a random stream, so the same pixel, sample and seed give the
 same value whatever else is traced with it.
 
+The ``sampler`` setting's ``sobol`` draws Owen-scrambled Sobol' points instead
+(:class:`SobolSampler`, after Burley 2020), in 4D groups: each pair of draws takes the four
+first Sobol' dimensions of one point, so the pixel is stratified together with the path's
+first draw, where each pattern here stratifies one draw alone. Measured (320x240, relMSE
+against a 1024- or 512-spp render, mean of 3-8 seeds, against ``multijitter``): on
+bench_cycles' scene of 100k spheres 2 % more error at 16 spp, the same at 64; on palm.toml
+3.5 % less at 16 spp, 14 % less at 64; each sample 3-5 % slower. Error x time: 0.95-0.98 on
+the benchmark scene, 1.0 and 1.08 on the palm, so it is an option and not the default.
+Sobol' in 2D groups (Burley's padding) did worse than both, the net's 2D stratification no
+better than the multi-jitter's on the pixel's edges.
+
     sampler = PatternSampler(pixel_ids, sample_indices, pattern=64, seed=0)
     u = sampler.next_1d()          # Float in [0, 1)
     p = sampler.next_2d()          # Point2f in [0, 1)^2
@@ -122,85 +133,10 @@ class PatternSampler:
 # Owen-scrambled Sobol'
 # ----------------------------------------------------------------------------------------
 
-def sobol_1_reversed(index):
-    """Sobol' dimension 1 of UInt32 ``index``, its bits reversed (dimension 0, van der
-    Corput's, is the index's bits reversed). Its generator matrix is Pascal's triangle mod
-    2: bit ``i`` of the reversed value is the parity of the index's bits ``j`` whose
-    positions hold ``i``'s bits (``j & i == i``, Lucas), summed over the five bits of the
-    positions in five steps."""
-    x = mi.UInt32(index)
-    for shift, mask in ((1, 0x55555555), (2, 0x33333333), (4, 0x0F0F0F0F), (8, 0x00FF00FF),
-                        (16, 0x0000FFFF)):
-        x = x ^ ((x >> shift) & mask)
-    return x
-
-
-def shuffle(index, high_bits, low_bits, seed):
-    """A hashed permutation of ``[0, 2^(high_bits + low_bits))``, elementwise: four
-    Feistel rounds on the index's low and high bits, each round's function a hash."""
-    low_mask, high_mask = (mi.UInt32(1) << low_bits) - 1, (mi.UInt32(1) << high_bits) - 1
-    low, high = index & low_mask, (index >> low_bits) & high_mask
-    for salt in (0x2545F491, 0x9E3779B9, 0x7F4A7C15, 0x61C88647):
-        low = low ^ (hash32(high ^ hash32(seed ^ salt)) & low_mask)
-        high = high ^ (hash32(low ^ hash32(seed ^ salt ^ 0x5BD1E995)) & high_mask)
-    return (high << low_bits) | low
-
-
-def laine_karras(x, seed):
-    """A hash of UInt32 ``x`` in which each bit depends only on the bits below it and the
-    seed (Laine and Karras 2011, Vegdahl's constants): on bit-reversed values, a base-2
-    Owen scramble."""
-    x = x ^ (x * 0x3D20ADEA)
-    x = x + seed
-    x = x * ((seed >> 16) | 1)
-    x = x ^ (x * 0x05526C56)
-    return x ^ (x * 0x53A22864)
-
-
-class SobolSampler(PatternSampler):
-    """Owen-scrambled Sobol' samples per pixel (Burley 2020, "Practical Hash-based Owen
-    Scrambling"), with :class:`PatternSampler`'s interface.
-
-    Each dimension (1D or 2D) of each pixel draws from Sobol' points 0 and 1, its own: the
-    sample's index shuffled by a nested uniform (Owen) scramble, which maps every aligned
-    run of ``2^k`` indices (a pass's, or the whole render's) to an aligned run of Sobol'
-    points, a (0, k, 2)-net; each coordinate then Owen-scrambled too. The scrambles' seeds
-    are hashes of the pixel, the render's seed and the dimension. ``pattern`` is not used:
-    the net holds for every power of two of samples at once.
-    """
-
-    def _sobol(self, seed, dimensions: int):
-        # the index shuffled (Owen-scrambled: brev(LK(brev(i)))); its van der Corput value
-        # is brev(index), so that value's scramble is brev(LK(index))
-        index = self._shuffled(seed)
-        x = laine_karras(index, hash32(seed ^ 0x8F1BBCDC))
-        if dimensions == 1:
-            return unit_float(dr.brev(x))
-        y = laine_karras(sobol_1_reversed(index), hash32(seed ^ 0xCA62C1D6))
-        return mi.Point2f(unit_float(dr.brev(x)), unit_float(dr.brev(y)))
-
-    NESTED = False
-
-    def _shuffled(self, seed):
-        if self.NESTED:
-            return dr.brev(laine_karras(dr.brev(self.index), hash32(seed ^ 0x2545F491)))
-        return shuffle(self.index, self.shift_x, self.shift_y, seed)
-
-    def next_1d(self, active=True):
-        return self._sobol(self._dimension_seed(), 1)
-
-    def next_2d(self, active=True):
-        return self._sobol(self._dimension_seed(), 2)
-
-
-def sampler_type(name: str):
-    """The fast path's sampler for the ``sampler`` setting: :class:`SobolSampler` for
-    ``sobol``, :class:`PatternSampler` for the others (``independent`` draws a pattern of
-    one sample: :attr:`~holorender.renderer.passes.Renderer.pattern`)."""
-    return {"sobol": SobolSampler, "sobol4": Sobol4Sampler, "sobolnested": SobolNestedSampler}.get(name, PatternSampler)
-
-
-def _sobol_directions(degree, coefficients, initial):
+def _reversed_directions(degree: int, coefficients: int, initial: list[int]) -> list[int]:
+    """The 32 direction numbers of a Sobol' dimension (Joe and Kuo's construction: its
+    primitive polynomial's ``degree`` and inner ``coefficients``, the first m_k), each
+    bit-reversed."""
     v = [m << (31 - k) for k, m in enumerate(initial)]
     for k in range(degree, 32):
         x = v[k - degree] ^ (v[k - degree] >> degree)
@@ -211,29 +147,86 @@ def _sobol_directions(degree, coefficients, initial):
     return [int(f"{x:032b}"[::-1], 2) for x in v]
 
 
-SOBOL_2_REV = _sobol_directions(2, 1, [1, 3])
-SOBOL_3_REV = _sobol_directions(3, 1, [1, 3, 1])
+# Sobol' dimensions 2 and 3 (Joe and Kuo's d = 3, 4); 0 (van der Corput) and 1 have the
+# closed forms of SobolSampler._point and sobol_1_reversed
+SOBOL_2_REVERSED = _reversed_directions(2, 1, [1, 3])
+SOBOL_3_REVERSED = _reversed_directions(3, 1, [1, 3, 1])
 
 
-def _table(index, directions):
+def sobol_reversed(index, directions):
+    """A Sobol' dimension of UInt32 ``index`` from its (reversed) direction numbers, the
+    value's bits reversed."""
     x = mi.UInt32(0)
-    for bit in range(32):
-        x = x ^ (((index >> bit) & 1) * directions[bit])
+    for bit, direction in enumerate(directions):
+        x = x ^ (((index >> bit) & 1) * direction)
     return x
 
 
-class Sobol4Sampler(SobolSampler):
-    def _point(self, dimensions):
-        odd = (self.dim & 1) == 1
+def sobol_1_reversed(index):
+    """Sobol' dimension 1 of UInt32 ``index``, the value's bits reversed. Its generator
+    matrix is Pascal's triangle mod 2, so (Lucas) bit ``i`` of the reversed value is the
+    parity of the index's bits ``j`` with ``j & i == i``: a sum over supersets, in five
+    steps."""
+    x = mi.UInt32(index)
+    for shift, mask in ((1, 0x55555555), (2, 0x33333333), (4, 0x0F0F0F0F), (8, 0x00FF00FF),
+                        (16, 0x0000FFFF)):
+        x = x ^ ((x >> shift) & mask)
+    return x
+
+
+def shuffle(index, high_bits, low_bits, seed):
+    """A hashed permutation of ``[0, 2^(high_bits + low_bits))``, elementwise: four
+    Feistel rounds on the index's low and high bits, each round's function a hash.
+    (Kensler's :func:`permute` pairs Sobol' points of two dimensions less randomly:
+    measured, 30 % more error than random pairs on ``x * y``; these, as random.)"""
+    low_mask, high_mask = (mi.UInt32(1) << low_bits) - 1, (mi.UInt32(1) << high_bits) - 1
+    low, high = index & low_mask, (index >> low_bits) & high_mask
+    for salt in (0x2545F491, 0x9E3779B9, 0x7F4A7C15, 0x61C88647):
+        low = low ^ (hash32(high ^ hash32(seed ^ salt)) & low_mask)
+        high = high ^ (hash32(low ^ hash32(seed ^ salt ^ 0x5BD1E995)) & high_mask)
+    return (high << low_bits) | low
+
+
+def laine_karras(x, seed):
+    """A hash of UInt32 ``x`` whose every bit depends only on the bits below it and the
+    seed (Laine and Karras 2011, Vegdahl's constants): on bit-reversed values, a base-2
+    Owen (nested uniform) scramble."""
+    x = x ^ (x * 0x3D20ADEA)
+    x = x + seed
+    x = x * ((seed >> 16) | 1)
+    x = x ^ (x * 0x05526C56)
+    return x ^ (x * 0x53A22864)
+
+
+class SobolSampler(PatternSampler):
+    """Owen-scrambled Sobol' points per pixel, in 4D groups of dimensions (after Burley
+    2020, "Practical Hash-based Owen Scrambling"), with :class:`PatternSampler`'s
+    interface: the ``sampler`` setting's ``sobol`` (see the module docstring for what it
+    gives).
+
+    The dimensions drawn go in pairs (a 1D or 2D draw each): a pair's two draws take
+    Sobol' dimensions 0, 1 and 2, 3 of one point, so the first draw's samples are a (0, m,
+    2)-net and both draws' together are stratified in 4D (the pixel with the first draw
+    of the path, say). The point is sample ``shuffle(i)`` of the first ``pattern`` Sobol'
+    points, each coordinate Owen-scrambled; the shuffle and the scrambles are hashes of the
+    pixel, the render's seed and the pair, so the pairs' samples are paired at random, as
+    :class:`PatternSampler`'s dimensions are. As there, the stratification is the whole
+    pattern's, across passes.
+    """
+
+    def _point(self, dimensions: int):
+        odd = (self.dim & 1) == 1  # the pair's second draw: Sobol' dimensions 2, 3
         seed = hash32(self.key + (self.dim >> 1) * 0x9E3779B9)
         self.dim = self.dim + 1
-        index = self._shuffled(seed)
-        x = dr.select(odd, _table(index, SOBOL_2_REV), index)
+        index = shuffle(self.index, self.shift_x, self.shift_y, seed)
+        # bit-reversed values, which laine_karras Owen-scrambles; van der Corput's is the
+        # index itself
+        x = dr.select(odd, sobol_reversed(index, SOBOL_2_REVERSED), index)
         x = laine_karras(x, hash32(seed ^ dr.select(odd, mi.UInt32(0x1B873593),
                                                     mi.UInt32(0x8F1BBCDC))))
         if dimensions == 1:
             return unit_float(dr.brev(x))
-        y = dr.select(odd, _table(index, SOBOL_3_REV), sobol_1_reversed(index))
+        y = dr.select(odd, sobol_reversed(index, SOBOL_3_REVERSED), sobol_1_reversed(index))
         y = laine_karras(y, hash32(seed ^ dr.select(odd, mi.UInt32(0xE6546B64),
                                                     mi.UInt32(0xCA62C1D6))))
         return mi.Point2f(unit_float(dr.brev(x)), unit_float(dr.brev(y)))
@@ -245,5 +238,8 @@ class Sobol4Sampler(SobolSampler):
         return self._point(2)
 
 
-class SobolNestedSampler(SobolSampler):
-    NESTED = True
+def sampler_type(name: str):
+    """The fast path's sampler for the ``sampler`` setting: :class:`SobolSampler` for
+    ``sobol``, :class:`PatternSampler` for the others (``independent`` draws a pattern of
+    one sample: :attr:`~holorender.renderer.passes.Renderer.pattern`)."""
+    return SobolSampler if name == "sobol" else PatternSampler
