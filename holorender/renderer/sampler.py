@@ -25,8 +25,9 @@ against a 1024- or 512-spp render, mean of 3-8 seeds, against ``multijitter``): 
 bench_cycles' scene of 100k spheres 2 % more error at 16 spp, the same at 64; on palm.toml
 3.5 % less at 16 spp, 14 % less at 64; each sample 3-5 % slower. Error x time: 0.95-0.98 on
 the benchmark scene, 1.0 and 1.08 on the palm, so it is an option and not the default.
-Sobol' in 2D groups (Burley's padding) did worse than both, the net's 2D stratification no
-better than the multi-jitter's on the pixel's edges.
+Sobol' in 2D groups (Burley's padding) gained nothing (2-8 % more error at 16 spp, the same
+at 64): on edges and disks, a 2D net of 16 or 64 Owen-scrambled Sobol' points has 10-20 %
+more variance than a correlated multi-jittered pattern.
 
     sampler = PatternSampler(pixel_ids, sample_indices, pattern=64, seed=0)
     u = sampler.next_1d()          # Float in [0, 1)

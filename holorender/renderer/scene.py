@@ -271,9 +271,9 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
             "pixel_format": "rgba" if has_alpha else "rgb", "component_format": "float32",
             "rfilter": {"type": "box"}}
     # (the fast path brings its own sampler, see .sampler; Mitsuba's is never drawn from)
-    # (Mitsuba has no Owen-scrambled Sobol': its ldsampler, a scrambled (0, 2)-sequence,
-    # is the nearest)
-    sampler = {"type": ({"sobol": "ldsampler"}.get(settings.sampler, settings.sampler)
+    # (Mitsuba has no Owen-scrambled Sobol': sobol is its multijitter there; its ldsampler
+    # would round a pass's samples down to a square power of two)
+    sampler = {"type": ({"sobol": "multijitter"}.get(settings.sampler, settings.sampler)
                         if backend == "reference" else "independent"),
                "sample_count": pass_spp}
     posed = BuiltScene(None, backend, has_alpha, background, catcher, unit, centers, radii,
