@@ -176,22 +176,55 @@ def cycles_worker(job: dict) -> None:
         bpy.ops.render.render(write_still=True)
         print("CYCLES " + json.dumps({**render, "seconds": time.perf_counter() - start}),
               flush=True)
+    print("CYCLES " + json.dumps({"peak_mib": peak_mib()}), flush=True)
 
 
 def run_cycles(python: str, n: int, width: int, height: int, renders: list[dict]) -> list[dict]:
-    """Run :func:`cycles_worker` in Blender's Python; the renders with their seconds."""
+    """Run :func:`cycles_worker` in Blender's Python; the renders with their seconds, then
+    ``{"peak_mib"}``, the worker's peak memory."""
     job = {"n": n, "seed": 0, "width": width, "height": height, "renders": renders}
     done = subprocess.run([python, __file__, "--cycles-worker", json.dumps(job)],
                           capture_output=True, text=True, check=False)
     results = [json.loads(line[len("CYCLES "):]) for line in done.stdout.splitlines()
                if line.startswith("CYCLES ")]
-    if done.returncode != 0 or len(results) != len(renders):
+    if done.returncode != 0 or len(results) != len(renders) + 1:
         raise RuntimeError(f"Cycles failed (exit status {done.returncode}): "
                            f"{done.stderr.strip()[-2000:]}")
     return results
 
 
+def peak_mib() -> float:
+    """This process's peak resident memory, MiB."""
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
 # --------------------------------------------------------------------------- holorender
+def e2e_worker(job: dict) -> None:
+    """In a fresh process (an empty kernel cache): build the scene, render it at 64 spp,
+    print ``{"seconds", "peak_mib"}``."""
+    from holorender.renderer.passes import Renderer
+
+    start = time.perf_counter()
+    Renderer(holorender_spheres(job["n"]),
+             holorender_settings(job["width"], job["height"], spp=64)).render(progress=False)
+    print("E2E " + json.dumps({"seconds": time.perf_counter() - start,
+                               "peak_mib": peak_mib()}), flush=True)
+
+
+def run_e2e(n: int, width: int, height: int) -> dict:
+    """:func:`e2e_worker` in a fresh process: holorender's end to end and peak memory."""
+    job = {"n": n, "width": width, "height": height}
+    done = subprocess.run([sys.executable, __file__, "--e2e-worker", json.dumps(job)],
+                          capture_output=True, text=True, check=False)
+    lines = [line for line in done.stdout.splitlines() if line.startswith("E2E ")]
+    if done.returncode != 0 or not lines:
+        raise RuntimeError(f"holorender failed (exit status {done.returncode}): "
+                           f"{done.stderr.strip()[-2000:]}")
+    return json.loads(lines[0][len("E2E "):])
+
+
 def holorender_settings(width: int, height: int, **changes):
     from holorender.config import RenderSettings
 
@@ -262,10 +295,7 @@ def measure(args) -> None:
     for n in args.sizes:
         spheres = holorender_spheres(n)
         settings = holorender_settings(args.width, args.height, spp=64)
-        # end to end, a fresh scene (the kernel cache starts empty: see main)
-        start = time.perf_counter()
-        Renderer(spheres, settings).render(progress=False)
-        e2e = time.perf_counter() - start
+        e2e = run_e2e(n, args.width, args.height)  # a fresh scene in a fresh process
         reference = reference_render(args, n, spheres, settings)
         ours = {}
         for spp, threshold in cases:
@@ -291,8 +321,8 @@ def measure(args) -> None:
                         renders.append({"spp": spp, "seed": seed, "threshold": threshold,
                                         "min_spp": args.min_spp,
                                         "path": f"{folder}/{spp}-{threshold}-{seed}.exr"})
-                done = run_cycles(args.bpy, n, args.width, args.height, renders)
-                cycles_e2e = done[0]["seconds"]
+                *done, cycles_peak = run_cycles(args.bpy, n, args.width, args.height, renders)
+                cycles_e2e = {"seconds": done[0]["seconds"], **cycles_peak}
                 cycles_reference = read_exr(done[1]["path"])["rgb"]
                 for spp, threshold in cases:
                     runs = [r for r in done[2:] if r["spp"] == spp and r["threshold"] == threshold]
@@ -334,8 +364,10 @@ def report(args, rows) -> None:
                 line += (f" {cs:7.2f} {cs / spp if threshold is None else math.nan:8.4f} "
                          f"{ce:9.3e} {cp:6.3f} {1 / (ce * cs):7.1f} | {ours_eff * ce * cs:5.2f}")
             print(line)
-        print(f"{n:>9,} {'end to end':>14} | {e2e:7.2f} (64 spp, build and compile)"
-              + (f"  | Cycles {cycles_e2e:.2f} (64 spp, BVH included)" if cycles_e2e else ""))
+        print(f"{n:>9,} {'end to end':>14} | {e2e['seconds']:7.2f} s (64 spp, build and "
+              f"compile), peak {e2e['peak_mib']:,.0f} MiB"
+              + (f"  | Cycles {cycles_e2e['seconds']:.2f} s (64 spp, BVH included), peak "
+                 f"{cycles_e2e['peak_mib']:,.0f} MiB (all its renders)" if cycles_e2e else ""))
     sys.stdout.flush()
 
 
@@ -392,6 +424,8 @@ def ablations(args) -> None:
         "every light 1 shadow-ray share": {"weights": 1.0},
         "independent samples": {"sampler": "independent"},
         "a fresh pattern each pass": {"fresh_pattern": True},
+        "one shadow ray and branch -> learned per pixel": {"splitting": "learned"},
+        "multijitter -> Owen-scrambled Sobol'": {"sampler": "sobol"},
         "AOVs written": {"aovs": True},
         "Russian roulette from depth 1": {"rr_depth": 1},
         "Russian roulette from depth 2": {"rr_depth": 2},
@@ -410,7 +444,8 @@ def ablations(args) -> None:
                 lights.sampling_weight = lambda *a: change["weights"]
             try:
                 renderer = Renderer(spheres, settings.replace(
-                    sampler=change.get("sampler", settings.sampler)))
+                    sampler=change.get("sampler", settings.sampler),
+                    splitting=change.get("splitting", settings.splitting)))
             finally:
                 lights._sky, lights.sampling_weight = real_sky, real_weight
             if "rr_depth" in change:
@@ -458,12 +493,16 @@ def main(argv=None) -> int:
                         help="instead: what each of holorender's choices gives, holorender "
                              "alone, at the first --spp")
     parser.add_argument("--cycles-worker", help=argparse.SUPPRESS)
+    parser.add_argument("--e2e-worker", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.cycles_worker:
         cycles_worker(json.loads(args.cycles_worker))
         return 0
     os.environ["HOME"] = tempfile.mkdtemp(prefix="bench_cycles_home_")  # an empty kernel cache
     sys.path.insert(0, str(ROOT))
+    if args.e2e_worker:
+        e2e_worker(json.loads(args.e2e_worker))
+        return 0
     args.cache = args.cache or tempfile.mkdtemp(prefix="bench_cycles_")
     Path(args.cache).mkdir(parents=True, exist_ok=True)
     (profile if args.profile else ablations if args.ablations else measure)(args)

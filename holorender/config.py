@@ -499,10 +499,10 @@ class RenderSettings(Options):
     time_limit: float | None = setting(None, Optional(Number(positive=True)),
                                        "stop after the pass that reaches this many seconds, "
                                        "and save what was rendered", "image", shown="none")
-    splitting: str = setting("learned", Choice(("learned", "off")),
+    splitting: str = setting("off", Choice(("off", "learned")),
                              "the fast path's shadow rays and branches at each path's first "
-                             "bounce, learned per pixel by a pilot pass (off: one of each)",
-                             "image")
+                             "bounce: one of each, or learned per pixel by a pilot pass "
+                             "(less error per sample under area lights, more time)", "image")
     clamp: float = setting(CLAMP_DEFAULT, Number(at_least=0),
                            "bound on the largest channel of each indirect contribution: "
                            "removes fireflies, biased (0: off; the reference path is never "

@@ -228,28 +228,28 @@ def test_splitting_roulette_and_more_shadow_rays_keep_the_image(pile, lighting):
 
 
 def pilot_factors(renderer, spp=16):
-    """The factors a pilot pass of ``spp`` samples learns, ``(H, W, 2)``."""
+    """The factors a pilot pass of ``spp`` samples learns, ``(H, W, 2)`` (None: none gain
+    enough)."""
     width, height = renderer.settings.width, renderer.settings.height
     pixels = np.arange(width * height, dtype=np.uint32)
     sums = renderer.trace(Pass(0, 0, spp, 5, pixels, learn=True))
     assert sums.shape[1] == len(renderer.channels()) + len(splitting.STATISTICS)
     factors = splitting.learn(sums[:, :3], sums[:, len(renderer.channels()):], spp, width,
                               height)
-    return factors.reshape(height, width, 2)
+    return None if factors is None else factors.reshape(height, width, 2)
 
 
 def test_the_pilot_sends_more_shadow_rays_where_an_area_light_is_partly_hidden(pile):
     """Under the studio's area light, shadow rays from the same point disagree (a soft
-    shadow), so the pilot gives more of them to the pixels where that spread counts; under
-    the sun (a direction: one point is lit or not) one is all it takes."""
+    shadow), so the pilot gives more of them to the pixels where that spread counts
+    (measured: up to 6, more than one in 39 % of the pixels); under the sun (a direction:
+    one point is lit or not) one is all it takes, and nothing else gains enough either."""
     studio = pilot_factors(Renderer(pile, settings(lighting="studio")))
     assert studio[..., 1].max() >= 3 and (studio[..., 1] > 1).mean() > 0.2
-    sun = pilot_factors(Renderer(pile, settings(lighting="sun")))
-    assert (sun[..., 1] == 1).all()
-    for factors in (studio, sun):
-        assert np.isfinite(factors).all()
-        assert ((factors[..., 0] >= splitting.SPLIT_RANGE[0])
-                & (factors[..., 0] <= splitting.SPLIT_RANGE[1])).all()
+    assert np.isfinite(studio).all()
+    assert ((studio[..., 0] >= splitting.SPLIT_RANGE[0])
+            & (studio[..., 0] <= splitting.SPLIT_RANGE[1])).all()
+    assert pilot_factors(Renderer(pile, settings(lighting="sun"))) is None
 
 
 def test_a_branch_that_always_gives_the_same_is_neither_split_nor_rouletted():
@@ -279,15 +279,18 @@ def test_a_branch_that_always_gives_the_same_is_neither_split_nor_rouletted():
                                   factors.reshape(-1, 2))
 
 
-def test_the_learned_factors_change_the_samples_not_the_image_and_can_be_turned_off(pile):
-    """A render with the pilot's factors and one without are the same image within noise
-    (mean luminance within 1 %), and each is the same again for its seed."""
-    learned = render(pile, settings(spp=64, seed=2), progress=False)
-    off = render(pile, settings(spp=64, seed=2, splitting="off"), progress=False)
+def test_the_learned_factors_change_the_samples_not_the_image_and_are_asked_for(pile):
+    """A render with the pilot's factors (``splitting = "learned"``) and one without (the
+    default) are the same image within noise (mean luminance within 1 %), each the same
+    again for its seed; the default traces no pilot."""
+    learned = render(pile, settings(spp=64, seed=2, splitting="learned"), progress=False)
+    off = render(pile, settings(spp=64, seed=2), progress=False)
     assert not np.array_equal(learned.rgb, off.rgb)
     assert luminance(learned) == pytest.approx(luminance(off), rel=0.01)
-    np.testing.assert_array_equal(render(pile, settings(spp=64, seed=2), progress=False).rgb,
-                                  learned.rgb)
+    np.testing.assert_array_equal(
+        render(pile, settings(spp=64, seed=2, splitting="learned"), progress=False).rgb,
+        learned.rgb)
+    assert not Renderer(pile, settings(spp=64))._learns()
 
 
 # ----------------------------------------------------------------------------------------
