@@ -13,15 +13,18 @@ Quality is the relative MSE, ``mean((x - r)^2 / (r^2 + 0.01))`` over pixels and 
 against each engine's own render at ``--reference-spp`` (1024); efficiency is
 ``1 / (relMSE x seconds)``, the seconds those of sampling (the scene built and, for
 holorender, its kernels compiled: each engine's warm render time). End to end: a fresh
-scene at 64 spp, build and compilation included, in this process (holorender's kernel cache
-starts empty). With adaptive sampling each engine stops pixels by its own noise threshold
-(``--thresholds``; the spp then a cap), and the table also gives the 95th percentile of the
-per-pixel relative error, which adaptive sampling evens out and an MSE does not reward.
+scene at 64 spp, build and compilation included (holorender: in a fresh process, its kernel
+cache empty), and each engine's peak memory (its process's high-water mark). With adaptive
+sampling each engine stops pixels by its own noise threshold (``--thresholds``; the spp then
+a cap), and the table also gives the 95th percentile of the per-pixel relative error, which
+adaptive sampling evens out and an MSE does not reward.
 
 Run from the repository root::
 
     python benchmarks/bench_cycles.py          # 100k and 1M spheres, ~30 min on 2 cores
     python benchmarks/bench_cycles.py --sizes 100000 --spp 16 64 --reference-spp 256
+    python benchmarks/bench_cycles.py --sizes 100000 1000000 10000000 --spp 16 64 --thresholds
+                                               # no adaptive cases, up to 10M: ~25 min
 
 Cycles comes from Blender's ``bpy`` wheel, which pins its own NumPy: install it in a
 virtual environment of its own and name its Python::

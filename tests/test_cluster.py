@@ -233,7 +233,8 @@ def assert_same_result(remote, local):
     dict(width=32, height=24, spp=8, pass_spp=2, backend="reference", background="transparent"),
     dict(width=32, height=24, spp=8, pass_spp=2, projection="orthographic", standard_view="top"),
     dict(width=32, height=24, spp=8, pass_spp=2, aperture=0.05, focus="auto"),
-], ids=["fast", "adaptive", "reference", "orthographic", "lens"])
+    dict(width=64, height=48, spp=32, seed=3, lighting="studio", splitting="learned"),
+], ids=["fast", "adaptive", "reference", "orthographic", "lens", "learned-splitting"])
 def test_one_still_split_over_the_workers_is_the_local_render(client, changes):
     spheres = read_spheres(PALM)
     settings = tiny_settings(**changes)

@@ -44,6 +44,10 @@ spheres' shape a set of spheres:
   sample that light (:meth:`sample_glint`: a sphere, a point near its mirror image of the
   sun, a shadow ray from there), weighed by MIS against the BSDF samples that reach the
   same point;
+* at a path's first bounce it may send several shadow rays and go on in several branches,
+  or by a roulette in none, each weighed so that the image's expectation holds: per-pixel
+  factors that :mod:`.splitting` learns from a pilot pass (EARS at the first vertex; the
+  ``splitting`` setting, off by default: on the sun-lit benchmark scene no factor pays);
 * spheres may have materials of their own: a table of BSDFs and each sphere's entry
   (:meth:`set_spheres`), picked by ``prim_index`` at each hit; a sphere's opacity lets the
   rest of the rays that meet it pass, untouched: chosen at random where a path meets it
