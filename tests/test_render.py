@@ -164,6 +164,15 @@ def test_fast_and_reference_agree(pile, material, lighting):
                           lighting=lighting, ground=True)
 
 
+@pytest.mark.parametrize("lighting", ["studio", "sunsky"])
+def test_fast_and_reference_agree_with_learned_splitting(pile, lighting):
+    """With the pilot's shadow rays and branches at the first bounce (``splitting =
+    "learned"``, which under these lights sends more shadow rays and splits or roulettes
+    branches), the agreement test's statistic and bounds still hold: unbiased."""
+    assert_backends_agree(pile, f"plastic/{lighting} learned", material="plastic",
+                          lighting=lighting, ground=True, splitting="learned")
+
+
 @pytest.mark.parametrize("camera", [
     dict(projection="orthographic"),
     dict(projection="orthographic", standard_view="top", view_height=2.5),
