@@ -123,17 +123,25 @@ def holorender_still(job: dict) -> dict:
     return {"seconds": seconds, "peak_mb": peak_mb()}
 
 
-def ovito_still(job: dict) -> dict:
+def ovito_scene(job: dict):
+    """In OVITO's Python: ``(renderer, pipeline, viewport)`` for ``job["path"]``, the file
+    imported and in the scene, the viewport framed on it; ``job["renderer"]`` is
+    ``tachyon`` or ``ospray``, at :data:`SPP` samples."""
     from ovito.io import import_file
     from ovito.vis import OSPRayRenderer, TachyonRenderer, Viewport
 
     renderer = (TachyonRenderer(antialiasing_samples=SPP) if job["renderer"] == "tachyon"
                 else OSPRayRenderer(samples_per_pixel=SPP, refinement_iterations=1))
-    start = time.perf_counter()
     pipeline = import_file(job["path"])
     pipeline.add_to_scene()
     viewport = Viewport(type=Viewport.Type.Perspective, camera_dir=(-1, -1, -1))
     viewport.zoom_all((WIDTH, HEIGHT))
+    return renderer, pipeline, viewport
+
+
+def ovito_still(job: dict) -> dict:
+    start = time.perf_counter()
+    renderer, _, viewport = ovito_scene(job)
     viewport.render_image(size=(WIDTH, HEIGHT), filename=job["image"], renderer=renderer)
     return {"seconds": time.perf_counter() - start, "peak_mb": peak_mb()}
 

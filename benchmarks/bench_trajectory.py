@@ -117,17 +117,9 @@ def holorender_fresh(job: dict) -> dict:
 
 
 def ovito_anim(job: dict) -> dict:
-    from ovito.io import import_file
-    from ovito.vis import OSPRayRenderer, TachyonRenderer, Viewport
-
-    renderer = (TachyonRenderer(antialiasing_samples=SPP) if job["renderer"] == "tachyon"
-                else OSPRayRenderer(samples_per_pixel=SPP, refinement_iterations=1))
     start = time.perf_counter()
-    pipeline = import_file(job["path"])
-    pipeline.add_to_scene()
+    renderer, pipeline, viewport = bench_science.ovito_scene(job)
     frames = pipeline.num_frames
-    viewport = Viewport(type=Viewport.Type.Perspective, camera_dir=(-1, -1, -1))
-    viewport.zoom_all((WIDTH, HEIGHT))
     viewport.render_anim(size=(WIDTH, HEIGHT), filename=str(Path(job["out"]) / "frame.png"),
                          renderer=renderer)
     return {"per_frame": (time.perf_counter() - start) / frames}

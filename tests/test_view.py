@@ -865,14 +865,21 @@ def shown(page) -> np.ndarray:
     return luminance(Image.open(BytesIO(bytes(data))))
 
 
-def test_the_page_follows_a_drag_and_the_pickers_and_saves_the_view(served, browser,
-                                                                   tmp_path):
-    server, url = served
+def opened(browser, url):
+    """``(page, errors)``: ``url`` in a new 900x600 page, its first image converged, and the
+    list its script errors go to."""
     page = browser.new_page(viewport={"width": 900, "height": 600})
     errors = []
     page.on("pageerror", lambda error: errors.append(str(error)))
     page.goto(url)
     wait_converged(page)
+    return page, errors
+
+
+def test_the_page_follows_a_drag_and_the_pickers_and_saves_the_view(served, browser,
+                                                                   tmp_path):
+    server, url = served
+    page, errors = opened(browser, url)
     first, camera = shown(page), page.inner_text("#camera")
     assert "look_from" in camera and page.inner_text("#title").endswith("300 spheres")
 
@@ -1023,11 +1030,7 @@ def lens_viewer(pile_file):
 def test_the_page_turns_to_standard_views_by_key_and_focuses_on_shift_double_click(
         served, browser):
     server, url = served
-    page = browser.new_page(viewport={"width": 900, "height": 600})
-    errors = []
-    page.on("pageerror", lambda error: errors.append(str(error)))
-    page.goto(url)
-    wait_converged(page)
+    page, errors = opened(browser, url)
     keys = page.inner_text("#view-keys")
     assert keys.startswith("1: top") and "7: iso" in keys
     assert "focus     auto" in page.inner_text("#camera")

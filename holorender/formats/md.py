@@ -13,6 +13,7 @@ Positions are in Å, the cell from the frame's box lengths and angles.
 from __future__ import annotations
 
 import os
+import warnings
 
 import numpy as np
 
@@ -42,7 +43,6 @@ def read_trajectory(topology, trajectory) -> AtomFrames:
         if not os.path.isfile(name):
             raise read_error(name, FileNotFoundError(2, "No such file or directory"))
     mda = _mdanalysis(traj)
-    import warnings
     try:
         with warnings.catch_warnings():  # its notes on guessed masses and missing fields
             warnings.simplefilter("ignore")

@@ -25,8 +25,8 @@ against a 1024- or 512-spp render, mean of 3-8 seeds, against ``multijitter``): 
 bench_cycles' scene of 100k spheres 2 % more error at 16 spp, the same at 64 (1M spheres:
 3.5 % and 1.5 % more); on palm.toml 3.5 % less at 16 spp, 14 % less at 64. Each sample is
 some 2-5 % slower (the sampler alone costs 1.3-1.9x the multi-jitter's; whole renders on
-two shared cores could not resolve it), so error x time is 0.94-0.97 of the multi-jitter's on the benchmark scene and 1.0-1.1
-on the palm: an option, not the default.
+two shared cores could not resolve it), so error x time is 0.94-0.97 of the multi-jitter's
+on the benchmark scene and 1.0-1.1 on the palm: an option, not the default.
 Sobol' in 2D groups (Burley's padding) gained nothing (2-8 % more error at 16 spp, the same
 at 64): on edges and disks, a 2D net of 16 or 64 Owen-scrambled Sobol' points has 10-20 %
 more variance than a correlated multi-jittered pattern.
