@@ -54,8 +54,9 @@ WIDTH, HEIGHT, SPP = 640, 480, 16
 RADIUS = 0.5  # OVITO's default particle radius, given to holorender too: the same spheres
 
 
-def make_dump(path: Path, n: int, seed: int = 0) -> Path:
-    """Write the benchmark dump of ``n`` atoms to ``path`` once (kept if it is there)."""
+def make_dump(path: Path, n: int, seed: int = 0, frames: int = 1, step: float = 0.05) -> Path:
+    """Write the benchmark dump of ``n`` atoms to ``path`` once (kept if it is there):
+    ``frames`` timesteps, the atoms moving by a random step of ``step`` between them."""
     import numpy as np
 
     from holorender.formats.base import format_rows
@@ -66,17 +67,21 @@ def make_dump(path: Path, n: int, seed: int = 0) -> Path:
     side = (n / DENSITY) ** (1 / 3)
     positions = rng.uniform(0, side, (n, 3))
     types = rng.integers(1, 4, n)
+    prefix = np.char.add(np.char.add(np.arange(1, n + 1).astype("S"), b" "),
+                         np.char.add(types.astype("S"), b" "))
     part = path.with_suffix(".part")
     with open(part, "wb") as f:
-        f.write((f"ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n{n}\nITEM: BOX BOUNDS pp pp pp\n"
-                 + f"0 {side!r}\n" * 3 + "ITEM: ATOMS id type x y z\n").encode())
-        step = 1 << 17
-        for start in range(0, n, step):  # whole chunks of lines at a time, in C
-            end = min(n, start + step)
-            xyz = b"".join(bytes(c) for c in format_rows(positions[start:end])).split(b"\n")
-            ids = np.char.add(np.arange(start + 1, end + 1).astype("S"), b" ")
-            prefix = np.char.add(ids, np.char.add(types[start:end].astype("S"), b" "))
-            f.write(b"\n".join(np.char.add(prefix, np.array(xyz[:-1])).tolist()) + b"\n")
+        for timestep in range(frames):
+            f.write((f"ITEM: TIMESTEP\n{timestep}\nITEM: NUMBER OF ATOMS\n{n}\n"
+                     "ITEM: BOX BOUNDS pp pp pp\n" + f"0 {side!r}\n" * 3
+                     + "ITEM: ATOMS id type x y z\n").encode())
+            chunk = 1 << 17
+            for start in range(0, n, chunk):  # whole chunks of lines at a time, in C
+                end = min(n, start + chunk)
+                xyz = b"".join(bytes(c) for c in format_rows(positions[start:end])).split(b"\n")
+                f.write(b"\n".join(np.char.add(prefix[start:end], np.array(xyz[:-1])).tolist())
+                        + b"\n")
+            positions = (positions + rng.normal(0, step, positions.shape)) % side
     part.replace(path)
     return path
 

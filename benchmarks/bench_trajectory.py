@@ -42,42 +42,11 @@ import tempfile
 import time
 from pathlib import Path
 
-import bench_science  # its worker runner (benchmarks/ is on the path of a script run here)
+import bench_science  # its worker runner and dumps (benchmarks/ is on a script's path)
 
 ROOT = Path(__file__).resolve().parents[1]
-DENSITY = 0.8
 WIDTH, HEIGHT, SPP = 640, 480, 16
-STEP = 0.05
-
-
-def make_film(path: Path, n: int, frames: int, seed: int = 0) -> Path:
-    """Write the benchmark dump of ``frames`` timesteps of ``n`` atoms once."""
-    import numpy as np
-    from holorender.formats.base import format_rows
-
-    if path.exists():
-        return path
-    rng = np.random.default_rng(seed)
-    side = (n / DENSITY) ** (1 / 3)
-    positions = rng.uniform(0, side, (n, 3))
-    types = rng.integers(1, 4, n)
-    ids = np.char.add(np.arange(1, n + 1).astype("S"), b" ")
-    prefix = np.char.add(ids, np.char.add(types.astype("S"), b" "))
-    part = path.with_suffix(".part")
-    with open(part, "wb") as f:
-        for step in range(frames):
-            f.write((f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{n}\n"
-                     "ITEM: BOX BOUNDS pp pp pp\n" + f"0 {side!r}\n" * 3
-                     + "ITEM: ATOMS id type x y z\n").encode())
-            chunk = 1 << 17
-            for start in range(0, n, chunk):
-                end = min(n, start + chunk)
-                xyz = b"".join(bytes(c) for c in format_rows(positions[start:end])).split(b"\n")
-                f.write(b"\n".join(np.char.add(prefix[start:end], np.array(xyz[:-1])).tolist())
-                        + b"\n")
-            positions = (positions + rng.normal(0, STEP, positions.shape)) % side
-    part.replace(path)
-    return path
+STEP = 0.05  # how far the atoms move between timesteps
 
 
 # --------------------------------------------------------------------------- the workers
@@ -172,7 +141,8 @@ def measure_speed(args) -> None:
     print(f"{WIDTH}x{HEIGHT}, {SPP} spp, {args.frames} frames: seconds per frame over the whole "
           "film (holorender: also the frames after the first)")
     for n in args.sizes:
-        path = make_film(cache / f"film_{n}_{args.frames}.dump", n, args.frames)
+        path = bench_science.make_dump(cache / f"film_{n}_{args.frames}.dump", n,
+                                       frames=args.frames, step=STEP)
         sides = [("moved", sys.executable, {"worker": "holorender_moved"}),
                  ("fresh", sys.executable, {"worker": "holorender_fresh"})]
         if args.ovito:
