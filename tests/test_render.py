@@ -633,6 +633,27 @@ def test_ctrl_c_stops_after_the_current_pass(pile, render_calls, monkeypatch):
     assert image_stats(result.rgb, full.rgb)["luminance"] < 0.02
 
 
+def test_blas_runs_on_one_thread_while_rendering_and_as_it_was_after(pile):
+    import threadpoolctl
+
+    def blas_threads():
+        return {lib["num_threads"] for lib in threadpoolctl.threadpool_info()
+                if lib["user_api"] == "blas"}
+
+    with threadpoolctl.threadpool_limits(limits=2, user_api="blas"):
+        settings = RenderSettings(width=32, height=24, spp=4, pass_spp=2)
+        renderer = passes.Renderer(pile, settings)
+        during = []
+
+        def tracer(work):
+            during.append(blas_threads())
+            return renderer.trace(work)
+
+        renderer.render(progress=False, tracer=tracer)
+        assert during == [{1}, {1}]
+        assert blas_threads() == {2}
+
+
 # ----------------------------------------------------------------------------------------
 # 10. Input errors
 # ----------------------------------------------------------------------------------------

@@ -39,7 +39,7 @@ from ..spheres import SphereSet
 from . import aovs, splitting
 from .film import Accumulator, composite_background, display_image, save_image
 from .scene import build_scene, from_y_up
-from .variant import resolve_backend, use_variant
+from .variant import one_blas_thread, resolve_backend, use_variant
 
 REFERENCE_AOV_LIMIT = 10_000
 # Mitsuba's roughplastic tabulates its coat when it is made (~6.5 ms on this project's
@@ -198,6 +198,7 @@ class Renderer:
     turntable moves its camera or spheres), ``build_seconds``.
     """
 
+    @one_blas_thread
     def __init__(self, spheres: SphereSet, settings, announce=None, surface=None):
         start = time.perf_counter()
         spheres.validate()
@@ -232,6 +233,7 @@ class Renderer:
                 f"holorender: clamp {settings.clamp:g} left out: the reference path, "
                 "Mitsuba's stock path integrator, is never clamped; the fast path clamps")
 
+    @one_blas_thread
     def trace(self, work: Pass, aovs: bool = False) -> np.ndarray:
         """Render one pass: each pixel's sums of :meth:`channels` ``(P, C)`` -- the fast
         path's traced pixels, the reference path's every pixel. What a cluster worker
@@ -260,6 +262,7 @@ class Renderer:
             return 1
         return 1 << max(0, int(self.settings.spp - 1).bit_length())
 
+    @one_blas_thread
     def render(self, seed: int | None = None, progress: bool | None = None, aovs: bool = False,
                announce=None, interruptible: bool = True, on_pass=None,
                tracer=None) -> RenderResult:

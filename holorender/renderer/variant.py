@@ -7,6 +7,9 @@ variant is selected and before any kernel compiles, so the check happens there; 
 :data:`MIN_LLVM` holorender falls back to ``scalar_rgb`` and the reference path, and says
 once how to get the fast path.
 
+While it renders, NumPy's BLAS runs on one thread (:func:`one_blas_thread`): Dr.Jit's and
+Embree's threads take every core already.
+
 holorender's Python plugins (the ``sphere_color`` texture and the ``holorender_path``
 integrator) are classes of the fast variant, defined at module level in :mod:`.texture` and
 :mod:`.integrator` and registered there by name, as Mitsuba's own Python integrators are: like
@@ -22,6 +25,7 @@ import sys
 
 import drjit as dr
 import mitsuba as mi
+import threadpoolctl
 
 from ..errors import to_stderr
 
@@ -69,6 +73,20 @@ def resolve_backend(backend: str, announce=None) -> str:
 def _announce_fallback(why: str, announce) -> None:
     message = f"holorender: {why}: rendering with the slow reference path; {FALLBACK_HINT}"
     (announce or to_stderr)(message)
+
+
+def one_blas_thread(method):
+    """Decorate ``method`` to run with NumPy's BLAS (OpenBLAS) on one thread, restored after.
+
+    OpenBLAS's helper threads busy-wait for a while after every call, on the cores Dr.Jit's
+    and Embree's threads render on: a pass's one (P, 3) @ (3,) product cost 6-12 % of the
+    passes at 1M spheres on 2 cores (measured). holorender's products, (N, 3) by (3, 3), are
+    bound by memory bandwidth: one thread loses nothing."""
+    @functools.wraps(method)
+    def limited(*args, **kwargs):
+        with threadpoolctl.threadpool_limits(limits=1, user_api="blas"):
+            return method(*args, **kwargs)
+    return limited
 
 
 def use_variant(backend: str) -> str:
