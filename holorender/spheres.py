@@ -133,29 +133,41 @@ class SphereSet:
         """Raise :class:`InputError` naming ``source`` and the first bad sphere (0-based)."""
         if len(self) == 0:
             raise InputError(f"{source}: no spheres")
-        checks = (
-            (~np.isfinite(self.centers).all(axis=1), "center is not finite"),
-            (~np.isfinite(self.radii), "radius is not finite"),
-            (~(self.radii > 0), "radius must be > 0"),
-            (~np.isfinite(self.colors).all(axis=1), "color is not finite"),
-            (((self.colors < 0) | (self.colors > 1)).any(axis=1), "color outside [0, 1]"),
-        )
+        # (check, what): a check is a whole-array reduction that passes good arrays
+        # without a mask of N; the mask, to name the first bad sphere, only where it fails
+        checks = [(_within(self.centers), "center is not finite"),
+                  (_within(self.radii), "radius is not finite"),
+                  (_within(self.radii, low=0, open_low=True), "radius must be > 0"),
+                  (_within(self.colors), "color is not finite"),
+                  (_within(self.colors, 0, 1), "color outside [0, 1]")]
         if self.emission is not None:
-            checks += ((~np.isfinite(self.emission).all(axis=1), "emission is not finite"),
-                       ((self.emission < 0).any(axis=1), "emission must be >= 0"))
+            checks += [(_within(self.emission), "emission is not finite"),
+                       (_within(self.emission, low=0), "emission must be >= 0")]
         for name in (*MATERIAL_DEFAULTS, "opacity"):
             values = getattr(self, name)
             if values is not None:
-                checks += ((~((values >= 0) & (values <= 1))), f"{name} outside [0, 1]"),
+                checks.append((_within(values, 0, 1), f"{name} outside [0, 1]"))
         if self.material is not None:
-            checks += ((self.material >= len(MATERIAL_PRESETS)),
-                       f"material must be an index 0 to {len(MATERIAL_PRESETS) - 1} "
-                       f"({' '.join(MATERIAL_PRESETS)})"),
+            checks.append((_within(self.material, high=len(MATERIAL_PRESETS) - 1),
+                           f"material must be an index 0 to {len(MATERIAL_PRESETS) - 1} "
+                           f"({' '.join(MATERIAL_PRESETS)})"))
         for bad, what in checks:
-            if bad.any():
-                i = int(np.argmax(bad))
-                raise InputError(f"{source}: sphere {i}: {what}")
+            if bad is not None:
+                raise InputError(f"{source}: sphere {bad}: {what}")
         return self
+
+
+def _within(values: np.ndarray, low=-np.inf, high=np.inf, open_low: bool = False):
+    """The first row of ``values`` ``(N,)`` or ``(N, k)`` with a value that is not finite
+    or outside ``[low, high]`` (``(low, high]`` if ``open_low``), or None if there is none.
+    NaN and inf show in the minimum or maximum: good arrays cost two reductions."""
+    lo, hi = values.min(), values.max()  # (validate has spheres: never empty)
+    if (lo > low if open_low else lo >= low) and hi <= high and np.isfinite(lo) \
+            and np.isfinite(hi):
+        return None
+    good = np.isfinite(values) & (values <= high) & ((values > low) if open_low
+                                                     else (values >= low))
+    return int(np.argmin(good.reshape(len(values), -1).all(axis=1)))
 
 
 # the optional per-sphere arrays of one value a sphere, and their types

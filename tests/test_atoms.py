@@ -260,7 +260,14 @@ def test_atoms_are_wrapped_into_a_periodic_cell_along_its_periodic_axes():
     positions = np.array([[5.0, 1.0, -1.0], [1.0, 1.0, 1.0]])
     pbc = np.array([True, True, False])
     moved = wrap(positions, cell, np.zeros(3), pbc)
-    assert np.allclose(moved[0], [1.0, 1.0, -1.0]) and np.allclose(moved[1], positions[1])
+    assert np.allclose(moved[0], [1.0, 1.0, -1.0])
+    assert (moved[1] == positions[1]).all()  # inside: exactly as it was
+    # every atom inside: the positions as they are; on the far face (fractional 1): moved
+    # to the near one
+    inside = np.array([[0.1, 0.3, 0.7], [3.9, 3.3, 9.0]])
+    assert (wrap(inside, cell, np.zeros(3), pbc) == inside).all()
+    assert np.allclose(wrap(np.array([[4.0, 0.0, 0.0]]), np.diag([4.0, 4, 4]), np.zeros(3),
+                            pbc), 0)
     atoms = Atoms(positions, np.array(["Ar", "Ar"]), cell=cell, pbc=pbc, source="box")
     assert np.allclose(atom_spheres(atoms, cell="off")[0].centers[:2], moved)
     assert np.allclose(atom_spheres(atoms, cell="off", wrap=False)[0].centers[:2], positions)

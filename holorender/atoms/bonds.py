@@ -33,11 +33,23 @@ def fractional(positions: np.ndarray, cell: np.ndarray, origin: np.ndarray) -> n
 def wrap(positions: np.ndarray, cell: np.ndarray, origin: np.ndarray,
          pbc: np.ndarray) -> np.ndarray:
     """float64 ``(N, 3)``: ``positions`` moved into the cell along its periodic axes
-    (``pbc`` ``(3,)`` bool), fractional coordinates taken mod 1."""
+    (``pbc`` ``(3,)`` bool), fractional coordinates taken mod 1. Atoms inside keep their
+    positions as they are (not the round trip through fractional coordinates)."""
+    positions = np.asarray(positions, np.float64)
     f = fractional(positions, cell, origin)
-    for axis in np.flatnonzero(pbc):  # (a column at a time, in place: f[:, pbc] copies)
-        f[:, axis] %= 1.0
-    return f @ cell + origin
+    axes = [axis for axis in np.flatnonzero(pbc)  # (a column at a time: f[:, pbc] copies)
+            if not 0 <= f[:, axis].min() <= f[:, axis].max() < 1]
+    if not axes:  # the usual dump: every atom inside already
+        return positions
+    outside = np.zeros(len(f), bool)
+    for axis in axes:
+        outside |= (f[:, axis] < 0) | (f[:, axis] >= 1)
+    moved = f[outside]
+    for axis in axes:
+        moved[:, axis] %= 1.0
+    positions = positions.copy()
+    positions[outside] = moved @ cell + origin
+    return positions
 
 
 def distance_bonds(positions: np.ndarray, radii: np.ndarray, tolerance: float,
