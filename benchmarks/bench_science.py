@@ -123,9 +123,9 @@ def holorender_still(job: dict) -> dict:
     start = time.perf_counter()
     result = holorender.render(job["path"], width=WIDTH, height=HEIGHT, spp=SPP,
                                atom_radius=RADIUS, progress=False)
-    seconds = time.perf_counter() - start
+    # (the image written, as OVITO's render_image writes its own)
     holorender.save_image(job["image"], result.rgb, result.alpha, exposure=result.exposure)
-    return {"seconds": seconds, "peak_mb": peak_mb()}
+    return {"seconds": time.perf_counter() - start, "peak_mb": peak_mb()}
 
 
 def ovito_scene(job: dict):

@@ -378,6 +378,33 @@ def test_lammps_elements_type_labels_and_irregular_spacing(tmp_path):
     np.testing.assert_array_equal(atoms.radii, [1.5, 1.0, 1.0])
 
 
+def test_lammps_lines_as_lammps_writes_them_are_read_by_arrow_as_pandas_reads_them(
+        tmp_path, monkeypatch):
+    from holorender.formats import lammps
+
+    # a space after every value, as LAMMPS' dump custom writes it; type labels, elements,
+    # ids past 2^53 and a property
+    rows = [(2**62 + 1, "Ow", "O", 0.1, 0.2, 0.3, -0.8), (7, "Hw", "h", 0.4, 0.5, 0.6, 0.4),
+            (9, "Hw", "H", 0.7, 0.8, 0.9, 0.4)]
+    text = dump(0, "id type element x y z q", rows).replace("\n", " \n")
+    path = write(tmp_path, "lammps.dump", text.replace("ITEM: ATOMS id type element x y z q \n",
+                                                    "ITEM: ATOMS id type element x y z q\n"))
+    arrow = []
+    real = lammps._arrow_table
+    monkeypatch.setattr(lammps, "_arrow_table", lambda *a: arrow.append(real(*a)) or arrow[-1])
+    atoms = frames_of(path)[0]
+    assert arrow[0] is not None  # Arrow read it, not pandas
+    monkeypatch.setattr(lammps, "_arrow_table", lambda *a: None)
+    by_pandas = frames_of(path)[0]
+    for atoms_ in (atoms, by_pandas):
+        assert atoms_.ids.tolist() == [2**62 + 1, 7, 9]
+        assert atoms_.types.tolist() == ["Ow", "Hw", "Hw"]
+        assert atoms_.elements.tolist() == ["O", "H", "H"]
+        np.testing.assert_array_equal(atoms_.positions, [[0.1, 0.2, 0.3], [0.4, 0.5, 0.6],
+                                                         [0.7, 0.8, 0.9]])
+        np.testing.assert_array_equal(atoms_.properties["q"], [-0.8, 0.4, 0.4])
+
+
 def test_lammps_spacing_never_shifts_or_drops_columns(tmp_path):
     # two spaces before the last column on every line: read by runs of whitespace
     text = dump(0, "id x y z element", [(1, 1, 2, 3, "C"), (2, 4, 5, 6, "N")])

@@ -41,18 +41,25 @@ _SYMBOLS = {**atomic_numbers, "D": 1, "T": 1}
 
 def distinct(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(names, inverse)`` of the strings ``values`` ``(N,)``, as ``np.unique(values,
-    return_inverse=True)`` gives them, but by hashing (pandas' ``factorize``): 0.07 s
-    against NumPy's sort of the strings' 0.9 s for 1M atoms of 3 types, once a frame in a
-    film."""
-    import pandas as pd
+    return_inverse=True)`` gives them, but by hashing (Arrow's ``dictionary_encode``): 0.014 s
+    against pandas' ``factorize``'s 0.047 s and NumPy's sort of the strings' 0.9 s for 1M
+    atoms of 3 types, once a frame in a film."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
 
     values = np.asarray(values, dtype=str).reshape(-1)
-    if values.dtype.itemsize in (4, 8):  # one or two characters (types, elements): hashed
-        codes, names = pd.factorize(values.view(f"u{values.dtype.itemsize}"))  # as numbers
-        names = names.view(values.dtype)
+    short = values.dtype.itemsize in (4, 8)  # one or two characters (types, elements):
+    if short:  # hashed as numbers, handed over as they lie (pa.array would import pandas)
+        keys = np.ascontiguousarray(values).view(f"u{values.dtype.itemsize}")
+        keys = pa.Array.from_buffers(pa.from_numpy_dtype(keys.dtype), len(keys),
+                                     [None, pa.py_buffer(keys)])
     else:
-        codes, names = pd.factorize(values)
-        names = np.asarray(names, dtype=str)
+        keys = pa.array(values)
+    encoded = pc.dictionary_encode(keys)
+    codes = encoded.indices.to_numpy(zero_copy_only=False).astype(np.int64)
+    names = encoded.dictionary.to_numpy(zero_copy_only=False)
+    names = names.astype(f"u{values.dtype.itemsize}").view(values.dtype) if short else \
+        np.asarray(names, str)
     order = np.argsort(names, kind="stable")
     rank = np.empty(len(order), np.int64)
     rank[order] = np.arange(len(order))

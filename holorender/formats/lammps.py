@@ -17,13 +17,15 @@ Cartesian with the box); ``id`` the ids, ``type`` the types (numbers or LAMMPS t
 column (image flags ``ix iy iz``, ``q``, ``vx``, ``c_pe``, ...) a numeric property by its
 name. The atom count may change from frame to frame.
 
-The atom lines are parsed in bulk by pandas' C parser, in chunks straight from the file (a
-frame's bytes are never held whole): 1,000,000 atoms of ``id type x y z`` at full precision
-(a 64 MB frame) in 0.26–0.9 s on 2 busy cores, against OVITO 3.17's ``import_file`` +
-``compute`` 0.20–0.76 s on the same file in the same runs; NumPy's ``fromstring`` took 2.3 s,
-``loadtxt`` 2.2 s, orjson over the lines made JSON 0.9 s (``benchmarks/bench_science.py``).
-Lines of single spaces, as LAMMPS writes them, are split on one space (twice as fast);
-any other spacing is read again by runs of whitespace.
+The atom lines are parsed in bulk by Apache Arrow's CSV reader, straight from the mapped file
+(in C++, on every core, outside the GIL), as LAMMPS writes them: one space between values
+(and one after the last). 1,000,000 atoms of ``id type x y z`` at full precision (a 64 MB
+frame) read in 0.14-0.18 s plus 0.04 s to import it, where pandas' C parser took
+0.22-0.30 s plus 0.25 s; NumPy's ``fromstring`` took 2.3 s, ``loadtxt`` 2.2 s, orjson over the
+lines made JSON 0.9 s (``benchmarks/bench_science.py`` sets it beside OVITO's
+``import_file``). Lines Arrow does not read as they are -- runs of spaces, a word among
+numbers, a cut frame -- are read by pandas (by one space, then by runs of whitespace), whose
+errors name what is wrong.
 """
 
 from __future__ import annotations
@@ -220,12 +222,10 @@ class _Range(io.RawIOBase):
 
 def _table(file, start: int, end: int, columns: list[str], count: int, place: _Place,
            body_at: int):
-    """The frame's atom lines (bytes ``start:end`` of ``file``) as a pandas DataFrame of the
-    named columns, ``count`` rows."""
-    import pandas as pd
-
+    """The frame's atom lines (bytes ``start:end`` of ``file``) as ``{column: (count,)
+    array}`` of the named columns."""
     if count == 0:
-        return pd.DataFrame({c: np.zeros(0) for c in columns})
+        return {c: np.zeros(0) for c in columns}
     if len(set(columns)) != len(columns) or not columns:
         raise place.error(f"ITEM: ATOMS: the column names {' '.join(columns)!r} are "
                           "missing or repeated", body_at - 1)
@@ -235,6 +235,11 @@ def _table(file, start: int, end: int, columns: list[str], count: int, place: _P
     first = file.readline(end - start)
     if first.split() and len(first.split()) != len(columns):
         raise _shape_error(first, len(columns), 1, place, body_at)
+    table = _arrow_table(file.name, start, end, columns, count, first)
+    if table is not None:
+        return table
+    import pandas as pd
+
     # one space between words, as LAMMPS writes them, parses twice as fast as runs of
     # whitespace; any other spacing shows as a ParserError or a column of words ("" where
     # two spaces meet), and is read again
@@ -254,9 +259,9 @@ def _table(file, start: int, end: int, columns: list[str], count: int, place: _P
                 break
         if any(issubclass(w.category, pd.errors.ParserWarning) for w in caught):
             continue  # more words on the lines than names: pandas would drop the last
-        table = parsed
+        table = {c: parsed[c].to_numpy() for c in columns}
         words = [c for c in columns if table[c].dtype.kind == "O" and c not in _WORDS]
-        if len(table) == count and not words:
+        if len(parsed) == count and not words:
             return table
     file.seek(start)  # the error path: the lines one by one
     error = _shape_error(file.read(end - start), len(columns), count, place, body_at)
@@ -265,6 +270,61 @@ def _table(file, start: int, end: int, columns: list[str], count: int, place: _P
     if table is None:
         raise place.error("the atom lines could not be read", body_at)
     return table  # a word where a number belongs: the column says which
+
+
+def _arrow_table(name: str, start: int, end: int, columns: list[str], count: int,
+                 first: bytes) -> dict | None:
+    """The atom lines (bytes ``start:end`` of the file ``name``; ``first`` the first one)
+    by Arrow's CSV reader, as :func:`_table` returns them; None where they are not ``count``
+    lines of single-spaced values that it reads as they are (pandas reads those)."""
+    import pyarrow as pa
+    from pyarrow import csv
+
+    names = list(columns)
+    if first.rstrip(b"\r\n").endswith(b" "):  # LAMMPS writes a space after every value
+        names.append(" ")  # (an empty field: never an ITEM: ATOMS name, which are words)
+    try:
+        with pa.memory_map(name) as mapped:
+            parsed = csv.read_csv(
+                pa.BufferReader(mapped.read_at(end - start, start)),
+                read_options=csv.ReadOptions(column_names=names),
+                parse_options=csv.ParseOptions(delimiter=" "),
+                convert_options=csv.ConvertOptions(
+                    include_columns=columns, null_values=[], strings_can_be_null=False,
+                    column_types={c: pa.string() for c in _STRINGS if c in columns}))
+    except (pa.ArrowException, OSError):
+        return None
+    if parsed.num_rows != count:
+        return None
+    table = {c: _arrow_values(parsed.column(c)) for c in columns}
+    if any(v is None or (v.dtype.kind == "U" and c not in _WORDS) for c, v in table.items()):
+        return None  # a word among numbers: pandas' path names it
+    return table
+
+
+def _arrow_values(column) -> np.ndarray | None:
+    """An Arrow column of numbers as a NumPy array, of words as ``str`` (through their few
+    distinct ones, not a Python object per atom); None for a column of another type (pandas'
+    path reads it). Numbers are copied out of Arrow's buffer (its ``to_numpy`` imports
+    pandas: 0.25 s)."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    array = column.combine_chunks() if isinstance(column, pa.ChunkedArray) else column
+    if pa.types.is_string(array.type) or pa.types.is_large_string(array.type):
+        encoded = pc.dictionary_encode(array)
+        words = np.array(encoded.dictionary.to_pylist(), dtype=str)
+        indices = _arrow_values(encoded.indices)
+        return words[indices] if len(words) else np.zeros(len(array), str)
+    if not (pa.types.is_integer(array.type) or pa.types.is_floating(array.type)) \
+            or array.null_count:
+        return None
+    dtype = np.dtype(f"{'f' if pa.types.is_floating(array.type) else 'i'}"
+                     f"{array.type.bit_width // 8}")
+    if pa.types.is_unsigned_integer(array.type):
+        dtype = np.dtype(f"u{dtype.itemsize}")
+    return np.frombuffer(array.buffers()[1], dtype, len(array),
+                         array.offset * dtype.itemsize).copy()
 
 
 def _shape_error(body: bytes, width: int, count: int, place: _Place,
@@ -287,12 +347,12 @@ def _shape_error(body: bytes, width: int, count: int, place: _Place,
 
 def _numeric(table, column: str, place: _Place, body_at: int) -> np.ndarray:
     """A column as float64 (ids and types stay exact: they are below 2^53)."""
-    import pandas as pd
-
-    values = table[column].to_numpy()
+    values = table[column]
     if values.dtype.kind in "iufb":
         return values.astype(np.float64, copy=False)
-    converted = np.asarray(pd.to_numeric(table[column], errors="coerce"), dtype=np.float64)
+    import pandas as pd
+
+    converted = np.asarray(pd.to_numeric(values, errors="coerce"), dtype=np.float64)
     bad = np.flatnonzero(np.isnan(converted) & ~np.isin(values, ("nan", "NaN")))
     if len(bad):
         raise place.error(f"{column}: {values[bad[0]]!r} is not a number", body_at,
@@ -302,7 +362,7 @@ def _numeric(table, column: str, place: _Place, body_at: int) -> np.ndarray:
 
 def _ids(table, place: _Place, body_at: int) -> np.ndarray:
     """The ``id`` column as int64, exact (LAMMPS' 64-bit ids may pass 2^53)."""
-    values = table["id"].to_numpy()
+    values = table["id"]
     if values.dtype.kind in "iu":
         return values.astype(np.int64, copy=False)
     return _numeric(table, "id", place, body_at).astype(np.int64)
