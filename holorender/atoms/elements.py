@@ -56,14 +56,36 @@ def distinct(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     else:
         keys = pa.array(values)
     encoded = pc.dictionary_encode(keys)
-    codes = encoded.indices.to_numpy(zero_copy_only=False).astype(np.int64)
-    names = encoded.dictionary.to_numpy(zero_copy_only=False)
-    names = names.astype(f"u{values.dtype.itemsize}").view(values.dtype) if short else \
-        np.asarray(names, str)
+    codes = arrow_values(encoded.indices).astype(np.int64)
+    names = arrow_values(encoded.dictionary)
+    names = names.view(values.dtype) if short else names
     order = np.argsort(names, kind="stable")
     rank = np.empty(len(order), np.int64)
     rank[order] = np.arange(len(order))
     return names[order], rank[codes]
+
+
+def arrow_values(column) -> np.ndarray | None:
+    """An Arrow array (or chunked array) of numbers as a NumPy array, of words as ``str``
+    (through their few distinct ones, not a Python object per atom); None for one of
+    another type or with nulls. Numbers are copied out of Arrow's buffer: its ``to_numpy``
+    imports pandas (0.25 s)."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    array = column.combine_chunks() if isinstance(column, pa.ChunkedArray) else column
+    if pa.types.is_string(array.type) or pa.types.is_large_string(array.type):
+        encoded = pc.dictionary_encode(array)
+        words = np.array(encoded.dictionary.to_pylist(), dtype=str)
+        return words[arrow_values(encoded.indices)] if len(words) else np.zeros(len(array), str)
+    if not (pa.types.is_integer(array.type) or pa.types.is_floating(array.type)) \
+            or array.null_count:
+        return None
+    kind = "f" if pa.types.is_floating(array.type) else \
+        "u" if pa.types.is_unsigned_integer(array.type) else "i"
+    dtype = np.dtype(f"{kind}{array.type.bit_width // 8}")
+    return np.frombuffer(array.buffers()[1], dtype, len(array),
+                         array.offset * dtype.itemsize).copy()
 
 
 def atomic_numbers_of(symbols: np.ndarray) -> np.ndarray:

@@ -38,6 +38,7 @@ import warnings
 import numpy as np
 
 from ..atoms import AtomFrames, Atoms
+from ..atoms.elements import arrow_values
 from ..errors import InputError
 from .atom_common import normal_case
 from .base import read_error
@@ -296,35 +297,10 @@ def _arrow_table(name: str, start: int, end: int, columns: list[str], count: int
         return None
     if parsed.num_rows != count:
         return None
-    table = {c: _arrow_values(parsed.column(c)) for c in columns}
+    table = {c: arrow_values(parsed.column(c)) for c in columns}
     if any(v is None or (v.dtype.kind == "U" and c not in _WORDS) for c, v in table.items()):
         return None  # a word among numbers: pandas' path names it
     return table
-
-
-def _arrow_values(column) -> np.ndarray | None:
-    """An Arrow column of numbers as a NumPy array, of words as ``str`` (through their few
-    distinct ones, not a Python object per atom); None for a column of another type (pandas'
-    path reads it). Numbers are copied out of Arrow's buffer (its ``to_numpy`` imports
-    pandas: 0.25 s)."""
-    import pyarrow as pa
-    import pyarrow.compute as pc
-
-    array = column.combine_chunks() if isinstance(column, pa.ChunkedArray) else column
-    if pa.types.is_string(array.type) or pa.types.is_large_string(array.type):
-        encoded = pc.dictionary_encode(array)
-        words = np.array(encoded.dictionary.to_pylist(), dtype=str)
-        indices = _arrow_values(encoded.indices)
-        return words[indices] if len(words) else np.zeros(len(array), str)
-    if not (pa.types.is_integer(array.type) or pa.types.is_floating(array.type)) \
-            or array.null_count:
-        return None
-    dtype = np.dtype(f"{'f' if pa.types.is_floating(array.type) else 'i'}"
-                     f"{array.type.bit_width // 8}")
-    if pa.types.is_unsigned_integer(array.type):
-        dtype = np.dtype(f"u{dtype.itemsize}")
-    return np.frombuffer(array.buffers()[1], dtype, len(array),
-                         array.offset * dtype.itemsize).copy()
 
 
 def _shape_error(body: bytes, width: int, count: int, place: _Place,
