@@ -298,6 +298,8 @@ def _arrow_table(name: str, start: int, end: int, columns: list[str], count: int
     if parsed.num_rows != count:
         return None
     table = {c: arrow_values(parsed.column(c)) for c in columns}
+    del parsed  # (copied out: its memory goes back to the system, not kept by Arrow's pool)
+    pa.default_memory_pool().release_unused()
     if any(v is None or (v.dtype.kind == "U" and c not in _WORDS) for c, v in table.items()):
         return None  # a word among numbers: pandas' path names it
     return table
