@@ -393,10 +393,13 @@ def test_lammps_lines_as_lammps_writes_them_are_read_by_arrow_as_pandas_reads_th
     real = lammps._arrow_table
     monkeypatch.setattr(lammps, "_arrow_table", lambda *a: arrow.append(real(*a)) or arrow[-1])
     atoms = frames_of(path)[0]
-    assert arrow[0] is not None  # Arrow read it, not pandas
+    # in pieces of about a line (the first piece's types holding for the others)
+    monkeypatch.setattr(lammps, "_ARROW_PIECE", 30)
+    in_pieces = frames_of(path)[0]
+    assert arrow[0] is not None and arrow[1] is not None  # Arrow read them, not pandas
     monkeypatch.setattr(lammps, "_arrow_table", lambda *a: None)
     by_pandas = frames_of(path)[0]
-    for atoms_ in (atoms, by_pandas):
+    for atoms_ in (atoms, in_pieces, by_pandas):
         assert atoms_.ids.tolist() == [2**62 + 1, 7, 9]
         assert atoms_.types.tolist() == ["Ow", "Hw", "Hw"]
         assert atoms_.elements.tolist() == ["O", "H", "H"]

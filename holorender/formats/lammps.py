@@ -46,6 +46,7 @@ from .base import read_error
 _TIMESTEP = b"ITEM: TIMESTEP"
 _POSITIONS = (("x", "y", "z"), ("xu", "yu", "zu"), ("xs", "ys", "zs"), ("xsu", "ysu", "zsu"))
 _HEAD = 1 << 16  # bytes read first for a frame's header
+_ARROW_PIECE = 1 << 24  # bytes of atom lines Arrow parses at a time (see _arrow_table)
 _STRINGS = ("element",)  # columns of words
 _WORDS = ("element", "type")  # type may be words too (LAMMPS type labels)
 
@@ -277,32 +278,61 @@ def _arrow_table(name: str, start: int, end: int, columns: list[str], count: int
                  first: bytes) -> dict | None:
     """The atom lines (bytes ``start:end`` of the file ``name``; ``first`` the first one)
     by Arrow's CSV reader, as :func:`_table` returns them; None where they are not ``count``
-    lines of single-spaced values that it reads as they are (pandas reads those)."""
+    lines of single-spaced values that it reads as they are (pandas reads those).
+
+    In pieces of :data:`_ARROW_PIECE` bytes (at line ends), each piece's columns copied out
+    before the next is parsed: a parse holds about four times its bytes (1M atoms at once
+    peaked at 335 MB, in 16 MB pieces at 224 MB, in the same time); the first piece's
+    types hold for the others (a piece that does not fit them: pandas reads the frame)."""
     import pyarrow as pa
     from pyarrow import csv
 
     names = list(columns)
     if first.rstrip(b"\r\n").endswith(b" "):  # LAMMPS writes a space after every value
         names.append(" ")  # (an empty field: never an ITEM: ATOMS name, which are words)
+    types = {c: pa.string() for c in _STRINGS if c in columns}
+    pieces = {c: [] for c in columns}
     try:
         with pa.memory_map(name) as mapped:
-            parsed = csv.read_csv(
-                pa.BufferReader(mapped.read_at(end - start, start)),
-                read_options=csv.ReadOptions(column_names=names),
-                parse_options=csv.ParseOptions(delimiter=" "),
-                convert_options=csv.ConvertOptions(
-                    include_columns=columns, null_values=[], strings_can_be_null=False,
-                    column_types={c: pa.string() for c in _STRINGS if c in columns}))
+            at = start
+            while at < end:
+                stop = _line_end(mapped, min(end, at + _ARROW_PIECE), end)
+                mapped.seek(at)
+                parsed = csv.read_csv(
+                    pa.BufferReader(mapped.read_buffer(stop - at)),  # (the map's own bytes)
+                    read_options=csv.ReadOptions(column_names=names),
+                    parse_options=csv.ParseOptions(delimiter=" "),
+                    convert_options=csv.ConvertOptions(
+                        include_columns=columns, null_values=[], strings_can_be_null=False,
+                        column_types=types))
+                types = {c: parsed.schema.field(c).type for c in columns}
+                for c in columns:
+                    pieces[c].append(arrow_values(parsed.column(c)))
+                del parsed  # (copied out: its memory goes back before the next piece)
+                at = stop
     except (pa.ArrowException, OSError):
         return None
-    if parsed.num_rows != count:
+    finally:
+        pa.default_memory_pool().release_unused()
+    if any(v is None for values in pieces.values() for v in values):
         return None
-    table = {c: arrow_values(parsed.column(c)) for c in columns}
-    del parsed  # (copied out: its memory goes back to the system, not kept by Arrow's pool)
-    pa.default_memory_pool().release_unused()
-    if any(v is None or (v.dtype.kind == "U" and c not in _WORDS) for c, v in table.items()):
-        return None  # a word among numbers: pandas' path names it
+    table = {c: np.concatenate(values) if len(values) > 1 else values[0]
+             for c, values in pieces.items()}
+    if len(table[columns[0]]) != count or any(v.dtype.kind == "U" and c not in _WORDS
+                                              for c, v in table.items()):
+        return None  # a cut frame, a word among numbers: pandas' path names them
     return table
+
+
+def _line_end(mapped, at: int, end: int) -> int:
+    """The offset just past the first line end at or after ``at`` (``end`` if none)."""
+    window = 1 << 16
+    while at < end:
+        found = mapped.read_at(min(window, end - at), at).find(b"\n")
+        if found >= 0:
+            return at + found + 1
+        at, window = at + window, window * 2
+    return end
 
 
 def _shape_error(body: bytes, width: int, count: int, place: _Place,
