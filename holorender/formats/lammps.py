@@ -283,14 +283,18 @@ def _arrow_table(name: str, start: int, end: int, columns: list[str], count: int
     In pieces of :data:`_ARROW_PIECE` bytes (at line ends), each piece's columns copied out
     before the next is parsed: a parse holds about four times its bytes (1M atoms at once
     peaked at 335 MB, in 16 MB pieces at 224 MB, in the same time); the first piece's
-    types hold for the others (a piece that does not fit them: pandas reads the frame)."""
+    types of ids and types hold for the others (a piece that does not fit them: pandas reads
+    the frame)."""
     import pyarrow as pa
     from pyarrow import csv
 
     names = list(columns)
     if first.rstrip(b"\r\n").endswith(b" "):  # LAMMPS writes a space after every value
         names.append(" ")  # (an empty field: never an ITEM: ATOMS name, which are words)
-    types = {c: pa.string() for c in _STRINGS if c in columns}
+    # numbers as float64 from the first piece on (a charge of 0 before -0.8 in a later
+    # piece), words as words; ids and types as the first piece shows them
+    types = {c: pa.string() if c in _STRINGS else pa.float64() for c in columns
+             if c not in ("id", "type")}
     pieces = {c: [] for c in columns}
     try:
         with pa.memory_map(name) as mapped:
