@@ -580,6 +580,11 @@ def test_lammps_truncated_missing_columns_nan_and_words(tmp_path):
     assert error_of(path) == f"{path}: frame 0 (line 11): position is not a finite number"
     path = write(tmp_path, "word.dump", whole.replace("2 1 0.5 0.5 0.5", "2 1 0.5 abc 0.5"))
     assert error_of(path) == f"{path}: frame 0 (line 11): y: 'abc' is not a number"
+    # bytes that are not text, in a number and in a type (pandas raised UnicodeDecodeError)
+    for line in (b"3 1 0.5 0.\xee 0.5", b"3 \xee\xff 0.5 0.5 0.5"):
+        path = write(tmp_path, "binary.dump", whole.encode().replace(b"3 1 0.5 0.5 0.5", line))
+        assert error_of(path) == (f"{path}: frame 0 (line 12): byte 0xee is not text (a "
+                                  "binary file, or a damaged one?)")
     path = write(tmp_path, "box.dump", whole.replace("0 20\n", "0\n"))
     assert "frame 0 (line 5): ITEM: BOX BOUNDS: expected 3 lines" in error_of(path)
     path = write(tmp_path, "count.dump", whole.replace("ATOMS\n4", "ATOMS\nfour"))

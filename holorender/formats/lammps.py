@@ -255,8 +255,8 @@ def _table(file, start: int, end: int, columns: list[str], count: int, place: _P
                                      nrows=count, engine="c", na_filter=False,
                                      index_col=False,
                                      dtype={c: str for c in _STRINGS if c in columns})
-            except pd.errors.ParserError:
-                continue
+            except (pd.errors.ParserError, UnicodeDecodeError):  # (bytes that are not text:
+                continue                                       # named below)
             except pd.errors.EmptyDataError:
                 break
         if any(issubclass(w.category, pd.errors.ParserWarning) for w in caught):
@@ -266,7 +266,9 @@ def _table(file, start: int, end: int, columns: list[str], count: int, place: _P
         if len(parsed) == count and not words:
             return table
     file.seek(start)  # the error path: the lines one by one
-    error = _shape_error(file.read(end - start), len(columns), count, place, body_at)
+    body = file.read(end - start)
+    error = _shape_error(body, len(columns), count, place, body_at) or _text_error(
+        body, count, place, body_at)
     if error is not None:
         raise error
     if table is None:
@@ -354,6 +356,17 @@ def _shape_error(body: bytes, width: int, count: int, place: _Place,
     if found < count:
         return place.error(f"says {count:,} atoms, the frame ends after {found:,} "
                            "(the file is truncated?)", body_at, found)
+    return None
+
+
+def _text_error(body: bytes, count: int, place: _Place, body_at: int) -> InputError | None:
+    """The first atom line with bytes that are not UTF-8 text (the error path)."""
+    for row, line in enumerate(body.split(b"\n")[:count]):
+        try:
+            line.decode("utf-8")
+        except UnicodeDecodeError as e:
+            return place.error(f"byte {line[e.start]:#04x} is not text (a binary file, or "
+                               "a damaged one?)", body_at, row)
     return None
 
 
