@@ -74,6 +74,17 @@ def test_pdb_gz_fields_cell_altlocs_and_conect():
     assert lengths.max() < 3.0
 
 
+def test_pdb_with_bytes_that_are_not_text_is_an_error_naming_the_line(tmp_path):
+    text = gzip.open(SCENES / "2juy.pdb.gz").read().split(b"\n")
+    row = next(i for i, line in enumerate(text) if line.startswith(b"ATOM")) + 3
+    text[row] = text[row][:13] + b"\xee" + text[row][14:]  # in the atom's name
+    for name, data in (("damaged.pdb", b"\n".join(text)),
+                       ("damaged.pdb.gz", gzip.compress(b"\n".join(text)))):
+        path = write(tmp_path, name, data)
+        assert error_of(path) == (f"{path}:{row + 1}: byte 0xee is not text (a binary file, "
+                                  "or a damaged one?)")
+
+
 def test_pdb_waters_and_hydrogens_filtered_by_option_and_by_function():
     path = SCENES / "4e43.pdb.gz"
     atoms = frames_of(path)[0]

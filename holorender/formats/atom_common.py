@@ -41,6 +41,31 @@ def read_text_bytes(path) -> bytes:
     return head(path, -1)
 
 
+NOT_TEXT = "is not text (a binary file, or a damaged one?)"
+
+
+def first_non_text(lines) -> tuple[int, int] | None:
+    """``(row, byte)``: the first of ``lines`` (bytes) that is not UTF-8 text and its first
+    byte that is not; None if they all are."""
+    for row, line in enumerate(lines):
+        try:
+            line.decode("utf-8")
+        except UnicodeDecodeError as e:
+            return row, line[e.start]
+    return None
+
+
+def not_text_error(path) -> InputError:
+    """The one-line error for a text format's file with bytes that are not UTF-8 text,
+    naming its first such line."""
+    name = os.fspath(path)
+    found = first_non_text(read_text_bytes(name).split(b"\n"))
+    if found is None:
+        return InputError(f"{name}: bytes that are not text (a binary file, or a damaged "
+                          "one?)")
+    return InputError(f"{name}:{found[0] + 1}: byte {found[1]:#04x} {NOT_TEXT}")
+
+
 def normal_case(symbols) -> np.ndarray:
     """``(N,)`` str element symbols as written (``"FE"``, ``"fe"``, ``" C"``) in their usual
     case (``"Fe"``, ``"C"``); ``""`` stays ``""``."""

@@ -40,7 +40,7 @@ import numpy as np
 from ..atoms import AtomFrames, Atoms
 from ..atoms.elements import arrow_values
 from ..errors import InputError
-from .atom_common import normal_case
+from .atom_common import NOT_TEXT, first_non_text, normal_case
 from .base import read_error
 
 _TIMESTEP = b"ITEM: TIMESTEP"
@@ -361,13 +361,10 @@ def _shape_error(body: bytes, width: int, count: int, place: _Place,
 
 def _text_error(body: bytes, count: int, place: _Place, body_at: int) -> InputError | None:
     """The first atom line with bytes that are not UTF-8 text (the error path)."""
-    for row, line in enumerate(body.split(b"\n")[:count]):
-        try:
-            line.decode("utf-8")
-        except UnicodeDecodeError as e:
-            return place.error(f"byte {line[e.start]:#04x} is not text (a binary file, or "
-                               "a damaged one?)", body_at, row)
-    return None
+    found = first_non_text(body.split(b"\n")[:count])
+    if found is None:
+        return None
+    return place.error(f"byte {found[1]:#04x} {NOT_TEXT}", body_at, found[0])
 
 
 def _numeric(table, column: str, place: _Place, body_at: int) -> np.ndarray:

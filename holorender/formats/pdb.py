@@ -31,7 +31,8 @@ import numpy as np
 from ..atoms import AtomFrames, Atoms
 from ..atoms.selection import without_hydrogens, without_waters
 from ..errors import InputError
-from .atom_common import check_positions, head, library_error, normal_case, read_text_bytes
+from .atom_common import check_positions, head, library_error, normal_case, \
+    not_text_error, read_text_bytes
 
 
 _TAGS = ("id", "type_symbol", "label_atom_id", "label_alt_id", "label_comp_id",
@@ -65,6 +66,13 @@ def read_macromolecule(path, hydrogens: bool = True, waters: bool = True) -> Ato
     name = os.fspath(path)
     if not head(name, 4096).strip():  # also: no such file, not gzip, one line each
         raise InputError(f"{name}: no atoms (the file is empty)")
+    try:
+        return _read_macromolecule(name, hydrogens, waters)
+    except UnicodeDecodeError:  # gemmi hands over a damaged file's bytes as they are
+        raise not_text_error(name) from None
+
+
+def _read_macromolecule(name: str, hydrogens: bool, waters: bool) -> AtomFrames:
     import gemmi
 
     try:
