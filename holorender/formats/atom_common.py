@@ -44,14 +44,13 @@ def read_text_bytes(path) -> bytes:
 NOT_TEXT = "is not text (a binary file, or a damaged one?)"
 
 
-def first_non_text(lines) -> tuple[int, int] | None:
-    """``(row, byte)``: the first of ``lines`` (bytes) that is not UTF-8 text and its first
-    byte that is not; None if they all are."""
-    for row, line in enumerate(lines):
-        try:
-            line.decode("utf-8")
-        except UnicodeDecodeError as e:
-            return row, line[e.start]
+def first_non_text(data: bytes) -> tuple[int, int] | None:
+    """``(line, byte)``: the 0-based line of ``data`` with its first byte that is not UTF-8
+    text, and that byte; None if it is all text (one decode, in C)."""
+    try:
+        data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        return data.count(b"\n", 0, e.start), data[e.start]
     return None
 
 
@@ -59,7 +58,7 @@ def not_text_error(path) -> InputError:
     """The one-line error for a text format's file with bytes that are not UTF-8 text,
     naming its first such line."""
     name = os.fspath(path)
-    found = first_non_text(read_text_bytes(name).split(b"\n"))
+    found = first_non_text(read_text_bytes(name))
     if found is None:
         return InputError(f"{name}: bytes that are not text (a binary file, or a damaged "
                           "one?)")

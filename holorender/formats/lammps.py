@@ -24,8 +24,8 @@ frame) read in 0.14-0.18 s plus 0.04 s to import it, where pandas' C parser took
 0.22-0.30 s plus 0.25 s; NumPy's ``fromstring`` took 2.3 s, ``loadtxt`` 2.2 s, orjson over the
 lines made JSON 0.9 s (``benchmarks/bench_science.py`` sets it beside OVITO's
 ``import_file``). Lines Arrow does not read as they are -- runs of spaces, a word among
-numbers, a cut frame -- are read by pandas (by one space, then by runs of whitespace), whose
-errors name what is wrong.
+numbers, a cut frame -- are read by pandas, by runs of whitespace, whose errors name what is
+wrong.
 """
 
 from __future__ import annotations
@@ -242,25 +242,21 @@ def _table(file, start: int, end: int, columns: list[str], count: int, place: _P
         return table
     import pandas as pd
 
-    # one space between words, as LAMMPS writes them, parses twice as fast as runs of
-    # whitespace; any other spacing shows as a ParserError or a column of words ("" where
-    # two spaces meet), and is read again
+    # by runs of whitespace (any spacing; Arrow read the single-spaced lines it could)
     table = None
-    for sep in (" ", r"\s+"):
-        stream = io.BufferedReader(_Range(file, start, end), 1 << 20)
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", pd.errors.ParserWarning)
-            try:
-                parsed = pd.read_csv(stream, sep=sep, header=None, names=columns,
-                                     nrows=count, engine="c", na_filter=False,
-                                     index_col=False,
-                                     dtype={c: str for c in _STRINGS if c in columns})
-            except (pd.errors.ParserError, UnicodeDecodeError):  # (bytes that are not text:
-                continue                                       # named below)
-            except pd.errors.EmptyDataError:
-                break
-        if any(issubclass(w.category, pd.errors.ParserWarning) for w in caught):
-            continue  # more words on the lines than names: pandas would drop the last
+    stream = io.BufferedReader(_Range(file, start, end), 1 << 20)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", pd.errors.ParserWarning)
+        try:
+            parsed = pd.read_csv(stream, sep=r"\s+", header=None, names=columns, nrows=count,
+                                 engine="c", na_filter=False, index_col=False,
+                                 dtype={c: str for c in _STRINGS if c in columns})
+        # (bytes that are not text: named below)
+        except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError):
+            parsed = None
+    # more words on the lines than names (a ParserWarning): pandas would drop the last
+    if parsed is not None and not any(issubclass(w.category, pd.errors.ParserWarning)
+                                      for w in caught):
         table = {c: parsed[c].to_numpy() for c in columns}
         words = [c for c in columns if table[c].dtype.kind == "O" and c not in _WORDS]
         if len(parsed) == count and not words:
@@ -361,8 +357,8 @@ def _shape_error(body: bytes, width: int, count: int, place: _Place,
 
 def _text_error(body: bytes, count: int, place: _Place, body_at: int) -> InputError | None:
     """The first atom line with bytes that are not UTF-8 text (the error path)."""
-    found = first_non_text(body.split(b"\n")[:count])
-    if found is None:
+    found = first_non_text(body)
+    if found is None or found[0] >= count:
         return None
     return place.error(f"byte {found[1]:#04x} {NOT_TEXT}", body_at, found[0])
 
