@@ -1,7 +1,7 @@
 """Bonds by distance at a hundred thousand atoms: ASE's ``neighbor_list`` against holorender's
-k-d tree (:func:`holorender.atoms.bonds.distance_bonds`), the same rule
+k-d tree (:func:`holorender.sources.atoms.bonds.distance_bonds`), the same rule
 (``natural_cutoffs``' covalent radii times ``--tolerance``), and what ball-and-stick makes of
-them (:func:`holorender.atoms.style.to_spheres`).
+them (:func:`holorender.sources.atoms.style.to_spheres`).
 
 The atoms: diamond-cubic silicon, 19 x 19 x 35 cubic cells (101,080 atoms), in its periodic
 cell and, for the open case, the same atoms without one. ASE is run on the periodic cell only
@@ -23,9 +23,9 @@ import numpy as np
 from ase.build import bulk
 from ase.neighborlist import natural_cutoffs, neighbor_list
 
-from holorender.atoms import Atoms
-from holorender.atoms.bonds import distance_bonds
-from holorender.atoms.style import AtomOptions, to_spheres
+from holorender.sources.atoms import Atoms
+from holorender.sources.atoms.bonds import distance_bonds
+from holorender.sources.atoms.style import AtomOptions, to_spheres
 
 
 def timed(call):

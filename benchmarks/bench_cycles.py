@@ -229,7 +229,7 @@ def run_e2e(n: int, width: int, height: int) -> dict:
 
 
 def holorender_settings(width: int, height: int, **changes):
-    from holorender.config import RenderSettings
+    from holorender.core.config import RenderSettings
 
     return RenderSettings(width=width, height=height, max_depth=MAX_DEPTH, lighting="sun",
                           look_from=CAMERA, look_at=(0, 0, 0), azimuth=0.0,
@@ -239,7 +239,7 @@ def holorender_settings(width: int, height: int, **changes):
 def holorender_spheres(n: int):
     import numpy as np
 
-    from holorender.spheres import SphereSet
+    from holorender.core.spheres import SphereSet
 
     centers, radius, colors = scene_spheres(n)
     return SphereSet(centers, np.full(n, radius), colors)

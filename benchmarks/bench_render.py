@@ -99,7 +99,7 @@ def random_spheres(n: int, seed: int):
     """``n`` random spheres as a SphereSet, the same ones for the same ``(n, seed)``."""
     import numpy as np
 
-    from holorender.spheres import SphereSet
+    from holorender.core.spheres import SphereSet
 
     rng = np.random.default_rng(seed)
     centers = rng.uniform(-BOX_HALF, BOX_HALF, (n, 3))
@@ -126,7 +126,7 @@ def run_case(n: int, backend: str, args, spheres=None) -> dict:
     import drjit as dr
     import numpy as np
 
-    from holorender.config import RenderSettings
+    from holorender.core.config import RenderSettings
     from holorender.renderer.passes import Pass, Renderer, pass_size
     from holorender.renderer.variant import resolve_backend, use_variant
 

@@ -26,9 +26,9 @@ import time
 
 import numpy as np
 
+from holorender.core.spheres import SphereSet
 from holorender.formats.ply import read_ply_spheres, write_ply_spheres
 from holorender.formats.scf import HEADER, read_scf, write_scf
-from holorender.spheres import SphereSet
 
 
 def random_scene(n: int, seed: int = 0) -> SphereSet:

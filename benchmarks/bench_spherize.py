@@ -17,9 +17,9 @@ import numpy as np
 import trimesh
 
 from holorender.formats.off import read_off
-from holorender.geometry import primitives as prim
-from holorender.mesh import Mesh
-from holorender.objects import SpherizeOptions, spherize_mesh
+from holorender.sources.geometry import primitives as prim
+from holorender.sources.mesh import Mesh
+from holorender.sources.objects import SpherizeOptions, spherize_mesh
 
 MODELS = Path(__file__).resolve().parents[1] / "scenes"  # the pmp-data meshes (CREDITS.md)
 

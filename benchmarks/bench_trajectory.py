@@ -101,7 +101,7 @@ def flicker(job: dict) -> dict:
     import numpy as np
     from holorender.anim.trajectory import Trajectory, plan_film
     from holorender.app.scene import load_scene
-    from holorender.atoms import AtomFrames, Atoms
+    from holorender.sources.atoms import AtomFrames, Atoms
 
     rng = np.random.default_rng(1)
     n, count = 2000, 6

@@ -58,7 +58,7 @@ def main() -> int:
     from holorender.anim.frames import render_turntable
     from holorender.anim.orbit import Turntable
     from holorender.app.scene import load_scene
-    from holorender.config import RenderSettings
+    from holorender.core.config import RenderSettings
     from holorender.renderer.passes import Renderer, render
 
     spheres = load_scene(args.source).spheres(announce=lambda m: None)

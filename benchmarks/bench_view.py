@@ -8,7 +8,7 @@ Run from the repository root::
 
 For each size N: N random spheres in [-1, 1]^3 of radius 0.6 / cbrt(N), random colors (the
 scene of ``bench_cycles.py``), the ``sun`` lighting, a floor, depth 4. A
-:class:`~holorender.app.view.Viewer` is built and its first frame rendered (the kernels
+:class:`~holorender.view.viewer.Viewer` is built and its first frame rendered (the kernels
 compiled, from an empty kernel cache: *setup*); then, timed, in this process:
 
 * **camera change -> first frame**: an orbit step and the quick frame that follows it (one
@@ -41,8 +41,8 @@ TARGET_FIRST_FRAME_S = 0.2
 def spheres_file(n: int, folder: Path) -> Path:
     import numpy as np
 
+    from holorender.core.spheres import SphereSet
     from holorender.formats import save_spheres
-    from holorender.spheres import SphereSet
 
     rng = np.random.default_rng(0)
     path = folder / f"random_{n}.ply"
@@ -73,8 +73,8 @@ def measure(n: int, args, folder: Path) -> dict:
     import numpy as np
 
     from holorender.app.scene import load_scene
-    from holorender.app.view import Viewer
     from holorender.renderer.passes import Pass
+    from holorender.view.viewer import Viewer
 
     scene = load_scene(spheres_file(n, folder), width=args.width, height=args.height,
                        spp=args.spp, lighting="sun", max_depth=4)

@@ -43,7 +43,7 @@ import holorender as hr  # noqa: E402
 from holorender.app.figure import save_grid  # noqa: E402
 from holorender.app.scene import load_scene  # noqa: E402
 from holorender.app.stills import compare  # noqa: E402
-from holorender.config import preview_layer  # noqa: E402
+from holorender.core.config import preview_layer  # noqa: E402
 from holorender.renderer.film import display_image  # noqa: E402
 from holorender.renderer.passes import Renderer  # noqa: E402
 QUALITIES = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0)

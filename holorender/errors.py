@@ -17,7 +17,7 @@ class InputError(ValueError):
 class OutputError(OSError):
     """A file could not be written (a full disk, a folder removed): one line naming the file
     and the cause, for example ``out.png: cannot write: No space left on device``. Nothing
-    partial is left behind (see :func:`holorender.atomic.atomic_write`). The command line
+    partial is left behind (see :func:`holorender.core.atomic.atomic_write`). The command line
     exits with status 1."""
 
 

@@ -22,7 +22,7 @@ import trimesh
 
 from holorender import SphereSet, save_spheres
 from holorender.formats.tfo import Primitive
-from holorender.objects import SpherizeOptions, spherize_primitives
+from holorender.sources.objects import SpherizeOptions, spherize_primitives
 
 HERE = Path(__file__).parent
 

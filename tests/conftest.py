@@ -8,7 +8,7 @@
 import numpy as np
 import pytest
 
-from holorender.spheres import SphereSet
+from holorender.core.spheres import SphereSet
 
 
 def pytest_configure(config):

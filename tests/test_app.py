@@ -14,7 +14,7 @@ from PIL import Image
 
 import holorender as hr
 from holorender.errors import InputError
-from holorender.pointcloud import Cloud, CloudOptions, to_spheres
+from holorender.sources.pointcloud import Cloud, CloudOptions, to_spheres
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "scenes"

@@ -14,12 +14,16 @@ from PIL import Image
 from scipy.ndimage import binary_erosion, binary_fill_holes
 
 import holorender as hr
-from holorender.app.view import Viewer
 from holorender.cli import main
 from holorender.errors import InputError
 from holorender.formats import read
-from holorender.geometry.normals import corner_normals, triangulate, vertex_normals
 from holorender.renderer.film import read_exr
+from holorender.sources.geometry.normals import (
+    corner_normals,
+    triangulate,
+    vertex_normals,
+)
+from holorender.view.viewer import Viewer
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 CUBE = SCENES / "chamfer-cube.off"

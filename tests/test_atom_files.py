@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 from holorender import formats
-from holorender.atoms import AtomFrames, Atoms
+from holorender.sources.atoms import AtomFrames, Atoms
 from holorender.errors import InputError
-from holorender.atoms.selection import is_hydrogen, is_water, without_hydrogens, without_waters
+from holorender.sources.atoms.selection import (is_hydrogen, is_water, without_hydrogens,
+                                                without_waters)
 from holorender.formats.pdb import read_macromolecule
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"

@@ -19,16 +19,26 @@ from ase.neighborlist import natural_cutoffs, neighbor_list
 
 import holorender as hr
 from holorender.app.scene import ATOM_LOOK
-from holorender.atoms import Atoms
-from holorender.atoms.bonds import CELL_EDGES, bond_spheres, distance_bonds, wrap
-from holorender.atoms.elements import VDW_PER_COVALENT
-from holorender.atoms.style import BALL_SCALE, AtomOptions, material_groups, to_spheres
-from holorender.colors import srgb_to_linear
+from holorender.core.colors import srgb_to_linear
+from holorender.core.spheres import MATERIAL_PRESETS
 from holorender.errors import InputError
-from holorender.geometry.primitives import frame_sphere_count, line_sphere_count
-from holorender.material_groups import MaterialGroup, apply_groups, read_groups
 from holorender.renderer.passes import RenderResult
-from holorender.spheres import MATERIAL_PRESETS
+from holorender.sources.atoms import Atoms
+from holorender.sources.atoms.bonds import (
+    CELL_EDGES,
+    bond_spheres,
+    distance_bonds,
+    wrap,
+)
+from holorender.sources.atoms.elements import VDW_PER_COVALENT
+from holorender.sources.atoms.style import (
+    BALL_SCALE,
+    AtomOptions,
+    material_groups,
+    to_spheres,
+)
+from holorender.sources.geometry.primitives import frame_sphere_count, line_sphere_count
+from holorender.sources.material_groups import MaterialGroup, apply_groups, read_groups
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -473,7 +483,7 @@ def test_the_spherize_command_takes_atom_flags(tmp_path):
 
 
 def test_a_saved_view_keeps_the_atom_options(tmp_path):
-    from holorender.app.view import Viewer
+    from holorender.view.viewer import Viewer
 
     scene = hr.load_scene(ROOT / "scenes" / "1yjp.cif", width=32, height=24, spp=1,
                           atom_style="ball-and-stick", hide="water", atom_colors="O=0,0,1",

@@ -16,11 +16,11 @@ from PIL import Image
 import holorender as hr
 from holorender.anim.orbit import Turntable, frame_seed
 from holorender.cli import main
-from holorender.config import STANDARD_VIEWS, RenderSettings
+from holorender.core.config import STANDARD_VIEWS, RenderSettings
+from holorender.core.spheres import SphereSet
 from holorender.errors import InputError
 from holorender.renderer.camera import camera_pose, standard_direction
 from holorender.renderer.passes import Renderer
-from holorender.spheres import SphereSet
 
 RED, GREEN, BLUE, WHITE = (0.9, 0.05, 0.05), (0.05, 0.9, 0.05), (0.05, 0.05, 0.9), (0.5,) * 3
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from holorender import atomic
+from holorender.core import atomic
 from holorender.app import stills
 from holorender.cli import main
 

@@ -21,14 +21,14 @@ from PIL import Image
 
 distributed = pytest.importorskip("distributed")
 
-from holorender import cluster  # noqa: E402
+from holorender.app import cluster  # noqa: E402
 from holorender.anim.frames import frame_is_complete, frames_on_disk, render_turntable  # noqa: E402
 from holorender.app.stills import render_batch  # noqa: E402
 from holorender.cli import main  # noqa: E402
-from holorender.config import RenderSettings  # noqa: E402
+from holorender.core.config import RenderSettings  # noqa: E402
+from holorender.core.spheres import SphereSet  # noqa: E402
 from holorender.formats import load_spheres as read_spheres  # noqa: E402
 from holorender.renderer import passes  # noqa: E402
-from holorender.spheres import SphereSet  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 PALM = ROOT / "scenes" / "palm.scf"

@@ -23,7 +23,7 @@ from cryptography.hazmat.primitives.asymmetric import ec  # noqa: E402
 from cryptography.x509.oid import ExtendedKeyUsageOID, NameOID  # noqa: E402
 from distributed.security import Security  # noqa: E402
 
-from holorender import cluster  # noqa: E402
+from holorender.app import cluster  # noqa: E402
 from holorender.app.stills import render_batch  # noqa: E402
 from holorender.app.turntable import turntable  # noqa: E402
 from holorender.cli import main  # noqa: E402
@@ -149,7 +149,7 @@ def test_frames_and_a_batch_through_tls_from_python_are_the_local_ones(tls_clust
 def test_a_client_without_the_certificates_is_refused_in_one_line(tls_cluster, tmp_path):
     # a command of its own: its stderr is all the user sees (the scheduler's log is here)
     plain = tls_cluster.scheduler_address.replace("tls://", "tcp://")
-    code = ("import sys; from holorender import cluster; from holorender.cli import main; "
+    code = ("import sys; from holorender.app import cluster; from holorender.cli import main; "
             "cluster.CONNECT_TIMEOUT = 5.0; sys.exit(main(%r))"
             % ["render", str(PALM), "-o", str(tmp_path / "a.png"), *TINY, "--scheduler", plain])
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

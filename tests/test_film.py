@@ -5,7 +5,7 @@ import OpenEXR
 import pytest
 from PIL import Image
 
-from holorender.colors import linear_to_srgb, srgb_to_linear
+from holorender.core.colors import linear_to_srgb, srgb_to_linear
 from holorender.errors import InputError, OutputError
 from holorender.renderer.film import (check_output_path, composite_background, read_exr,
                                       save_image, to_srgb8)

@@ -5,14 +5,14 @@ import os
 import numpy as np
 import pytest
 
-from holorender.atomic import atomic_write
+from holorender.core.atomic import atomic_write
+from holorender.core.spheres import SphereSet
 from holorender.errors import InputError, OutputError
 from holorender.formats import base, load_spheres, save_spheres
 from holorender.formats import scf as scf_module
 from holorender.formats.base import format_rows
 from holorender.formats.ply import read_ply_spheres, write_ply_spheres
 from holorender.formats.scf import read_scf, write_scf
-from holorender.spheres import SphereSet
 
 
 def random_spheres(n=50, seed=0):

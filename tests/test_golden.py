@@ -12,10 +12,10 @@ import pytest
 
 from holorender import golden
 from holorender.cli import main
+from holorender.core.spheres import SphereSet
 from holorender.errors import InputError
 from holorender.formats import save_spheres as write_spheres
 from holorender.renderer.film import read_exr, save_image
-from holorender.spheres import SphereSet
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -9,10 +9,10 @@ import pytest
 
 import holorender as hr
 from holorender.cli import main
+from holorender.core.spheres import MATERIAL_PRESETS
 from holorender.errors import InputError
 from holorender.formats.ply import read_ply_spheres, write_ply_spheres
 from holorender.formats.scf import HEADER, read_scf, write_scf
-from holorender.spheres import MATERIAL_PRESETS
 
 ARRAYS = ("emission", "roughness", "metallic", "transmission", "opacity", "material")
 

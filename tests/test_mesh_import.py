@@ -12,11 +12,11 @@ from holorender import formats
 from holorender.formats.iof import read_iof, write_iof
 from holorender.formats.ply import ply_kind, write_ply_spheres
 from holorender.formats.off import read_off
-from holorender.geometry.normals import (face_normals, polygon_normals, triangulate,
+from holorender.sources.geometry.normals import (face_normals, polygon_normals, triangulate,
                                          vertex_normals)
-from holorender.geometry.normals import smooth_triangles
-from holorender.mesh import Mesh
-from holorender.spheres import SphereSet
+from holorender.sources.geometry.normals import smooth_triangles
+from holorender.sources.mesh import Mesh
+from holorender.core.spheres import SphereSet
 
 
 def read_mesh(path) -> Mesh:

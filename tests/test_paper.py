@@ -10,11 +10,11 @@ from PIL import Image
 
 from holorender.app.figure import common_frame, save_grid, tile
 from holorender.app.stills import figure
-from holorender.config import RenderSettings
+from holorender.core.config import RenderSettings
+from holorender.core.spheres import SphereSet
 from holorender.errors import InputError
 from holorender.formats import save_spheres
 from holorender.renderer.passes import catcher_alpha, render
-from holorender.spheres import SphereSet
 
 LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 RED = [0.8, 0.1, 0.1]

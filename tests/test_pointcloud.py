@@ -1,15 +1,16 @@
 """Point clouds as sphere sets: the readers (holorender.formats), sizing/placement and
-coloring (holorender.pointcloud), and a scene file's [cloud] table."""
+coloring (holorender.sources.pointcloud), and a scene file's [cloud] table."""
 
 import numpy as np
 import pytest
 
-from holorender import formats, pointcloud
+from holorender import formats
+from holorender.sources import pointcloud
 from holorender.app.scene import Overrides, load_scene
-from holorender.colors import srgb_to_linear
+from holorender.core.colors import srgb_to_linear
 from holorender.errors import InputError
 from holorender.formats.ply import read_ply_cloud
-from holorender.pointcloud import Cloud, CloudOptions, to_spheres
+from holorender.sources.pointcloud import Cloud, CloudOptions, to_spheres
 
 
 def load_cloud(path):

@@ -1,5 +1,5 @@
-"""Primitives built of spheres (holorender.geometry.primitives) and per-sphere Phong shading
-(holorender.shading)."""
+"""Primitives built of spheres (holorender.sources.geometry.primitives) and per-sphere Phong shading
+(holorender.sources.shading)."""
 
 import math
 import time
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from holorender.errors import InputError
-from holorender.geometry import primitives as P
-from holorender.geometry.surface_fill import surface_sphere_count
-from holorender import shading as S
+from holorender.sources.geometry import primitives as P
+from holorender.sources.geometry.surface_fill import surface_sphere_count
+from holorender.sources import shading as S
 
 
 def seg_distance(p, a, b):

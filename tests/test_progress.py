@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from holorender.progress import PassProgress, stop_after_pass
+from holorender.core.progress import PassProgress, stop_after_pass
 
 
 def wait_for(condition, seconds=2.0):

@@ -18,12 +18,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from holorender.config import MATERIALS, RenderSettings
+from holorender.core.config import MATERIALS, RenderSettings
 from holorender.errors import InputError
 from holorender.renderer import passes, variant
 from holorender.renderer.passes import render
 from holorender.renderer.variant import resolve_backend
-from holorender.spheres import SphereSet
+from holorender.core.spheres import SphereSet
 
 
 REPO = Path(__file__).resolve().parents[1]
@@ -551,9 +551,9 @@ def old_libllvm():
 
 SUBPROCESS_RENDER = """
 import json
-from holorender.config import RenderSettings
+from holorender.core.config import RenderSettings
 from holorender.renderer.passes import render
-from holorender.spheres import SphereSet
+from holorender.core.spheres import SphereSet
 r = render(SphereSet([[0, 0, 0]], [1.0], [[0.8, 0.2, 0.2]]),
            RenderSettings(width=16, height=12, spp=2, backend="fast"), progress=False)
 print(json.dumps({"backend": r.backend, "mean": float(r.rgb.mean()), "spp": r.spp}))

@@ -18,13 +18,13 @@ from scipy.ndimage import maximum_filter, median_filter, minimum_filter
 from holorender.app.scene import load_scene
 from holorender.app.stills import render as render_scene
 from holorender.cli import main
-from holorender.config import RenderSettings
+from holorender.core.config import RenderSettings
+from holorender.core.spheres import SphereSet
 from holorender.formats import load_spheres
 from holorender.renderer import lights, passes, splitting
 from holorender.renderer.film import read_exr, to_srgb8
 from holorender.renderer.passes import Pass, Renderer, render
 from holorender.renderer.variant import use_variant
-from holorender.spheres import SphereSet
 
 LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 SCENES = Path(__file__).resolve().parents[1] / "scenes"

@@ -1,4 +1,4 @@
-"""Objects into spheres: holorender.objects, the API's spherize and the CLI around them.
+"""Objects into spheres: holorender.sources.objects, the API's spherize and the CLI around them.
 
 The primitives and the shading model have their own tests (tests/test_primitives.py); here
 they are checked only as the spherizer puts them together: counts, positions, radii,
@@ -20,19 +20,19 @@ from PIL import Image
 import holorender as hr
 from holorender.app.scene import convert, spherize
 from holorender.cli import main
-from holorender.colors import srgb_to_linear
+from holorender.core.colors import srgb_to_linear
 from holorender.errors import InputError
 from holorender.formats import load_spheres as read_spheres
 from holorender.formats.iof import read_iof
 from holorender.formats.off import read_off
 from holorender.formats.tfo import read_tfo
-from holorender.geometry import primitives as prim
-from holorender.geometry.normals import smooth_triangles
-from holorender.geometry.surface_fill import surface_sphere_count
-from holorender.mesh import Mesh
-from holorender.objects import SpherizeOptions, spherize_mesh, spherize_primitives, \
+from holorender.sources.geometry import primitives as prim
+from holorender.sources.geometry.normals import smooth_triangles
+from holorender.sources.geometry.surface_fill import surface_sphere_count
+from holorender.sources.mesh import Mesh
+from holorender.sources.objects import SpherizeOptions, spherize_mesh, spherize_primitives, \
     spherize_triangles
-from holorender.shading import PhongParams
+from holorender.sources.shading import PhongParams
 
 
 def load_source(path, options: SpherizeOptions | None = None, announce=None):

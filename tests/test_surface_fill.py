@@ -16,10 +16,13 @@ from scipy.spatial import Delaunay, cKDTree
 
 from holorender.errors import InputError
 from holorender.formats.off import read_off
-from holorender.geometry import primitives as prim
-from holorender.geometry.normals import triangulate
-from holorender.geometry.surface_fill import surface_sphere_count, surface_spheres
-from holorender.objects import AUTO_RADIUS_FRACTION
+from holorender.sources.geometry import primitives as prim
+from holorender.sources.geometry.normals import triangulate
+from holorender.sources.geometry.surface_fill import (
+    surface_sphere_count,
+    surface_spheres,
+)
+from holorender.sources.objects import AUTO_RADIUS_FRACTION
 
 MODELS = Path(__file__).resolve().parents[2] / "shared" / "models"
 if not MODELS.is_dir():

@@ -24,10 +24,10 @@ from holorender.anim.frames import frames_on_disk, plan_run
 from holorender.anim.trajectory import Trajectory, plan_film
 from holorender.app.film import FilmJob, animate
 from holorender.app.scene import load_scene
-from holorender.atoms import AtomFrames, Atoms
 from holorender.cli import main
 from holorender.errors import InputError
 from holorender.formats.md import read_trajectory
+from holorender.sources.atoms import AtomFrames, Atoms
 
 ROOT = Path(__file__).resolve().parents[1]
 LJ = ROOT / "scenes" / "lj.dump"
@@ -238,7 +238,7 @@ def test_a_killed_run_resumes_where_it_stopped(tmp_path):
 # --------------------------------------------------------------------------- the cluster
 def test_a_worker_lost_mid_film_still_gives_every_frame_once(tmp_path):
     distributed = pytest.importorskip("distributed")
-    from holorender import cluster
+    from holorender.app import cluster
 
     scene = carbon_scene()
     frames = scene.frames()

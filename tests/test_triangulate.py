@@ -4,8 +4,8 @@ with the per-polygon ear clipper it replaced (kept below as the reference)."""
 import numpy as np
 import pytest
 
-from holorender.geometry.normals import _ear_clip, _project, polygon_normals, triangulate
-from holorender.mesh import Mesh
+from holorender.sources.geometry.normals import _ear_clip, _project, polygon_normals, triangulate
+from holorender.sources.mesh import Mesh
 
 
 # ------------------------------------------------ reference: the former per-polygon clipper
@@ -203,7 +203,7 @@ def test_ear_clip_in_blocks_equals_one_block(monkeypatch):
     group = np.array(polygons)
     pts = _project(group, np.array([newell(p) for p in group]))
     whole = _ear_clip(pts)
-    monkeypatch.setattr("holorender.geometry.normals._EAR_BLOCK", 7 * 64)
+    monkeypatch.setattr("holorender.sources.geometry.normals._EAR_BLOCK", 7 * 64)
     assert np.array_equal(_ear_clip(pts), whole)
 
 

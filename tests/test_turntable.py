@@ -20,9 +20,9 @@ from holorender.anim.orbit import Turntable, frame_seed, orbit_angles
 from holorender.anim.video import write_video
 from holorender.app.turntable import turntable, video
 from holorender.cli import main
-from holorender.config import RenderSettings
+from holorender.core.config import RenderSettings
 from holorender.errors import InputError
-from holorender.progress import StopRequest
+from holorender.core.progress import StopRequest
 
 ROOT = Path(__file__).resolve().parents[1]
 PALM = ROOT / "scenes" / "palm.scf"

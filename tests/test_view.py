@@ -37,13 +37,13 @@ import pytest
 from PIL import Image
 
 from holorender.app.scene import load_scene
-from holorender.app.view import Viewer
 from holorender.cli import main
 from holorender.errors import InputError
 from holorender.formats import save_spheres
 from holorender.renderer.film import read_exr
 from holorender.view import server as view_server
 from holorender.view.server import ViewServer, listen
+from holorender.view.viewer import Viewer
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",

@@ -12,11 +12,11 @@ from pathlib import Path
 
 from PIL import Image
 
-from ..atomic import atomic_write
+from ..core.atomic import atomic_write
+from ..core.progress import STOP_FRAME_NOTICE, FrameProgress, stop_after_pass
+from ..core.spheres import SphereSet
 from ..errors import InputError
-from ..progress import STOP_FRAME_NOTICE, FrameProgress, stop_after_pass
 from ..renderer.film import read_exr
-from ..spheres import SphereSet
 from .orbit import Turntable
 
 FRAME_TYPES = ("png", "exr")

@@ -22,7 +22,7 @@ import numpy as np
 from ..errors import InputError
 from ..renderer.camera import camera_pose
 from ..renderer.passes import RenderResult, Renderer
-from ..spheres import SphereSet
+from ..core.spheres import SphereSet
 
 
 def orbit_angles(start: float, degrees: float, frames: int) -> np.ndarray:

@@ -38,12 +38,12 @@ from dataclasses import dataclass
 import numpy as np
 from tqdm import tqdm
 
-from ..atoms.bonds import wrap
-from ..atoms.style import spacing_radius
-from ..atoms.frames import AtomFrames, Atoms
+from ..sources.atoms.bonds import wrap
+from ..sources.atoms.style import spacing_radius
+from ..sources.atoms.frames import AtomFrames, Atoms
 from ..errors import InputError
 from ..renderer.scene import to_y_up
-from ..spheres import SphereSet
+from ..core.spheres import SphereSet
 from .orbit import Turntable, frame_seed
 
 FRAME_ON = ("all", "first")
@@ -59,7 +59,7 @@ class FilmPlan:
     the colormapped property's ``(lo, hi)`` over the film, or None; ``counts``: the fewest
     and most atoms in a frame (None: not looked at, ``frame_on="first"``); ``spheres``:
     how many spheres the first frame has; ``atom_radius``: the radius of particles sized
-    by their spacing, fixed at the first frame's (:func:`~holorender.atoms.style.
+    by their spacing, fixed at the first frame's (:func:`~holorender.sources.atoms.style.
     spacing_radius`), or None.
     """
     indices: tuple[int, ...]
@@ -80,7 +80,7 @@ def sorted_by_id(atoms: Atoms) -> Atoms:
 
 def _colormapped(scene, atoms: Atoms) -> str | None:
     """The property ``scene``'s atoms are colored by through a colormap, if any, without a
-    range given (the rules of :func:`~holorender.atoms.style.to_spheres`)."""
+    range given (the rules of :func:`~holorender.sources.atoms.style.to_spheres`)."""
     by = scene.atoms.atom_color_by
     if scene.atoms.atom_color_range is not None or by in ("element", "type") \
             or by in atoms.labels or by not in atoms.properties:
@@ -173,7 +173,7 @@ class Trajectory:
     so the lights keep their place to the camera. ``seeds``: ``same`` (every frame the same
     samples per pixel), ``fresh`` (each frame its own, as turntables), ``auto`` (same unless
     the camera orbits; see the module). ``frames``: the scene's
-    :class:`~holorender.atoms.frames.AtomFrames`, if already open.
+    :class:`~holorender.sources.atoms.frames.AtomFrames`, if already open.
 
     ``builds``: how many times a scene was built (1 while the spheres only move);
     ``setup_seconds``: the first build.

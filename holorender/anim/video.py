@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from ..atomic import atomic_path
-from ..config import Number, checked
+from ..core.atomic import atomic_path
+from ..core.config import Number, checked
 from ..errors import InputError
 from ..renderer.film import composite_background, read_exr, to_srgb8
 

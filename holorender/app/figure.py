@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from ..atomic import atomic_write
+from ..core.atomic import atomic_write
 from ..renderer.film import read_exr, to_srgb8, unpremultiply
-from ..spheres import SphereSet
+from ..core.spheres import SphereSet
 
 WHITE = (255, 255, 255)
 LABEL_GAP = 4  # pixels between a tile and its label

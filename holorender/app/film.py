@@ -17,12 +17,12 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from .. import cluster
+from . import cluster
 from ..anim.frames import FRAME_TYPES, TurntableRun, parse_frames_range, plan_run, \
     render_frames
 from ..anim.trajectory import FRAME_ON, SEEDS, FilmPlan, Trajectory, plan_film
 from ..anim.video import DEFAULT_FPS, check_fps, check_video_path
-from ..config import Number, checked, plain
+from ..core.config import Number, checked, plain
 from ..errors import InputError
 from .scene import Overrides, Scene, load_scene
 from .turntable import frames_folder, video_of_frames

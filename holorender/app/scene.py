@@ -26,22 +26,22 @@ from pathlib import Path
 from typing import Callable, Mapping
 
 from .. import formats
-from ..atoms.bonds import Bonds
-from ..atoms.frames import AtomFrames, Atoms
-from ..atoms.style import AtomOptions, material_groups as atom_groups
-from ..atoms.style import spheres_and_bonds
-from ..config import RenderSettings, SceneFile, plain, preview_layer, read_scene_file
+from ..sources.atoms.bonds import Bonds
+from ..sources.atoms.frames import AtomFrames, Atoms
+from ..sources.atoms.style import AtomOptions, material_groups as atom_groups
+from ..sources.atoms.style import spheres_and_bonds
+from ..core.config import RenderSettings, SceneFile, plain, preview_layer, read_scene_file
 from ..errors import InputError
-from ..geometry.normals import smooth_triangles
-from ..material_groups import Labels, MaterialGroup, apply_groups, read_groups
+from ..sources.geometry.normals import smooth_triangles
+from ..sources.material_groups import Labels, MaterialGroup, apply_groups, read_groups
 from ..formats.iof import write_iof
 from ..formats.md import read_trajectory
-from ..objects import SpherizeOptions, Surface
-from ..objects import spherize as spherize_object
-from ..objects import resolved_shading
-from ..objects import surface as object_surface
-from ..pointcloud import CloudOptions, sized_by_spacing, to_spheres
-from ..spheres import SphereSet
+from ..sources.objects import SpherizeOptions, Surface
+from ..sources.objects import spherize as spherize_object
+from ..sources.objects import resolved_shading
+from ..sources.objects import surface as object_surface
+from ..sources.pointcloud import CloudOptions, sized_by_spacing, to_spheres
+from ..core.spheres import SphereSet
 
 BATCH = re.compile(r"^(.*)\[(\d+)\]$")  # "clouds.npy[2]": the third cloud of a batch
 OPTION_GROUPS = (RenderSettings, SpherizeOptions, CloudOptions, AtomOptions)
@@ -85,16 +85,16 @@ class Scene:
 
     Attributes:
         source: the file that holds the spheres, objects or point cloud.
-        settings: the :class:`~holorender.config.RenderSettings`.
-        spherize: the :class:`~holorender.objects.SpherizeOptions` for objects.
-        cloud: the :class:`~holorender.pointcloud.CloudOptions` for point clouds.
-        atoms: the :class:`~holorender.atoms.style.AtomOptions` for molecules, crystals
+        settings: the :class:`~holorender.core.config.RenderSettings`.
+        spherize: the :class:`~holorender.sources.objects.SpherizeOptions` for objects.
+        cloud: the :class:`~holorender.sources.pointcloud.CloudOptions` for point clouds.
+        atoms: the :class:`~holorender.sources.atoms.style.AtomOptions` for molecules, crystals
             and simulations (``frame``: which of a file's frames).
         index: which cloud of a batch file (``clouds.npy[2]``), or None.
         given: the source as given (``scenes/palm.toml``, ``clouds.npy[2]``), for messages.
         file: the scene file read, if there was one.
         materials: the scene file's ``[[materials]]`` groups
-            (:mod:`~holorender.material_groups`).
+            (:mod:`~holorender.sources.material_groups`).
     """
     source: Path
     settings: RenderSettings
@@ -131,8 +131,8 @@ class Scene:
                       bonds: Bonds | None = None) -> tuple[SphereSet, Bonds]:
         """``(spheres, bonds)``: the spheres of ``atoms`` (a frame of this scene's source)
         as :meth:`load` makes them, with the ``[[materials]]`` groups, and the
-        :class:`~holorender.atoms.bonds.Bonds` drawn (``bonds``: draw these, see
-        :func:`~holorender.atoms.style.spheres_and_bonds`)."""
+        :class:`~holorender.sources.atoms.bonds.Bonds` drawn (``bonds``: draw these, see
+        :func:`~holorender.sources.atoms.style.spheres_and_bonds`)."""
         spheres, labels, bonds = spheres_and_bonds(atoms, self.atoms, announce, bonds)
         return self._grouped(spheres, labels, announce), bonds
 
@@ -277,7 +277,7 @@ def load_spheres(path, **options) -> SphereSet:
     """The spheres of a sphere file (``.scf``, a ``.ply`` of spheres), or of one frame of a
     molecule, crystal or simulation file under the atom ``options`` (``frame``: which,
     the first by default; ``atom_style``, ``hide``, ... see
-    :class:`~holorender.atoms.style.AtomOptions`)::
+    :class:`~holorender.sources.atoms.style.AtomOptions`)::
 
         spheres = load_spheres("scenes/4e43.pdb.gz", frame=0, hide="water")
 
@@ -294,7 +294,7 @@ def load_spheres(path, **options) -> SphereSet:
 
 def preview(source, overrides: Overrides | Mapping | None = None, **values) -> Scene:
     """:func:`load_scene` with the preview's changes (a quick look: see
-    :func:`~holorender.config.preview_layer`) under the overrides."""
+    :func:`~holorender.core.config.preview_layer`) under the overrides."""
     return load_scene(source, overrides, profile=preview_layer, **values)
 
 
@@ -318,7 +318,7 @@ def spherize(source, announce=None, overrides: Overrides | Mapping | None = None
              **options) -> SphereSet:
     """The spheres of an object file (a mesh, ``.iof`` or ``.tfo``), or of a sphere file or
     point cloud as they are, under the spherize ``options`` (``quality``, ``radius``,
-    ``fill``, ``shading``, ... see :class:`~holorender.objects.SpherizeOptions`; over
+    ``fill``, ``shading``, ... see :class:`~holorender.sources.objects.SpherizeOptions`; over
     ``overrides``). ``auto`` shading is the thesis' Phong here: the colors of a sphere file
     are its image::
 

@@ -22,13 +22,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Mapping
 
-from .. import cluster
-from ..config import RenderSettings, preview_layer
+from ..core.config import RenderSettings, preview_layer
+from ..core.spheres import SphereSet
 from ..errors import InputError, to_stderr
 from ..renderer.film import IMAGE_TYPES, check_output_path, display_image
 from ..renderer.passes import RenderResult
 from ..renderer.passes import render as render_spheres
-from ..spheres import SphereSet
+from . import cluster
 from .figure import common_frame, grid_tile, save_grid, share_radius
 from .scene import Overrides, Scene, expand, load_scene
 
@@ -40,15 +40,15 @@ def render(scene, settings: RenderSettings | None = None, *, progress: bool | No
            tls: cluster.TLS | None = None, **overrides) -> RenderResult:
     """Path-trace a scene: a :class:`~holorender.app.scene.Scene`, a source file (loaded
     with :func:`~holorender.app.scene.load_scene` and ``overrides``), or a
-    :class:`~holorender.spheres.SphereSet` (with ``settings``, default
-    :class:`~holorender.config.RenderSettings`). ``overrides`` of a Scene or SphereSet are
+    :class:`~holorender.core.spheres.SphereSet` (with ``settings``, default
+    :class:`~holorender.core.config.RenderSettings`). ``overrides`` of a Scene or SphereSet are
     render settings.
 
     ``aovs``: the result carries the albedo, normal and depth layers that an EXR stores (up
     to 7 % of a sample's time on the fast path; the reference path renders them in a pass of their
     own). ``progress``: None shows a bar on a terminal, False nothing. ``scheduler``
     (``tcp://host:8786``, or ``tls://host:8786`` with ``tls``, a
-    :class:`~holorender.cluster.TLS` of the CA, certificate and key files): the workers of
+    :class:`~holorender.app.cluster.TLS` of the CA, certificate and key files): the workers of
     that Dask cluster trace the passes, the same image.
     See :func:`holorender.renderer.passes.render` for Ctrl-C and the notices.
     """

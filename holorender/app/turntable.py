@@ -12,11 +12,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .. import cluster
+from . import cluster
 from ..anim.frames import FRAME_TYPES, TurntableRun, frame_name, frames_on_disk, \
     ordered_frames, parse_frames_range, render_turntable
 from ..anim.video import DEFAULT_FPS, check_fps, check_video_path, write_video
-from ..config import Number, Whole, checked
+from ..core.config import Number, Whole, checked
 from ..errors import InputError
 from .scene import Overrides, Scene, load_scene
 
@@ -50,7 +50,7 @@ def turntable(scene, out_dir, *, frames: int = 120, degrees: float = 360.0, spin
     ``degrees`` in ``frames`` steps. ``frames_range``: a ``range`` or ``"A:B"`` (a Python
     slice) of the frames to render now; ``resume``: keep the frames already complete in
     ``out_dir``. ``scheduler``: render the frames on the Dask cluster there (written here);
-    ``tls``: the :class:`~holorender.cluster.TLS` files of a ``tls://`` scheduler.
+    ``tls``: the :class:`~holorender.app.cluster.TLS` files of a ``tls://`` scheduler.
     Returns the :class:`~holorender.anim.frames.TurntableRun`; Ctrl-C ends the run after
     the current frame (``interrupted``), a second at once (KeyboardInterrupt, every finished
     frame kept). The video needs every frame of the orbit on disk: :class:`InputError`

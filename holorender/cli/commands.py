@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import cluster
-from .. import golden as golden_checks
+from ..app import cluster
+from ..app import golden as golden_checks
 from ..anim.frames import frames_on_disk, parse_frames_range
 from ..app.film import animate as render_film
 from ..app.scene import Overrides, convert as convert_mesh, load_scene
@@ -25,11 +25,11 @@ from ..app.stills import compare as compare_mesh
 from ..app.stills import render_batch
 from ..app.turntable import turntable as render_turntable
 from ..app.turntable import video as write_video
-from ..app.view import Viewer
-from ..atoms.style import AtomOptions
+from ..view.viewer import Viewer
+from ..sources.atoms.style import AtomOptions
 from ..errors import InputError, to_stderr
 from ..formats import SPHERE_WRITERS, save_spheres
-from ..objects import SpherizeOptions
+from ..sources.objects import SpherizeOptions
 from ..view.security import OutputFolder
 from .parser import SCENE_OPTIONS, flag
 
@@ -54,7 +54,7 @@ def progress(args):
 
 def tls(args) -> cluster.TLS | None:
     """The ``--tls-*`` files given, None if none is (checked with ``--scheduler`` by the
-    API: :func:`holorender.cluster.check_scheduler`)."""
+    API: :func:`holorender.app.cluster.check_scheduler`)."""
     files = (args.tls_ca_file, args.tls_cert, args.tls_key)
     return None if all(f is None for f in files) else cluster.TLS(*files)
 

@@ -1,7 +1,7 @@
 """The ``holorender`` command's flags: every subcommand, with an example in its ``--help``.
 
 The flags of the settings -- render settings, spherizing, point clouds, atoms -- are made from the
-option classes' fields (:mod:`holorender.config`): their help text and default come from
+option classes' fields (:mod:`holorender.core.config`): their help text and default come from
 there, and so does the check of a flag's text, so ``--spp 0`` and ``--spp high`` are refused
 as ``--spp: must be a whole number >= 1, got ...``. Any error in the command line is one line
 and a hint to ``--help`` (:class:`UsageError`).
@@ -16,14 +16,14 @@ import textwrap
 from .. import __version__
 from ..anim.frames import FRAME_TYPES
 from ..anim.video import DEFAULT_FPS, FPS
-from ..atoms.style import AtomOptions
+from ..sources.atoms.style import AtomOptions
 from ..app.stills import FORMATS
 from ..anim.trajectory import FRAME_ON, SEEDS
 from ..app.film import ORBIT
 from ..app.turntable import DEGREES, FRAMES
-from ..config import Boolean, Choice, Invalid, Number, Optional, RenderSettings, Whole
-from ..objects import SpherizeOptions
-from ..pointcloud import CloudOptions
+from ..core.config import Boolean, Choice, Invalid, Number, Optional, RenderSettings, Whole
+from ..sources.objects import SpherizeOptions
+from ..sources.pointcloud import CloudOptions
 from ..view.security import TOKEN, TOKEN_RULE
 
 GROUP_TITLES = {

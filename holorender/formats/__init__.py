@@ -30,12 +30,12 @@ extension                  holds         reader
                                          ``x.POSCAR``)
 =========================  ============  ===============================================
 
-:func:`read` gives ``(kind, data)``: ``"spheres"`` a :class:`~holorender.spheres.SphereSet`,
-``"mesh"`` a :class:`~holorender.mesh.Mesh`, ``"primitives"`` a list of
+:func:`read` gives ``(kind, data)``: ``"spheres"`` a :class:`~holorender.core.spheres.SphereSet`,
+``"mesh"`` a :class:`~holorender.sources.mesh.Mesh`, ``"primitives"`` a list of
 :class:`~.tfo.Primitive`, ``"triangles"`` ``(vertices, normals)`` arrays ``(T, 3, 3)``,
-``"clouds"`` a list of :class:`~holorender.pointcloud.Cloud`, ``"atoms"`` an
-:class:`~holorender.atoms.AtomFrames` (frames of :class:`~holorender.atoms.Atoms`, each read
-when asked for). Which reader a file gets is told by :func:`format_of` from its name (a
+``"clouds"`` a list of :class:`~holorender.sources.pointcloud.Cloud`, ``"atoms"`` an
+:class:`~holorender.sources.atoms.AtomFrames` (frames of
+:class:`~holorender.sources.atoms.Atoms`, each read when asked for). Which reader a file gets is told by :func:`format_of` from its name (a
 ``.gz`` ending counts with the extension before it; ``POSCAR`` and ``CONTCAR`` have none)
 and, for ``.ply``, ``.xyz`` and ``.cif``, from its first bytes. Sphere files are written by
 :func:`save_spheres` (``.scf`` or binary ``.ply``). Nothing here needs the renderer.
@@ -50,7 +50,7 @@ from pathlib import Path
 from typing import Callable
 
 from ..errors import InputError
-from ..spheres import SphereSet
+from ..core.spheres import SphereSet
 from .iof import read_iof
 from .las import read_las
 from .npy import read_numpy

@@ -33,8 +33,8 @@ import warnings
 
 import numpy as np
 
-from ..atoms import AtomFrames, Atoms
 from ..errors import InputError
+from ..sources.atoms import AtomFrames, Atoms
 from .atom_common import check_positions, head, library_error, normal_case
 from .base import read_bytes, read_error
 

@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 import orjson
 
+from ..core.spheres import PER_SPHERE, SphereSet
 from ..errors import InputError
-from ..spheres import PER_SPHERE, SphereSet
 
 ROWS_PER_CHUNK = 1 << 18  # rows formatted at a time: bounded memory, one C call each
 

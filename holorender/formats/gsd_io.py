@@ -16,8 +16,8 @@ import os
 
 import numpy as np
 
-from ..atoms import AtomFrames, Atoms
 from ..errors import InputError
+from ..sources.atoms import AtomFrames, Atoms
 from .atom_common import check_positions, head, library_error
 
 _PROPERTIES = ("mass", "charge", "body")

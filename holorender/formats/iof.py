@@ -12,7 +12,7 @@ import os
 
 import numpy as np
 
-from ..atomic import atomic_write
+from ..core.atomic import atomic_write
 from ..errors import InputError, located
 from .base import format_rows, read_bytes
 from .off import _Tokens

@@ -37,9 +37,9 @@ import warnings
 
 import numpy as np
 
-from ..atoms import AtomFrames, Atoms
-from ..atoms.elements import arrow_values
 from ..errors import InputError
+from ..sources.atoms import AtomFrames, Atoms
+from ..sources.atoms.elements import arrow_values
 from .atom_common import NOT_TEXT, first_non_text, normal_case
 from .base import read_error
 

@@ -7,9 +7,9 @@ import re
 
 import numpy as np
 
-from ..colors import srgb_to_linear
+from ..core.colors import srgb_to_linear
 from ..errors import InputError
-from ..pointcloud import Cloud
+from ..sources.pointcloud import Cloud
 from .base import read_error
 from .points import check_finite, float32_or_none
 

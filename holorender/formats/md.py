@@ -17,8 +17,8 @@ import warnings
 
 import numpy as np
 
-from ..atoms import AtomFrames, Atoms
 from ..errors import InputError
+from ..sources.atoms import AtomFrames, Atoms
 from .atom_common import normal_case
 from .base import read_error
 

@@ -8,7 +8,7 @@ import zipfile
 import numpy as np
 
 from ..errors import InputError
-from ..pointcloud import Cloud
+from ..sources.pointcloud import Cloud
 from .base import read_error
 from .points import check_finite, float32_or_none, number_colors
 

@@ -1,4 +1,5 @@
-"""Geomview OFF meshes, ASCII and ``OFF BINARY``, read into a :class:`~holorender.mesh.Mesh`.
+"""Geomview OFF meshes, ASCII and ``OFF BINARY``, read into a
+:class:`~holorender.sources.mesh.Mesh`.
 
 The header keyword is ``[ST][C][N][4][n]OFF``: ``ST`` texture coordinates, ``C`` vertex colors,
 ``N`` vertex normals per vertex (colors are kept, normals and texture coordinates are read and
@@ -41,9 +42,9 @@ import warnings
 
 import numpy as np
 
-from ..colors import srgb_to_linear
+from ..core.colors import srgb_to_linear
 from ..errors import InputError, located
-from ..mesh import Mesh
+from ..sources.mesh import Mesh
 from .base import read_bytes
 
 _BOM = b"\xef\xbb\xbf"

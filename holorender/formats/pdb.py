@@ -12,8 +12,8 @@ system) and the ``bonds`` the file lists: a PDB file's CONECT records, an mmCIF'
 Alternate locations are resolved per residue: the conformer of highest occupancy (summed over
 the residue's atoms; the first letter on a tie) is kept, the others dropped. Hydrogens and
 waters are kept unless the reader is told otherwise (``hydrogens=False``, ``waters=False``);
-the filters are those of :mod:`holorender.atoms.selection`, for any
-:class:`~holorender.atoms.Atoms`.
+the filters are those of :mod:`holorender.sources.atoms.selection`, for any
+:class:`~holorender.sources.atoms.Atoms`.
 
 Why gemmi: it parses in C++ and hands over whole columns (``_atom_site``, which it also makes
 from a PDB file), so no step is taken per atom in Python. Measured on 2 cores (best of 3):
@@ -28,8 +28,8 @@ import re
 
 import numpy as np
 
-from ..atoms import AtomFrames, Atoms
-from ..atoms.selection import without_hydrogens, without_waters
+from ..sources.atoms import AtomFrames, Atoms
+from ..sources.atoms.selection import without_hydrogens, without_waters
 from ..errors import InputError
 from .atom_common import check_positions, head, library_error, normal_case, \
     not_text_error, read_text_bytes

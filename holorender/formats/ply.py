@@ -26,11 +26,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..atomic import atomic_write
-from ..colors import srgb_to_linear
+from ..core.atomic import atomic_write
+from ..core.colors import srgb_to_linear
 from ..errors import InputError, located
-from ..pointcloud import Cloud
-from ..spheres import MATERIAL_PRESETS, SphereSet
+from ..sources.pointcloud import Cloud
+from ..core.spheres import MATERIAL_PRESETS, SphereSet
 from .base import format_rows, material_columns, read_bytes, read_error, spheres_from_columns
 from .points import check_finite, check_unit, float32_or_none, radii_and_normals
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..colors import srgb_to_linear
+from ..core.colors import srgb_to_linear
 from ..errors import InputError
 
 

@@ -4,7 +4,7 @@ A file may carry more numbers per sphere, its material: then its first line name
 columns, the seven first, then any of ``emission_red emission_green emission_blue`` (all
 three, radiance), ``emission`` (a strength times the sphere's color), ``roughness``,
 ``metallic``, ``transmission``, ``opacity`` (each in [0, 1]) and ``material`` (an index into
-:data:`~holorender.spheres.MATERIAL_PRESETS`)::
+:data:`~holorender.core.spheres.MATERIAL_PRESETS`)::
 
     # columns: x y z radius r g b emission_red emission_green emission_blue opacity
     0 0 0 0.5 1 0.8 0.2 4 3.2 0.8 1
@@ -32,9 +32,9 @@ import warnings
 
 import numpy as np
 
-from ..atomic import atomic_write
+from ..core.atomic import atomic_write
 from ..errors import InputError, located
-from ..spheres import MATERIAL_PRESETS, PER_SPHERE, SphereSet
+from ..core.spheres import MATERIAL_PRESETS, PER_SPHERE, SphereSet
 from .base import EMISSION_COLUMNS, MATERIAL_COLUMNS, format_rows, material_columns, \
     read_bytes, spheres_from_columns
 

@@ -13,9 +13,9 @@ import os
 
 import numpy as np
 
-from ..colors import srgb_to_linear
+from ..core.colors import srgb_to_linear
 from ..errors import InputError
-from ..mesh import Mesh
+from ..sources.mesh import Mesh
 
 EXTENSIONS = (".obj", ".ply", ".stl", ".glb", ".gltf")
 

@@ -9,7 +9,7 @@ import os
 import numpy as np
 
 from ..errors import InputError, located
-from ..pointcloud import Cloud
+from ..sources.pointcloud import Cloud
 from .base import read_bytes
 from .points import check_finite, float32_or_none, number_colors, radii_and_normals
 

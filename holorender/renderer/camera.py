@@ -40,7 +40,7 @@ def orbit_direction(azimuth: float, elevation: float) -> np.ndarray:
 
 def standard_direction(view: str, up: str) -> np.ndarray:
     """Unit vector ``(3,)`` from the target towards the camera of a standard ``view``
-    (:data:`~holorender.config.STANDARD_VIEWS`) of data whose up axis is ``up``."""
+    (:data:`~holorender.core.config.STANDARD_VIEWS`) of data whose up axis is ``up``."""
     d = np.asarray(ISO_DIRECTIONS[up] if view == "iso" else STANDARD_DIRECTIONS[view], float)
     return d / np.linalg.norm(d)
 

@@ -24,8 +24,8 @@ import OpenEXR
 from PIL import Image
 from PIL.PngImagePlugin import PngInfo
 
-from ..atomic import atomic_write
-from ..colors import linear_to_srgb
+from ..core.atomic import atomic_write
+from ..core.colors import linear_to_srgb
 from ..errors import InputError
 
 IMAGE_TYPES = (".png", ".exr")

@@ -18,7 +18,7 @@ shape (Embree's round linear curves, one short segment per sphere: see :mod:`.sh
    - Upper bound on the largest channel of each indirect contribution (light reaching a
      path after its first bounce), as Cycles' "clamp indirect": removes fireflies, biased.
      0: no clamping. (holorender's setting defaults to 10, see
-     :data:`holorender.config.CLAMP_DEFAULT`; here: 0)
+     :data:`holorender.core.config.CLAMP_DEFAULT`; here: 0)
 
 It does what Mitsuba's ``path`` does -- emitter sampling and BSDF sampling combined by
 multiple importance sampling (power heuristic; BSDF-sampled hits on area emitters and on

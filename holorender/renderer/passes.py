@@ -32,10 +32,10 @@ from dataclasses import dataclass, field
 import mitsuba as mi
 import numpy as np
 
-from ..config import CLAMP_DEFAULT
+from ..core.config import CLAMP_DEFAULT
 from ..errors import to_stderr
-from ..progress import STOP_NOTICE, PassProgress, StopRequest, stop_after_pass
-from ..spheres import SphereSet
+from ..core.progress import STOP_NOTICE, PassProgress, StopRequest, stop_after_pass
+from ..core.spheres import SphereSet
 from . import aovs, splitting
 from .film import Accumulator, composite_background, display_image, save_image
 from .scene import build_scene, from_y_up
@@ -165,7 +165,8 @@ def pass_seed(seed: int, index: int) -> int:
 
 def render(spheres: SphereSet, settings, progress: bool | None = None, aovs: bool = False,
            announce=None, surface=None) -> RenderResult:
-    """Path-trace ``spheres`` under ``settings`` (a :class:`~holorender.config.RenderSettings`).
+    """Path-trace ``spheres`` under ``settings`` (a
+    :class:`~holorender.core.config.RenderSettings`).
 
     ``progress``: ``None`` shows a bar when stderr is a terminal, ``False`` stays quiet.
     ``aovs``: also return albedo, normal and depth layers. The fast path writes them as it

@@ -5,7 +5,7 @@ sphere, see :mod:`.shapes`) colored by the ``sphere_color`` texture and renders 
 ``holorender_path``; the reference path gives each sphere its own ``sphere`` shape and
 renders with Mitsuba's stock ``path``.
 Everything else -- camera, lights, floor, film -- is the same dict for both; what the look
-(:data:`~holorender.config.LOOKS`) changes is read from its preset.
+(:data:`~holorender.core.config.LOOKS`) changes is read from its preset.
 
 The :class:`BuiltScene` can then be posed without building it again (a turntable's frames):
 :meth:`BuiltScene.aim_camera` moves the sensor (and scales an orthographic view, focuses a
@@ -23,7 +23,7 @@ import mitsuba as mi
 import numpy as np
 
 from ..errors import InputError
-from ..spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, PRINCIPLED, SphereSet
+from ..core.spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, PRINCIPLED, SphereSet
 from .camera import camera_pose, camera_up, framing_height, sensor_dict
 from .lights import lighting_dicts, sun_direction
 from .materials import material_dict, paper_ground_dict, sphere_bsdf_dict
@@ -239,7 +239,7 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
                 surface=None) -> BuiltScene:
     """Load the Mitsuba scene for ``spheres`` under ``settings`` on a resolved ``backend``.
 
-    ``surface`` (a :class:`~holorender.objects.Surface`, in the data's units and axes):
+    ``surface`` (a :class:`~holorender.sources.objects.Surface`, in the data's units and axes):
     render these triangles in place of the spheres, under the camera, lights and floor the
     spheres would have (``--as-mesh``). The variant (``llvm_ad_rgb`` or ``scalar_rgb``) must
     already be selected.

@@ -18,8 +18,8 @@ import tempfile
 
 import numpy as np
 
+from ..core.spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS
 from ..errors import InputError
-from ..spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS
 from .materials import ground_dict, sphere_bsdf_dict
 
 SEGMENT = 1e-3  # a sphere's segment length, in radii
@@ -107,7 +107,7 @@ def sphere_dicts(centers, radii, spheres, look, material: str, emission=None) ->
     """The reference path's scene: one Mitsuba ``sphere`` per element at ``centers``
     ``(N, 3)`` of ``radii`` ``(N,)`` (the scene's frame and units), each with its own
     material (``{"sphere_0": {...}, ...}``): the preset of the ``spheres``' (a
-    :class:`~holorender.spheres.SphereSet`) material index, else of their own parameters,
+    :class:`~holorender.core.spheres.SphereSet`) material index, else of their own parameters,
     else ``material``'s, as ``look`` replaces it, under the sphere's opacity; ``emission``
     ``(N, 3)`` makes each an area light. This is the validation path, so a dict per sphere
     is what it is for."""

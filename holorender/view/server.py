@@ -2,8 +2,8 @@
 
 Bound to 127.0.0.1 only, and answering only the page it handed out (:mod:`.security`: the
 ``Host`` and ``Origin`` checks and the launch's token, which the URL of :meth:`ViewServer.start`
-carries). Each tab that opens the page gets a :class:`~holorender.app.view.View` of the one
-:class:`~holorender.app.view.Viewer` (so all tabs see the same scene, each with its own
+carries). Each tab that opens the page gets a :class:`~holorender.view.viewer.View` of the one
+:class:`~holorender.view.viewer.Viewer` (so all tabs see the same scene, each with its own
 camera) and a WebSocket: the page sends what the user does as JSON (``{"op": "orbit",
 "azimuth": -3, "elevation": 1}``), the server sends each frame as a JSON line of numbers
 followed by the PNG itself. Every render runs on one thread, in turn (Dr.Jit already uses
@@ -46,8 +46,8 @@ from pathlib import Path
 
 from aiohttp import WSCloseCode, WSMsgType, web
 
-from ..app.view import View, Viewer
-from ..config import STANDARD_VIEWS
+from .viewer import View, Viewer
+from ..core.config import STANDARD_VIEWS
 from ..errors import InputError, to_stderr
 from .security import Gate, OutputFolder, Refusals, Unasked, checked_token, new_token, shown
 

@@ -19,7 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..errors import InputError
+from ...errors import InputError
 from ..geometry.primitives import _line_counts, frame_spheres, line_spheres
 
 
@@ -136,7 +136,7 @@ class Bonds(NamedTuple):
 
 def bond_counts(vectors: np.ndarray, quality: float, radius: float) -> np.ndarray:
     """int64 ``(B,)``: the spheres of the line of each bond ``vectors`` ``(B, 3)`` long, at
-    most ``2 radius / quality`` apart (:func:`~holorender.geometry.primitives.
+    most ``2 radius / quality`` apart (:func:`~holorender.sources.geometry.primitives.
     line_spheres`)."""
     return _line_counts(np.zeros_like(vectors), vectors, quality, radius).astype(np.int64)
 
@@ -148,7 +148,7 @@ def bond_spheres(positions: np.ndarray, pairs: np.ndarray, vectors: np.ndarray,
     each atom is that atom's (its color and labels), as ball-and-stick programs draw them.
 
     A bond from atom ``i`` at ``p`` along ``v`` (``pairs`` ``(B, 2)``, ``vectors``
-    ``(B, 3)``) is the line ``p .. p + v`` of :func:`~holorender.geometry.primitives.
+    ``(B, 3)``) is the line ``p .. p + v`` of :func:`~holorender.sources.geometry.primitives.
     line_spheres`; its spheres with ``t < 1/2`` are ``i``'s, and the spheres of the line
     ``q .. q - v`` from ``j`` at ``q`` with ``t <= 1/2`` are ``j``'s: together the same
     line once where ``j`` is the image itself, two half-lines where the bond crosses a

@@ -1,4 +1,5 @@
-"""Triangles and normals of a :class:`~holorender.mesh.Mesh` (polygons of any size, CSR form).
+"""Triangles and normals of a :class:`~holorender.sources.mesh.Mesh` (polygons of any size, CSR
+form).
 
 * :func:`triangulate` splits every face into triangles that keep its orientation: triangles
   as they are; quads along the diagonal that keeps both halves turned like the quad (right

@@ -39,15 +39,15 @@ from pathlib import Path
 import mitsuba as mi
 import numpy as np
 
-from ..atomic import atomic_write
-from ..config import LIGHTINGS, LOOKS, MATERIALS, STANDARD_VIEWS, RenderSettings
+from ..core.atomic import atomic_write
+from ..core.config import LIGHTINGS, LOOKS, MATERIALS, STANDARD_VIEWS, RenderSettings
 from ..errors import InputError, to_stderr
 from ..renderer.camera import camera_pose, camera_up, orbit_direction, standard_direction, \
     view_angles
 from ..renderer.film import display_image
 from ..renderer.passes import Pass, Renderer
 from ..renderer.scene import from_y_up
-from .scene import Scene
+from ..app.scene import Scene
 
 # what the page may change, and the values it offers
 CHOICES = {"look": tuple(LOOKS), "material": MATERIALS, "lighting": LIGHTINGS,
@@ -135,7 +135,7 @@ class View:
         self.changed()
 
     def standard(self, name: str) -> None:
-        """Turn to a standard view (:data:`~holorender.config.STANDARD_VIEWS`, in the
+        """Turn to a standard view (:data:`~holorender.core.config.STANDARD_VIEWS`, in the
         data's up axis) of the target, from the same distance."""
         if name not in STANDARD_VIEWS:
             raise InputError(f"view: must be one of {', '.join(STANDARD_VIEWS)}, got {name!r}")

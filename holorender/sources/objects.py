@@ -1,11 +1,11 @@
 """Objects into spheres (the thesis' CreateSceneFile): meshes, .iof triangles and .tfo
-primitives become a shaded :class:`~holorender.spheres.SphereSet`.
+primitives become a shaded :class:`~holorender.core.spheres.SphereSet`.
 
 Every object is reduced to two kinds of parts, each handled as whole arrays:
 
 * triangles with a normal and a color at each corner, filled with spheres about ``2r/q``
-  apart (:func:`~holorender.geometry.surface_fill.surface_spheres`; fill ``thesis``: the
-  thesis' FilledTriangle3, :func:`~holorender.geometry.primitives.filled_triangle_spheres`),
+  apart (:func:`~holorender.sources.geometry.surface_fill.surface_spheres`; fill ``thesis``: the
+  thesis' FilledTriangle3, :func:`~holorender.sources.geometry.primitives.filled_triangle_spheres`),
   each sphere taking the corner normals and colors interpolated at its barycentric weights;
 * edges between vertices with normals and colors, drawn as frames (each edge once, each
   vertex once), each sphere taking its edge's end normals interpolated along it.
@@ -13,7 +13,7 @@ Every object is reduced to two kinds of parts, each handled as whole arrays:
 Solid tetrahedra and pyramids are filled by recursive splitting inside a shell of their
 filled faces; their spheres take the direction from the primitive's centroid as their
 normal. Colors then come from the shading: ``thesis`` (per-sphere Phong,
-:mod:`holorender.shading`), ``flat`` (one color) or ``mesh`` (the file's own vertex or face
+:mod:`holorender.sources.shading`), ``flat`` (one color) or ``mesh`` (the file's own vertex or face
 colors).
 """
 
@@ -26,15 +26,15 @@ from typing import ClassVar
 
 import numpy as np
 
-from .config import DIRECTION, RGB, TERMS, Choice, Number, Optional, Options, Whole, setting
-from .errors import InputError, to_stderr
+from ..core.config import DIRECTION, RGB, TERMS, Choice, Number, Optional, Options, Whole, setting
+from ..errors import InputError, to_stderr
 from .geometry import primitives as prim
 from .geometry.normals import corner_normals, polygon_normals, triangulate, vertex_normals
 from .geometry.surface_fill import SurfaceFill
 from .mesh import Mesh
 from .shading import (PhongParams, interpolate_normals, lerp_normals, normalize, phong_colors,
                       radial_normals)
-from .spheres import SphereSet
+from ..core.spheres import SphereSet
 
 FILLS = ("filled", "thesis", "frame", "hollow", "solid")  # .tfo: each primitive its own
 SHADINGS = ("auto", "thesis", "flat", "mesh")
@@ -184,7 +184,7 @@ class Surface:
     """An object's own triangles, to render in place of its spheres (``--as-mesh``, the
     thesis' "standard image"): ``vertices`` float64 ``(V, 3)``, ``triangles`` int64
     ``(T, 3)``, smooth unit ``normals`` ``(V, 3)`` (split at creases, see
-    :func:`~holorender.geometry.normals.corner_normals`) and linear RGB ``colors``
+    :func:`~holorender.sources.geometry.normals.corner_normals`) and linear RGB ``colors``
     ``(V, 3)``, shaded as the spheres are (thesis Phong at each vertex, ``--color``, or the
     file's colors)."""
     vertices: np.ndarray

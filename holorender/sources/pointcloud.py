@@ -21,11 +21,11 @@ from typing import Callable, ClassVar
 
 import numpy as np
 
-from .colors import srgb_to_linear
-from .config import RGB, Boolean, Check, Choice, Number, Optional, Options, Pairs, Text, \
+from ..core.colors import srgb_to_linear
+from ..core.config import RGB, Boolean, Check, Choice, Number, Optional, Options, Pairs, Text, \
     Whole, setting
-from .errors import InputError
-from .spheres import SphereSet
+from ..errors import InputError
+from ..core.spheres import SphereSet
 
 COLOR_BY = ("file", "position", "height", "property", "color")
 # what a cloud's properties can set (--map): the spheres' material parameters and emission

@@ -31,8 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import DIRECTION, TERMS, Invalid, Number
-from .errors import InputError
+from ..core.config import DIRECTION, TERMS, Invalid, Number
+from ..errors import InputError
 
 __all__ = ["PhongParams", "phong_colors", "interpolate_normals", "lerp_normals",
            "radial_normals", "normalize"]

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
 from .config import MATERIALS
-from .errors import InputError
 
 # the per-sphere parameters of a principled material, and what one not given is when
 # another is

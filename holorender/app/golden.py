@@ -50,12 +50,12 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from .app.scene import Scene, load_scene
-from .atomic import atomic_write
-from .config import RenderSettings
-from .errors import InputError
-from .renderer.film import read_exr, save_image, to_srgb8
-from .renderer.passes import RenderResult, render
+from ..core.atomic import atomic_write
+from ..core.config import RenderSettings
+from ..errors import InputError
+from ..renderer.film import read_exr, save_image, to_srgb8
+from ..renderer.passes import RenderResult, render
+from .scene import Scene, load_scene
 
 # The golden render when the scene's [golden] table does not say
 GOLDEN_DEFAULTS = {"width": 160, "height": 120, "spp": 32, "seed": 0}

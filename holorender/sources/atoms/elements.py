@@ -20,7 +20,7 @@ import numpy as np
 from ase.data import atomic_numbers, covalent_radii, vdw_radii
 from ase.data.colors import jmol_colors
 
-from ..colors import srgb_to_linear
+from ...core.colors import srgb_to_linear
 
 _HAS_VDW = ~np.isnan(vdw_radii)
 _HAS_VDW[0] = False  # "X", the dummy atom

@@ -25,7 +25,8 @@ several keys picks the spheres that match them all (and a ``color``, if given)::
     opacity = 0.3
 
 Which atom a sphere is comes with the spheres (:class:`Labels`, from
-:func:`holorender.atoms.style.to_spheres`), not in the :class:`~holorender.spheres.SphereSet`.
+:func:`holorender.sources.atoms.style.to_spheres`), not in the
+:class:`~holorender.core.spheres.SphereSet`.
 
 Groups apply in order, a later one over an earlier one where both match. A group that
 sets ``roughness``, ``metallic`` or ``transmission`` makes its spheres ``principled``; the
@@ -39,10 +40,10 @@ from typing import Callable
 
 import numpy as np
 
-from .config import RGB, TRIPLE, Check, Choice, Invalid, Names, Number, Optional, Options, \
+from ..core.config import RGB, TRIPLE, Check, Choice, Invalid, Names, Number, Optional, Options, \
     setting
-from .errors import InputError
-from .spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, SphereSet
+from ..errors import InputError
+from ..core.spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, SphereSet
 
 
 class Emission(Check):

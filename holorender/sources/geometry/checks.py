@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from ..errors import InputError
+from ...errors import InputError
 
 __all__ = ["check_qr", "as_points", "as_indices", "check_limit", "tolerant_ceil",
            "tolerant_floor"]

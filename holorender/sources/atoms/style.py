@@ -1,7 +1,7 @@
 """How atoms become spheres: the look of each field's pictures, by default.
 
-:func:`to_spheres` turns one frame (:class:`~holorender.atoms.frames.Atoms`) into a
-:class:`~holorender.spheres.SphereSet` under :class:`AtomOptions` (a scene file's
+:func:`to_spheres` turns one frame (:class:`~holorender.sources.atoms.frames.Atoms`) into a
+:class:`~holorender.core.spheres.SphereSet` under :class:`AtomOptions` (a scene file's
 ``[atoms]`` table, the ``--atom-*`` flags), every step vectorized:
 
 1. ``hide``: atoms left out by element (or type), ``hydrogen`` or ``water``;
@@ -12,13 +12,13 @@
 4. color: ``atom_color_by`` element (Jmol's colors), type or any category (chain, residue:
    a qualitative palette) or per-atom property (b_factor, charge: a colormap), then
    ``atom_colors`` recolors elements or types;
-5. bonds (the file's and/or by distance, :mod:`~holorender.atoms.bonds`) and the cell's
+5. bonds (the file's and/or by distance, :mod:`~holorender.sources.atoms.bonds`) and the cell's
    twelve edges as the thesis' lines of spheres.
 
 A *name* in ``hide``, ``atom_colors`` and ``atom_materials`` is an element where the file
 has elements (``O``, ``Fe``, as the file spells them), else a type (``1``, ``A``).
 
-The spheres come with their :class:`~holorender.material_groups.Labels`: whose atom each
+The spheres come with their :class:`~holorender.sources.material_groups.Labels`: whose atom each
 sphere is (a half-bond is its atom's), and the atoms' elements, types and chains, so that
 ``[[materials]]`` groups can pick atoms by them.
 """
@@ -31,12 +31,12 @@ from typing import Callable, ClassVar
 
 import numpy as np
 
-from ..config import Boolean, Check, Choice, Color, Names, Number, Numbers, Optional, \
+from ...core.config import Boolean, Check, Choice, Color, Names, Number, Numbers, Optional, \
     Options, Pairs, Text, Whole, setting
-from ..errors import InputError
+from ...errors import InputError
 from ..material_groups import Labels, MaterialGroup
 from ..pointcloud import Colormap, automatic_radius, colormapped
-from ..spheres import MATERIAL_PRESETS, SphereSet
+from ...core.spheres import MATERIAL_PRESETS, SphereSet
 from .bonds import Bonds, bond_counts, bond_spheres, bond_vectors, cell_spheres, \
     distance_bonds, wrap
 from .elements import atomic_numbers_of, category_colors, element_colors, element_radii
@@ -157,7 +157,7 @@ class AtomOptions(Options):
 def to_spheres(atoms: Atoms, options: AtomOptions | None = None,
                announce: Callable[[str], None] | None = None) -> tuple[SphereSet, Labels]:
     """The spheres of one frame of ``atoms`` under ``options`` (see the module docstring),
-    with their :class:`~holorender.material_groups.Labels`. :class:`InputError` names
+    with their :class:`~holorender.sources.material_groups.Labels`. :class:`InputError` names
     the frame's source."""
     return spheres_and_bonds(atoms, options, announce)[:2]
 
@@ -166,7 +166,7 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
                       announce: Callable[[str], None] | None = None,
                       bonds: Bonds | None = None) -> tuple[SphereSet, Labels, Bonds]:
     """:func:`to_spheres`, and the bonds drawn: ``(spheres, labels, bonds)``, the
-    :class:`~holorender.atoms.bonds.Bonds`' pairs rows of the atoms left after ``hide`` and
+    :class:`~holorender.sources.atoms.bonds.Bonds`' pairs rows of the atoms left after ``hide`` and
     ``repeat``. ``bonds``: draw these (another frame's, of as many atoms: the same pairs,
     each of as many spheres) instead of finding them -- a film keeps its first frame's
     bonds, as finding them by distance costs more than the rest of a frame's spheres, and

@@ -15,7 +15,7 @@ neighbouring spheres leave gaps, at ``q = 1`` they (about) touch, above 1 they o
 * lines: neighbours at most ``2r/q`` apart (exactly touching at ``q = 1``);
 * filled triangles the thesis' way (FilledTriangle3): ``k = floor(q * log4(area / (pi r^2)))``
   levels of midpoint subdivision (the default fill of surfaces, spheres ``2r/q`` apart, is
-  :mod:`~holorender.geometry.surface_fill`);
+  :mod:`~holorender.sources.geometry.surface_fill`);
 * solid tetrahedra: split while ``cbrt(V / 2.3 / pi) > r / q`` (see
   :func:`tetrahedron_levels` for why ``r / q`` and not the brief's ``q * r``).
 
@@ -38,7 +38,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..errors import InputError
+from ...errors import InputError
 from .checks import (as_indices, as_points, check_limit, check_qr, tolerant_ceil,
                      tolerant_floor)
 from .surface_fill import surface_sphere_count, surface_spheres
@@ -550,7 +550,7 @@ class PrimitiveSpheres:
         vertex_id: frame only: ``(M,)`` int64 local vertex index, or -1.
 
     Solid primitives are shaded by the direction from the primitive's centroid
-    (:func:`holorender.shading.radial_normals`).
+    (:func:`holorender.sources.shading.radial_normals`).
     """
 
     fill: str
@@ -688,7 +688,7 @@ def tetrahedron_spheres(tets, fill, quality, radius, *, max_spheres=MAX_SPHERES,
     one sphere per vertex), ``"hollow"`` (the four faces filled) or ``"solid"`` (leaf
     centroids of the recursive split, :func:`tetrahedron_levels`, inside the hollow
     faces). ``surface`` says how faces are filled: ``"filled"``, spheres ``2r/q`` apart
-    (:func:`~holorender.geometry.surface_fill.surface_spheres`, a tetrahedron's shared
+    (:func:`~holorender.sources.geometry.surface_fill.surface_spheres`, a tetrahedron's shared
     edges drawn once); ``"thesis"``, each face by FilledTriangle3 and a solid by its leaf
     centroids alone, as the thesis does. See :class:`PrimitiveSpheres`."""
     return _polyhedron_spheres("tetrahedra", tets, fill, quality, radius, max_spheres, surface)

@@ -9,7 +9,7 @@ come here (through :mod:`holorender.app`); Dask is imported only when a schedule
 The design:
 
 - **Work, not Mitsuba objects, travels.** A job is a picklable :class:`TurntableJob` (the
-  spheres as NumPy arrays, the :class:`~holorender.config.RenderSettings`, frames, degrees,
+  spheres as NumPy arrays, the :class:`~holorender.core.config.RenderSettings`, frames, degrees,
   spin). It goes to the cluster once, as the result of a task of its own keyed by the job's
   content hash, and each frame is a task ``(job, index)`` depending on it. A worker fetches
   the job once, builds its :class:`~holorender.anim.orbit.Turntable` once (kept in
@@ -60,12 +60,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .anim.frames import plan_run, turntable_record
-from .anim.orbit import Turntable
-from .errors import InputError, to_stderr
-from .progress import STOP_FRAME_NOTICE, FrameProgress, stop_after_pass
-from .renderer.passes import Pass, Renderer, RenderResult, render
-from .spheres import SphereSet
+from ..anim.frames import plan_run, turntable_record
+from ..anim.orbit import Turntable
+from ..core.progress import STOP_FRAME_NOTICE, FrameProgress, stop_after_pass
+from ..core.spheres import SphereSet
+from ..errors import InputError, to_stderr
+from ..renderer.passes import Pass, Renderer, RenderResult, render
 
 CONNECT_TIMEOUT = 5.0  # seconds to reach the scheduler before giving up
 KEEP_BUILT = 2  # built scenes a worker keeps (by job key), the newest ones
@@ -178,7 +178,7 @@ def check_scheduler(scheduler: str | None, tls: TLS | None = None) -> str | None
     (:meth:`TLS.check`), and TLS files need a ``tls://`` address. InputError otherwise,
     one line; nothing of Dask is imported."""
     if tls is not None and not isinstance(tls, TLS):
-        raise InputError(f"tls: a holorender.cluster.TLS(ca_file, cert, key), got "
+        raise InputError(f"tls: a holorender.app.cluster.TLS(ca_file, cert, key), got "
                          f"{type(tls).__name__}")
     address = str(scheduler).strip() if scheduler is not None else scheduler
     if not address:

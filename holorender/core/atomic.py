@@ -8,7 +8,7 @@ import os
 import secrets
 from pathlib import Path
 
-from .errors import OutputError
+from ..errors import OutputError
 
 
 @contextlib.contextmanager

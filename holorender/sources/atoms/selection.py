@@ -1,6 +1,6 @@
 """Which atoms are hydrogens or waters, and the atoms without them.
 
-Functions of any :class:`~holorender.atoms.Atoms` that has elements and residue names (a
+Functions of any :class:`~holorender.sources.atoms.Atoms` that has elements and residue names (a
 PDB or mmCIF frame, say), used by the readers' options and by ``hide``::
 
     protein = without_waters(without_hydrogens(frames[0]))

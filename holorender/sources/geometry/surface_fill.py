@@ -15,7 +15,8 @@ meet without gaps and without doubled spheres:
   under a third of that side) gets staggered rows of spheres parallel to its longest
   side instead, so that a sliver is not crowded with the grid's short rows.
 
-The thesis' own FilledTriangle3 (:func:`~holorender.geometry.primitives.filled_triangle_spheres`)
+The thesis' own FilledTriangle3
+(:func:`~holorender.sources.geometry.primitives.filled_triangle_spheres`)
 ignores the spacing wherever its level rounds to 0 and never reaches a triangle's corners;
 it stays available as the ``thesis`` fill.
 
@@ -29,7 +30,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..errors import InputError
+from ...errors import InputError
 from .checks import as_indices, as_points, check_limit, check_qr, tolerant_ceil
 
 __all__ = ["SurfaceFill", "surface_spheres", "surface_sphere_count", "THIN"]

@@ -1,8 +1,10 @@
 """Settings: every option of holorender with its default, its check and its help, in one place.
 
 There are four groups of options, each a frozen dataclass whose fields are made by
-:func:`setting`: :class:`RenderSettings` (here), :class:`~holorender.objects.SpherizeOptions`,
-:class:`~holorender.pointcloud.CloudOptions` and :class:`~holorender.atoms.style.AtomOptions`.
+:func:`setting`: :class:`RenderSettings` (here),
+:class:`~holorender.sources.objects.SpherizeOptions`,
+:class:`~holorender.sources.pointcloud.CloudOptions` and
+:class:`~holorender.sources.atoms.style.AtomOptions`.
 A field carries its default, a check (which also turns accepted spellings into one value:
 ``"1,2,3"`` into ``(1.0, 2.0, 3.0)``) and its help text; the command line builds its flags
 and their help from these, so a default is written once.
@@ -38,7 +40,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, ClassVar, Mapping
 
-from .errors import InputError
+from ..errors import InputError
 
 MATERIALS = ("matte", "plastic", "metal", "glass", "paper")
 LIGHTINGS = ("studio", "sun", "sunsky", "none")
@@ -590,7 +592,8 @@ def preview_layer(settings: RenderSettings) -> dict:
 
 # --------------------------------------------------------------------------- scene files
 SCENE_TABLES = ("spherize", "cloud", "atoms", "golden")
-SCENE_ARRAYS = ("materials",)  # arrays of tables: [[materials]] (holorender.material_groups)
+# arrays of tables: [[materials]] (holorender.sources.material_groups)
+SCENE_ARRAYS = ("materials",)
 
 
 @dataclass(frozen=True)
