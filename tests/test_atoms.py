@@ -287,8 +287,10 @@ def test_repeat_makes_a_supercell_whose_file_bonds_join_the_copies():
     cell = np.diag([10.0, 4.0, 4.0])
     atoms = Atoms(np.array([[0.5, 1, 1], [9.5, 1, 1]]), np.array(["C", "C"]), cell=cell,
                   pbc=np.ones(3, bool), bonds=np.array([[0, 1]]),
-                  labels={"chain": np.array(["A", "B"])}, source="chain")
+                  labels={"chain": np.array(["A", "B"])}, source="chain",
+                  attributes={"time": 2.5})
     block = atoms.repeat((2, 1, 3))
+    assert block.attributes == {"time": 2.5} == atoms.subset([1]).attributes
     assert len(block) == 12 and np.allclose(block.cell, np.diag([20.0, 4.0, 12.0]))
     assert list(block.labels["chain"][:4]) == ["A", "B", "A", "B"]
     assert np.allclose(block.positions[2], [0.5, 1, 5]) and np.allclose(block.positions[6],

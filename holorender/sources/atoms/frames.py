@@ -52,6 +52,8 @@ class Atoms:
             file, or None (the file lists none).
         timestep: the frame's step (LAMMPS ``TIMESTEP``, GSD ``step``), or None.
         source: where it came from (file name, and ``[frame]``), for messages.
+        attributes: the frame's own named values, numbers or strings (a simulation's
+            ``time``, ASE's ``info``, OVITO's global attributes), for labels and legends.
     """
 
     positions: np.ndarray
@@ -67,6 +69,7 @@ class Atoms:
     bonds: np.ndarray | None = None
     timestep: int | None = None
     source: str = "atoms"
+    attributes: dict[str, object] = field(default_factory=dict)
 
     def __len__(self) -> int:
         return len(self.positions)
@@ -87,7 +90,8 @@ class Atoms:
                      take(self.radii), take(self.ids),
                      {k: take(v) for k, v in self.properties.items()},
                      {k: take(v) for k, v in self.labels.items()},
-                     self.cell, self.origin, self.pbc, bonds, self.timestep, self.source)
+                     self.cell, self.origin, self.pbc, bonds, self.timestep, self.source,
+                     self.attributes)
 
 
     def repeat(self, counts) -> "Atoms":
@@ -116,7 +120,7 @@ class Atoms:
                      tile(self.ids), {key: np.tile(v, k) for key, v in self.properties.items()},
                      {key: np.tile(v, k) for key, v in self.labels.items()},
                      self.cell * counts[:, None], self.origin, self.pbc, bonds, self.timestep,
-                     self.source)
+                     self.source, self.attributes)
 
 
 class AtomFrames(Sequence):
