@@ -16,7 +16,7 @@ settings) and a final still. It writes:
 
 * ``fig12.png``: seconds per frame against quality (Figure 12), the sphere counts on a
   second axis; ``fig13.png`` the same against radius (Figure 13);
-* ``ch5.md``: both as Markdown tables (the README shows them);
+* ``ch5.md``: both as Markdown tables (docs/thesis-chapter-5.md shows them);
 * ``fig15.png``: the palm's mesh beside its spheres (``--compare``); ``fig16.png``: one
   object of each primitive kind (the ``.tfo`` scenes); ``fig17.png``: the holodeck look
   beside the path-traced look.

@@ -1,4 +1,4 @@
-"""The README's figure of the cameras: ``python docs/cameras.py`` writes ``docs/cameras.png``.
+"""The manual's figure of the cameras: ``python docs/cameras.py`` writes ``docs/cameras.png``.
 
 The lattice of ``scenes/atoms.scf`` from the front in perspective and orthographically (its
 back rows hide behind the front one), along its diagonal orthographically (the catalogue's

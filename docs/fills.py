@@ -1,4 +1,4 @@
-"""The README's figure of the two fills: ``python docs/fills.py`` writes ``docs/fills.png``.
+"""The manual's figure of the two fills: ``python docs/fills.py`` writes ``docs/fills.png``.
 
 The bunny at the default radius, filled the thesis' way (FilledTriangle3) and by the default
 fill, at quality 1 and 1.2, each under the same camera and light.

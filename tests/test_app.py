@@ -1,5 +1,5 @@
 """The Python API does all the command line does: scene files with their tables and
-overrides, renders, batches and figures (one camera, one point radius), and the README's
+overrides, renders, batches and figures (one camera, one point radius), and the manual's
 examples, run as they are."""
 
 from __future__ import annotations
@@ -170,12 +170,11 @@ def test_batch_outputs_and_their_errors(tmp_path):
         hr.figure([SCENES / "atoms.scf"], out_dir=tmp_path, grid=tmp_path / "g.jpg")
 
 
-# --------------------------------------------------------------------------- the README
+# --------------------------------------------------------------------------- the manual
 def readme_examples() -> list[str]:
-    """The ```python blocks of the README's Python API section."""
-    text = (ROOT / "README.md").read_text()
-    section = text.split("## Python API", 1)[1].split("\n## ", 1)[0]
-    return re.findall(r"```python\n(.*?)```", section, re.S)
+    """The ```python blocks of the manual's Python API page."""
+    text = (ROOT / "docs" / "python-api.md").read_text()
+    return re.findall(r"```python\n(.*?)```", text, re.S)
 
 
 def test_the_readme_examples_run(tmp_path, monkeypatch, capsys):
@@ -186,7 +185,7 @@ def test_the_readme_examples_run(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     namespace = {}
     for code in examples:
-        exec(compile(code, "README.md", "exec"), namespace)  # noqa: S102 -- our own README
+        exec(compile(code, "docs/python-api.md", "exec"), namespace)  # noqa: S102 -- our own manual
     written = {p.name for p in tmp_path.rglob("*") if p.is_file() and "scenes" not in p.parts
                and "golden" not in p.parts}
     assert {"palm.exr", "palm.png", "tetrahedron.scf", "cloud.png", "atoms.gif",
