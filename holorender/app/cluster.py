@@ -359,7 +359,7 @@ def _built(key: str, build):
 
 def render_frame_task(job, key: str, index: int) -> dict:
     """On a worker: frame ``index`` of ``job`` (a :class:`TurntableJob`, a film's
-    :class:`~holorender.anim.trajectory.FilmJob`: anything with ``code`` and ``build()``)
+    :class:`~holorender.app.film.FilmJob`: anything with ``code`` and ``build()``)
     as arrays. The scene is built on the first frame of a job and kept (``_BUILT``) for the
     next ones."""
     _check_code(job.code)
