@@ -16,6 +16,9 @@ theme:
     - content.code.copy
     - search.highlight
 
+extra_css:
+  - stylesheets/extra.css
+
 hooks:
   - docs/hooks.py            # the README as the home page; images from outside docs/
 
@@ -41,6 +44,7 @@ plugins:
           paths: [.]
           options:
             extensions:
+              - griffe_sphinx                            # the #: comments of constants
               - docs/rest_docstrings.py:RestDocstrings   # reST roles, tables, :: as Markdown
             docstring_style: google      # the Attributes: sections; the rest is plain text
             show_source: false

@@ -9,7 +9,9 @@ mkdocstrings renders, for the manual's API reference (``mkdocs.yml`` loads it).
   package (``numpy.ndarray``, ``OSError``) are code;
 - simple tables (``===  ===`` borders; a row with a blank cell before its last continues
   the row above) become Markdown tables;
-- a paragraph's closing ``::`` becomes ``:`` (its indented block is already code).
+- a paragraph's closing ``::`` becomes ``:`` (its indented block is already code);
+- a settings dataclass's field made by ``setting(default, check, help, ...)``
+  (:mod:`holorender.core.config`) shows its default, not the call, in the signature.
 """
 
 from __future__ import annotations
@@ -39,6 +41,21 @@ class RestDocstrings(griffe.Extension):
         for obj in _walk(pkg):
             if obj.docstring is not None:
                 obj.docstring.value = to_markdown(obj.docstring.value, obj, index)
+            if obj.is_class:
+                _setting_defaults(obj)
+
+
+def _setting_defaults(cls) -> None:
+    defaults = {}
+    for name, member in cls.members.items():
+        value = None if member.is_alias else getattr(member, "value", None)
+        if isinstance(value, griffe.ExprCall) and str(value.function) == "setting" and value.arguments:
+            member.value = defaults[name] = value.arguments[0]
+    init = cls.members.get("__init__")
+    if defaults and init is not None and not init.is_alias:
+        for parameter in init.parameters:
+            if parameter.name in defaults:
+                parameter.default = defaults[parameter.name]
 
 
 def _walk(obj):

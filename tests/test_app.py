@@ -1,11 +1,9 @@
 """The Python API does all the command line does: scene files with their tables and
-overrides, renders, batches and figures (one camera, one point radius), and the manual's
-examples, run as they are."""
+overrides, renders, batches and figures (one camera, one point radius); the manual's examples run in
+test_manual.py."""
 
 from __future__ import annotations
 
-import os
-import re
 from pathlib import Path
 
 import numpy as np
@@ -168,25 +166,3 @@ def test_batch_outputs_and_their_errors(tmp_path):
         hr.render_batch([tmp_path / "b.npy"], output=tmp_path / "x.png")
     with pytest.raises(InputError, match="--grid writes a .png figure"):
         hr.figure([SCENES / "atoms.scf"], out_dir=tmp_path, grid=tmp_path / "g.jpg")
-
-
-# --------------------------------------------------------------------------- the manual
-def readme_examples() -> list[str]:
-    """The ```python blocks of the manual's Python API page."""
-    text = (ROOT / "docs" / "python-api.md").read_text()
-    return re.findall(r"```python\n(.*?)```", text, re.S)
-
-
-def test_the_readme_examples_run(tmp_path, monkeypatch, capsys):
-    examples = readme_examples()
-    assert len(examples) >= 2
-    for name in ("scenes", "golden"):
-        os.symlink(ROOT / name, tmp_path / name)
-    monkeypatch.chdir(tmp_path)
-    namespace = {}
-    for code in examples:
-        exec(compile(code, "docs/python-api.md", "exec"), namespace)  # noqa: S102 -- our own manual
-    written = {p.name for p in tmp_path.rglob("*") if p.is_file() and "scenes" not in p.parts
-               and "golden" not in p.parts}
-    assert {"palm.exr", "palm.png", "tetrahedron.scf", "cloud.png", "atoms.gif",
-            "palm-view.toml"} <= written
