@@ -16,27 +16,47 @@ Jmol's deep pink for unknown atoms, and the median radius of the known ones.
 
 from __future__ import annotations
 
+import functools
+from types import SimpleNamespace
+
 import numpy as np
-from ase.data import atomic_numbers, covalent_radii, vdw_radii
-from ase.data.colors import jmol_colors
 
 from ...core.colors import srgb_to_linear
 
-_HAS_VDW = ~np.isnan(vdw_radii)
-_HAS_VDW[0] = False  # "X", the dummy atom
-#: The factor from a covalent radius to a van der Waals radius where the table has none.
-VDW_PER_COVALENT = float(np.median(vdw_radii[_HAS_VDW]
-                                   / covalent_radii[:len(vdw_radii)][_HAS_VDW]))
 #: Jmol's color for atoms of no known element (#FF1493), linear.
 UNKNOWN_COLOR = srgb_to_linear(np.array([255, 20, 147]) / 255)
-# radii by atomic number (Å), the missing van der Waals radii filled in
-_vdw = np.full(len(covalent_radii), np.nan)
-_vdw[:len(vdw_radii)] = vdw_radii
-_RADII = {"vdw": np.where(np.isnan(_vdw), covalent_radii * VDW_PER_COVALENT, _vdw),
-          "covalent": np.asarray(covalent_radii, np.float64)}
-_COLORS = srgb_to_linear(np.asarray(jmol_colors, np.float64))
-# deuterium and tritium, as PDB files name them, are hydrogen
-_SYMBOLS = {**atomic_numbers, "D": 1, "T": 1}
+
+
+@functools.cache
+def _tables() -> SimpleNamespace:
+    """ASE's tables, read when first needed (importing ASE takes a few tenths of a second,
+    and ``import holorender`` leaves it out until atoms need it): ``radii`` by kind and
+    atomic number (Å), the missing van der Waals radii filled in; linear ``colors``;
+    ``symbols`` to atomic numbers (deuterium and tritium, as PDB files name them, are
+    hydrogen), and back (``names``); ``vdw_per_covalent``."""
+    from ase.data import atomic_numbers, chemical_symbols, covalent_radii, vdw_radii
+    from ase.data.colors import jmol_colors
+
+    has_vdw = ~np.isnan(vdw_radii)
+    has_vdw[0] = False  # "X", the dummy atom
+    per_covalent = float(np.median(vdw_radii[has_vdw]
+                                   / covalent_radii[:len(vdw_radii)][has_vdw]))
+    vdw = np.full(len(covalent_radii), np.nan)
+    vdw[:len(vdw_radii)] = vdw_radii
+    return SimpleNamespace(
+        radii={"vdw": np.where(np.isnan(vdw), covalent_radii * per_covalent, vdw),
+               "covalent": np.asarray(covalent_radii, np.float64)},
+        colors=srgb_to_linear(np.asarray(jmol_colors, np.float64)),
+        symbols={**atomic_numbers, "D": 1, "T": 1}, names=np.array(chemical_symbols),
+        vdw_per_covalent=per_covalent)
+
+
+def __getattr__(name):
+    if name == "VDW_PER_COVALENT":
+        #: The factor from a covalent radius to a van der Waals radius where the table has
+        #: none.
+        return _tables().vdw_per_covalent
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def distinct(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -92,23 +112,33 @@ def atomic_numbers_of(symbols: np.ndarray) -> np.ndarray:
     """int64 ``(N,)`` atomic numbers of the element ``symbols`` ``(N,)`` (any case:
     ``"FE"`` is iron); 0 for a symbol the table does not know (or has no color for)."""
     names, inverse = distinct(symbols)
+    tables = _tables()
     # one lookup per distinct symbol, not per atom
-    numbers = np.array([_SYMBOLS.get(n[:1].upper() + n[1:].lower(), 0) for n in names],
+    numbers = np.array([tables.symbols.get(n[:1].upper() + n[1:].lower(), 0) for n in names],
                        np.int64)
-    numbers[numbers >= len(_COLORS)] = 0
+    numbers[numbers >= len(tables.colors)] = 0
     return numbers[inverse]
+
+
+def element_symbols(numbers: np.ndarray) -> np.ndarray:
+    """``(N,)`` str element symbols of the atomic ``numbers`` ``(N,)`` (``"X"`` for 0,
+    ASE's dummy atom; ``""`` past the table), by one lookup in the table."""
+    names = _tables().names
+    numbers = np.asarray(numbers, np.int64)
+    known = (numbers >= 0) & (numbers < len(names))
+    return np.where(known, names[np.where(known, numbers, 0)], "")
 
 
 def element_colors(numbers: np.ndarray) -> np.ndarray:
     """float64 ``(N, 3)`` linear RGB: Jmol's color of each atomic number (``UNKNOWN_COLOR``
     for 0)."""
-    return np.where(numbers[:, None] > 0, _COLORS[numbers], UNKNOWN_COLOR)
+    return np.where(numbers[:, None] > 0, _tables().colors[numbers], UNKNOWN_COLOR)
 
 
 def element_radii(numbers: np.ndarray, kind: str) -> np.ndarray:
     """float64 ``(N,)`` radii in Å of ``kind`` ``"vdw"`` or ``"covalent"`` for each atomic
     number; the unknown (0) get the median of the known ones' (1.5 Å if none is known)."""
-    radii = _RADII[kind][numbers]
+    radii = _tables().radii[kind][numbers]
     known = numbers > 0
     return np.where(known, radii, np.median(radii[known]) if known.any() else 1.5)
 
