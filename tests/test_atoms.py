@@ -168,7 +168,7 @@ def test_color_by_chain_and_by_a_property_through_a_colormap_and_its_range():
     viridis = matplotlib.colormaps["viridis"]
     assert np.allclose(colors[:2], srgb_to_linear(viridis(0.0)[:3]), atol=1e-6)  # clipped
     assert np.allclose(colors[2:], srgb_to_linear(viridis(1.0)[:3]), atol=1e-6)
-    with pytest.raises(InputError, match=r"^pdb: atom_color_by: the file has no 'charge' "
+    with pytest.raises(InputError, match=r"^pdb: atom_color_by: it has no 'charge' "
                                          r"\(it has: element, chain, b_factor\)"):
         atom_spheres(atoms, atom_color_by="charge")
 
@@ -256,7 +256,7 @@ def test_the_cells_twelve_edges_are_a_frame_of_spheres():
     assert (at_faces.sum(axis=1) >= 2).all()
     assert np.allclose(spheres.radii[edge], 0.05)
     assert atom_spheres(crystal, cell="off")[1].owner.min() == 0
-    with pytest.raises(InputError, match=r"^water: cell: the file has no cell"):
+    with pytest.raises(InputError, match=r"^water: cell: it has no cell"):
         atom_spheres(water(), cell="on")
     # a macromolecule's crystal cell is not drawn unless asked
     protein = Atoms(crystal.positions, crystal.elements, cell=crystal.cell, pbc=crystal.pbc,
@@ -303,7 +303,7 @@ def test_repeat_makes_a_supercell_whose_file_bonds_join_the_copies():
     spheres, labels = atom_spheres(atoms, repeat="2,1,3", cell="off", bonds="file",
                                    atom_style="ball-and-stick")
     assert (labels.owner[12:] >= 0).all() and len(spheres) > 12
-    with pytest.raises(InputError, match="^water: repeat: the file has no cell"):
+    with pytest.raises(InputError, match="^water: repeat: it has no cell"):
         atom_spheres(water(), repeat="2,2,2")
     with pytest.raises(InputError, match=r"^repeat: must be three whole numbers >= 1"):
         AtomOptions(repeat="2,0,1")
@@ -381,7 +381,7 @@ def test_frames_by_index_and_one_line_past_the_end(tmp_path):
     assert np.allclose(hr.load_spheres(path, frame=1).centers - first.centers, 10.0, atol=1e-5)
     with pytest.raises(InputError) as error:
         hr.load_scene(path, frame=3).spheres()
-    assert str(error.value) == f"{path}: frame 3: the file holds 3 frames (0 to 2)"
+    assert str(error.value) == f"{path}: frame 3: it holds 3 frames (0 to 2)"
     with pytest.raises(InputError, match=r"unknown atoms setting 'spp'"):
         hr.load_spheres(path, spp=4)
     with pytest.raises(InputError, match=r"palm\.scf: frame: options are for molecule"):
@@ -403,9 +403,9 @@ def test_bad_atom_options_are_one_line_naming_the_key_or_flag(tmp_path, ethanol_
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     for flags, said in ((["--atom-style", "cartoon"], "--atom-style: must be one of spacefill, "
                                                      "ball-and-stick, sticks, got 'cartoon'"),
-                        (["--frame", "9"], f"{ethanol_file}: frame 9: the file holds 1 frame "
+                        (["--frame", "9"], f"{ethanol_file}: frame 9: it holds 1 frame "
                                            "(0 to 0)"),
-                        (["--bonds", "file"], f"{ethanol_file}[0]: bonds: the file lists no "
+                        (["--bonds", "file"], f"{ethanol_file}[0]: bonds: it lists no "
                                               "bonds (use distance)")):
         run = subprocess.run([sys.executable, "-m", "holorender", "render", str(ethanol_file),
                               "-o", str(tmp_path / "x.png"), "--width", "8", "--height", "6",

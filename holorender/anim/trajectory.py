@@ -82,7 +82,7 @@ def _colormapped(scene, atoms: Atoms) -> str | None:
     """The property ``scene``'s atoms are colored by through a colormap, if any, without a
     range given (the rules of :func:`~holorender.sources.atoms.style.to_spheres`)."""
     by = scene.atoms.atom_color_by
-    if scene.atoms.atom_color_range is not None or by in ("element", "type") \
+    if scene.atoms.atom_color_range is not None or by in ("auto", "element", "type") \
             or by in atoms.labels or by not in atoms.properties:
         return None
     return by

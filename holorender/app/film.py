@@ -24,6 +24,7 @@ from ..anim.trajectory import FRAME_ON, SEEDS, FilmPlan, Trajectory, plan_film
 from ..anim.video import DEFAULT_FPS, check_fps, check_video_path
 from ..core.config import Number, checked, plain
 from ..errors import InputError
+from ..formats.memory import MemorySource
 from .scene import Overrides, Scene, load_scene
 from .turntable import frames_folder, video_of_frames
 
@@ -66,8 +67,10 @@ def animate(source, out_dir, *, frames=None, orbit: float = 0.0, frame_on: str =
             progress: bool | None = None, announce=None, overrides=None,
             **values) -> TurntableRun:
     """Render a film of the frames of ``source`` (a simulation or molecule file of many
-    frames, a topology with ``trajectory=``, a ``.toml`` scene naming one, or a
-    :class:`~holorender.app.scene.Scene`; loaded with ``overrides`` and keyword ``values``)
+    frames, a topology with ``trajectory=``, a ``.toml`` scene naming one, frames held in
+    memory -- a list of ``ase.Atoms``, an MDAnalysis ``Universe``, an OVITO ``Pipeline``,
+    see :mod:`holorender.formats.memory` -- or a :class:`~holorender.app.scene.Scene`;
+    loaded with ``overrides`` and keyword ``values``)
     into ``out_dir`` as ``frame_0000.png`` ... (or ``.exr``), one image per trajectory
     frame, and with ``video`` (``.mp4`` or ``.gif``) a video of them at ``fps``.
 
@@ -78,7 +81,8 @@ def animate(source, out_dir, *, frames=None, orbit: float = 0.0, frame_on: str =
     with the camera); ``seeds``: see :class:`~holorender.anim.trajectory.Trajectory`.
     ``resume``, ``scheduler``, ``tls``, Ctrl-C and the returned
     :class:`~holorender.anim.frames.TurntableRun` as for
-    :func:`~holorender.app.turntable.turntable`.
+    :func:`~holorender.app.turntable.turntable`; a film of frames held in memory renders
+    here, not on a cluster (its workers read the frames from the files).
     """
     scheduler = cluster.check_scheduler(scheduler, tls)
     orbit = checked(ORBIT, orbit, "orbit")
@@ -95,6 +99,10 @@ def animate(source, out_dir, *, frames=None, orbit: float = 0.0, frame_on: str =
         scene = source.replace(**values) if values else source
     else:
         scene = load_scene(source, Overrides.of(overrides, values))
+    if scheduler and isinstance(scene.source, MemorySource):
+        raise InputError(f"{scene.given}: a film of frames held in memory renders here: a "
+                         "cluster's workers read a film's frames from its files (leave out "
+                         "scheduler, or save the frames to a file)")
     trajectory = scene.frames()
     name = overrides.name if isinstance(overrides, Overrides) else plain  # --frames
     if isinstance(frames, str):
@@ -105,7 +113,7 @@ def animate(source, out_dir, *, frames=None, orbit: float = 0.0, frame_on: str =
                          f"frames of {trajectory.source}")
     indices = [i % len(trajectory) for i in indices]
     count = len(indices)
-    record = {"film": os.fspath(scene.source), "trajectory": scene.atoms.trajectory,
+    record = {"film": str(scene.source), "trajectory": scene.atoms.trajectory,
               "atoms": dataclasses.asdict(scene.atoms), "indices": indices, "orbit": orbit,
               "frame_on": frame_on, "lights_follow": bool(lights_follow), "seeds": seeds}
     run, todo = plan_run(scene.settings, out_dir, count, fmt, resume, None, record)

@@ -3,7 +3,8 @@
 A source is any file holorender reads (:mod:`holorender.formats`): a sphere file, an object
 to spherize (mesh, ``.iof``, ``.tfo``), a point cloud, one cloud of a batch (``clouds.npy[2]``),
 atoms (a molecule, a crystal, a simulation: one frame of it), or a ``.toml`` scene file that
-names one. :func:`load_scene` merges, in this order, the defaults (for atoms, the look of
+names one; or atoms held in memory (an ``ase.Atoms``, an MDAnalysis ``Universe``, a
+``gemmi.Structure``, an OVITO ``Pipeline``, NumPy arrays: :mod:`holorender.formats.memory`). :func:`load_scene` merges, in this order, the defaults (for atoms, the look of
 their field's pictures: :data:`ATOM_LOOK`), the scene file's settings and its
 ``[spherize]``, ``[cloud]`` and ``[atoms]`` tables, and overrides -- keyword values in
 Python, flags on the command line::
@@ -36,6 +37,7 @@ from ..sources.geometry.normals import smooth_triangles
 from ..sources.material_groups import Labels, MaterialGroup, apply_groups, read_groups
 from ..formats.iof import write_iof
 from ..formats.md import read_trajectory
+from ..formats.memory import MemorySource, memory_source
 from ..sources.objects import SpherizeOptions, Surface
 from ..sources.objects import spherize as spherize_object
 from ..sources.objects import resolved_shading
@@ -84,19 +86,21 @@ class Scene:
     """A source and how to render it.
 
     Attributes:
-        source: the file that holds the spheres, objects or point cloud.
+        source: the file that holds the spheres, objects, point cloud or atoms, or the
+            :class:`~holorender.formats.memory.MemorySource` of atoms held in memory.
         settings: the :class:`~holorender.core.config.RenderSettings`.
         spherize: the :class:`~holorender.sources.objects.SpherizeOptions` for objects.
         cloud: the :class:`~holorender.sources.pointcloud.CloudOptions` for point clouds.
         atoms: the :class:`~holorender.sources.atoms.style.AtomOptions` for molecules, crystals
             and simulations (``frame``: which of a file's frames).
         index: which cloud of a batch file (``clouds.npy[2]``), or None.
-        given: the source as given (``scenes/palm.toml``, ``clouds.npy[2]``), for messages.
+        given: the source as given (``scenes/palm.toml``, ``clouds.npy[2]``; an object
+            held in memory by its name, ``ase.Atoms (64 atoms)``), for messages.
         file: the scene file read, if there was one.
         materials: the scene file's ``[[materials]]`` groups
             (:mod:`~holorender.sources.material_groups`).
     """
-    source: Path
+    source: Path | MemorySource
     settings: RenderSettings
     spherize: SpherizeOptions
     cloud: CloudOptions
@@ -108,7 +112,10 @@ class Scene:
 
     @property
     def name(self) -> str:
-        """The name of its image: the given file's stem, ``clouds_002`` for a batch's cloud."""
+        """The name of its image: the given file's stem, ``clouds_002`` for a batch's cloud,
+        an object's held in memory (``atoms``; a ``gemmi.Structure``'s name)."""
+        if isinstance(self.source, MemorySource):
+            return self.source.stem
         batch = BATCH.match(self.given)
         if batch:
             return f"{Path(batch[1]).stem}_{int(batch[2]):03d}"
@@ -143,12 +150,12 @@ class Scene:
             groups += atom_groups(self.atoms, labels)
             names += [f"atom_materials {name}" for name, _ in self.atoms.atom_materials]
         return apply_groups(spheres, groups, self.settings.material,
-                            self.given or os.fspath(self.source), announce, labels, names)
+                            self.given or str(self.source), announce, labels, names)
 
     def _read(self, announce) -> tuple[SphereSet, bool, Labels | None]:
         """``(spheres, spaced, labels)``: see :meth:`load`; ``labels``: whose atom each
         sphere is, for a source of atoms (else None)."""
-        name = os.fspath(self.source)
+        name = str(self.source)
         kind, data = (("atoms", self.frames()) if self.atoms.trajectory is not None
                       else formats.read(self.source))
         if kind == "spheres":
@@ -174,19 +181,23 @@ class Scene:
         source its topology), each read when asked for; :class:`InputError` for any other
         source."""
         if self.atoms.trajectory is not None:
+            if isinstance(self.source, MemorySource):
+                raise InputError(f"{self.given}: trajectory: names the trajectory of a "
+                                 "topology file; this source holds its own frames")
             return read_trajectory(self.source, self.atoms.trajectory)
         kind, data = formats.read(self.source)
         if kind != "atoms":
-            raise InputError(f"{self.given or os.fspath(self.source)}: not a molecule, crystal "
+            raise InputError(f"{self.given or str(self.source)}: not a molecule, crystal "
                              "or simulation file (its frames are what a film shows)")
         return data
 
     def _frame(self, frames: AtomFrames) -> Atoms:
         """The frame of ``frames`` that ``atoms.frame`` asks for (negative: from the end);
         past the end, :class:`InputError` naming the file and how many it holds."""
-        count, index = len(frames), self.atoms.frame
+        count = len(frames)
+        index = frames.current if self.atoms.frame is None else self.atoms.frame
         if not -count <= index < count:
-            raise InputError(f"{self.given or os.fspath(self.source)}: frame {index}: the file "
+            raise InputError(f"{self.given or str(self.source)}: frame {index}: it "
                              f"holds {count} frame{'' if count == 1 else 's'} "
                              f"(0 to {count - 1})")
         return frames[index]
@@ -201,7 +212,7 @@ class Scene:
             raise InputError("--as-mesh renders here, not on a cluster (leave out --scheduler)")
         kind, data = formats.read(self.source)
         return object_surface(kind, data, self._shading(kind, data),
-                              self.given or os.fspath(self.source))
+                              self.given or str(self.source))
 
     def _shading(self, kind: str, data) -> SpherizeOptions:
         """The spherize options with ``auto`` shading resolved for this render: the
@@ -217,21 +228,25 @@ class Scene:
 
 def load_scene(source, overrides: Overrides | Mapping | None = None, *,
                profile: Callable[[RenderSettings], dict] | None = None, **values) -> Scene:
-    """A :class:`Scene` from a source (see the module docstring), with ``overrides`` (an
-    :class:`Overrides` or a dict) and keyword ``values`` over the scene file's values.
+    """A :class:`Scene` from a source (see the module docstring: a file's path, or atoms
+    held in memory), with ``overrides`` (an :class:`Overrides` or a dict) and keyword
+    ``values`` over the scene file's values.
 
     ``profile(settings)``: changes applied between the scene file and the overrides (the
     preview's smaller image, a golden check's settings). :class:`InputError` for a bad
-    scene file or value, naming where it was given; the source file itself is read by
-    :meth:`Scene.spheres`.
+    scene file or value, naming where it was given, or an object of a kind not taken
+    (naming its type); the source itself is read by :meth:`Scene.spheres`.
     """
     overrides = Overrides.of(overrides, values)
-    given = os.fspath(source)
-    batch = BATCH.match(given)
+    memory = memory_source(source)
+    given = memory.name if memory is not None else os.fspath(source)
+    batch = BATCH.match(given) if memory is None else None
     file, materials = None, ()
     tables = {"spherize": SpherizeOptions, "cloud": CloudOptions, "atoms": AtomOptions}
     file_layers = {table: {} for table in tables}
-    if batch:
+    if memory is not None:
+        path, index, file_settings = memory, None, {}
+    elif batch:
         path, index, file_settings = Path(batch[1]), int(batch[2]), {}
     elif Path(given).suffix.lower() == ".toml":
         file = read_scene_file(given)
@@ -264,9 +279,12 @@ def load_scene(source, overrides: Overrides | Mapping | None = None, *,
                  materials, options["atoms"])
 
 
-def _holds_atoms(path: Path) -> bool:
+def _holds_atoms(path: Path | MemorySource) -> bool:
     """Whether the file at ``path`` is a molecule, crystal or simulation (by its format;
-    a file that cannot be told is not, and says what is wrong when it is read)."""
+    a file that cannot be told is not, and says what is wrong when it is read); atoms
+    held in memory are."""
+    if isinstance(path, MemorySource):
+        return True
     try:
         return formats.format_of(path).kind == "atoms"
     except InputError:
@@ -275,17 +293,21 @@ def _holds_atoms(path: Path) -> bool:
 
 def load_spheres(path, **options) -> SphereSet:
     """The spheres of a sphere file (``.scf``, a ``.ply`` of spheres), or of one frame of a
-    molecule, crystal or simulation file under the atom ``options`` (``frame``: which,
-    the first by default; ``atom_style``, ``hide``, ... see
+    molecule, crystal or simulation file, or of atoms held in memory (an ``ase.Atoms``, an
+    MDAnalysis ``Universe``, ...: see :mod:`holorender.formats.memory`), under the atom
+    ``options`` (``frame``: which, the first by default; ``atom_style``, ``hide``, ... see
     :class:`~holorender.sources.atoms.style.AtomOptions`)::
 
         spheres = load_spheres("scenes/4e43.pdb.gz", frame=0, hide="water")
+        spheres = load_spheres(ase.build.bulk("Cu").repeat(4), atom_style="ball-and-stick")
 
     :class:`InputError` for any other file (a mesh, a point cloud: load it with
     :func:`load_scene`) or an option other than the atoms'."""
-    if _holds_atoms(Path(path)):
-        AtomOptions.check(options, where=os.fspath(path))  # an unknown key, named
-        return load_scene(path, options).spheres()
+    memory = memory_source(path)
+    if memory is not None or _holds_atoms(Path(path)):
+        where = memory.name if memory is not None else os.fspath(path)
+        AtomOptions.check(options, where=where)  # an unknown key, named
+        return load_scene(memory or path, options).spheres()
     if options:
         raise InputError(f"{os.fspath(path)}: {sorted(options)[0]}: options are for "
                          "molecule, crystal and simulation files")
@@ -298,13 +320,16 @@ def preview(source, overrides: Overrides | Mapping | None = None, **values) -> S
     return load_scene(source, overrides, profile=preview_layer, **values)
 
 
-def expand(sources) -> list[str]:
+def expand(sources) -> list:
     """The sources with each batch of point clouds (a ``(B, N, 3)`` ``.npy``/``.npz``) as B
-    sources ``file[b]``; a file that cannot be read stays as it is, to be reported when
-    it is loaded."""
+    sources ``file[b]`` (paths as strings; objects held in memory as they are); a file that
+    cannot be read stays as it is, to be reported when it is loaded."""
     out = []
-    for source in map(os.fspath, sources):
-        count = 1
+    for source in sources:
+        if not isinstance(source, (str, os.PathLike)):
+            out.append(source)
+            continue
+        source, count = os.fspath(source), 1
         if Path(source).suffix.lower() in (".npy", ".npz"):
             try:
                 count = len(formats.read(source)[1])

@@ -106,10 +106,11 @@ def plan_batch(sources, overrides: Overrides | Mapping | None = None, *, output=
     """The stills of ``sources`` (batch files expanded, one still per cloud), each with its
     scene loaded (a source whose scene file is bad gets its error instead) and its output:
     ``output`` for one source, else ``out_dir`` (or the current folder) /
-    ``NAME[-preview].fmt``. :class:`InputError` for a request that cannot be met: ``output``
-    for several images, an unknown format, two images to one file."""
+    ``NAME[-preview].fmt`` (a source held in memory among several: ``NAME_K``, K its place
+    in the list, from 000). :class:`InputError` for a request that cannot be met:
+    ``output`` for several images, an unknown format, two images to one file."""
     overrides = Overrides.of(overrides)
-    sources = [os.fspath(s) for s in sources]
+    sources = [os.fspath(s) if isinstance(s, (str, os.PathLike)) else s for s in sources]
     if output is not None and len(sources) > 1:
         raise InputError("-o names one image: give one SOURCE, or --out-dir for many")
     if fmt not in FORMATS:
@@ -119,12 +120,16 @@ def plan_batch(sources, overrides: Overrides | Mapping | None = None, *, output=
         raise InputError(f"{sources[0]}: holds a batch of {len(expanded)} point clouds; "
                          "give --out-dir for one image each")
     stills, seen = [], {}
-    for source in expanded:
+    for k, source in enumerate(expanded):
+        held = not isinstance(source, str)  # in memory
         try:
             scene = load_scene(source, overrides, profile=preview_layer if preview else None)
             name, error = scene.name, None
         except InputError as exc:
-            scene, name, error = None, Path(source).stem, exc
+            scene, name, error = None, "source" if held else Path(source).stem, exc
+        if held:
+            source = scene.given if scene is not None else f"sources[{k}]"
+            name = f"{name}_{k:03d}" if len(expanded) > 1 else name
         path = Path(output) if output is not None else \
             Path(out_dir or ".") / f"{name}{'-preview' if preview else ''}.{fmt}"
         if seen.setdefault(path.resolve(), source) != source:

@@ -39,6 +39,10 @@ extension                  holds         reader
 ``.gz`` ending counts with the extension before it; ``POSCAR`` and ``CONTCAR`` have none)
 and, for ``.ply``, ``.xyz`` and ``.cif``, from its first bytes. Sphere files are written by
 :func:`save_spheres` (``.scf`` or binary ``.ply``). Nothing here needs the renderer.
+
+Objects of the field's libraries held in memory (``ase.Atoms``, an MDAnalysis ``Universe``,
+a ``gemmi.Structure``, an OVITO ``Pipeline``, NumPy arrays) are sources too:
+:func:`.memory.memory_source` tells them, and :func:`read` reads one as a file of atoms.
 """
 
 from __future__ import annotations
@@ -62,6 +66,7 @@ from .trimesh_io import read_trimesh
 from .ase_io import read_crystal, read_poscar, read_xyz_atoms, xyz_holds_atoms
 from .gsd_io import read_gsd
 from .lammps import read_dump
+from .memory import MemorySource
 from .pdb import cif_is_macromolecule, read_macromolecule
 from .xyz import read_columns
 
@@ -152,10 +157,13 @@ def extension(name: str) -> str:
 
 
 def read(path):
-    """``(kind, data)`` of the file at ``path`` (see the module docstring). Everything but
-    sphere files is kept for the last few files read (by path, size and time of change), so
-    the clouds of one batch, asked for one by one, and a mesh rendered as itself and as its
-    spheres (``--as-mesh``, ``--compare``) read their file once."""
+    """``(kind, data)`` of the file at ``path`` (see the module docstring), or of a
+    :class:`~.memory.MemorySource` (``("atoms", its frames)``). Everything but sphere files
+    is kept for the last few files read (by path, size and time of change), so the clouds
+    of one batch, asked for one by one, and a mesh rendered as itself and as its spheres
+    (``--as-mesh``, ``--compare``) read their file once."""
+    if isinstance(path, MemorySource):
+        return "atoms", path.frames()
     fmt = format_of(path)
     if fmt.kind == "spheres":  # large, and read once
         return fmt.kind, fmt.read(path)

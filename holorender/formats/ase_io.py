@@ -35,7 +35,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..sources.atoms import AtomFrames, Atoms
-from .atom_common import check_positions, head, library_error, normal_case
+from ..sources.atoms.elements import element_symbols
+from .atom_common import check_positions, head, library_error, scalars
 from .base import read_bytes, read_error
 
 _SYMBOL = re.compile(rb"^[A-Za-z][a-z]?$")
@@ -168,8 +169,11 @@ def _read_all(path, fmt: str) -> AtomFrames:
 
 
 def from_ase(atoms, source: str, name: str, where: str) -> Atoms:
-    """The :class:`Atoms` of an ``ase.Atoms``: symbols, positions (Å), cell (rows a, b, c;
-    None where ASE has none), pbc, and every other per-atom array ASE read."""
+    """The :class:`Atoms` of an ``ase.Atoms``: its elements (by atomic number), positions
+    (Å), cell (rows a, b, c; None where ASE has none), pbc, every other per-atom array
+    (``arrays``, and a calculator's per-atom results: an extended XYZ's forces) as a
+    property or, of words, a label, and the numbers and words of its ``info`` as
+    ``attributes``."""
     positions = np.asarray(atoms.get_positions(), dtype=np.float64)
     check_positions(name, where, positions)
     cell = np.asarray(atoms.cell.array, dtype=np.float64)
@@ -190,7 +194,25 @@ def from_ase(atoms, source: str, name: str, where: str) -> Atoms:
             parts = "xyz" if values.shape[1] == 3 else [str(k) for k in range(values.shape[1])]
             for k, part in enumerate(parts):
                 properties[f"{key}_{part}"] = values[:, k].astype(np.float64)
-    return Atoms(positions, normal_case(atoms.get_chemical_symbols()),
+    return Atoms(positions, element_symbols(atoms.numbers),
                  properties=properties, labels=labels,
                  cell=cell if np.any(cell) else None, pbc=np.asarray(atoms.pbc, bool),
-                 source=source)
+                 source=source, attributes=scalars(atoms.info))
+
+
+def ase_frames(frames, name: str) -> AtomFrames:
+    """The frames of ``ase.Atoms`` held in memory: a sequence of them (a list, an
+    ``ase.io.Trajectory``, each of its frames read when asked for), named ``name`` in
+    messages (``ase.Atoms (64 atoms)``)."""
+    many = len(frames) > 1
+
+    def frame(i: int) -> Atoms:
+        where = f"frame {i}" if many else "atoms"
+        try:
+            atoms = frames[i]
+        except Exception as e:  # noqa: BLE001 -- a trajectory's file cut short, one line
+            raise library_error(name, where, e) from None
+        return from_ase(atoms, f"{name}[{i}]" if many else name, name, where)
+
+    return AtomFrames(len(frames), frame, name)
+

@@ -1,6 +1,6 @@
 """What the readers of scientific files share: a file's first bytes (gzipped or not) for
-telling formats apart by content, element symbols in their usual case, and the one-line
-error for a library's exception."""
+telling formats apart by content, element symbols in their usual case, the one-line error
+for a library's exception, and a frame's named values."""
 
 from __future__ import annotations
 
@@ -96,3 +96,16 @@ def check_positions(name: str, where: str, positions: np.ndarray) -> None:
     if bad.any():
         raise InputError(f"{name}: {where}: atom {int(np.argmax(bad)) + 1} has a position "
                          "that is not a finite number")
+
+
+def scalars(values) -> dict[str, object]:
+    """The numbers and words of a mapping (ASE's ``info``, OVITO's global attributes, an
+    MDAnalysis frame's ``data``) as Python numbers and strings, the rest left out: a
+    frame's :attr:`~holorender.sources.atoms.Atoms.attributes`."""
+    out = {}
+    for key, value in values.items():
+        if isinstance(value, np.generic) and value.dtype.kind in "biufU":
+            value = value.item()
+        if isinstance(value, (bool, int, float, str)):
+            out[str(key)] = value
+    return out

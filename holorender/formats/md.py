@@ -1,5 +1,6 @@
 """A topology and its trajectory (DCD, XTC, TRR, ...) through MDAnalysis: each frame read
-when asked for, never the whole trajectory.
+when asked for, never the whole trajectory; and an MDAnalysis ``Universe`` or ``AtomGroup``
+held in memory, read the same way (:func:`group_frames`).
 
 Molecular dynamics keeps what the atoms are (names, residues, bonds: a ``.psf``, ``.pdb``,
 ``.gro``, ``.tpr``) apart from where they go (a ``.dcd``, ``.xtc``, ``.trr``), so the two
@@ -8,6 +9,14 @@ atom option (``--trajectory traj.xtc``, ``[atoms] trajectory = "traj.xtc"``). MD
 (``pip install 'holorender[md]'``) reads both; one :class:`MDAnalysis.Universe` is opened and
 each frame is a seek in its trajectory (DCD and XTC seek by offsets, one frame in memory).
 Positions are in Å, the cell from the frame's box lengths and angles.
+
+What a frame gives, where the topology has it: ``elements`` (else guessed from the atom
+names, as MDAnalysis guesses them), ``types``, ``ids``, ``radii`` (a PQR's), ``labels``
+``atom_name``, ``residue``, ``chain`` (the chain ids, else the segment ids) and ``segment``,
+``properties`` ``charge``, ``mass``, ``residue_number``, ``b_factor``, ``occupancy`` and the
+frame's ``velocity_x ...`` and ``force_x ...``, the ``bonds`` within the atoms, and as
+``attributes`` the frame's ``time`` (ps), ``frame`` and MDAnalysis' other numbers of it
+(``step``, ``dt``).
 """
 
 from __future__ import annotations
@@ -19,10 +28,14 @@ import numpy as np
 
 from ..errors import InputError
 from ..sources.atoms import AtomFrames, Atoms
-from .atom_common import normal_case
+from .atom_common import normal_case, scalars
 from .base import read_error
 
 EXTRA = "pip install 'holorender[md]'"
+# (topology attribute, its name here): categories, then numbers
+_LABELS = (("names", "atom_name"), ("resnames", "residue"), ("segids", "segment"))
+_PROPERTIES = (("charges", "charge"), ("masses", "mass"), ("resids", "residue_number"),
+               ("tempfactors", "b_factor"), ("occupancies", "occupancy"))
 
 
 def _mdanalysis(name: str):
@@ -51,48 +64,94 @@ def read_trajectory(topology, trajectory) -> AtomFrames:
         text = str(e).splitlines()[0] if str(e) else type(e).__name__
         raise InputError(f"{traj} with {top}: MDAnalysis cannot read them ({text[:200]})") \
             from None
-    atoms = universe.atoms
-    count = len(universe.trajectory)
-    if count == 0 or len(atoms) == 0:
-        raise InputError(f"{traj}: no frames" if count == 0 else f"{top}: no atoms")
-    elements = _elements(universe)
-    labels = {key: np.asarray(getattr(atoms, attr), dtype=str)
-              for key, attr in (("atom_name", "names"), ("residue", "resnames"),
-                                ("chain", "segids")) if hasattr(atoms, attr)}
-    properties = {key: np.asarray(getattr(atoms, attr), dtype=np.float64)
-                  for key, attr in (("charge", "charges"), ("residue_number", "resids"))
-                  if hasattr(atoms, attr)}
-    try:
-        bonds = np.asarray(universe.bonds.indices, np.int64).reshape(-1, 2)
-    except (AttributeError, mda.exceptions.NoDataError):
-        bonds = None
-    types = np.asarray(atoms.types, dtype=str) if hasattr(atoms, "types") else None
+    if len(universe.atoms) == 0:
+        raise InputError(f"{top}: no atoms")
+    return group_frames(universe.atoms, traj, restore=False)
+
+
+def group_frames(group, name: str, restore: bool = True) -> AtomFrames:
+    """The frames of an MDAnalysis ``AtomGroup`` (a Universe's ``atoms``): its universe's
+    trajectory, each frame a seek in it, read when asked for and named ``name`` in
+    messages. The topology's arrays are taken once, each frame's positions, box and time
+    when it is read. ``restore``: the trajectory is put back at the frame it was at after
+    each read (a Universe the user holds is left as it was); ``current`` is that frame."""
+    import MDAnalysis as mda
     from MDAnalysis.lib.mdamath import triclinic_vectors
 
+    universe, trajectory = group.universe, group.universe.trajectory
+    count = len(trajectory) if trajectory is not None else 0
+    if count == 0 or len(group) == 0:
+        raise InputError(f"{name}: no frames" if count == 0 else f"{name}: no atoms")
+    with warnings.catch_warnings():  # its notes on guessed elements
+        warnings.simplefilter("ignore")
+        elements = _elements(group)
+    labels = {key: np.asarray(getattr(group, attr), dtype=str)
+              for attr, key in _LABELS if hasattr(group, attr)}
+    chains = getattr(group, "chainIDs", None) if hasattr(group, "chainIDs") else None
+    if chains is not None and np.any(np.asarray(chains, dtype=str) != ""):
+        labels["chain"] = np.asarray(chains, dtype=str)
+    elif "segment" in labels:
+        labels["chain"] = labels["segment"]
+    properties = {key: np.asarray(getattr(group, attr), dtype=np.float64)
+                  for attr, key in _PROPERTIES if hasattr(group, attr)}
+    types = np.asarray(group.types, dtype=str) if hasattr(group, "types") else None
+    radii = np.asarray(group.radii, np.float64) if hasattr(group, "radii") else None
+    ids = np.asarray(group.ids, np.int64) if hasattr(group, "ids") else None
+    bonds = _bonds(group, mda)
+    many = count > 1
+
     def frame(i: int) -> Atoms:
+        was = trajectory.ts.frame
         try:
-            step = universe.trajectory[i]
+            step = trajectory[i]
         except Exception as e:  # noqa: BLE001 -- a truncated or corrupt frame
-            raise InputError(f"{traj}: frame {i}: cannot be read ({e})") from None
-        positions = np.array(atoms.positions, dtype=np.float64)
-        cell, pbc = None, np.zeros(3, bool)
-        if step.dimensions is not None and np.all(step.dimensions[:3] > 0):
-            cell = np.asarray(triclinic_vectors(step.dimensions), np.float64)
-            pbc = np.ones(3, bool)
-        return Atoms(positions, elements=elements, types=types, ids=np.asarray(atoms.ids),
-                     properties=properties, labels=labels, cell=cell, pbc=pbc, bonds=bonds,
-                     timestep=int(step.frame), source=f"{traj}[{i}]")
+            raise InputError(f"{name}: frame {i}: cannot be read ({e})") from None
+        try:
+            positions = np.array(group.positions, dtype=np.float64)
+            moving = dict(properties)
+            for has, attr, key in (("has_velocities", "velocities", "velocity"),
+                                   ("has_forces", "forces", "force")):
+                if getattr(step, has, False):
+                    values = np.asarray(getattr(group, attr), np.float64)
+                    moving.update({f"{key}_{a}": values[:, k] for k, a in enumerate("xyz")})
+            cell, pbc = None, np.zeros(3, bool)
+            if step.dimensions is not None and np.all(step.dimensions[:3] > 0):
+                cell = np.asarray(triclinic_vectors(step.dimensions), np.float64)
+                pbc = np.ones(3, bool)
+            with warnings.catch_warnings():  # a reader without dt says it assumes 1 ps
+                warnings.simplefilter("ignore")
+                attributes = {**scalars(step.data), "time": float(step.time),
+                              "frame": int(step.frame)}
+        finally:
+            if restore and was != i:
+                trajectory[was]
+        return Atoms(positions, elements=elements, types=types, radii=radii, ids=ids,
+                     properties=moving, labels=labels, cell=cell, pbc=pbc, bonds=bonds,
+                     timestep=int(step.frame), source=f"{name}[{i}]" if many else name,
+                     attributes=attributes)
 
-    return AtomFrames(count, frame, traj)
+    return AtomFrames(count, frame, name, current=int(trajectory.ts.frame) if restore else 0)
 
 
-def _elements(universe) -> np.ndarray:
+def _bonds(group, mda) -> np.ndarray | None:
+    """The topology's bonds between atoms of ``group``, ``(B, 2)`` rows of it; None where
+    the topology has none."""
+    try:
+        pairs = np.asarray(group.universe.bonds.indices, np.int64).reshape(-1, 2)
+    except (AttributeError, mda.exceptions.NoDataError):
+        return None
+    row = np.full(len(group.universe.atoms), -1, np.int64)
+    row[group.indices] = np.arange(len(group))
+    pairs = row[pairs]
+    return pairs[(pairs >= 0).all(axis=1)]
+
+
+def _elements(group) -> np.ndarray:
     """The atoms' elements ``(N,)``: the topology's, else guessed from the atom names as
     MDAnalysis guesses them (``OH2`` -> ``O``, ``CA`` -> ``C``)."""
-    atoms = universe.atoms
-    if not hasattr(atoms, "elements"):
+    if not hasattr(group, "elements"):
         from MDAnalysis.guesser.default_guesser import DefaultGuesser
 
-        guessed = DefaultGuesser(universe).guess_types(atom_types=atoms.names)
+        guessed = DefaultGuesser(group.universe).guess_types(atom_types=group.names)
         return normal_case(guessed)
-    return normal_case(atoms.elements)
+    return normal_case(group.elements)

@@ -76,23 +76,55 @@ def _read_macromolecule(name: str, hydrogens: bool, waters: bool) -> AtomFrames:
     import gemmi
 
     try:
-        mmcif = cif_is_macromolecule(name) and not _is_pdb_name(name)
-        if mmcif:
-            block = gemmi.cif.read(name).sole_block()
-            conect = None
+        if cif_is_macromolecule(name) and not _is_pdb_name(name):
+            block, conect, serials = gemmi.cif.read(name).sole_block(), None, None
         else:
             structure = gemmi.read_structure(name, merge_chain_parts=False)
-            groups = gemmi.MmcifOutputGroups(False, atoms=True, cell=True)
-            block = structure.make_mmcif_block(groups)
-            conect = structure.conect_map
+            block, conect = _structure_block(structure, gemmi)
+            # gemmi numbers the block's atoms 1, 2, ...: the file's serials are its own
+            serials = lambda count: _pdb_serials(read_text_bytes(name), count)  # noqa: E731
     except (RuntimeError, ValueError) as e:  # gemmi's parse errors, one line
         raise library_error(name, None, e) from None
+    return _model_frames(name, block, conect, serials, hydrogens, waters, gemmi)
+
+
+def structure_frames(structure, name: str) -> AtomFrames:
+    """The models of a ``gemmi.Structure`` held in memory as frames, named ``name`` in
+    messages: read as a PDB file is once gemmi has read it (its atoms as an mmCIF block,
+    its CONECT records; a structure read from an mmCIF file, its ``_struct_conn``), the
+    atoms' serials as the structure holds them."""
+    import gemmi
+
+    from_mmcif = structure.input_format == gemmi.CoorFormat.Mmcif
+    try:
+        block, conect = _structure_block(structure, gemmi, connections=from_mmcif)
+    except (RuntimeError, ValueError) as e:
+        raise library_error(name, None, e) from None
+    options = gemmi.PdbWriteOptions(minimal_file=True)
+    options.preserve_serial = True
+    serials = lambda count: _pdb_serials(  # noqa: E731
+        structure.make_pdb_string(options).encode(), count)
+    return _model_frames(name, block, None if from_mmcif else conect, serials, True, True,
+                         gemmi)
+
+
+def _structure_block(structure, gemmi, connections: bool = False):
+    """``(block, conect)``: a structure's atoms and cell as an mmCIF block (with its
+    ``_struct_conn`` if ``connections``), and its CONECT records."""
+    groups = gemmi.MmcifOutputGroups(False, atoms=True, cell=True, conn=connections)
+    return structure.make_mmcif_block(groups), structure.conect_map
+
+
+def _model_frames(name: str, block, conect, serials, hydrogens: bool, waters: bool,
+                  gemmi) -> AtomFrames:
+    """The frames of an mmCIF ``block``'s ``_atom_site`` models; ``conect``: a PDB file's
+    CONECT records (else the block's ``_struct_conn`` are the bonds); ``serials(count)``:
+    the atoms' serials where the block's ids are not theirs (None: they are)."""
     columns = _columns(block)
-    if columns is not None and not mmcif:
-        # gemmi numbers the block's atoms 1, 2, ...: the file's serials are its own
-        serials = _pdb_serials(name, len(columns["id"]))
-        if serials is not None:
-            columns["id"] = serials
+    if columns is not None and serials is not None:
+        ids = serials(len(columns["id"]))
+        if ids is not None:
+            columns["id"] = ids
     cell = _cell(block, gemmi)
     if columns is None:
         raise InputError(f"{name}: no atoms (no ATOM/HETATM records or _atom_site loop)")
@@ -141,11 +173,11 @@ def _read_macromolecule(name: str, hydrogens: bool, waters: bool) -> AtomFrames:
     return AtomFrames(len(models), frame, name)
 
 
-def _pdb_serials(name: str, count: int) -> list[str] | None:
-    """The serial numbers of a PDB file's ATOM/HETATM records, in file order (the order of
-    gemmi's block, chain parts not merged); None if they are not all decimal (hybrid-36) or
-    do not match the block's ``count`` atoms."""
-    data = np.frombuffer(read_text_bytes(name), np.uint8)
+def _pdb_serials(text: bytes, count: int) -> list[str] | None:
+    """The serial numbers of a PDB file's ATOM/HETATM records (its bytes ``text``), in file
+    order (the order of gemmi's block, chain parts not merged); None if they are not all
+    decimal (hybrid-36) or do not match the block's ``count`` atoms."""
+    data = np.frombuffer(text, np.uint8)
     starts = np.concatenate([[0], np.flatnonzero(data == 10) + 1])
     starts = starts[starts + 11 <= len(data)]
     fields = data[starts[:, None] + np.arange(11)].view("S11").ravel()

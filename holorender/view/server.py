@@ -300,8 +300,14 @@ class Tab:
                 await tab.send({"type": "options", "options": viewer.options()})
             server.wake_all()
         elif op == "save":
-            path = await server.run(viewer.save_view, view, self.target(message))
+            path = self.target(message)
+            spheres = viewer.spheres_file(path)  # a source held in memory: its spheres too
+            if spheres is not None:
+                self.target({**message, "path": spheres.name})
+            path = await server.run(viewer.save_view, view, path)
             server.folder.wrote(path)
+            if spheres is not None:
+                server.folder.wrote(spheres)
             await self.send({"type": "saved", "path": str(path)})
         elif op == "render":
             if self.still is not None and not self.still.done():

@@ -1,7 +1,7 @@
 """The interactive viewer's model: one scene built once, views of it that move and refine.
 
-A :class:`Viewer` loads a source (any that ``render`` takes) and builds its scene once, on
-the fast path. Each browser tab gets a :class:`View`: an orbit camera (target, azimuth,
+A :class:`Viewer` loads a source (any that ``load_scene`` takes: a file, a scene file,
+atoms held in memory) and builds its scene once, on the fast path. Each browser tab gets a :class:`View`: an orbit camera (target, azimuth,
 elevation, distance, in the scene's frame: y up, in units of the median radius) and the
 samples gathered at that camera. :meth:`Viewer.step` renders the next frame of a view:
 
@@ -21,6 +21,7 @@ view.toml``), :meth:`Viewer.render_still` renders it in place. Look, material, l
 background are build settings: changing one rebuilds the scene for every view.
 
     viewer = Viewer(load_scene("scenes/palm.toml", width=320, height=240))
+    viewer = Viewer(ase.build.molecule("C60"), width=320, height=240)   # held in memory
     view = viewer.new_view()
     view.orbit(30, 0)                     # degrees of azimuth, of elevation
     frame = viewer.step(view)             # Frame: the image, its samples, the camera
@@ -47,7 +48,9 @@ from ..renderer.camera import camera_pose, camera_up, orbit_direction, standard_
 from ..renderer.film import display_image
 from ..renderer.passes import Pass, Renderer
 from ..renderer.scene import from_y_up
-from ..app.scene import Scene
+from ..app.scene import Scene, load_scene
+from ..formats import save_spheres
+from ..formats.memory import MemorySource
 
 # what the page may change, and the values it offers
 CHOICES = {"look": tuple(LOOKS), "material": MATERIALS, "lighting": LIGHTINGS,
@@ -172,11 +175,17 @@ class View:
 
 class Viewer:
     """One scene built once for the views of it (see the module docstring). ``scene``: a
-    :class:`~holorender.app.scene.Scene`; ``announce``: one-line notices (default stderr).
-    Methods that render are not thread-safe: call them from one thread."""
+    :class:`~holorender.app.scene.Scene`, or a source (a file's path, atoms held in memory)
+    loaded with :func:`~holorender.app.scene.load_scene` and the settings ``values``;
+    ``announce``: one-line notices (default stderr). Methods that render are not
+    thread-safe: call them from one thread."""
 
-    def __init__(self, scene: Scene, announce=None, moving_for: float = 0.15):
+    def __init__(self, scene, announce=None, moving_for: float = 0.15, **values):
         self.announce = announce or to_stderr
+        if not isinstance(scene, Scene):
+            scene = load_scene(scene, **values)
+        elif values:
+            scene = scene.replace(**values)
         self.scene = scene
         self.spheres = scene.spheres(self.announce)
         self.surface = scene.surface()
@@ -334,10 +343,23 @@ class Viewer:
         # (the exact camera replaces the framing and a standard view)
         return dataclasses.replace(settings, distance=None, standard_view=None)
 
+    def spheres_file(self, path) -> Path | None:
+        """The sphere file that :meth:`save_view` writes beside the scene file ``path`` for
+        a source held in memory (``NAME.ply``); None for a file's source."""
+        return Path(path).with_suffix(".ply") if isinstance(self.scene.source,
+                                                             MemorySource) else None
+
     def save_view(self, view: View, path) -> Path:
         """Write a scene file (``.toml``) that renders ``view``: the source (relative to
         the file's folder), every render setting, the spherize, cloud or atom options that
-        are not the defaults. Atomic; returns the path."""
+        are not the defaults. Atomic; returns the path.
+
+        A scene file names files, so it cannot hold a source held in memory (an
+        ``ase.Atoms``, a ``Universe``, a pipeline): for one, the spheres the viewer shows
+        (its frame, under its atom options and materials) are written as the binary PLY
+        :meth:`spheres_file` beside the scene file, which names it as its source. That
+        scene renders the view as it is; the object's other frames and the atom options
+        (to change them) are not kept."""
         path = Path(path)
         if path.suffix.lower() != ".toml":
             raise InputError(f"{path}: a view is saved as a .toml scene file")
@@ -345,14 +367,23 @@ class Viewer:
             raise InputError(f"{self.scene.given}: one cloud of a batch file cannot be named "
                              "in a scene file")
         folder = path.parent.resolve()
-        source = os.path.relpath(Path(self.scene.source).resolve(), folder)
         lines = [f"# saved by holorender view: holorender render {path.name}",
-                 "# look_from and look_at place the camera; azimuth places the lights",
-                 f"source = {_toml(Path(source).as_posix())}"]
+                 "# look_from and look_at place the camera; azimuth places the lights"]
+        spheres = self.spheres_file(path)
+        if spheres is not None:
+            save_spheres(spheres, self.spheres)
+            lines += [f"# the source, {self.scene.given}, was held in memory: its spheres as "
+                      "shown are in", f"# {spheres.name} (its other frames and the [atoms] "
+                      "options are not kept)"]
+            source = spheres.name
+        else:
+            source = os.path.relpath(Path(self.scene.source).resolve(), folder)
+        lines += [f"source = {_toml(Path(source).as_posix())}"]
         lines += [f"{key} = {_toml(value)}" for key, value in
                   self.view_settings(view).values().items() if value is not None]
-        for table, options in (("spherize", self.scene.spherize), ("cloud", self.scene.cloud),
-                               ("atoms", self.scene.atoms)):
+        tables = (("spherize", self.scene.spherize), ("cloud", self.scene.cloud),
+                  ("atoms", self.scene.atoms)) if spheres is None else ()
+        for table, options in tables:
             defaults = type(options)().values()
             changed = {k: v for k, v in options.values().items()
                        if v is not None and v != defaults[k]}

@@ -54,6 +54,9 @@ class Atoms:
         source: where it came from (file name, and ``[frame]``), for messages.
         attributes: the frame's own named values, numbers or strings (a simulation's
             ``time``, ASE's ``info``, OVITO's global attributes), for labels and legends.
+        colors: float64 ``(N, 3)`` linear RGB in [0, 1], the source's own color of each
+            atom (an OVITO pipeline's ``Color``, as its modifiers set it, or its particle
+            types' colors), or None: atoms are then colored by ``atom_color_by``.
     """
 
     positions: np.ndarray
@@ -70,6 +73,7 @@ class Atoms:
     timestep: int | None = None
     source: str = "atoms"
     attributes: dict[str, object] = field(default_factory=dict)
+    colors: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.positions)
@@ -91,7 +95,7 @@ class Atoms:
                      {k: take(v) for k, v in self.properties.items()},
                      {k: take(v) for k, v in self.labels.items()},
                      self.cell, self.origin, self.pbc, bonds, self.timestep, self.source,
-                     self.attributes)
+                     self.attributes, take(self.colors))
 
 
     def repeat(self, counts) -> "Atoms":
@@ -106,7 +110,7 @@ class Atoms:
         n, k = len(self), len(copies)
         positions = (self.positions[None] + (copies @ self.cell)[:, None]).reshape(-1, 3)
         def tile(a):
-            return None if a is None else np.tile(a, k)
+            return None if a is None else np.tile(a, (k,) + (1,) * (a.ndim - 1))
         bonds = None
         if self.bonds is not None:
             i, j = self.bonds[:, 0], self.bonds[:, 1]
@@ -120,7 +124,7 @@ class Atoms:
                      tile(self.ids), {key: np.tile(v, k) for key, v in self.properties.items()},
                      {key: np.tile(v, k) for key, v in self.labels.items()},
                      self.cell * counts[:, None], self.origin, self.pbc, bonds, self.timestep,
-                     self.source, self.attributes)
+                     self.source, self.attributes, tile(self.colors))
 
 
 class AtomFrames(Sequence):
@@ -129,14 +133,15 @@ class AtomFrames(Sequence):
     ``count``: the number of frames; ``frame(i)``: reads frame ``i`` (0-based) as an
     :class:`Atoms`; ``source``: the file, for messages; ``concurrent``: frames may be read
     in threads at once (each read opens the file itself, and its parser lets go of
-    Python's lock: :meth:`each` then reads ahead). Readers that hold every frame anyway (a
-    small PDB) use :meth:`of`.
+    Python's lock: :meth:`each` then reads ahead); ``current``: the frame shown where none
+    is asked for (the first; an MDAnalysis Universe's own current frame). Readers that hold
+    every frame anyway (a small PDB) use :meth:`of`.
     """
 
     def __init__(self, count: int, frame: Callable[[int], Atoms], source: str = "atoms",
-                 concurrent: bool = False):
+                 concurrent: bool = False, current: int = 0):
         self.count, self._frame, self.source = count, frame, source
-        self.concurrent = concurrent
+        self.concurrent, self.current = concurrent, current
 
     @classmethod
     def of(cls, frames: Sequence[Atoms], source: str = "atoms") -> "AtomFrames":

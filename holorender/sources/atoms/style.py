@@ -7,11 +7,11 @@
 1. ``hide``: atoms left out by element (or type), ``hydrogen`` or ``water``;
 2. ``wrap``: atoms moved into a periodic cell (fractional coordinates mod 1), and
    ``repeat``: copies of the cell (a supercell);
-3. size: ``atom_radius`` (van der Waals, covalent, the file's, a number) times
+3. size: ``atom_radius`` (the source's own, van der Waals, covalent, a number) times
    ``atom_scale``, and the style's share of it (ball-and-stick: :data:`BALL_SCALE`);
-4. color: ``atom_color_by`` element (Jmol's colors), type or any category (chain, residue:
-   a qualitative palette) or per-atom property (b_factor, charge: a colormap), then
-   ``atom_colors`` recolors elements or types;
+4. color: ``atom_color_by`` the source's own colors (an OVITO pipeline's), element (Jmol's
+   colors), type or any category (chain, residue: a qualitative palette) or per-atom
+   property (b_factor, charge: a colormap), then ``atom_colors`` recolors elements or types;
 5. bonds (the file's and/or by distance, :mod:`~holorender.sources.atoms.bonds`) and the cell's
    twelve edges as the thesis' lines of spheres.
 
@@ -88,8 +88,10 @@ class AtomOptions(Options):
 
     KIND: ClassVar[str] = "atoms "
 
-    frame: int = setting(0, Whole(), "which frame of a file of many (0: the first; -1: the "
-                         "last)", "atoms")
+    frame: int | None = setting(None, Optional(Whole()), "which frame of a file of many "
+                                "(0: the first; -1: the last)", "atoms",
+                                shown="0; an MDAnalysis Universe held in memory: its "
+                                "current frame")
     trajectory: str | None = setting(
         None, Optional(Text()), "a trajectory (DCD, XTC, TRR, ...) of the source's atoms, the "
         "source its topology (PSF, PDB, GRO, TPR), read through MDAnalysis (the md extra); "
@@ -99,15 +101,18 @@ class AtomOptions(Options):
                               f"(balls at {BALL_SCALE:g} of that, bonds), sticks (bonds and "
                               "atoms of one thin radius)", "atoms")
     atom_radius: str | float = setting(
-        "auto", AtomRadius(), "vdw, covalent, file (the file's radii) or one radius; auto: "
-        "vdw where the file has elements, else the file's radii, else half the median "
+        "auto", AtomRadius(), "vdw, covalent, file (the source's radii) or one radius; auto: "
+        "the source's radii where it gives them (a dump's radius, a GSD's diameter, OVITO's "
+        "Radius or its types' radii), else vdw where it has elements, else half the median "
         "nearest-neighbour distance", "atoms", metavar="{auto,vdw,covalent,file,R}")
     atom_scale: float = setting(1.0, Number(positive=True), "every atom's radius times this",
                                 "atoms")
     atom_color_by: str = setting(
-        "element", Text(), "element (Jmol's colors; types where the file has no elements), "
-        "type, a category of the file (chain, residue: a palette) or a per-atom property "
-        "(b_factor, charge: a colormap)", "atoms", metavar="BY")
+        "auto", Text(), "element (Jmol's colors; types where the source has no elements), "
+        "type, a category of the source (chain, residue: a palette) or a per-atom property "
+        "(b_factor, charge: a colormap); auto: the source's own colors where it has them "
+        "(an OVITO pipeline's Color, its types' colors), else element", "atoms",
+        metavar="BY")
     atom_colormap: str | None = setting(
         None, Optional(Colormap()), "matplotlib colormap for a property", "atoms",
         metavar="NAME", shown="coolwarm for b_factor, as PyMOL's blue-white-red, else viridis")
@@ -188,7 +193,7 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
                                                           atoms.origin, atoms.pbc))
     if options.repeat != (1, 1, 1):
         if atoms.cell is None:
-            raise InputError(f"{source}: repeat: the file has no cell")
+            raise InputError(f"{source}: repeat: it has no cell")
         atoms = atoms.repeat(options.repeat)
     positions = np.asarray(atoms.positions, np.float64)
     numbers = _numbers(atoms)
@@ -293,18 +298,18 @@ def _radii(atoms, positions, numbers, options) -> np.ndarray:
     """The space-filling radius of each atom, ``(N,)`` float64 (before ``atom_scale``)."""
     how = options.atom_radius
     if how == "auto":
-        how = "vdw" if numbers is not None else "file" if atoms.radii is not None else None
+        how = "file" if atoms.radii is not None else "vdw" if numbers is not None else None
     if how is None:  # particles of types alone: sized by their spacing, as point clouds
         return np.full(len(atoms), spacing_radius(atoms, options))
     if how == "file":
         if atoms.radii is None:
-            raise InputError(f"{atoms.source}: atom_radius: the file gives no radii (use auto, "
+            raise InputError(f"{atoms.source}: atom_radius: it gives no radii (use auto, "
                              "vdw, covalent or a number)")
         return np.asarray(atoms.radii, np.float64)
     if how in ("vdw", "covalent"):
         if numbers is None:
-            raise InputError(f"{atoms.source}: atom_radius: {how} radii need elements; the "
-                             "file has none (use auto, file or a number)")
+            raise InputError(f"{atoms.source}: atom_radius: {how} radii need elements; it "
+                             "has none (use auto, file or a number)")
         return element_radii(numbers, how)
     return np.full(len(atoms), float(how))
 
@@ -312,11 +317,13 @@ def _radii(atoms, positions, numbers, options) -> np.ndarray:
 def _colors(atoms, numbers, options, say) -> np.ndarray:
     """Each atom's linear RGB, ``(N, 3)`` float64."""
     by = options.atom_color_by
-    if by == "element" and numbers is not None:
+    if by == "auto" and atoms.colors is not None:
+        colors = np.array(atoms.colors, np.float64)
+    elif by in ("auto", "element") and numbers is not None:
         colors = element_colors(numbers)
-    elif by in ("element", "type"):
+    elif by in ("auto", "element", "type"):
         if by == "type" and atoms.types is None:
-            raise InputError(f"{atoms.source}: atom_color_by: the file has no types")
+            raise InputError(f"{atoms.source}: atom_color_by: it has no types")
         colors = category_colors(atoms.types if atoms.types is not None
                                  else np.full(len(atoms), ""))
     elif by in atoms.labels:
@@ -329,7 +336,7 @@ def _colors(atoms, numbers, options, say) -> np.ndarray:
         have = ", ".join([*(["element"] if numbers is not None else []),
                           *(["type"] if atoms.types is not None else []),
                           *sorted(atoms.labels), *sorted(atoms.properties)])
-        raise InputError(f"{atoms.source}: atom_color_by: the file has no {by!r} "
+        raise InputError(f"{atoms.source}: atom_color_by: it has no {by!r} "
                          f"(it has: {have})")
     for name, rgb in options.atom_colors:  # a few names
         chosen, what = _named(atoms, (name,))
@@ -347,14 +354,14 @@ def _bonds(atoms, positions, numbers, options, say) -> tuple[np.ndarray, np.ndar
     if how == "off" or (how == "auto" and options.atom_style == "spacefill"):
         return none
     if how == "auto" and numbers is None and not has_file:
-        say(f"{atoms.source}: no bonds in the file and no elements to find them by; "
+        say(f"{atoms.source}: no bonds listed and no elements to find them by; "
             "drawing atoms alone")
         return none
     if how == "file" and not has_file:
-        raise InputError(f"{atoms.source}: bonds: the file lists no bonds (use distance)")
+        raise InputError(f"{atoms.source}: bonds: it lists no bonds (use distance)")
     if how == "distance" and numbers is None:
         raise InputError(f"{atoms.source}: bonds: finding bonds by distance needs elements; "
-                         "the file has types only (use file)")
+                         "it has types only (use file)")
     found = [none]
     if has_file and how in ("auto", "file"):
         pairs = np.sort(np.asarray(atoms.bonds, np.int64), axis=1)
@@ -371,7 +378,7 @@ def _bonds(atoms, positions, numbers, options, say) -> tuple[np.ndarray, np.ndar
 
 def _draws_cell(atoms: Atoms, options: AtomOptions, periodic: bool) -> bool:
     if options.cell == "on" and atoms.cell is None:
-        raise InputError(f"{atoms.source}: cell: the file has no cell")
+        raise InputError(f"{atoms.source}: cell: it has no cell")
     if options.cell == "auto":
         # a macromolecule's cell is its crystal's, not part of its picture
         return periodic and "chain" not in atoms.labels
