@@ -1120,3 +1120,26 @@ def test_the_views_help_explains_the_token_and_the_folder(capsys):
     assert "--out-dir DIR the folder the page's saved views and stills go into" in text
     assert "holorender view scenes/palm.toml --out-dir shots/" in text
     assert "--port 8800 --token palm-bookmark-0123456789" in text
+
+
+@pytest.fixture(scope="module")
+def molecule_viewer():
+    """A viewer of an object held in memory (an ``ase.Atoms``), not of a file."""
+    molecule = pytest.importorskip("ase.build").molecule
+    return Viewer(molecule("H2O"), announce=lambda message: None, **SETTINGS)
+
+
+@pytest.mark.parametrize("served", ["molecule_viewer"], indirect=True)
+def test_a_view_of_an_object_in_memory_saves_its_spheres_and_asks_before_replacing_them(
+        served, tmp_path):
+    server, url = served
+    spheres = tmp_path / "water.ply"
+    spheres.write_bytes(b"my spheres")
+    replies = ask(url, {"op": "save", "path": "water.toml"})
+    assert [(r["type"], r.get("path")) for r in replies] == [("exists", str(spheres.resolve()))]
+    assert spheres.read_bytes() == b"my spheres" and not (tmp_path / "water.toml").exists()
+    replies = ask(url, {"op": "save", "path": "water.toml", "overwrite": True},
+                  {"op": "save", "path": "water.toml"})  # its own files now: replaced unasked
+    assert [r["type"] for r in replies] == ["saved", "saved"]
+    assert 'source = "water.ply"' in (tmp_path / "water.toml").read_text()
+    assert len(load_scene(tmp_path / "water.toml").spheres()) == 3
