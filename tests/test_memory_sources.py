@@ -403,13 +403,15 @@ def test_numpy_arrays_that_are_not_atoms_are_one_line(arrays, said):
     ([1, 2], "list: not a source"),
 ])
 @pytest.mark.parametrize("entry", ["render", "load_spheres", "load_scene", "animate",
-                                   "turntable", "viewer"])
+                                   "turntable", "viewer", "figure", "spherize", "convert"])
 def test_an_object_of_another_kind_is_one_line_naming_its_type(thing, said, entry,
                                                                tmp_path):
     calls = {"render": lambda: hr.render(thing), "load_spheres": lambda: hr.load_spheres(thing),
              "load_scene": lambda: hr.load_scene(thing),
              "animate": lambda: hr.animate(thing, tmp_path / "f"),
              "turntable": lambda: hr.turntable(thing, tmp_path / "t"),
+             "figure": lambda: hr.figure([thing]), "spherize": lambda: hr.spherize(thing),
+             "convert": lambda: hr.convert(thing, tmp_path / "x.iof"),
              "viewer": lambda: __import__("holorender.view.viewer", fromlist=["Viewer"])
              .Viewer(thing)}
     with pytest.raises(InputError) as error:
@@ -432,6 +434,14 @@ def test_a_figure_of_objects_names_each_image_by_its_place(copper, tmp_path):
     failed = hr.render_batch([copper, 7], out_dir=tmp_path / "two", **TINY)
     assert failed.failed[0][0] == "sources[1]" and "int: not a source" in str(
         failed.failed[0][1])
+
+
+def test_an_object_spherizes_as_its_atoms_and_is_no_mesh(copper, tmp_path):
+    assert len(hr.spherize(copper, cell="off")) == 32
+    with pytest.raises(InputError) as error:
+        hr.convert(copper, tmp_path / "cu.iof")
+    assert one_line(error) == ("ase.Atoms (32 atoms): not a mesh (convert reads .off .obj "
+                               ".ply .stl .glb)")
 
 
 def test_a_turntable_of_an_object(copper, tmp_path):

@@ -364,8 +364,9 @@ def convert(source, output) -> int:
         raise InputError(f"{output}: convert writes .iof, not '{output.suffix}'")
     kind, mesh = formats.read(source)
     if kind != "mesh":
-        raise InputError(f"{os.fspath(source)}: not a mesh (convert reads .off .obj .ply "
-                         ".stl .glb)")
+        held = memory_source(source)
+        raise InputError(f"{held or os.fspath(source)}: not a mesh (convert reads .off .obj "
+                         ".ply .stl .glb)")
     vertices, normals = smooth_triangles(mesh)
     write_iof(output, vertices, normals)
     return len(vertices)

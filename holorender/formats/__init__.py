@@ -66,7 +66,7 @@ from .trimesh_io import read_trimesh
 from .ase_io import read_crystal, read_poscar, read_xyz_atoms, xyz_holds_atoms
 from .gsd_io import read_gsd
 from .lammps import read_dump
-from .memory import MemorySource
+from .memory import memory_source
 from .pdb import cif_is_macromolecule, read_macromolecule
 from .xyz import read_columns
 
@@ -157,13 +157,14 @@ def extension(name: str) -> str:
 
 
 def read(path):
-    """``(kind, data)`` of the file at ``path`` (see the module docstring), or of a
-    :class:`~.memory.MemorySource` (``("atoms", its frames)``). Everything but sphere files
+    """``(kind, data)`` of the file at ``path`` (see the module docstring), or of atoms held
+    in memory (``("atoms", their frames)``, :mod:`.memory`). Everything but sphere files
     is kept for the last few files read (by path, size and time of change), so the clouds
     of one batch, asked for one by one, and a mesh rendered as itself and as its spheres
     (``--as-mesh``, ``--compare``) read their file once."""
-    if isinstance(path, MemorySource):
-        return "atoms", path.frames()
+    held = memory_source(path)
+    if held is not None:
+        return "atoms", held.frames()
     fmt = format_of(path)
     if fmt.kind == "spheres":  # large, and read once
         return fmt.kind, fmt.read(path)
