@@ -182,6 +182,10 @@ def test_an_atomgroup_keeps_its_atoms_and_the_bonds_between_them(universe):
                           [[0, 1], [0, 2], [1, 2]])
     spheres = hr.load_spheres(first_water, atom_style="ball-and-stick", cell="off")
     assert len(spheres) > 3  # three balls and the bonds between them
+    # an updating selection: the atoms it holds when read, in every frame
+    right = universe.select_atoms("prop x > 0", updating=True)
+    frames = hr.load_scene(right).frames()
+    assert len(frames[0]) == len(frames[9]) == len(right)
 
 
 def test_a_universe_made_in_mdanalysis_gives_its_b_factors_chains_and_bonds():

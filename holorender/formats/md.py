@@ -74,11 +74,14 @@ def group_frames(group, name: str, restore: bool = True) -> AtomFrames:
     trajectory, each frame a seek in it, read when asked for and named ``name`` in
     messages. The topology's arrays are taken once, each frame's positions, box and time
     when it is read. ``restore``: the trajectory is put back at the frame it was at after
-    each read (a Universe the user holds is left as it was); ``current`` is that frame."""
+    each read (a Universe the user holds is left as it was); ``current`` is that frame. An
+    updating selection's atoms are those it holds now, in every frame (the topology's
+    arrays are one frame's)."""
     import MDAnalysis as mda
     from MDAnalysis.lib.mdamath import triclinic_vectors
 
-    universe, trajectory = group.universe, group.universe.trajectory
+    group = group.atoms  # (an UpdatingAtomGroup's atoms now, a static group)
+    trajectory = group.universe.trajectory
     count = len(trajectory) if trajectory is not None else 0
     if count == 0 or len(group) == 0:
         raise InputError(f"{name}: no frames" if count == 0 else f"{name}: no atoms")
