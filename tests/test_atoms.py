@@ -327,7 +327,7 @@ def test_material_groups_pick_atoms_by_element_type_and_chain_with_their_half_bo
     by_list = apply_groups(spheres, [MaterialGroup(element=("O", "H"), opacity=0.5)], "matte",
                            "w", labels=labels)
     assert np.allclose(by_list.opacity, 0.5)
-    from_flag = material_groups(AtomOptions(atom_materials="H=metal"), labels)
+    from_flag = material_groups(AtomOptions(atom_materials="H=metal"))
     assert (apply_groups(spheres, from_flag, "matte", "w", labels=labels
                          ).material[mine == 1] == metal).all()
     notes = []

@@ -14,8 +14,12 @@ built afresh for that frame.
 
 Bonds: finding bonds by distance (a k-d tree over the frame) costs more than the rest of a
 frame's spheres, so the first frame's bonds are kept while the atom count holds, and found
-again only in a frame whose count differs. Bonds that break or form during the film are
-therefore not shown; a file's own bonds (PSF, GSD) do not change anyway.
+again only in a frame whose count differs, or whose ``select``, ``hide`` or ``slice`` keeps
+other atoms (a slab through a liquid: atoms come and go). Bonds that break or form during
+the film are therefore not shown; a file's own bonds (PSF, GSD) do not change anyway.
+
+Selections and slices: a slice is a plane in the data's coordinates, so it stays where it
+is from frame to frame (atoms cross it); the camera frames the atoms each frame shows.
 
 Noise: a film at low spp must not shimmer where nothing moves. Each frame is rendered with
 the same seed (``seeds="same"``): a pixel whose paths meet the same spheres gets the same
@@ -39,6 +43,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ..sources.atoms.bonds import wrap
+from ..sources.atoms.selection import kept
 from ..sources.atoms.style import spacing_radius
 from ..sources.atoms.frames import AtomFrames, Atoms
 from ..errors import InputError
@@ -88,13 +93,17 @@ def _colormapped(scene, atoms: Atoms) -> str | None:
     return by
 
 
-def _placed(scene, atoms: Atoms) -> np.ndarray:
-    """The atoms' positions ``(N, 3)`` as drawn: wrapped into a periodic cell."""
+def _shown(scene, atoms: Atoms) -> Atoms:
+    """The atoms as drawn, for the film's framing and colors: wrapped into a periodic cell,
+    less those that ``select``, ``hide`` and ``slice`` leave out."""
     periodic = atoms.cell is not None and bool(np.any(atoms.pbc)) \
         and abs(np.linalg.det(atoms.cell)) > 0
     if scene.atoms.wrap is not False and periodic:
-        return wrap(atoms.positions, atoms.cell, atoms.origin, atoms.pbc)
-    return np.asarray(atoms.positions, np.float64)
+        atoms = dataclasses.replace(atoms, positions=wrap(atoms.positions, atoms.cell,
+                                                          atoms.origin, atoms.pbc))
+    options = scene.atoms
+    keep = kept(atoms, options.select, options.hide, options.slice)
+    return atoms if keep is None else atoms.subset(keep)
 
 
 def plan_film(scene, frames: AtomFrames, indices, frame_on: str = "all",
@@ -129,11 +138,12 @@ def plan_film(scene, frames: AtomFrames, indices, frame_on: str = "all",
                    disable=not progress or len(indices) < 2, dynamic_ncols=True)
         for atoms in bar:  # a few frames in memory at a time
             sizes.append(len(atoms))
+            shown = _shown(scene, atoms)
             if prop is not None:
-                v = np.asarray(atoms.properties[prop], np.float64)
+                v = np.asarray(shown.properties[prop], np.float64)
                 values.append((float(np.nanmin(v)), float(np.nanmax(v))))
             if frame_on == "all":
-                p = _placed(scene, atoms)
+                p = np.asarray(shown.positions, np.float64)
                 reach = max(reach, float(np.linalg.norm(p - center, axis=1).max()) + grow)
         counts = (min(sizes), max(sizes))
         if counts[0] != counts[1] and announce is not None:

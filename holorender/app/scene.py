@@ -29,6 +29,7 @@ from .. import formats
 from ..sources.atoms.bonds import Bonds
 from ..sources.atoms.frames import AtomFrames, Atoms
 from ..sources.atoms.style import AtomOptions, material_groups as atom_groups
+from ..sources.atoms.selection import SelectionError
 from ..sources.atoms.style import spheres_and_bonds
 from ..core.config import RenderSettings, SceneFile, plain, preview_layer, read_scene_file
 from ..errors import InputError
@@ -95,6 +96,9 @@ class Scene:
         file: the scene file read, if there was one.
         materials: the scene file's ``[[materials]]`` groups
             (:mod:`~holorender.sources.material_groups`).
+        atom_keys: ``(key, name)`` pairs: how an error names an ``[atoms]`` value that
+            turns out bad once the source is read (a ``select`` of a name the source does
+            not have): ``scene.toml: [atoms] select``, ``--select``.
     """
     source: Path
     settings: RenderSettings
@@ -105,6 +109,7 @@ class Scene:
     file: SceneFile | None = None
     materials: tuple[MaterialGroup, ...] = ()
     atoms: AtomOptions = AtomOptions()
+    atom_keys: tuple[tuple[str, str], ...] = ()
 
     @property
     def name(self) -> str:
@@ -133,14 +138,25 @@ class Scene:
         as :meth:`load` makes them, with the ``[[materials]]`` groups, and the
         :class:`~holorender.sources.atoms.bonds.Bonds` drawn (``bonds``: draw these, see
         :func:`~holorender.sources.atoms.style.spheres_and_bonds`)."""
-        spheres, labels, bonds = spheres_and_bonds(atoms, self.atoms, announce, bonds)
+        spheres, labels, bonds = self._atom_spheres(atoms, announce, bonds)
         return self._grouped(spheres, labels, announce), bonds
+
+    def _atom_spheres(self, atoms: Atoms, announce, bonds: Bonds | None = None):
+        """:func:`~holorender.sources.atoms.style.spheres_and_bonds`, a selection's error
+        naming where the selection was given."""
+        try:
+            return spheres_and_bonds(atoms, self.atoms, announce, bonds)
+        except SelectionError as e:
+            name = dict(self.atom_keys).get(e.key)
+            if name is None:
+                raise
+            raise InputError(f"{name}: {e.source}: {e.detail}") from None
 
     def _grouped(self, spheres: SphereSet, labels: Labels | None, announce) -> SphereSet:
         groups = list(self.materials)
         names = [f"[[materials]] {i}" for i in range(1, len(groups) + 1)]
         if labels is not None:  # --atom-materials: groups after the scene file's
-            groups += atom_groups(self.atoms, labels)
+            groups += atom_groups(self.atoms)
             names += [f"atom_materials {name}" for name, _ in self.atoms.atom_materials]
         return apply_groups(spheres, groups, self.settings.material,
                             self.given or os.fspath(self.source), announce, labels, names)
@@ -154,7 +170,7 @@ class Scene:
         if kind == "spheres":
             return data, False, None
         if kind == "atoms":
-            spheres, labels, _ = spheres_and_bonds(self._frame(data), self.atoms, announce)
+            spheres, labels, _ = self._atom_spheres(self._frame(data), announce)
             return spheres, False, labels
         if kind != "clouds":
             return spherize_object(kind, data, self._shading(kind, data), name,
@@ -260,8 +276,10 @@ def load_scene(source, overrides: Overrides | Mapping | None = None, *,
     if profile is not None:
         settings_layers.append(profile(RenderSettings.from_layers(*settings_layers)))
     settings = RenderSettings.from_layers(*settings_layers, overrides.layer(RenderSettings))
+    atom_keys = {**{k: file.name(k, "atoms") for k in file_layers["atoms"]},
+                 **{k: overrides.name(k) for k in overrides.layer(AtomOptions)}}
     return Scene(path, settings, options["spherize"], options["cloud"], index, given, file,
-                 materials, options["atoms"])
+                 materials, options["atoms"], tuple(atom_keys.items()))
 
 
 def _holds_atoms(path: Path) -> bool:

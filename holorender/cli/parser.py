@@ -124,8 +124,10 @@ def add_option_flags(cmd, groups=SCENE_OPTIONS) -> None:
                 continue
             metavar = spec.metavar or ("{" + ",".join(check.options) + "}"
                                        if isinstance(check, Choice) else None)
+            # (a repeatable setting, --slice: each flag given adds one)
+            action = "append" if getattr(check, "repeatable", False) else "store"
             g.add_argument(flag(key), dest=key, type=text_type(spec.check), metavar=metavar,
-                           default=None, help=help_)
+                           default=None, action=action, help=help_)
 
 
 def add_sources(cmd, many: bool = True) -> None:

@@ -13,8 +13,10 @@ one color (or all of them) a preset, parameters, an opacity or a glow::
     opacity = 0.8
 
 The spheres of atoms (molecules, crystals, simulations) are also picked by their atoms'
-``element``, ``type`` or ``chain``, each a name or a list of names; a group that gives
-several keys picks the spheres that match them all (and a ``color``, if given)::
+``element``, ``type`` or ``chain``, each a name or a list of names, or by ``select``: names
+or an expression, as the ``[atoms]`` table's ``select``
+(:mod:`holorender.sources.atoms.selection`); a group that gives several keys picks the
+spheres that match them all (and a ``color``, if given)::
 
     [[materials]]
     element = ["Fe", "Ni"]      # the atoms and half-bonds of iron and nickel
@@ -23,6 +25,10 @@ several keys picks the spheres that match them all (and a ``color``, if given)::
     [[materials]]
     chain = "B"
     opacity = 0.3
+
+    [[materials]]
+    select = "protein and not backbone"
+    opacity = 0.4
 
 Which atom a sphere is comes with the spheres (:class:`Labels`, from
 :func:`holorender.sources.atoms.style.to_spheres`), not in the
@@ -44,6 +50,9 @@ from ..core.config import RGB, TRIPLE, Check, Choice, Invalid, Names, Number, Op
     setting
 from ..errors import InputError
 from ..core.spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, SphereSet
+from .atoms.frames import Atoms
+from .atoms.selection import Selection, SelectionError
+from .atoms.selection import chosen as atoms_chosen
 
 
 class Emission(Check):
@@ -73,15 +82,20 @@ CATEGORIES = ("element", "type", "chain")
 @dataclass(frozen=True, eq=False)
 class Labels:
     """Whose the spheres are: ``owner`` int64 ``(N,)``, each sphere's atom (a row of
-    ``values``' arrays; -1: no atom's, as a cell's edges), and ``values``, the atoms'
-    categories ``{"element" | "type" | "chain": (A,) str}`` that the file has."""
+    ``values``' arrays; -1: no atom's, as a cell's edges), ``values``, the atoms'
+    categories ``{"element" | "type" | "chain": (A,) str}`` that the file has, and
+    ``atoms``, the :class:`~holorender.sources.atoms.Atoms` drawn (for ``select``)."""
     owner: np.ndarray
     values: dict
+    atoms: Atoms | None = None
 
     def picks(self, key: str, names: tuple) -> np.ndarray:
         """bool ``(N,)``: the spheres whose atom's ``key`` is one of ``names``."""
-        atoms = np.append(np.isin(self.values[key], names), False)  # [-1]: no atom
-        return atoms[self.owner]
+        return self.spheres_of(np.isin(self.values[key], names))
+
+    def spheres_of(self, atoms: np.ndarray) -> np.ndarray:
+        """bool ``(N,)``: the spheres of the atoms ``atoms`` ``(A,)`` bool picks."""
+        return np.append(atoms, False)[self.owner]  # [-1]: no atom
 
 
 @dataclass(frozen=True)
@@ -97,6 +111,8 @@ class MaterialGroup(Options):
     type: tuple | None = setting(None, Optional(Names()), "the atoms of these types", "scene")
     chain: tuple | None = setting(None, Optional(Names()), "the atoms of these chains",
                                   "scene")
+    select: tuple | str | None = setting(None, Optional(Selection()), "the atoms of these "
+                                         "names or of this expression", "scene")
     tolerance: float = setting(1e-3, Number(at_least=0), "how far a color may be from "
                                "``color`` in each channel", "scene")
     material: str | None = setting(None, Optional(Choice(MATERIAL_PRESETS)), "their preset",
@@ -126,12 +142,22 @@ class MaterialGroup(Options):
                     "atoms of no " + ("chains" if key == "chain" else key + "s")
                 raise InputError(f"{where}: {key}: the source has {have}")
             chosen &= labels.picks(key, names)
+        if self.select is not None:
+            if labels is None or labels.atoms is None:
+                raise InputError(f"{where}: select: the source has spheres of no atoms")
+            try:
+                chosen &= labels.spheres_of(atoms_chosen(labels.atoms, self.select))
+            except SelectionError as e:
+                raise InputError(f"{where}: select: {e.detail}") from None
         return chosen
 
     def said(self) -> str:
         """What the group picks, in words (``the color 1, 0, 0``, ``element Fe, Ni``)."""
         parts = [f"{key} {', '.join(getattr(self, key))}" for key in CATEGORIES
                  if getattr(self, key) is not None]
+        if self.select is not None:
+            parts.append("select " + (self.select if isinstance(self.select, str)
+                                      else ", ".join(self.select)))
         if self.color is not None:
             parts.insert(0, f"the color {', '.join(f'{c:g}' for c in self.color)}")
         return " and ".join(parts) or "any color"

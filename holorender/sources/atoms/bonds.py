@@ -128,10 +128,13 @@ def bond_vectors(positions: np.ndarray, pairs: np.ndarray, cell: np.ndarray | No
 
 
 class Bonds(NamedTuple):
-    """The bonds drawn in a frame: ``pairs`` int64 ``(B, 2)`` of atom rows, and ``counts``
-    int64 ``(B,)`` the spheres of each bond's line (:func:`bond_counts`)."""
+    """The bonds drawn in a frame: ``pairs`` int64 ``(B, 2)`` of atom rows, ``counts``
+    int64 ``(B,)`` the spheres of each bond's line (:func:`bond_counts`), and ``kept``
+    the frame's atoms that the rows are of (``(N,)`` bool; None: all of them), so that a
+    frame whose selection keeps others does not take them."""
     pairs: np.ndarray
     counts: np.ndarray
+    kept: np.ndarray | None = None
 
 
 def bond_counts(vectors: np.ndarray, quality: float, radius: float) -> np.ndarray:

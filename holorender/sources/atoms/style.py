@@ -4,9 +4,14 @@
 :class:`~holorender.core.spheres.SphereSet` under :class:`AtomOptions` (a scene file's
 ``[atoms]`` table, the ``--atom-*`` flags), every step vectorized:
 
-1. ``hide``: atoms left out by element (or type), ``hydrogen`` or ``water``;
-2. ``wrap``: atoms moved into a periodic cell (fractional coordinates mod 1), and
+1. ``wrap``: atoms moved into a periodic cell (fractional coordinates mod 1), and
    ``repeat``: copies of the cell (a supercell);
+2. ``select``, ``hide`` and ``slice`` (:func:`~holorender.sources.atoms.selection.kept`): the
+   atoms left out by names or expressions and cut by planes, with their bonds. After wrap
+   and repeat (and the copies of boundary atoms they make), so that a slab through a crystal
+   keeps every atom in it, images and copies too, and ``z > 10`` means where an atom is
+   drawn; before sizes and colors (a colormap spans the atoms shown) and before bonds (none
+   is found or drawn to an atom left out);
 3. size: ``atom_radius`` (van der Waals, covalent, the file's, a number) times
    ``atom_scale``, and the style's share of it (ball-and-stick: :data:`BALL_SCALE`);
 4. color: ``atom_color_by`` element (Jmol's colors), type or any category (chain, residue:
@@ -15,8 +20,11 @@
 5. bonds (the file's and/or by distance, :mod:`~holorender.sources.atoms.bonds`) and the cell's
    twelve edges as the thesis' lines of spheres.
 
-A *name* in ``hide``, ``atom_colors`` and ``atom_materials`` is an element where the file
-has elements (``O``, ``Fe``, as the file spells them), else a type (``1``, ``A``).
+A *name* in ``select``, ``hide``, ``atom_colors`` and ``atom_materials`` is an element where
+the file has elements (``O``, ``Fe``, as the file spells them), else a type (``1``, ``A``), or
+a word (``water``, ``protein``, ``ligand``: :data:`~holorender.sources.atoms.selection.WORDS`);
+``select`` and ``hide`` also take an expression
+(:mod:`~holorender.sources.atoms.expression`).
 
 The spheres come with their :class:`~holorender.sources.material_groups.Labels`: whose atom each
 sphere is (a half-bond is its atom's), and the atoms' elements, types and chains, so that
@@ -31,7 +39,7 @@ from typing import Callable, ClassVar
 
 import numpy as np
 
-from ...core.config import Boolean, Check, Choice, Color, Names, Number, Numbers, Optional, \
+from ...core.config import Boolean, Check, Choice, Color, Number, Numbers, Optional, \
     Options, Pairs, Text, Whole, setting
 from ...errors import InputError
 from ..material_groups import Labels, MaterialGroup
@@ -41,7 +49,7 @@ from .bonds import Bonds, bond_counts, bond_spheres, bond_vectors, cell_spheres,
     distance_bonds, wrap
 from .elements import atomic_numbers_of, category_colors, element_colors, element_radii
 from .frames import Atoms
-from .selection import WATERS, is_hydrogen, is_water
+from .selection import WATERS, Selection, Slices, kept, named
 
 STYLES = ("spacefill", "ball-and-stick", "sticks")
 BONDS = ("auto", "off", "file", "distance")
@@ -122,9 +130,20 @@ class AtomOptions(Options):
                   "of " + ", ".join(MATERIAL_PRESETS)),
         "material presets for elements or types, as [[materials]] groups after the scene "
         "file's", "atoms", metavar="NAME=PRESET,...", shown="none")
-    hide: tuple = setting((), Names(), "leave out these elements or types, hydrogen, water "
-                          f"(residues {', '.join(WATERS[:3])}, ...)", "atoms",
-                          metavar="NAME,...", shown="none")
+    select: tuple | str | None = setting(
+        None, Optional(Selection()), "keep only these atoms: names (elements, types, words "
+        "such as protein, ligand) or an expression (\"resname HOH or z > 10\", "
+        "\"Position.Z > 10 && ParticleType == 2\")", "atoms", metavar="EXPR",
+        shown="all")
+    hide: tuple | str = setting((), Selection(), "leave out these elements or types, "
+                                f"hydrogen, water (residues {', '.join(WATERS[:3])}, ...), "
+                                "any word, or the atoms of an expression", "atoms",
+                                metavar="NAME,...|EXPR", shown="none")
+    slice: tuple = setting((), Slices(), "keep the atoms on one side of a plane, n . p <= "
+                           "DISTANCE (n the unit NORMAL), or within WIDTH/2 of it; invert: "
+                           "the other side, or outside the slab, as OVITO's Slice. Given "
+                           "again, each applies", "atoms",
+                           metavar="NX,NY,NZ,DISTANCE[,WIDTH][,invert]", shown="none")
     bonds: str = setting("auto", Choice(BONDS), "file (the file's bonds), distance (ASE's "
                          "covalent-radius rule), off; auto: for ball-and-stick and sticks, "
                          "the file's and those by distance where the file has elements "
@@ -166,20 +185,18 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
                       announce: Callable[[str], None] | None = None,
                       bonds: Bonds | None = None) -> tuple[SphereSet, Labels, Bonds]:
     """:func:`to_spheres`, and the bonds drawn: ``(spheres, labels, bonds)``, the
-    :class:`~holorender.sources.atoms.bonds.Bonds`' pairs rows of the atoms left after ``hide`` and
-    ``repeat``. ``bonds``: draw these (another frame's, of as many atoms: the same pairs,
-    each of as many spheres) instead of finding them -- a film keeps its first frame's
-    bonds, as finding them by distance costs more than the rest of a frame's spheres, and
-    a bond that stretches keeps its spheres, so the frame's spheres can be moved."""
+    :class:`~holorender.sources.atoms.bonds.Bonds`' pairs rows of the atoms left after
+    ``repeat``, ``select``, ``hide`` and ``slice``. ``bonds``: draw these (another frame's,
+    of as many atoms: the same pairs, each of as many spheres) instead of finding them -- a
+    film keeps its first frame's bonds, as finding them by distance costs more than the rest
+    of a frame's spheres, and a bond that stretches keeps its spheres, so the frame's spheres
+    can be moved; unless this frame's selection keeps other atoms (a slab through a liquid),
+    then its own are found."""
     options = options or AtomOptions()
     source = atoms.source
     say = announce or (lambda message: None)
     if len(atoms) == 0:
         raise InputError(f"{source}: no atoms")
-    if options.hide:
-        atoms = atoms.subset(~_hidden(atoms, options.hide, say))
-        if len(atoms) == 0:
-            raise InputError(f"{source}: hide: every atom is hidden")
     # (a flat cell, of a vector 0 along an open axis, has no fractional coordinates)
     periodic = atoms.cell is not None and bool(np.any(atoms.pbc)) \
         and abs(np.linalg.det(atoms.cell)) > 0
@@ -190,6 +207,9 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
         if atoms.cell is None:
             raise InputError(f"{source}: repeat: the file has no cell")
         atoms = atoms.repeat(options.repeat)
+    keep = kept(atoms, options.select, options.hide, options.slice, say)
+    if keep is not None:
+        atoms = atoms.subset(keep)
     positions = np.asarray(atoms.positions, np.float64)
     numbers = _numbers(atoms)
     full = _radii(atoms, positions, numbers, options) * options.atom_scale
@@ -204,9 +224,11 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
         radii = full * (BALL_SCALE if style == "ball-and-stick" else 1.0)
         bond_radius = bond_radius or BOND_SCALE * float(np.median(radii))
     centers, owners = [positions], [np.arange(len(atoms))]
+    if bonds is not None and not _same_kept(bonds.kept, keep):
+        bonds = None  # a film's frame whose selection keeps other atoms: its own bonds
     if bonds is None:
         pairs, vectors = _bonds(atoms, positions, numbers, options, say)
-        bonds = Bonds(pairs, bond_counts(vectors, options.bond_quality, bond_radius))
+        bonds = Bonds(pairs, bond_counts(vectors, options.bond_quality, bond_radius), keep)
     else:
         pairs = bonds.pairs
         vectors = bond_vectors(positions, pairs, atoms.cell, atoms.pbc)
@@ -230,14 +252,14 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
         all_colors = np.concatenate([all_colors, np.broadcast_to(options.cell_color,
                                                                  cell.shape)])
     spheres = SphereSet(np.concatenate(centers), all_radii, all_colors).validate(source)
-    return spheres, Labels(owner, _categories(atoms)), bonds
+    return spheres, Labels(owner, _categories(atoms), atoms), bonds
 
 
-def material_groups(options: AtomOptions, labels: Labels) -> list[MaterialGroup]:
+def material_groups(options: AtomOptions) -> list[MaterialGroup]:
     """The ``atom_materials`` of ``options`` as ``[[materials]]`` groups, each picking
-    the atoms of its name (an element where ``labels`` has elements, else a type)."""
-    key = "element" if "element" in labels.values else "type"
-    return [MaterialGroup(material=preset, **{key: (name,)})
+    the atoms of its name (a word, or an element where the atoms have elements, else a
+    type)."""
+    return [MaterialGroup(material=preset, select=(name,))
             for name, preset in options.atom_materials]
 
 
@@ -252,31 +274,11 @@ def _numbers(atoms: Atoms) -> np.ndarray | None:
     return atomic_numbers_of(atoms.elements)
 
 
-def _named(atoms: Atoms, names) -> tuple[np.ndarray, str]:
-    """``(chosen (N,) bool, what)``: the atoms of ``names`` (elements where the file has
-    them, else types), and what the names were taken for."""
-    if _numbers(atoms) is not None:
-        return np.isin(atoms.elements, list(names)), "element"
-    if atoms.types is not None:
-        return np.isin(atoms.types, list(names)), "type"
-    return np.zeros(len(atoms), bool), "element or type"
-
-
-def _hidden(atoms: Atoms, names: tuple, say) -> np.ndarray:
-    """Which atoms ``hide``'s ``names`` leave out: ``(N,)`` bool."""
-    hidden = np.zeros(len(atoms), bool)
-    for name in names:  # a few names, each a vectorized test
-        if name == "hydrogen":
-            chosen = is_hydrogen(atoms)
-        elif name == "water":
-            chosen = is_water(atoms)
-        else:
-            chosen, what = _named(atoms, (name,))
-        if not chosen.any():
-            say(f"{atoms.source}: hide: no atom is {name}"
-                + ("" if name in ("hydrogen", "water") else f" (as {what})"))
-        hidden |= chosen
-    return hidden
+def _same_kept(a: np.ndarray | None, b: np.ndarray | None) -> bool:
+    """Whether two frames' selections (:func:`~holorender.sources.atoms.selection.kept`)
+    keep the same atoms."""
+    return (a is None and b is None) or (a is not None and b is not None
+                                         and np.array_equal(a, b))
 
 
 def spacing_radius(atoms: Atoms, options: AtomOptions) -> float | None:
@@ -332,9 +334,10 @@ def _colors(atoms, numbers, options, say) -> np.ndarray:
         raise InputError(f"{atoms.source}: atom_color_by: the file has no {by!r} "
                          f"(it has: {have})")
     for name, rgb in options.atom_colors:  # a few names
-        chosen, what = _named(atoms, (name,))
+        chosen, what = named(atoms, name)
         if not chosen.any():
-            say(f"{atoms.source}: atom_colors: no atom is {name} (as {what})")
+            say(f"{atoms.source}: atom_colors: no atom is {name}"
+                + ("" if what == "word" else f" (as {what})"))
         colors[chosen] = rgb
     return colors
 
