@@ -289,8 +289,11 @@ def chosen(atoms: Atoms, selection, key: str = "select",
     for name in selection:  # a few names, each a vectorized test
         one, what = named(atoms, name, words)
         if announce is not None and not one.any():
+            column = name in names(atoms) or name in ALIASES
             announce(f"{atoms.source}: {key}: no atom is {name}"
-                     + ("" if what == "word" else f" (as {what})"))
+                     + ("" if what == "word" else f" (as {what}"
+                        + (f"; to select by the atoms' {name}, compare it: {name} > 0)"
+                           if column else ")")))
         mask |= one
     return mask
 
