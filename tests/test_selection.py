@@ -349,6 +349,13 @@ def test_a_films_slice_stays_where_it_is_as_atoms_cross_it(tmp_path):
     assert plan.frame_to[3] < 2.0
 
 
+def test_particles_sized_by_their_spacing_keep_their_size_when_some_are_left_out():
+    dump = formats.read(SCENES / "lj.dump")[1][0]      # types alone: sized by the spacing
+    whole = to_spheres(dump, AtomOptions(cell="off"))[0]
+    sparse = to_spheres(dump, AtomOptions(select="id % 10 == 0", cell="off"))[0]
+    assert len(sparse) < len(whole) / 5 and np.allclose(sparse.radii, whole.radii[0])
+
+
 # --------------------------------------------------------------------------- bonds
 def test_the_bonds_of_atoms_left_out_go_with_them():
     gsd = formats.read(SCENES / "example_bonds.gsd")[1][0]    # 441 bonds in the file

@@ -13,7 +13,7 @@ The grammar, loosest first (a VMD, MDAnalysis or OVITO user's spellings are all 
     test       := NAME value+                                  VMD: resname HOH WAT, name CA
                |  sum (COMPARE sum)*                           x > 10, 0 < z < 5 (chained)
                |  sum ["not"] "in" "(" sum ("," sum)* ")"      resname in (HOH, WAT)
-    value      := NUMBER | STRING | WORD | NUMBER ("to" | ":") NUMBER      resid 10 to 20
+    value      := NUMBER | STRING | NAME | WORD | NUMBER ("to" | ":") NUMBER   resid 1 to 9
     sum        := product (("+" | "-") product)*
     product    := unary (("*" | "/" | "%") unary)*
     unary      := ("-" | "+") unary  |  power
@@ -22,7 +22,8 @@ The grammar, loosest first (a VMD, MDAnalysis or OVITO user's spellings are all 
     COMPARE    := "==" | "=" | "!=" | "<" | "<=" | ">" | ">="
 
 ``and``, ``or``, ``not``, ``in`` and ``to`` are keywords in any case. A NUMBER is ``10``,
-``-2.5`` or ``1e-3``; a STRING is quoted, ``"HOH"`` or ``'CA'``; a NAME is a letter or ``_``
+``2.5`` or ``1e-3`` (a minus is the operator: VMD's form takes no negative value, write
+``resid == -1``); a STRING is quoted, ``"HOH"`` or ``'CA'``; a NAME is a letter or ``_``
 then letters, digits, ``_`` and ``'`` (``O5'``), with one dotted part (``Position.Z``); a
 WORD is any other run of letters and digits (``1HB``). Names are looked up by the caller
 (:mod:`holorender.sources.atoms.selection`); a name that is not found is taken as text
@@ -68,7 +69,7 @@ class ExpressionError(ValueError):
 
 
 class Token(NamedTuple):
-    kind: str    # number, string, name, word, op, end
+    kind: str    # number, string, name, keyword, word, op, end
     text: str
     start: int   # where it begins in the expression (0-based)
 
@@ -158,19 +159,21 @@ class _Parser:
             self.fail(f"expected and, or or the end, found {_said(self.peek())}")
         return node
 
-    def condition(self) -> Node:
-        node = self.conjunct()
-        while self.at("or", "||"):
-            self.take()
-            node = self.node("or", node.start, node, self.conjunct())
+    def chain(self, operators: tuple, kind: str, operand) -> Node:
+        """``operand (OPERATOR operand)*``, grouped from the left into ``kind`` nodes (an
+        ``arithmetic`` node keeps its operator)."""
+        node = operand()
+        while self.at(*operators):
+            operator = self.take().text
+            items = (operator, node, operand()) if kind == "arithmetic" else (node, operand())
+            node = self.node(kind, node.start, *items)
         return node
 
+    def condition(self) -> Node:
+        return self.chain(("or", "||"), "or", self.conjunct)
+
     def conjunct(self) -> Node:
-        node = self.negation()
-        while self.at("and", "&&"):
-            self.take()
-            node = self.node("and", node.start, node, self.negation())
-        return node
+        return self.chain(("and", "&&"), "and", self.negation)
 
     def negation(self) -> Node:
         if self.at("not", "!") and not self.at("in", ahead=1):
@@ -223,18 +226,10 @@ class _Parser:
         return self.node("keyword", name.start, key, tuple(values))
 
     def sum(self) -> Node:
-        node = self.product()
-        while self.at("+", "-"):
-            operator = self.take().text
-            node = self.node("arithmetic", node.start, operator, node, self.product())
-        return node
+        return self.chain(("+", "-"), "arithmetic", self.product)
 
     def product(self) -> Node:
-        node = self.unary()
-        while self.at("*", "/", "%"):
-            operator = self.take().text
-            node = self.node("arithmetic", node.start, operator, node, self.unary())
-        return node
+        return self.chain(("*", "/", "%"), "arithmetic", self.unary)
 
     def unary(self) -> Node:
         if self.at("-", "+"):
@@ -478,7 +473,7 @@ class _Evaluation:
     def _keyword(self, node):
         name, values = node.items
         key = self.matched(self.value(name), self.what(node))
-        singles = [v for kind, v in [item[:2] for item in values] if kind == "value"]
+        singles = [item[1] for item in values if item[0] == "value"]
         ranges = [item[1:] for item in values if item[0] == "range"]
         kinds = ["number" if isinstance(v, float) else "text" for v in singles]
         mask = self.member(key, singles, kinds) if singles else \

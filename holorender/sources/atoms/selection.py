@@ -432,17 +432,17 @@ class Slices(Check):
         else:
             items = list(value)
         invert = False
-        if items and (items[-1] is True or items[-1] is False or
+        if items and (isinstance(items[-1], bool) or
                       (isinstance(items[-1], str) and items[-1].lower() == "invert")):
-            invert = items.pop() in (True, "invert", "INVERT", "Invert")
+            invert = items.pop() is not False
         try:
-            numbers_ = [float(v) for v in items if not isinstance(v, bool)]
+            values = [float(v) for v in items if not isinstance(v, bool)]
         except (TypeError, ValueError):
             self.refuse(value)
-        if len(numbers_) != len(items) or len(numbers_) not in (4, 5) \
-                or not all(math.isfinite(v) for v in numbers_) or not any(numbers_[:3]):
+        if len(values) != len(items) or len(values) not in (4, 5) \
+                or not all(math.isfinite(v) for v in values) or not any(values[:3]):
             self.refuse(value)
-        width = numbers_[4] if len(numbers_) == 5 else 0.0
+        width = values[4] if len(values) == 5 else 0.0
         if width < 0:
             self.refuse(value)
-        return (*numbers_[:4], width, bool(invert))
+        return (*values[:4], width, invert)

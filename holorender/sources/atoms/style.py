@@ -209,6 +209,11 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
         atoms = atoms.repeat(options.repeat)
     keep = kept(atoms, options.select, options.hide, options.slice, say)
     if keep is not None:
+        # particles of types alone are sized by the spacing of them all, not of those
+        # kept (a slab, every tenth atom), as a film is by its first frame's
+        radius = spacing_radius(atoms, options)
+        if radius is not None:
+            options = options.replace(atom_radius=radius)
         atoms = atoms.subset(keep)
     positions = np.asarray(atoms.positions, np.float64)
     numbers = _numbers(atoms)
