@@ -37,7 +37,7 @@ class RestDocstrings(griffe.Extension):
     def on_package(self, *, pkg: griffe.Module, **kwargs) -> None:
         if pkg.name != PACKAGE:
             return
-        index = _paths(pkg)
+        index = Paths(pkg)
         for obj in _walk(pkg):
             if obj.docstring is not None:
                 obj.docstring.value = to_markdown(obj.docstring.value, obj, index)
@@ -65,19 +65,23 @@ def _walk(obj):
             yield from _walk(member)
 
 
-def _paths(pkg) -> set[str]:
-    """Every object's path, and the paths under which a package's ``__all__`` shows the
-    names it imports (``holorender.sources.atoms.Atoms``)."""
-    paths = set()
-    for obj in _walk(pkg):
-        paths.add(obj.path)
-        if obj.is_module:
-            paths |= {m.path for m in obj.members.values()
-                      if m.is_alias and m.target_path.startswith(PACKAGE + ".")}
-    return paths
+class Paths(set):
+    """Every object's path, and the paths under which a module shows the names it imports
+    from the package (``holorender.sources.atoms.Atoms``), with what they are imports of."""
+
+    def __init__(self, pkg):
+        super().__init__()
+        self.aliases = {}
+        for obj in _walk(pkg):
+            self.add(obj.path)
+            if obj.is_module:
+                for member in obj.members.values():
+                    if member.is_alias and member.target_path.startswith(PACKAGE + "."):
+                        self.add(member.path)
+                        self.aliases[member.path] = member.target_path
 
 
-def to_markdown(text: str, obj, index: set[str]) -> str:
+def to_markdown(text: str, obj, index: Paths) -> str:
     text = _tables(text)
     text = ROLE.sub(lambda m: _role(m, obj, index), text)
     return re.sub(r"(\S) ?::\n(\n+ )", r"\1:\n\2", text)
@@ -93,11 +97,27 @@ def _role(match, obj, index) -> str:
         shown += "()"
     path = resolve(target, obj, index)
     if path is None or path is OUTSIDE:
-        if path is None and not _outside(target):
+        if path is None and not _outside(target) and not _at_run_time(target, obj):
             _log.warning("%s: the docstring's :%s:`%s` names nothing in %s",
                          obj.path, kind, match.group(2), PACKAGE)
         return f"`{shown}`"
     return f'<autoref identifier="{path}" optional><code>{shown}</code></autoref>'
+
+
+def _at_run_time(target: str, obj) -> bool:
+    """Whether the module of ``obj`` (or the package) has ``target`` once imported: a name a
+    module's ``__getattr__`` makes (``VDW_PER_COVALENT``), which Griffe cannot see."""
+    import importlib
+    module = obj if obj.is_module else obj.module
+    for base in (module.path, PACKAGE):
+        try:
+            value = importlib.import_module(base)
+            for part in target.lstrip(".").split("."):
+                value = getattr(value, part)
+            return True
+        except (ImportError, AttributeError):
+            continue
+    return False
 
 
 def _outside(name: str) -> bool:
@@ -110,12 +130,19 @@ def _outside(name: str) -> bool:
     return hasattr(builtins, head) or head in ABBREVIATIONS or importlib.util.find_spec(head) is not None
 
 
-def resolve(target: str, obj, index: set[str]) -> str | None:
+def resolve(target: str, obj, index: Paths) -> str | None:
     """The full path in the package of the object a docstring of ``obj`` names ``target``
     (as Sphinx's Python domain looks it up: absolute, then from the object's scope out, a
     leading dot a suffix of any path), or None."""
     if target in index:
         return target
+    parts = target.split(".")
+    for cut in range(len(parts) - 1, 0, -1):
+        head = ".".join(parts[:cut])
+        if head in index.aliases:
+            path = ".".join([index.aliases[head], *parts[cut:]])
+            if path in index:
+                return path
     if target.startswith("."):
         return _suffix(target, obj, index)
     scope = obj if obj.is_module or obj.is_class else obj.parent

@@ -18,7 +18,9 @@ cannot drift from the program.
   ``python benchmarks/X.py`` line's script must exist and take the flags it is shown with
   (its argparse calls name them).
 - ``python`` blocks are executed, a page's blocks in one namespace, in the same folder;
-- ``toml`` blocks are scene files: loaded beside the catalogue's sources, their spheres made;
+- ``toml`` blocks are scene files: loaded beside the catalogue's sources, their spheres made
+  (a block with no ``source``, a table alone, is checked as a table of a scene file of the
+  source of the first ``holorender`` line of the shell block before it: its keys and values);
 - ``scf`` and ``tfo`` blocks are read as those files; ``text`` blocks are output or trees.
 """
 
@@ -265,7 +267,8 @@ PYTHON_PAGES = [p for p in PAGES if any(lang == "python" for _, lang, _ in block
 
 # what a page's Python says it writes
 WRITES = {"python-api.md": {"palm.exr", "palm.png", "tetrahedron.scf", "tetrahedron.png", "cloud.png",
-                            "figure.png", "cristobalite.png", "atoms.gif", "lj.gif", "palm-view.toml"}}
+                            "figure.png", "cristobalite.png", "atoms.gif", "lj.gif", "palm-view.toml",
+                            "salt-view.toml", "salt-view.ply", "frame_0003.png"}}
 
 
 @pytest.mark.parametrize("page", PYTHON_PAGES, ids=lambda p: p.name)
@@ -284,12 +287,20 @@ def test_the_pages_scene_files_load(tmp_path):
         os.symlink(source, tmp_path / source.name)
     count = 0
     for page in PAGES:
+        source = None  # a table alone is of the source of the last shell block's first line
         for line, language, text in blocks(page):
+            if language in ("sh", "bash"):
+                commands = [c for c in shell_lines(text) if c.startswith("holorender ")]
+                source = shlex.split(commands[0], comments=True)[2] if commands else source
             if language == "toml":
                 path = tmp_path / f"{page.stem}-{line}.toml"
+                alone = not re.search(r"^source\s*=", text, re.MULTILINE)
+                if alone:
+                    assert source, f"{where(page, line)}: a scene file's table, but of which source?"
+                    text = f"source = {Path(source).name!r}\n" + text
                 path.write_text(text)
-                scene = hr.load_scene(path)
-                assert len(scene.spheres().radii) > 0, where(page, line)
+                scene = hr.load_scene(path)  # checks every key and value
+                assert alone or len(scene.spheres().radii) > 0, where(page, line)
                 count += 1
     assert count >= 5
 
