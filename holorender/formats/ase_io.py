@@ -169,7 +169,8 @@ def _read_all(path, fmt: str) -> AtomFrames:
 
 def from_ase(atoms, source: str, name: str, where: str) -> Atoms:
     """The :class:`Atoms` of an ``ase.Atoms``: symbols, positions (Å), cell (rows a, b, c;
-    None where ASE has none), pbc, and every other per-atom array ASE read."""
+    None where ASE has none), pbc, every other per-atom array ASE read, and the frame's
+    values (:func:`ase_attributes`)."""
     positions = np.asarray(atoms.get_positions(), dtype=np.float64)
     check_positions(name, where, positions)
     cell = np.asarray(atoms.cell.array, dtype=np.float64)
@@ -193,4 +194,16 @@ def from_ase(atoms, source: str, name: str, where: str) -> Atoms:
     return Atoms(positions, normal_case(atoms.get_chemical_symbols()),
                  properties=properties, labels=labels,
                  cell=cell if np.any(cell) else None, pbc=np.asarray(atoms.pbc, bool),
-                 source=source)
+                 source=source, attributes=ase_attributes(atoms))
+
+
+def ase_attributes(atoms) -> dict:
+    """The frame's own values of an ``ase.Atoms``: its ``info`` (an extended XYZ's
+    comment-line ``key=value`` pairs, a trajectory's ``time``) and its calculator's results
+    of one value (the ``energy`` ASE takes from that line), those that are one number, flag
+    or word."""
+    found = dict(atoms.calc.results) if atoms.calc is not None else {}
+    found.update(atoms.info)
+    return {key: value.item() if isinstance(value, np.generic) else value
+            for key, value in found.items()
+            if isinstance(value, (str, bool, int, float, np.generic))}

@@ -9,7 +9,10 @@ step, the atom count and the box in each form LAMMPS writes::
     ITEM: BOX BOUNDS abc origin pp pp pp    ax ay az x0 / bx by bz y0 / cx cy cz z0
                                                                      (general triclinic)
 
-as ``cell`` (rows a, b, c), ``origin`` (the box's corner) and ``pbc`` (``p`` periodic). The
+as ``cell`` (rows a, b, c), ``origin`` (the box's corner) and ``pbc`` (``p`` periodic), and
+the items ``dump_modify`` adds before a frame's step, ``ITEM: TIME`` (the simulated time,
+``time`` of the frame's ``attributes``) and the first frame's ``ITEM: UNITS`` (``units``,
+``lj``, ``metal``..., said for every frame). The
 ``ITEM: ATOMS`` columns may come in any order: positions from ``x y z`` (else unwrapped
 ``xu yu zu``, used as given, else scaled ``xs ys zs`` or ``xsu ysu zsu``, turned into
 Cartesian with the box); ``id`` the ids, ``type`` the types (numbers or LAMMPS type labels),
@@ -44,6 +47,8 @@ from .atom_common import NOT_TEXT, first_non_text, normal_case
 from .base import read_error
 
 _TIMESTEP = b"ITEM: TIMESTEP"
+# what dump_modify time / units write before a frame's TIMESTEP (LAMMPS' header_item)
+_BEFORE_STEP = (b"ITEM: TIME", b"ITEM: UNITS")
 _POSITIONS = (("x", "y", "z"), ("xu", "yu", "zu"), ("xs", "ys", "zs"), ("xsu", "ysu", "zsu"))
 _HEAD = 1 << 16  # bytes read first for a frame's header
 _ARROW_PIECE = 1 << 24  # bytes of atom lines Arrow parses at a time (see _arrow_table)
@@ -61,26 +66,49 @@ def read_dump(path) -> AtomFrames:
                 raise InputError(f"{name}: no atoms (the file is empty)")
             with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as mm:
                 offsets = _frame_offsets(mm)
-                # dump_modify units / time put their items before the first TIMESTEP
                 before = mm[:offsets[0]].strip() if offsets else b""
                 if not offsets or (before and not before.startswith(b"ITEM:")):
                     raise InputError(f"{name}:1: not a LAMMPS dump (expected "
                                      "'ITEM: TIMESTEP')")
+                units = _units(mm[:_HEAD])  # (written once, before the first frame's step)
     except OSError as e:
         raise read_error(name, e) from None
     ends = offsets[1:] + [size]
-    return AtomFrames(len(offsets), lambda i: _frame(name, i, offsets[i], ends[i]), name,
-                      concurrent=True)
+    return AtomFrames(len(offsets), lambda i: _frame(name, i, offsets[i], ends[i], units),
+                      name, concurrent=True)
 
 
 def _frame_offsets(mm) -> list[int]:
-    """The byte offsets of the ``ITEM: TIMESTEP`` lines (each at a line's start)."""
+    """The byte offsets where the frames start: their ``ITEM: TIMESTEP`` lines (each at a
+    line's start), or the items ``dump_modify`` writes before it (:data:`_BEFORE_STEP`)."""
     offsets, at = [], mm.find(_TIMESTEP)
     while at >= 0:
         if at == 0 or mm[at - 1] == 10:
-            offsets.append(at)
+            offsets.append(_items_before(mm, at))
         at = mm.find(_TIMESTEP, at + len(_TIMESTEP))
     return offsets
+
+
+def _items_before(mm, at: int) -> int:
+    """The start of the :data:`_BEFORE_STEP` items (each a line and its value's line)
+    just before offset ``at``, or ``at``."""
+    while at > 0:
+        value = mm.rfind(b"\n", 0, at - 1) + 1  # the line before, and the one before it
+        item = mm.rfind(b"\n", 0, value - 1) + 1 if value > 0 else -1
+        if item < 0 or value == 0 or mm[item:value].rstrip() not in _BEFORE_STEP:
+            return at
+        at = item
+    return at
+
+
+def _units(head: bytes) -> str | None:
+    """The units an ``ITEM: UNITS`` line in ``head`` (the file's first bytes) says, or
+    None."""
+    at = head.find(b"ITEM: UNITS\n")
+    if at < 0 or (at > 0 and head[at - 1] != 10):
+        return None
+    value = head[at + 12:].split(b"\n", 1)[0].strip()
+    return value.decode("ascii", errors="replace") or None
 
 
 class _Place:
@@ -106,7 +134,7 @@ class _Place:
         return InputError(f"{self.name}: frame {self.index} (line {line:,}): {message}")
 
 
-def _frame(name: str, index: int, start: int, end: int) -> Atoms:
+def _frame(name: str, index: int, start: int, end: int, units: str | None) -> Atoms:
     place = _Place(name, index, start)
     try:
         with open(name, "rb") as f:
@@ -140,13 +168,17 @@ def _frame(name: str, index: int, start: int, end: int) -> Atoms:
     elif "diameter" in table:
         radii = _numeric(table, "diameter", place, body_at) / 2
     properties = {c: _numeric(table, c, place, body_at) for c in columns if c not in used}
+    attributes = {"time": header["time"]} if "time" in header else {}
+    if units is not None:
+        attributes["units"] = units
     return Atoms(positions,
                  elements=normal_case(table["element"]) if "element" in table else None,
                  types=_words(table["type"]) if "type" in table else None,
                  radii=radii,
                  ids=_ids(table, place, body_at) if "id" in table else None,
                  properties=properties, cell=cell, origin=origin, pbc=pbc,
-                 timestep=header["timestep"], source=f"{name}[{index}]")
+                 timestep=header["timestep"], source=f"{name}[{index}]",
+                 attributes=attributes)
 
 
 def _header(text: str, place: _Place) -> dict:
@@ -167,6 +199,12 @@ def _header(text: str, place: _Place) -> dict:
             found[what] = int(lines[number].split()[0])
         except (IndexError, ValueError):
             raise place.error(f"ITEM: {item}: expected a whole number", 0, number) from None
+    if "TIME" in items:
+        number = items["TIME"][0] + 1
+        try:
+            found["time"] = float(lines[number].split()[0])
+        except (IndexError, ValueError):
+            raise place.error("ITEM: TIME: expected a number", 0, number) from None
     if "BOX BOUNDS" not in items:
         raise place.error("no 'ITEM: BOX BOUNDS' line")
     number, flags = items["BOX BOUNDS"]

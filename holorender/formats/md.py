@@ -7,7 +7,9 @@ files are named apart too: the topology is the source, the trajectory the ``traj
 atom option (``--trajectory traj.xtc``, ``[atoms] trajectory = "traj.xtc"``). MDAnalysis
 (``pip install 'holorender[md]'``) reads both; one :class:`MDAnalysis.Universe` is opened and
 each frame is a seek in its trajectory (DCD and XTC seek by offsets, one frame in memory).
-Positions are in Å, the cell from the frame's box lengths and angles.
+Positions are in Å, the cell from the frame's box lengths and angles; a frame's
+``timestep`` is the trajectory's step where it records one (else the frame's index), its
+``time`` attribute MDAnalysis' ``ts.time`` (ps).
 """
 
 from __future__ import annotations
@@ -81,7 +83,8 @@ def read_trajectory(topology, trajectory) -> AtomFrames:
             pbc = np.ones(3, bool)
         return Atoms(positions, elements=elements, types=types, ids=np.asarray(atoms.ids),
                      properties=properties, labels=labels, cell=cell, pbc=pbc, bonds=bonds,
-                     timestep=int(step.frame), source=f"{traj}[{i}]")
+                     timestep=int(step.data.get("step", step.frame)), source=f"{traj}[{i}]",
+                     attributes={"time": float(step.time)})
 
     return AtomFrames(count, frame, traj)
 
