@@ -42,6 +42,7 @@ import numpy as np
 
 from ..core.config import RGB, TRIPLE, Check, Choice, Invalid, Names, Number, Optional, Options, \
     setting
+from ..core.colors import ColorKey
 from ..errors import InputError
 from ..core.spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, SphereSet
 
@@ -74,9 +75,12 @@ CATEGORIES = ("element", "type", "chain")
 class Labels:
     """Whose the spheres are: ``owner`` int64 ``(N,)``, each sphere's atom (a row of
     ``values``' arrays; -1: no atom's, as a cell's edges), and ``values``, the atoms'
-    categories ``{"element" | "type" | "chain": (A,) str}`` that the file has."""
+    categories ``{"element" | "type" | "chain": (A,) str}`` that the file has; ``key``:
+    what the atoms' colors mean (:class:`~holorender.core.colors.ColorKey`, a legend's),
+    where known."""
     owner: np.ndarray
     values: dict
+    key: ColorKey | None = None
 
     def picks(self, key: str, names: tuple) -> np.ndarray:
         """bool ``(N,)``: the spheres whose atom's ``key`` is one of ``names``."""

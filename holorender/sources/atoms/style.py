@@ -31,6 +31,7 @@ from typing import Callable, ClassVar
 
 import numpy as np
 
+from ...core.colors import ColorKey
 from ...core.config import Boolean, Check, Choice, Color, Names, Number, Numbers, Optional, \
     Options, Pairs, Text, Whole, setting
 from ...errors import InputError
@@ -39,7 +40,8 @@ from ..pointcloud import Colormap, automatic_radius, colormapped
 from ...core.spheres import MATERIAL_PRESETS, SphereSet
 from .bonds import Bonds, bond_counts, bond_spheres, bond_vectors, cell_spheres, \
     distance_bonds, wrap
-from .elements import atomic_numbers_of, category_colors, element_colors, element_radii
+from .elements import _natural, atomic_numbers_of, category_colors, distinct, element_colors, \
+    element_radii
 from .frames import Atoms
 from .selection import WATERS, is_hydrogen, is_water
 
@@ -59,6 +61,8 @@ STICK_SCALE = 0.15
 #: of many small particles).
 CELL_SCALE = 0.1
 CELL_LENGTHS = 0.001
+#: A legend lists this many names at most (elements, types, chains), then how many more.
+KEY_ENTRIES = 24
 
 
 class AtomRadius(Check):
@@ -193,7 +197,7 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
     positions = np.asarray(atoms.positions, np.float64)
     numbers = _numbers(atoms)
     full = _radii(atoms, positions, numbers, options) * options.atom_scale
-    colors = _colors(atoms, numbers, options, say)
+    colors, key = _colors(atoms, numbers, options, say)
 
     style = options.atom_style
     bond_radius = options.bond_radius
@@ -230,7 +234,7 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
         all_colors = np.concatenate([all_colors, np.broadcast_to(options.cell_color,
                                                                  cell.shape)])
     spheres = SphereSet(np.concatenate(centers), all_radii, all_colors).validate(source)
-    return spheres, Labels(owner, _categories(atoms)), bonds
+    return spheres, Labels(owner, _categories(atoms), key), bonds
 
 
 def material_groups(options: AtomOptions, labels: Labels) -> list[MaterialGroup]:
@@ -309,22 +313,31 @@ def _radii(atoms, positions, numbers, options) -> np.ndarray:
     return np.full(len(atoms), float(how))
 
 
-def _colors(atoms, numbers, options, say) -> np.ndarray:
-    """Each atom's linear RGB, ``(N, 3)`` float64."""
+def _colors(atoms, numbers, options, say) -> tuple[np.ndarray, ColorKey]:
+    """Each atom's linear RGB, ``(N, 3)`` float64, and what they mean (their legend's
+    :class:`~holorender.core.colors.ColorKey`, made of the same colors)."""
     by = options.atom_color_by
     if by == "element" and numbers is not None:
         colors = element_colors(numbers)
+        key = _element_key(atoms.elements, numbers, colors)
     elif by in ("element", "type"):
         if by == "type" and atoms.types is None:
             raise InputError(f"{atoms.source}: atom_color_by: the file has no types")
-        colors = category_colors(atoms.types if atoms.types is not None
-                                 else np.full(len(atoms), ""))
+        types = atoms.types if atoms.types is not None else np.full(len(atoms), "")
+        colors = category_colors(types)
+        key = _category_key("type", types, colors)
     elif by in atoms.labels:
         colors = category_colors(atoms.labels[by])
+        key = _category_key(by, atoms.labels[by], colors)
     elif by in atoms.properties:
         name = options.atom_colormap or ("coolwarm" if by == "b_factor" else "viridis")
-        colors = colormapped(np.asarray(atoms.properties[by], np.float64), name,
-                             options.atom_color_range)
+        values = np.asarray(atoms.properties[by], np.float64)
+        span = options.atom_color_range
+        if span is None:  # the values' own range (one value: its colormap's middle)
+            lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
+            span = (lo, hi) if hi > lo else (lo - 0.5, lo + 0.5)
+        colors = colormapped(values, name, span)
+        key = ColorKey(by, name, span)
     else:
         have = ", ".join([*(["element"] if numbers is not None else []),
                           *(["type"] if atoms.types is not None else []),
@@ -335,8 +348,38 @@ def _colors(atoms, numbers, options, say) -> np.ndarray:
         chosen, what = _named(atoms, (name,))
         if not chosen.any():
             say(f"{atoms.source}: atom_colors: no atom is {name} (as {what})")
+            continue
         colors[chosen] = rgb
-    return colors
+        entries = dict(key.entries)  # the name's entry recolored, or one of its own
+        entries[name] = tuple(map(float, rgb))
+        key = dataclasses.replace(key, entries=tuple(entries.items()))
+    return colors, key
+
+
+def _element_key(elements: np.ndarray, numbers: np.ndarray, colors: np.ndarray) -> ColorKey:
+    """The legend of atoms colored by element: each element present, by atomic number,
+    spelled as the file spells it, in its atoms' color."""
+    first = np.zeros(int(numbers.max()) + 1, np.int64)
+    first[numbers[::-1]] = np.arange(len(numbers) - 1, -1, -1)  # each number's first atom
+    present = np.flatnonzero(np.bincount(numbers))
+    return _key("element", [(str(elements[i]), colors[i]) for i in first[present]])
+
+
+def _category_key(by: str, values: np.ndarray, colors: np.ndarray) -> ColorKey:
+    """The legend of atoms colored by the categories ``values`` ``(N,)``: each name with
+    its atoms' color, in natural order (type ``"2"`` before ``"10"``)."""
+    names, inverse = distinct(values)
+    first = np.zeros(len(names), np.int64)
+    first[inverse[::-1]] = np.arange(len(values) - 1, -1, -1)
+    order = sorted(range(len(names)), key=lambda k: _natural(str(names[k])))  # a few names
+    return _key(by, [(str(names[k]), colors[first[k]]) for k in order])
+
+
+def _key(by: str, entries: list) -> ColorKey:
+    """A :class:`ColorKey` of ``(name, rgb)`` entries, :data:`KEY_ENTRIES` of them at most."""
+    return ColorKey(by, entries=tuple((name, tuple(map(float, rgb)))
+                                      for name, rgb in entries[:KEY_ENTRIES]),
+                    more=max(0, len(entries) - KEY_ENTRIES))
 
 
 def _bonds(atoms, positions, numbers, options, say) -> tuple[np.ndarray, np.ndarray]:
