@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from ..errors import InputError
-from ..renderer.camera import camera_pose
+from ..renderer.camera import CameraView, camera_pose, rotate_y
 from ..renderer.passes import RenderResult, Renderer
 from ..core.spheres import SphereSet
 
@@ -36,17 +36,6 @@ def frame_seed(seed: int, index: int) -> int:
     return (seed * 0x2545F491 + (index + 1) * 0x9E3779B9 + 0x3C6EF372) & 0x7FFFFFFF
 
 
-def _rotate_y(vectors: np.ndarray, degrees: float) -> np.ndarray:
-    """Turn ``(..., 3)`` vectors about +y the way the azimuth grows (+z towards +x)."""
-    t = math.radians(degrees)
-    c, s = math.cos(t), math.sin(t)
-    v = np.asarray(vectors, dtype=np.float64)
-    out = v.copy()
-    out[..., 0] = v[..., 0] * c + v[..., 2] * s
-    out[..., 2] = -v[..., 0] * s + v[..., 2] * c
-    return out
-
-
 class Turntable:
     """One scene, built once, rendered from the frames' angles: ``render_frame(i)``.
 
@@ -58,11 +47,13 @@ class Turntable:
     ``spin``: the camera stays at the start angle and the spheres turn about the vertical
     axis through their bounding sphere's center by minus the frame's angle step -- the same
     views as the orbit, with the lights and the floor staying put. ``surface``: the object's
-    own triangles in place of its spheres (``--as-mesh``; not with ``spin``).
+    own triangles in place of its spheres (``--as-mesh``; not with ``spin``). ``overlays``:
+    the :class:`~holorender.renderer.overlays.Overlays` drawn over each frame (a tripod
+    turns with the view), or None.
     """
 
     def __init__(self, spheres: SphereSet, settings, frames: int, degrees: float = 360.0,
-                 spin: bool = False, announce=None, surface=None):
+                 spin: bool = False, announce=None, surface=None, overlays=None):
         if not isinstance(frames, int) or frames < 1:
             raise InputError(f"frames: must be a whole number >= 1, got {frames!r}")
         if not math.isfinite(degrees):
@@ -72,7 +63,7 @@ class Turntable:
                              "the axis an orbit turns about, so its frames would not move; "
                              "turn the spheres instead (--spin)")
         self.frames, self.degrees, self.spin = frames, float(degrees), spin
-        self.settings = settings
+        self.settings, self.overlays = settings, overlays
         self.angles = orbit_angles(settings.azimuth, self.degrees, frames)
         start = time.perf_counter()
         self.renderer = Renderer(spheres, settings, announce, surface)
@@ -97,7 +88,7 @@ class Turntable:
         if self._view.look_from is None and self._view.standard_view is None:
             return camera_pose(self.center, self.radius,
                                self._view.replace(azimuth=float(self.angles[index])))
-        return self._target + _rotate_y(self._origin - self._target, step), self._target
+        return self._target + rotate_y(self._origin - self._target, step), self._target
 
     def pose(self, index: int) -> None:
         """Put the scene into frame ``index``'s pose (the camera, or the spheres with spin)."""
@@ -105,6 +96,12 @@ class Turntable:
             self._spin_to(float(self.angles[index] - self.settings.azimuth))
         else:
             self.renderer.built.aim_camera(*self.camera(index))
+
+    def camera_view(self, index: int) -> CameraView:
+        """Frame ``index``'s camera as its overlays see it, once posed (with ``spin`` the
+        data's axes turn with the spheres)."""
+        turn = float(self.angles[index] - self.settings.azimuth) if self.spin else 0.0
+        return self.renderer.built.camera_view(turn)
 
     def set_centers(self, centers: np.ndarray) -> None:
         """Move the spheres to ``centers`` ``(N, 3)`` (the scene's frame and units; radii and
@@ -119,7 +116,7 @@ class Turntable:
     def _spin_to(self, step: float) -> None:
         if step != self._pose:
             self.renderer.built.move_spheres(
-                self.center + _rotate_y(self._centers - self.center, -step))
+                self.center + rotate_y(self._centers - self.center, -step))
             self._pose = step
 
     # -------------------------------------------------------------------- rendering
@@ -134,6 +131,10 @@ class Turntable:
         if not 0 <= index < self.frames:
             raise InputError(f"frame {index} is not one of 0..{self.frames - 1}")
         self.pose(index)
-        return self.renderer.render(seed=frame_seed(self.settings.seed, index),
-                                    progress=progress, aovs=aovs, on_pass=on_pass,
-                                    interruptible=interruptible)
+        result = self.renderer.render(seed=frame_seed(self.settings.seed, index),
+                                      progress=progress, aovs=aovs, on_pass=on_pass,
+                                      interruptible=interruptible)
+        result.view = self.camera_view(index)
+        if self.overlays is not None:
+            result.overlay = self.overlays.draw(result)
+        return result

@@ -14,6 +14,7 @@ for its rays, its lens samples drawn from the pixel's pattern (see
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -30,6 +31,44 @@ ORTHOGRAPHIC_DISTANCE = 1.5
 STANDARD_DIRECTIONS = {"top": (0, 1, 0), "bottom": (0, -1, 0), "front": (0, 0, 1),
                        "back": (0, 0, -1), "left": (-1, 0, 0), "right": (1, 0, 0)}
 ISO_DIRECTIONS = {"y": (1, 1, 1), "z": (1, 1, -1)}
+
+
+@dataclass(frozen=True)
+class CameraView:
+    """A camera as the overlays drawn over its image see it (a tripod, a scale bar): the
+    image's ``right``, ``up`` and ``forward`` (into the image) as unit vectors in the data's
+    own axes, and an orthographic view's height in the data's units (``view_height``; None:
+    a perspective camera)."""
+    right: tuple[float, float, float]
+    up: tuple[float, float, float]
+    forward: tuple[float, float, float]
+    view_height: float | None = None
+
+    def axes(self) -> np.ndarray:
+        """Where the data's x, y and z point in the image: ``(3, 3)``, row ``i`` axis
+        ``i``'s components along the image's right, its up and towards the viewer."""
+        return np.stack([self.right, self.up, -np.asarray(self.forward)], axis=1)
+
+
+def rotate_y(vectors: np.ndarray, degrees: float) -> np.ndarray:
+    """Turn ``(..., 3)`` vectors about +y the way the azimuth grows (+z towards +x)."""
+    t = math.radians(degrees)
+    c, s = math.cos(t), math.sin(t)
+    v = np.asarray(vectors, dtype=np.float64)
+    out = v.copy()
+    out[..., 0] = v[..., 0] * c + v[..., 2] * s
+    out[..., 2] = -v[..., 0] * s + v[..., 2] * c
+    return out
+
+
+def view_basis(origin, target) -> np.ndarray:
+    """The image's right, up and forward (rows, ``(3, 3)``, unit) of a camera at ``origin``
+    looking at ``target``, with :func:`camera_up`'s up (as Mitsuba's ``look_at`` makes it)."""
+    forward = np.asarray(target, float) - np.asarray(origin, float)
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, camera_up(forward))
+    right /= np.linalg.norm(right)
+    return np.stack([right, np.cross(right, forward), forward])
 
 
 def orbit_direction(azimuth: float, elevation: float) -> np.ndarray:

@@ -24,7 +24,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..core.spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, PRINCIPLED, SphereSet
-from .camera import camera_pose, camera_up, framing_height, sensor_dict
+from .camera import CameraView, camera_pose, camera_up, framing_height, rotate_y, sensor_dict, \
+    view_basis
 from .lights import lighting_dicts, sun_direction
 from .materials import material_dict, paper_ground_dict, sphere_bsdf_dict
 from .shapes import SEGMENT_AXIS, VERTEX_COLOR, ground_plane_dict, set_sphere_curves, \
@@ -96,6 +97,9 @@ class BuiltScene:
     # in the caller's order. centers, radii and the arguments of move_spheres and recolor
     # are in the caller's order
     order: np.ndarray | None = None
+    # where the camera is now: origin, target (scene frame and units), an orthographic
+    # view's height (units) or None
+    pose: tuple | None = None
 
     def held(self, values: np.ndarray) -> np.ndarray:
         """Per-sphere ``values`` ``(N, ...)`` in the order the scene's shape holds them."""
@@ -125,10 +129,23 @@ class BuiltScene:
             set_sphere_curves(params, self.held(self.centers), self.held(self.radii), axis)
             self.segment_axis = axis
         params["camera.to_world"] = sensor["to_world"]
+        self.pose = (np.asarray(origin, float), np.asarray(target, float),
+                     view_height or self.view_height)
         if "focus_distance" in sensor:  # (opaque: a new focus compiles nothing new)
             params["camera.focus_distance"] = dr.opaque(type(params["camera.focus_distance"]),
                                                         sensor["focus_distance"])
         params.update()
+
+    def camera_view(self, turn: float = 0.0) -> CameraView:
+        """The camera as it is posed now, in the data's axes and units (for overlays);
+        ``turn``: degrees the spheres are turned about the vertical (a spinning turntable's
+        frame), which the data's axes turn with."""
+        origin, target, view_height = self.pose
+        right, up, forward = from_y_up(rotate_y(view_basis(origin, target), turn),
+                                       self.view.up)
+        return CameraView(tuple(map(float, right)), tuple(map(float, up)),
+                          tuple(map(float, forward)),
+                          None if view_height is None else float(view_height * self.unit))
 
     def hit_distance(self, origin, direction) -> float | None:
         """How far the ray from ``origin`` along the unit ``direction`` (scene frame and
@@ -288,7 +305,7 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
                "sample_count": pass_spp}
     posed = BuiltScene(None, backend, has_alpha, background, catcher, unit, centers, radii,
                        center, radius, view, surface is not None, view_height,
-                       segment_axis(view, target - origin))
+                       segment_axis(view, target - origin), pose=(origin, target, view_height))
     # (an auto focus traces a ray of the loaded scene: focused below, once it is loaded)
     focus = float(np.linalg.norm(target - origin)) if view.focus == "auto" else None
     scene = {"type": "scene", "camera": posed.sensor(origin, target, focus=focus, film=film,
