@@ -89,7 +89,7 @@ def test_batch_skips_a_bad_file_and_reports_it(tmp_path, capsys):
     (["render", "{toml}"], "toml.toml: unknown setting 'colour' (known: width, height, "),
     (["render", "{text}"], "text.toml: spp: must be a whole number >= 1, got 'high'"),
     (["render", "{table}"], "table.toml: unknown table [clod] (known: [spherize], [cloud], "
-                            "[atoms], [golden], [[materials]])"),
+                            "[atoms], [overlays], [golden], [[materials]])"),
     (["render", "{cloud_key}"], "cloud_key.toml: unknown cloud setting 'radius'"),
     (["render", "{cloud_value}"], "cloud_value.toml: [cloud] max_points: must be a whole "
                                   "number >= 1, got 0"),

@@ -181,16 +181,20 @@ def plan_run(settings, out_dir, frames: int, fmt: str, resume: bool,
     return run, todo
 
 
-def turntable_record(degrees: float, spin: bool) -> dict:
-    """What a turntable's manifest records besides the settings."""
-    return {"degrees": float(degrees), "spin": bool(spin)}
+def turntable_record(degrees: float, spin: bool, overlays=None) -> dict:
+    """What a turntable's manifest records besides the settings (the options of its
+    ``overlays``, where it has some: they are drawn into its frames)."""
+    record = {"degrees": float(degrees), "spin": bool(spin)}
+    if overlays is not None:
+        record["overlays"] = dataclasses.asdict(overlays.options)
+    return record
 
 
 def render_turntable(spheres: SphereSet, settings, out_dir, frames: int, degrees: float = 360.0,
                      spin: bool = False, fmt: str = "png", resume: bool = False,
                      frames_range: range | None = None, progress: bool | None = None,
                      announce=None, turntable: Turntable | None = None,
-                     surface=None) -> TurntableRun:
+                     surface=None, overlays=None) -> TurntableRun:
     """Render the frames of an orbit into ``out_dir`` as ``frame_NNNN.<fmt>``.
 
     ``frames_range``: the frame indices to render (default all); ``resume``: skip frames
@@ -199,14 +203,15 @@ def render_turntable(spheres: SphereSet, settings, out_dir, frames: int, degrees
     frame finish and be written, then stops (``interrupted`` set); a second abandons the
     current frame at once (KeyboardInterrupt propagates; nothing partial is left, every
     finished frame stays). ``turntable``: a prepared :class:`Turntable` for these settings;
-    ``surface``: the object's own triangles in place of its spheres (``--as-mesh``).
+    ``surface``: the object's own triangles in place of its spheres (``--as-mesh``);
+    ``overlays``: the :class:`~holorender.renderer.overlays.Overlays` drawn over each frame.
     """
     run, todo = plan_run(settings, out_dir, frames, fmt, resume, frames_range,
-                         turntable_record(degrees, spin))
+                         turntable_record(degrees, spin, overlays))
     if turntable is not None:
         return render_frames(run, todo, lambda: turntable, progress, built=False)
     return render_frames(run, todo, lambda: Turntable(spheres, settings, frames, degrees, spin,
-                                                      announce, surface), progress)
+                                                      announce, surface, overlays), progress)
 
 
 def render_frames(run: TurntableRun, todo: list[int], build, progress: bool | None = None,

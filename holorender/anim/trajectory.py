@@ -42,6 +42,7 @@ from ..sources.atoms.bonds import wrap
 from ..sources.atoms.style import spacing_radius
 from ..sources.atoms.frames import AtomFrames, Atoms
 from ..errors import InputError
+from ..renderer.overlays import frame_info
 from ..renderer.scene import to_y_up
 from ..core.spheres import SphereSet
 from .orbit import Turntable, frame_seed
@@ -104,7 +105,8 @@ def plan_film(scene, frames: AtomFrames, indices, frame_on: str = "all",
     (its positions and the colormapped property), ``"first"`` only the first (but every
     frame still when colors follow a property, for its range), with a bar on stderr if
     ``progress`` (None: on a terminal). ``announce`` is told once if the particle count
-    changes."""
+    changes. :class:`InputError` for overlays the first frame cannot have (a label of a
+    value it lacks)."""
     if frame_on not in FRAME_ON:
         raise InputError(f"frame_on: must be all or first, got {frame_on!r}")
     indices = tuple(int(i) for i in indices)
@@ -112,7 +114,9 @@ def plan_film(scene, frames: AtomFrames, indices, frame_on: str = "all",
     radius = spacing_radius(first, scene.atoms)
     if radius is not None:  # one size for the film: the first frame's spacing
         scene = dataclasses.replace(scene, atoms=scene.atoms.replace(atom_radius=radius))
-    spheres, _ = scene.frame_spheres(sorted_by_id(first), lambda message: None)
+    spheres, _, key = scene.frame_spheres(sorted_by_id(first), lambda message: None)
+    # a label the frames cannot fill, a legend of no key: said before any frame renders
+    scene.overlays_of(frame_info(first, indices[0], len(frames), key, len(spheres), scene.name))
     # the first frame's center; the reach of every frame from it (one pass, and as tight as
     # the still's framing where the system stays put)
     center, reach = spheres.bounding_sphere()
@@ -176,7 +180,9 @@ class Trajectory:
     :class:`~holorender.sources.atoms.frames.AtomFrames`, if already open.
 
     ``builds``: how many times a scene was built (1 while the spheres only move);
-    ``setup_seconds``: the first build.
+    ``setup_seconds``: the first build. The scene's overlays are drawn over each frame, its
+    label of that frame's values (trajectory frame, timestep, time...), its legend of the
+    film's colors (one range, so the same tile every frame).
     """
 
     def __init__(self, scene, plan: FilmPlan, orbit: float = 0.0, lights_follow: bool = False,
@@ -191,6 +197,7 @@ class Trajectory:
         fixed = {"atom_color_range": plan.color_range, "atom_radius": plan.atom_radius}
         self.scene = dataclasses.replace(scene, atoms=scene.atoms.replace(**fixed))
         self.frames = frames if frames is not None else scene.frames()
+        self.overlays = self.scene.overlays_of()
         self.orbit, self.lights_follow = float(orbit), bool(lights_follow)
         self.same_seed = seeds == "same" or (seeds == "auto" and self.orbit == 0)
         self.announce = announce
@@ -210,8 +217,10 @@ class Trajectory:
             return
         atoms = sorted_by_id(self.frames[index])
         keep = self._shown is not None and len(atoms) == self._atoms
-        spheres, bonds = self.scene.frame_spheres(atoms, lambda message: None,
-                                                  self._bonds if keep else None)
+        spheres, bonds, key = self.scene.frame_spheres(atoms, lambda message: None,
+                                                       self._bonds if keep else None)
+        self.info = frame_info(atoms, index, len(self.frames), key, len(spheres),
+                               self.scene.name)
         if keep and self._movable(spheres):
             built = self.table.renderer.built
             if not np.array_equal(self.spheres.colors, spheres.colors):
@@ -258,5 +267,9 @@ class Trajectory:
         self._show(self.plan.indices[index])
         self.table.pose(index)
         seed = self.settings.seed if self.same_seed else frame_seed(self.settings.seed, index)
-        return self.table.renderer.render(seed=seed, progress=progress, aovs=aovs,
-                                          on_pass=on_pass, interruptible=interruptible)
+        result = self.table.renderer.render(seed=seed, progress=progress, aovs=aovs,
+                                            on_pass=on_pass, interruptible=interruptible)
+        result.view = self.table.camera_view(index)
+        if self.overlays is not None:
+            result.overlay = self.overlays.draw(result, self.info)
+        return result

@@ -12,7 +12,7 @@ from PIL import Image
 from ..core.atomic import atomic_path
 from ..core.config import Number, checked
 from ..errors import InputError
-from ..renderer.film import composite_background, read_exr, to_srgb8
+from ..renderer.film import composite_background, exr_display, read_exr
 
 VIDEO_TYPES = (".mp4", ".gif")
 DEFAULT_FPS = 30.0
@@ -43,13 +43,13 @@ def check_fps(fps, name: str = "fps") -> float:
 
 def video_frame(path: Path, exposure: float = 0.0) -> np.ndarray:
     """A frame file as uint8 RGB ``(H, W, 3)``: EXR through the PNG conversion (sRGB,
-    ``exposure``), transparency put on white."""
+    ``exposure``, its overlay layer over it), transparency put on white."""
     if path.suffix.lower() == ".exr":
         layers = read_exr(path)
         rgb = layers["rgb"]
         if "alpha" in layers:
             rgb = composite_background(rgb, layers["alpha"], np.full(3, VIDEO_BACKGROUND))
-        return to_srgb8(rgb, exposure)
+        return exr_display({"rgb": rgb, "overlay": layers.get("overlay")}, exposure)
     with Image.open(path) as image:
         if image.mode in ("RGBA", "LA", "P"):
             rgba = np.asarray(image.convert("RGBA"), dtype=np.float32)

@@ -304,11 +304,13 @@ class TurntableJob:
     spin: bool
     aovs: bool
     code: str  # the client's code_digest()
+    overlays: object = None  # the Overlays drawn over the frames (on the worker), or None
 
     @classmethod
-    def of(cls, spheres, settings, frames, degrees, spin, aovs=False) -> "TurntableJob":
+    def of(cls, spheres, settings, frames, degrees, spin, aovs=False,
+           overlays=None) -> "TurntableJob":
         return cls(spheres, settings, int(frames), float(degrees), bool(spin), bool(aovs),
-                   code_digest())
+                   code_digest(), overlays)
 
     @property
     def key(self) -> str:
@@ -316,12 +318,14 @@ class TurntableJob:
         _spheres_digest(h, self.spheres)
         h.update(_settings_text(self.settings).encode())
         h.update(repr((self.frames, self.degrees, self.spin, self.aovs)).encode())
+        if self.overlays is not None:
+            h.update(repr((self.overlays.options, self.overlays.info)).encode())
         return h.hexdigest()[:20]
 
     def build(self) -> Turntable:
         """On a worker: the scene every frame of the job is rendered with."""
         return Turntable(self.spheres, self.settings, self.frames, self.degrees, self.spin,
-                         announce=lambda message: None)
+                         announce=lambda message: None, overlays=self.overlays)
 
 
 def _job_task(job: TurntableJob) -> TurntableJob:
@@ -333,7 +337,8 @@ def _result_arrays(result: RenderResult) -> dict:
     return {"rgb": result.rgb, "alpha": result.alpha, "aovs": dict(result.aovs),
             "variance": result.variance, "spp": result.spp, "backend": result.backend,
             "seconds": result.seconds, "interrupted": result.interrupted,
-            "samples": result.samples, "time_limited": result.time_limited}
+            "samples": result.samples, "time_limited": result.time_limited,
+            "view": result.view, "overlay": result.overlay}
 
 
 def _worker_name() -> str:
@@ -389,7 +394,7 @@ def _result(out: dict, settings) -> RenderResult:
     """A worker's arrays as the :class:`RenderResult` a local render gives."""
     return RenderResult(out["rgb"], out["alpha"], out["aovs"], out["variance"], out["spp"],
                         out["interrupted"], out["backend"], out["seconds"], settings.exposure,
-                        out["samples"], out["time_limited"])
+                        out["samples"], out["time_limited"], out["view"], out["overlay"])
 
 
 def _save(path: Path, out: dict, settings) -> None:
@@ -406,21 +411,23 @@ def render_turntable_cluster(spheres, settings, out_dir, frames: int, degrees: f
                              spin: bool = False, fmt: str = "png", resume: bool = False,
                              frames_range=None, progress: bool | None = None, announce=None,
                              scheduler: str | None = None, tls: TLS | None = None, client=None,
-                             on_frame=None):
+                             on_frame=None, overlays=None):
     """:func:`~holorender.anim.frames.render_turntable` with the frames rendered by the Dask
     cluster at ``scheduler`` (``tls``: the :class:`TLS` files of a ``tls://`` one), or on
     ``client``, which is left open. Returns the same
     :class:`~holorender.anim.frames.TurntableRun`; ``frame_seconds`` are the workers' times,
     ``setup_seconds`` the longest scene build on a worker. ``on_frame(index, out)`` is
-    called after each frame is written (``out``: the worker's arrays and ``worker``).
+    called after each frame is written (``out``: the worker's arrays and ``worker``);
+    ``overlays``: drawn over each frame by its worker.
 
     Ctrl-C: the first stops taking new frames (the frames that arrived are on disk,
     ``interrupted`` set), a second abandons at once; the cluster's work is cancelled.
     """
     run, todo = plan_run(settings, out_dir, frames, fmt, resume, frames_range,
-                         turntable_record(degrees, spin))
+                         turntable_record(degrees, spin, overlays))
     return render_job_cluster(
-        lambda: TurntableJob.of(spheres, settings, frames, degrees, spin, aovs=fmt == "exr"),
+        lambda: TurntableJob.of(spheres, settings, frames, degrees, spin, aovs=fmt == "exr",
+                                overlays=overlays),
         run, todo, progress, announce, scheduler, tls, client, on_frame)
 
 

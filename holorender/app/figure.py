@@ -14,7 +14,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from ..core.atomic import atomic_write
-from ..renderer.film import read_exr, to_srgb8, unpremultiply
+from ..renderer.film import exr_display, read_exr
 from ..core.spheres import SphereSet
 
 WHITE = (255, 255, 255)
@@ -54,14 +54,10 @@ def share_radius(sphere_sets: list[SphereSet], spaced: list[bool]):
 
 
 def grid_tile(path: Path, exposure: float = 0.0):
-    """A written image as a tile: 8-bit RGB(A) (an EXR tone-mapped as its PNG would be)."""
+    """A written image as a tile: 8-bit RGB(A) (an EXR tone-mapped as its PNG would be, its
+    overlay layer over it)."""
     if path.suffix.lower() == ".exr":
-        layers = read_exr(path)
-        alpha = layers.get("alpha")
-        if alpha is None:
-            return to_srgb8(layers["rgb"], exposure)
-        rgb = to_srgb8(unpremultiply(layers["rgb"], alpha), exposure)
-        return np.dstack([rgb, np.round(np.clip(alpha, 0, 1) * 255).astype(np.uint8)])
+        return exr_display(read_exr(path), exposure)
     with Image.open(path) as image:
         return image.convert("RGBA")
 

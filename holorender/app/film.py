@@ -50,8 +50,8 @@ class FilmJob:
                 stat = os.stat(path)
                 h.update(repr((os.fspath(path), stat.st_size, stat.st_mtime_ns)).encode())
         h.update(repr((self.scene.settings, self.scene.atoms, self.scene.materials,
-                       self.plan, self.orbit, self.lights_follow, self.seeds,
-                       self.aovs)).encode())
+                       self.scene.overlays, self.plan, self.orbit, self.lights_follow,
+                       self.seeds, self.aovs)).encode())
         return h.hexdigest()[:20]
 
     def build(self) -> Trajectory:
@@ -108,6 +108,8 @@ def animate(source, out_dir, *, frames=None, orbit: float = 0.0, frame_on: str =
     record = {"film": os.fspath(scene.source), "trajectory": scene.atoms.trajectory,
               "atoms": dataclasses.asdict(scene.atoms), "indices": indices, "orbit": orbit,
               "frame_on": frame_on, "lights_follow": bool(lights_follow), "seeds": seeds}
+    if scene.overlays.drawn:  # (drawn into the frames)
+        record["overlays"] = dataclasses.asdict(scene.overlays)
     run, todo = plan_run(scene.settings, out_dir, count, fmt, resume, None, record)
     run.kind = "film"
     if todo:  # (the frames are read for the plan only when one is left to render)

@@ -14,9 +14,12 @@ golden render and the thresholds, overriding the scene's own values::
     mean_rel = 0.01    # most relative error of the image mean, per channel (fraction)
     beyond = 0.01      # most fraction of pixels differing by more than k standard errors
     k = 4              # the k of ``beyond``
+    overlay = 0.01     # most share of the overlays' drawn pixels that differ
 
-A golden EXR holds linear ``R G B`` (+ ``A`` for a transparent background) and the
-``variance.R/G/B`` layer: the variance of each pixel's mean, from the spread of the passes.
+A golden EXR holds linear ``R G B`` (+ ``A`` for a transparent background), the
+``variance.R/G/B`` layer: the variance of each pixel's mean, from the spread of the passes,
+and, for a scene with overlays (``[overlays]``: a legend, a label...), their
+``overlay.R/G/B/A`` layer.
 
 The comparison (:func:`compare`) has three figures, and two more for alpha:
 
@@ -34,6 +37,15 @@ The comparison (:func:`compare`) has three figures, and two more for alpha:
   (the paper look's shadow is alpha alone). Alpha has no variance layer, so its standard
   error is the most a mean of ``n`` samples in [0, 1] can have, ``sqrt(a (1 - a) / n)``,
   with the same floor.
+
+* **overlay**: where the golden or the new render has an overlay layer, the share of the
+  pixels either draws (alpha above 0.5) where they differ -- alpha by more than 0.5, or, where
+  both draw, the sRGB color by more than a tenth: a changed digit of a label, a moved tile,
+  a recolored swatch, another ink. Not the noise-aware figures: overlays are drawn, not sampled, and the
+  same inputs give the same pixels; the slack is for anti-aliased edges another FreeType or
+  matplotlib may place a little apart. The overlay is compared apart from the image, whose
+  figures are of the render alone (the EXR's beauty image is as rendered). A golden
+  without an overlay layer against a render with one (or the other way) fails, saying so.
 
 A scene fails when any figure is over its threshold.
 """
@@ -53,7 +65,9 @@ from PIL import Image
 from ..core.atomic import atomic_write
 from ..core.config import RenderSettings
 from ..errors import InputError
+from ..core.colors import linear_to_srgb
 from ..renderer.film import read_exr, save_image, to_srgb8
+from ..renderer.overlays import Overlay
 from ..renderer.passes import RenderResult, render
 from .scene import Scene, load_scene
 
@@ -83,7 +97,11 @@ GOLDEN_KEYS = ("width", "height", "spp", "seed", "pass_spp", "same_as")
 # scene; dropping the topmost sphere fails 9 of the 17 (the atoms, the materials, fig4,
 # fig7, both backends), not where one sphere is hidden or sub-pixel (palm, the meshes,
 # fig6, tetrahedra). The test scene's four changes fail by 4.6x or more.
-THRESHOLDS = {"flip": 0.15, "mean_rel": 0.015, "beyond": 0.01, "k": 4.0}
+THRESHOLDS = {"flip": 0.15, "mean_rel": 0.015, "beyond": 0.01, "k": 4.0, "overlay": 0.01}
+# The overlay's limit, measured on lj-film's golden (240x180: a label, a key of two types,
+# a tripod): drawn again, 0 % of its drawn pixels differ; with "step 75" for "step 50",
+# 5.7 %; type 2's swatch recolored (1, 0.21, 0) -> (0.9, 0.5, 0.1), 2.4 %; recolored
+# (1, 0.25, 0.01), 0 % (under the color's tenth); the tripod 10 % larger, 46 %.
 THRESHOLD_KEYS = tuple(THRESHOLDS)
 # alpha's figures are held to the rgb ones' thresholds. Against 8 other seeds the three
 # transparent scenes reached alpha mean rel 0.78 % (paper-transparent: its shadow is alpha,
@@ -191,11 +209,17 @@ def golden_render(scene) -> RenderResult:
     quietly.
 
     Returns the :class:`RenderResult`: ``rgb`` (H, W, 3) linear, ``alpha`` (H, W) or None,
-    ``variance`` (H, W, 3) of each pixel's mean (None only if ``pass_spp`` leaves one pass).
+    ``variance`` (H, W, 3) of each pixel's mean (None only if ``pass_spp`` leaves one pass),
+    and the scene's ``overlay`` (or None).
     """
     scene = scene if isinstance(scene, GoldenScene) else golden_config(scene)
     quiet = lambda message: None  # noqa: E731
-    return render(scene.scene.spheres(quiet), scene.settings, progress=False, announce=quiet)
+    spheres, _, info = scene.scene.loaded(quiet)
+    overlays = scene.scene.overlays_of(info)
+    result = render(spheres, scene.settings, progress=False, announce=quiet)
+    if overlays is not None:
+        result.overlay = overlays.draw(result)
+    return result
 
 
 # --------------------------------------------------------------------------- comparing
@@ -215,8 +239,8 @@ class Comparison:
         alpha_beyond: the largest fraction of pixel blocks whose alpha differs by more than
             ``k`` standard errors (as ``beyond_scales``); None when the golden has no alpha.
         failed: names of the figures over their limits (``flip``, ``mean_rel``,
-            ``beyond``, ``alpha_mean_rel``, ``alpha_beyond``, or ``size`` when the images
-            differ in shape); empty when it passes.
+            ``beyond``, ``alpha_mean_rel``, ``alpha_beyond``, ``overlay``, or ``size`` when
+            the images differ in shape); empty when it passes.
         error_map: float32 ``(H, W)`` FLIP error per pixel (None when the sizes differ).
     """
     flip: float
@@ -230,6 +254,8 @@ class Comparison:
     beyond_scales: dict = field(default_factory=dict)
     alpha_mean_rel: float | None = None
     alpha_beyond: float | None = None
+    overlay: float | None = None  # the overlays' figure; None: neither has an overlay layer
+    overlay_note: str = ""        # why the overlays were not compared, where they were not
 
     @property
     def passed(self) -> bool:
@@ -254,6 +280,10 @@ class Comparison:
         if self.alpha_mean_rel is not None:
             parts += [over("alpha_mean_rel", f"alpha mean rel {100 * self.alpha_mean_rel:.2f} %"),
                       over("alpha_beyond", f"alpha beyond {k} {100 * self.alpha_beyond:.2f} %")]
+        if self.overlay_note:
+            parts.append(f"overlay not compared: {self.overlay_note}")
+        elif self.overlay is not None:
+            parts.append(over("overlay", f"overlay {100 * self.overlay:.2f} %"))
         return ", ".join(parts)
 
     def verdict(self, name: str) -> str:
@@ -267,7 +297,7 @@ def limit_text(name: str, value: float) -> str:
 
 def compare(new_rgb, golden_rgb, golden_variance=None, new_variance=None,
             thresholds: dict | None = None, new_alpha=None, golden_alpha=None,
-            samples=1) -> Comparison:
+            samples=1, new_overlay=None, golden_overlay=None) -> Comparison:
     """Compare a new render with its golden.
 
     ``new_rgb``, ``golden_rgb``: (H, W, 3) linear RGB; ``golden_variance``, ``new_variance``:
@@ -276,7 +306,9 @@ def compare(new_rgb, golden_rgb, golden_variance=None, new_variance=None,
     rest default. ``new_alpha``, ``golden_alpha``: (H, W) coverage in [0, 1] or None (no
     alpha figures without the golden's; a new render without alpha is opaque, 1);
     ``samples``: the samples of each pixel's mean, a number or (H, W), for alpha's standard
-    error (1 when not given: the widest). See the module docstring for the figures.
+    error (1 when not given: the widest). ``new_overlay``, ``golden_overlay``: (H, W, 4)
+    overlay layers (:meth:`~holorender.renderer.overlays.Overlay.layer`) or None. See the
+    module docstring for the figures.
     """
     import flip_evaluator  # slow to import; only the check needs it
 
@@ -319,13 +351,44 @@ def compare(new_rgb, golden_rgb, golden_variance=None, new_variance=None,
         var_a = var_a / np.maximum(np.asarray(samples, dtype=np.float64), 1)
         figures["alpha_beyond"] = max(beyond_fractions(
             new_a[..., None], gold_a[..., None], var_a[..., None], limits["k"]).values())
-    failed = [name for name in ("flip", "mean_rel", "beyond", "alpha_mean_rel", "alpha_beyond")
+    figures["overlay"], note = None, ""
+    if golden_overlay is None and new_overlay is not None:
+        figures["overlay"], note = 1.0, "the golden has no overlay layer; update it"
+    elif golden_overlay is not None and new_overlay is None:
+        figures["overlay"], note = 1.0, "the golden has an overlay layer, the render draws none"
+    elif golden_overlay is not None:
+        figures["overlay"] = overlay_difference(new_overlay, golden_overlay)
+    failed = [name for name in ("flip", "mean_rel", "beyond", "alpha_mean_rel", "alpha_beyond",
+                                "overlay")
               if figures[name] is not None
               and not figures[name] <= limits[ALPHA_LIMITS.get(name, name)]]
     return Comparison(figures["flip"], figures["mean_rel"], rel, beyond, limits, failed,
                       error_map, beyond_scales=beyond_scales,
                       alpha_mean_rel=figures["alpha_mean_rel"],
-                      alpha_beyond=figures["alpha_beyond"])
+                      alpha_beyond=figures["alpha_beyond"], overlay=figures["overlay"],
+                      overlay_note=note)
+
+
+def overlay_difference(new, gold) -> float:
+    """The share of the pixels either overlay layer ``(H, W, 4)`` draws (alpha above 0.5)
+    where they differ: alpha by more than 0.5, or, where both draw, the straight sRGB color
+    by more than a tenth in some channel (see the module docstring)."""
+    new, gold = np.asarray(new, np.float64), np.asarray(gold, np.float64)
+    if new.shape != gold.shape:
+        return 1.0
+    new_a, gold_a = new[..., 3], gold[..., 3]
+    drawn = (new_a > 0.5) | (gold_a > 0.5)
+    if not drawn.any():
+        return 0.0
+
+    def color(layer):
+        a = layer[..., 3:]
+        return linear_to_srgb(np.where(a > 0, layer[..., :3] / np.maximum(a, 1e-12), 0))
+
+    both = (new_a > 0.5) & (gold_a > 0.5)
+    differ = (np.abs(new_a - gold_a) > 0.5) | (
+        both & (np.abs(color(new) - color(gold)).max(axis=-1) > 0.1))
+    return float(np.count_nonzero(differ & drawn) / np.count_nonzero(drawn))
 
 
 def beyond_fractions(new, gold, var, k: float, scales=BLOCK_SCALES) -> dict:
@@ -397,7 +460,7 @@ def check(scenes, golden_dir="golden", report_dir="golden-report", quiet=False, 
             continue
         comparison = compare(result.rgb, golden["rgb"], golden.get("variance"),
                              result.variance, thresholds, result.alpha, golden.get("alpha"),
-                             result.samples)
+                             result.samples, _layer(result), golden.get("overlay"))
         line = comparison.verdict(name)
         if not comparison.passed:
             failures.append((name, line, result, golden, comparison))
@@ -444,7 +507,8 @@ def update(scenes, golden_dir="golden", quiet=False, out=None) -> int:
             if old is not None:
                 comparison = compare(result.rgb, old["rgb"], old.get("variance"),
                                      result.variance, thresholds, result.alpha,
-                                     old.get("alpha"), result.samples)
+                                     old.get("alpha"), result.samples, _layer(result),
+                                     old.get("overlay"))
                 status += (f" {name}: {comparison.figures()}"
                            + ("" if comparison.passed else " (outside the thresholds)"))
             else:
@@ -458,8 +522,14 @@ def update(scenes, golden_dir="golden", quiet=False, out=None) -> int:
 
 
 def write_golden(path, result: RenderResult) -> Path:
-    """Write a golden EXR atomically: rgb (H, W, 3), alpha, and the variance layer."""
+    """Write a golden EXR atomically: rgb (H, W, 3), alpha, the variance layer and the
+    overlay's."""
     return result.save(path)
+
+
+def _layer(result: RenderResult):
+    """The result's overlay as an EXR's layer, or None."""
+    return None if result.overlay is None else result.overlay.layer()
 
 
 def _same(result: RenderResult, old: dict) -> bool:
@@ -469,7 +539,8 @@ def _same(result: RenderResult, old: dict) -> bool:
         return a.shape == b.shape and np.array_equal(a.astype(np.float32), b.astype(np.float32))
 
     return (eq(result.rgb, old["rgb"]) and eq(result.alpha, old.get("alpha"))
-            and eq(result.variance, old.get("variance")))
+            and eq(result.variance, old.get("variance"))
+            and eq(_layer(result), old.get("overlay")))
 
 
 # --------------------------------------------------------------------------- the report
@@ -499,7 +570,9 @@ def write_report(report_dir, failures) -> Path:
         result.save(report_dir / f"{name}-new.png")
         cells = []
         if golden is not None:
-            save_image(report_dir / f"{name}-golden.png", golden["rgb"], golden.get("alpha"))
+            overlay = golden.get("overlay")
+            save_image(report_dir / f"{name}-golden.png", golden["rgb"], golden.get("alpha"),
+                       overlay=None if overlay is None else Overlay.of_layer(overlay))
             cells.append((f"{name}-golden.png", "golden"))
         cells.append((f"{name}-new.png", f"new (<a href=\"{html.escape(name)}-new.exr\">EXR</a>)"))
         if comparison is not None and comparison.error_map is not None:

@@ -5,8 +5,8 @@ to spherize (mesh, ``.iof``, ``.tfo``), a point cloud, one cloud of a batch (``c
 atoms (a molecule, a crystal, a simulation: one frame of it), or a ``.toml`` scene file that
 names one. :func:`load_scene` merges, in this order, the defaults (for atoms, the look of
 their field's pictures: :data:`ATOM_LOOK`), the scene file's settings and its
-``[spherize]``, ``[cloud]`` and ``[atoms]`` tables, and overrides -- keyword values in
-Python, flags on the command line::
+``[spherize]``, ``[cloud]``, ``[atoms]`` and ``[overlays]`` tables, and overrides -- keyword
+values in Python, flags on the command line::
 
     scene = load_scene("scenes/palm.toml", spp=128, material="plastic")
     scene.settings.spp            # 128
@@ -30,7 +30,8 @@ from ..sources.atoms.bonds import Bonds
 from ..sources.atoms.frames import AtomFrames, Atoms
 from ..sources.atoms.style import AtomOptions, material_groups as atom_groups
 from ..sources.atoms.style import spheres_and_bonds
-from ..core.config import RenderSettings, SceneFile, plain, preview_layer, read_scene_file
+from ..core.config import OverlayOptions, RenderSettings, SceneFile, plain, preview_layer, \
+    read_scene_file
 from ..errors import InputError
 from ..sources.geometry.normals import smooth_triangles
 from ..sources.material_groups import Labels, MaterialGroup, apply_groups, read_groups
@@ -42,9 +43,10 @@ from ..sources.objects import resolved_shading
 from ..sources.objects import surface as object_surface
 from ..sources.pointcloud import CloudOptions, sized_by_spacing, to_spheres
 from ..core.spheres import SphereSet
+from ..renderer.overlays import FrameInfo, Overlays, frame_info
 
 BATCH = re.compile(r"^(.*)\[(\d+)\]$")  # "clouds.npy[2]": the third cloud of a batch
-OPTION_GROUPS = (RenderSettings, SpherizeOptions, CloudOptions, AtomOptions)
+OPTION_GROUPS = (RenderSettings, SpherizeOptions, CloudOptions, AtomOptions, OverlayOptions)
 # Atoms look as their field's pictures do (OVITO, VESTA, ASE's viewer, figures in papers):
 # on white, floating (no floor), glossy under the studio light. Under the shaded look only:
 # the other looks have backdrops and materials of their own.
@@ -54,7 +56,7 @@ ATOM_LOOK = {"background": (1.0, 1.0, 1.0), "ground": False, "material": "plasti
 @dataclass(frozen=True)
 class Overrides:
     """Values over a scene file's, by key, for any of the option groups (render settings,
-    spherizing, point clouds, atoms); ``None`` values are left out. A key two groups share
+    spherizing, point clouds, atoms, overlays); ``None`` values are left out. A key two groups share
     (``color``, ``seed``) goes to both. ``name(key)`` says how an error names a value:
     by its key in Python, ``--spp`` for a flag."""
     values: Mapping = dataclasses.field(default_factory=dict)
@@ -95,6 +97,8 @@ class Scene:
         file: the scene file read, if there was one.
         materials: the scene file's ``[[materials]]`` groups
             (:mod:`~holorender.sources.material_groups`).
+        overlays: the :class:`~holorender.core.config.OverlayOptions`: what is drawn over
+            its images (a legend, a label, a tripod, a scale bar).
     """
     source: Path
     settings: RenderSettings
@@ -105,6 +109,7 @@ class Scene:
     file: SceneFile | None = None
     materials: tuple[MaterialGroup, ...] = ()
     atoms: AtomOptions = AtomOptions()
+    overlays: OverlayOptions = OverlayOptions()
 
     @property
     def name(self) -> str:
@@ -124,17 +129,31 @@ class Scene:
         then for atoms the ``atom_materials`` groups, picked by the atoms' labels), and
         whether a point cloud's radius came from the spacing of its points (a figure may
         then give its clouds one radius)."""
-        spheres, spaced, labels = self._read(announce)
-        return self._grouped(spheres, labels, announce), spaced
+        return self.loaded(announce)[:2]
+
+    def loaded(self, announce=None) -> tuple[SphereSet, bool, FrameInfo]:
+        """:meth:`load`, and what the source tells its overlays: the
+        :class:`~holorender.renderer.overlays.FrameInfo` of the frame read."""
+        spheres, spaced, labels, info = self._read(announce)
+        return self._grouped(spheres, labels, announce), spaced, info
 
     def frame_spheres(self, atoms: Atoms, announce=None,
-                      bonds: Bonds | None = None) -> tuple[SphereSet, Bonds]:
-        """``(spheres, bonds)``: the spheres of ``atoms`` (a frame of this scene's source)
-        as :meth:`load` makes them, with the ``[[materials]]`` groups, and the
+                      bonds: Bonds | None = None) -> tuple[SphereSet, Bonds, object]:
+        """``(spheres, bonds, key)``: the spheres of ``atoms`` (a frame of this scene's
+        source) as :meth:`load` makes them, with the ``[[materials]]`` groups, the
         :class:`~holorender.sources.atoms.bonds.Bonds` drawn (``bonds``: draw these, see
-        :func:`~holorender.sources.atoms.style.spheres_and_bonds`)."""
+        :func:`~holorender.sources.atoms.style.spheres_and_bonds`) and what their colors
+        mean (a :class:`~holorender.core.colors.ColorKey`, for a legend)."""
         spheres, labels, bonds = spheres_and_bonds(atoms, self.atoms, announce, bonds)
-        return self._grouped(spheres, labels, announce), bonds
+        return self._grouped(spheres, labels, announce), bonds, labels.key
+
+    def overlays_of(self, info: FrameInfo | None = None) -> Overlays | None:
+        """The :class:`~holorender.renderer.overlays.Overlays` that draw this scene's
+        overlays over its images (``info``: the source's, checked against them now), or
+        None where none is asked for."""
+        if not self.overlays.drawn:
+            return None
+        return Overlays(self.overlays, self.settings, info)
 
     def _grouped(self, spheres: SphereSet, labels: Labels | None, announce) -> SphereSet:
         groups = list(self.materials)
@@ -145,29 +164,34 @@ class Scene:
         return apply_groups(spheres, groups, self.settings.material,
                             self.given or os.fspath(self.source), announce, labels, names)
 
-    def _read(self, announce) -> tuple[SphereSet, bool, Labels | None]:
-        """``(spheres, spaced, labels)``: see :meth:`load`; ``labels``: whose atom each
-        sphere is, for a source of atoms (else None)."""
+    def _read(self, announce) -> tuple[SphereSet, bool, Labels | None, FrameInfo]:
+        """``(spheres, spaced, labels, info)``: see :meth:`loaded`; ``labels``: whose atom
+        each sphere is, for a source of atoms (else None)."""
         name = os.fspath(self.source)
         kind, data = (("atoms", self.frames()) if self.atoms.trajectory is not None
                       else formats.read(self.source))
-        if kind == "spheres":
-            return data, False, None
         if kind == "atoms":
-            spheres, labels, _ = spheres_and_bonds(self._frame(data), self.atoms, announce)
-            return spheres, False, labels
-        if kind != "clouds":
-            return spherize_object(kind, data, self._shading(kind, data), name,
-                                   announce), False, None
-        if self.index is None and len(data) > 1:
-            raise InputError(f"{self.given or name}: holds a batch of {len(data)} point "
-                             "clouds; render it with --out-dir (one image each)")
-        if self.index is not None and self.index >= len(data):
-            raise InputError(f"{self.given}: the file holds {len(data)} clouds, "
-                             f"not {self.index + 1}")
-        cloud = data[self.index or 0]
-        return (to_spheres(cloud, self.cloud, announce, self.settings.up),
-                sized_by_spacing(cloud, self.cloud), None)
+            atoms, index = self._frame(data)
+            spheres, labels, _ = spheres_and_bonds(atoms, self.atoms, announce)
+            return spheres, False, labels, frame_info(atoms, index, len(data), labels.key,
+                                                      len(spheres), self.name)
+        if kind == "spheres":
+            spheres, spaced = data, False
+        elif kind != "clouds":
+            spheres, spaced = spherize_object(kind, data, self._shading(kind, data), name,
+                                              announce), False
+        else:
+            if self.index is None and len(data) > 1:
+                raise InputError(f"{self.given or name}: holds a batch of {len(data)} point "
+                                 "clouds; render it with --out-dir (one image each)")
+            if self.index is not None and self.index >= len(data):
+                raise InputError(f"{self.given}: the file holds {len(data)} clouds, "
+                                 f"not {self.index + 1}")
+            cloud = data[self.index or 0]
+            spheres = to_spheres(cloud, self.cloud, announce, self.settings.up)
+            spaced = sized_by_spacing(cloud, self.cloud)
+        return spheres, spaced, None, FrameInfo({"name": self.name, "spheres": len(spheres)},
+                                                source=self.given or name)
 
     def frames(self) -> AtomFrames:
         """The frames of a source of atoms (with ``atoms.trajectory``: the trajectory's, the
@@ -181,15 +205,16 @@ class Scene:
                              "or simulation file (its frames are what a film shows)")
         return data
 
-    def _frame(self, frames: AtomFrames) -> Atoms:
-        """The frame of ``frames`` that ``atoms.frame`` asks for (negative: from the end);
-        past the end, :class:`InputError` naming the file and how many it holds."""
+    def _frame(self, frames: AtomFrames) -> tuple[Atoms, int]:
+        """``(atoms, index)``: the frame of ``frames`` that ``atoms.frame`` asks for
+        (negative: from the end), and its index from the start; past the end,
+        :class:`InputError` naming the file and how many it holds."""
         count, index = len(frames), self.atoms.frame
         if not -count <= index < count:
             raise InputError(f"{self.given or os.fspath(self.source)}: frame {index}: the file "
                              f"holds {count} frame{'' if count == 1 else 's'} "
                              f"(0 to {count - 1})")
-        return frames[index]
+        return frames[index], index % count
 
     def surface(self, scheduler: str | None = None) -> Surface | None:
         """The source's own triangles when ``settings.as_mesh`` asks for them (a mesh or an
@@ -211,8 +236,15 @@ class Scene:
                                 baked=self.settings.look_preset.emits)
 
     def replace(self, **settings) -> "Scene":
-        """The scene with these render settings changed (by key, checked)."""
-        return dataclasses.replace(self, settings=self.settings.replace(**settings))
+        """The scene with these render settings and overlay options changed (by key,
+        checked)."""
+        overlays = {k: v for k, v in settings.items() if k in OverlayOptions.fields()}
+        scene = dataclasses.replace(
+            self, settings=self.settings.replace(**{k: v for k, v in settings.items()
+                                                    if k not in overlays}),
+            overlays=self.overlays.replace(**overlays))
+        scene.overlays.check_camera(scene.settings)
+        return scene
 
 
 def load_scene(source, overrides: Overrides | Mapping | None = None, *,
@@ -229,7 +261,8 @@ def load_scene(source, overrides: Overrides | Mapping | None = None, *,
     given = os.fspath(source)
     batch = BATCH.match(given)
     file, materials = None, ()
-    tables = {"spherize": SpherizeOptions, "cloud": CloudOptions, "atoms": AtomOptions}
+    tables = {"spherize": SpherizeOptions, "cloud": CloudOptions, "atoms": AtomOptions,
+              "overlays": OverlayOptions}
     file_layers = {table: {} for table in tables}
     if batch:
         path, index, file_settings = Path(batch[1]), int(batch[2]), {}
@@ -260,8 +293,11 @@ def load_scene(source, overrides: Overrides | Mapping | None = None, *,
     if profile is not None:
         settings_layers.append(profile(RenderSettings.from_layers(*settings_layers)))
     settings = RenderSettings.from_layers(*settings_layers, overrides.layer(RenderSettings))
+    overlays = options["overlays"]
+    overlays.check_camera(settings, overrides.name if "scale_bar" in overrides.values
+                          else (lambda key: file.name(key, "overlays")) if file else plain)
     return Scene(path, settings, options["spherize"], options["cloud"], index, given, file,
-                 materials, options["atoms"])
+                 materials, options["atoms"], overlays)
 
 
 def _holds_atoms(path: Path) -> bool:

@@ -26,8 +26,11 @@ from ..core.config import RenderSettings, preview_layer
 from ..core.spheres import SphereSet
 from ..errors import InputError, to_stderr
 from ..renderer.film import IMAGE_TYPES, check_output_path, display_image
+from ..renderer.overlays import FrameInfo, Overlays
 from ..renderer.passes import RenderResult
 from ..renderer.passes import render as render_spheres
+from ..sources.objects import SpherizeOptions
+from ..sources.pointcloud import CloudOptions
 from . import cluster
 from .figure import common_frame, grid_tile, save_grid, share_radius
 from .scene import Overrides, Scene, expand, load_scene
@@ -42,7 +45,8 @@ def render(scene, settings: RenderSettings | None = None, *, progress: bool | No
     with :func:`~holorender.app.scene.load_scene` and ``overrides``), or a
     :class:`~holorender.core.spheres.SphereSet` (with ``settings``, default
     :class:`~holorender.core.config.RenderSettings`). ``overrides`` of a Scene or SphereSet are
-    render settings.
+    render settings and overlay options (a SphereSet's label knows ``name`` and ``spheres``;
+    it has no legend); the result carries its overlays (``overlay``).
 
     ``aovs``: the result carries the albedo, normal and depth layers that an EXR stores (up
     to 7 % of a sample's time on the fast path; the reference path renders them in a pass of their
@@ -54,21 +58,35 @@ def render(scene, settings: RenderSettings | None = None, *, progress: bool | No
     """
     scheduler = cluster.check_scheduler(scheduler, tls)
     if isinstance(scene, SphereSet):
-        spheres, settings = scene, (settings or RenderSettings()).replace(**overrides)
-        if settings.as_mesh:
+        spheres, scene = scene, Scene(Path("spheres"), settings or RenderSettings(),
+                                      SpherizeOptions(), CloudOptions(), given="spheres")
+        scene = scene.replace(**overrides)
+        if scene.settings.as_mesh:
             raise InputError("as_mesh: renders a mesh source's own triangles; a SphereSet "
                              "has none")
+        info = FrameInfo({"name": "spheres", "spheres": len(spheres)}, source="spheres")
     else:
         if not isinstance(scene, Scene):
             scene = load_scene(scene, **overrides)
         elif overrides:
             scene = scene.replace(**overrides)
-        spheres, settings = scene.spheres(announce), scene.settings
-    surface = None if isinstance(scene, SphereSet) else scene.surface(scheduler)
+        spheres, _, info = scene.loaded(announce)
+    settings = scene.settings
+    overlays = scene.overlays_of(info)  # (a label the source cannot fill: said before rendering)
+    surface = scene.surface(scheduler)
     if scheduler:
-        return cluster.render_split(spheres, settings, aovs, progress, announce, scheduler,
-                                    tls)[0]
-    return render_spheres(spheres, settings, progress, aovs, announce, surface)
+        result = cluster.render_split(spheres, settings, aovs, progress, announce, scheduler,
+                                      tls)[0]
+    else:
+        result = render_spheres(spheres, settings, progress, aovs, announce, surface)
+    return _overlaid(result, overlays)
+
+
+def _overlaid(result: RenderResult, overlays: Overlays | None) -> RenderResult:
+    """``result`` with the overlays drawn over it (none: as it is)."""
+    if overlays is not None:
+        result.overlay = overlays.draw(result)
+    return result
 
 
 @dataclass(frozen=True, eq=False)
@@ -261,21 +279,21 @@ def _load_figure(stills, batch: Batch, failed, announce) -> dict:
     loaded = []
     for still in stills:
         try:
-            loaded.append((still, *still.scene.load(announce)))
+            loaded.append((still, *still.scene.loaded(announce)))
         except InputError as exc:
             failed(still, exc)
     if not loaded:
         return {}
-    sets, batch.radius = share_radius([spheres for _, spheres, _ in loaded],
-                                      [spaced for _, _, spaced in loaded])
+    sets, batch.radius = share_radius([spheres for _, spheres, _, _ in loaded],
+                                      [spaced for _, _, spaced, _ in loaded])
     if batch.radius is not None:
-        announce(f"holorender: the {sum(s for _, _, s in loaded)} point clouds share one "
+        announce(f"holorender: the {sum(s for _, _, s, _ in loaded)} point clouds share one "
                  f"radius, {batch.radius:.6g} (the median of their own; --point-radius sets "
                  "another)")
     frame = common_frame(sets)
     return {still: (spheres, still.scene.settings.replace(
-                frame_to=still.scene.settings.frame_to or frame))
-            for (still, _, _), spheres in zip(loaded, sets)}
+                frame_to=still.scene.settings.frame_to or frame), info)
+            for (still, _, _, info), spheres in zip(loaded, sets)}
 
 
 def _writable(still: Still) -> Still:
@@ -288,12 +306,17 @@ def _writable(still: Still) -> Still:
 
 
 def _resolved(still: Still, loaded, announce, scheduler: str | None = None):
-    """``(spheres, settings, surface)`` of a still: the figure's, or its scene's (see
-    :meth:`Scene.surface` for the ``scheduler``)."""
+    """``(spheres, settings, surface, overlays)`` of a still: the figure's, or its scene's
+    (see :meth:`Scene.surface` for the ``scheduler``), and the
+    :class:`~holorender.renderer.overlays.Overlays` drawn over it (checked: before it
+    renders)."""
     surface = still.scene.surface(scheduler)
     if loaded is not None:
-        return (*loaded[still], surface)
-    return still.scene.spheres(announce), still.scene.settings, surface
+        spheres, settings, info = loaded[still]
+    else:
+        spheres, _, info = still.scene.loaded(announce)
+        settings = still.scene.settings
+    return spheres, settings, surface, still.scene.overlays_of(info)
 
 
 def _aovs(still: Still) -> bool:
@@ -305,9 +328,9 @@ def _here(stills, loaded, progress, announce):
     ``(still, result or error, spheres, None)``."""
     for still in stills:
         try:
-            spheres, settings, surface = _resolved(still, loaded, announce)
-            result = render_spheres(spheres, settings, progress, _aovs(still), announce,
-                                    surface)
+            spheres, settings, surface, overlays = _resolved(still, loaded, announce)
+            result = _overlaid(render_spheres(spheres, settings, progress, _aovs(still),
+                                              announce, surface), overlays)
         except InputError as exc:
             yield still, exc, 0, None
             continue
@@ -321,27 +344,31 @@ def _on_cluster(stills, loaded, scheduler, tls, progress, announce):
     if len(stills) == 1:
         still = stills[0]
         try:
-            spheres, settings, _ = _resolved(still, loaded, announce, scheduler)
+            spheres, settings, _, overlays = _resolved(still, loaded, announce, scheduler)
             result, workers = cluster.render_split(spheres, settings, _aovs(still), progress,
                                                    announce, scheduler, tls)
+            result = _overlaid(result, overlays)
         except InputError as exc:
             yield still, exc, 0, None
             return
         yield still, result, len(spheres), f"{workers} worker{'s' * (workers != 1)}"
         return
-    jobs, ready = [], []
+    jobs, ready, drawn = [], [], []
     for still in stills:
         try:
-            spheres, settings, _ = _resolved(still, loaded, announce, scheduler)
+            spheres, settings, _, overlays = _resolved(still, loaded, announce, scheduler)
         except InputError as exc:
             yield still, exc, 0, None
             continue
         jobs.append((spheres, settings, _aovs(still)))
         ready.append(still)
+        drawn.append(overlays)
     if not jobs:
         return
     with contextlib.closing(cluster.render_stills(jobs, scheduler, tls)) as arriving:
         for i, outcome, worker in arriving:
             if isinstance(outcome, cluster.ClusterError):  # name the source it failed for
                 outcome = cluster.ClusterError(f"{ready[i].source}: {outcome}")
+            elif isinstance(outcome, RenderResult):
+                outcome = _overlaid(outcome, drawn[i])
             yield ready[i], outcome, len(jobs[i][0]), worker

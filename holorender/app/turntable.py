@@ -72,15 +72,17 @@ def turntable(scene, out_dir, *, frames: int = 120, degrees: float = 360.0, spin
         scene = scene.replace(**values)
     surface = scene.surface(scheduler)
     out_dir.mkdir(exist_ok=True)
-    spheres = scene.spheres(announce)
+    spheres, _, info = scene.loaded(announce)
+    overlays = scene.overlays_of(info)
     if scheduler:
         run = cluster.render_turntable_cluster(
             spheres, scene.settings, out_dir, frames, degrees, spin, fmt, resume, frames_range,
-            progress=progress, announce=announce, scheduler=scheduler, tls=tls)
+            progress=progress, announce=announce, scheduler=scheduler, tls=tls,
+            overlays=overlays)
     else:
         run = render_turntable(spheres, scene.settings, out_dir, frames, degrees, spin, fmt,
                                resume, frames_range, progress=progress, announce=announce,
-                               surface=surface)
+                               surface=surface, overlays=overlays)
     run.spheres = len(spheres)
     if video is not None and not run.interrupted:
         run.video = video_of_frames(out_dir, fmt, frames, video, fps, scene.settings.exposure)

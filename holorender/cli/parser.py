@@ -21,7 +21,8 @@ from ..app.stills import FORMATS
 from ..anim.trajectory import FRAME_ON, SEEDS
 from ..app.film import ORBIT
 from ..app.turntable import DEGREES, FRAMES
-from ..core.config import Boolean, Choice, Invalid, Number, Optional, RenderSettings, Whole
+from ..core.config import CORNERS, Boolean, Choice, Invalid, Number, Optional, OverlayOptions, \
+    RenderSettings, Whole
 from ..sources.objects import SpherizeOptions
 from ..sources.pointcloud import CloudOptions
 from ..view.security import TOKEN, TOKEN_RULE
@@ -34,8 +35,12 @@ GROUP_TITLES = {
     "cloud": "point clouds (.ply without radius, .npy .npz .xyz .txt .csv .las)",
     "atoms": "molecules, crystals and simulations (PDB, mmCIF, CIF, extended XYZ, POSCAR, "
              "LAMMPS dumps, GSD; a NAME is an element, or a type in a file of types)",
+    "overlays": "overlays, drawn over a PNG, an EXR's layer of their own (a CORNER is "
+                + ", ".join(CORNERS) + "; sizes are shares of the image height)",
 }
-SCENE_OPTIONS = (RenderSettings, SpherizeOptions, CloudOptions, AtomOptions)
+SCENE_OPTIONS = (RenderSettings, SpherizeOptions, CloudOptions, AtomOptions, OverlayOptions)
+# the viewer draws no overlays: its flags are the rest
+VIEW_OPTIONS = (RenderSettings, SpherizeOptions, CloudOptions, AtomOptions)
 SOURCE_HELP = ("sphere file (.scf, .ply), object file to spherize on the way (mesh, .iof, "
                ".tfo), point cloud, molecule, crystal or simulation (one frame: --frame), or "
                "scene file (.toml naming its source)")
@@ -122,8 +127,9 @@ def add_option_flags(cmd, groups=SCENE_OPTIONS) -> None:
                 action = argparse.BooleanOptionalAction if f.default is None else "store_true"
                 g.add_argument(flag(key), dest=key, action=action, default=None, help=help_)
                 continue
-            metavar = spec.metavar or ("{" + ",".join(check.options) + "}"
-                                       if isinstance(check, Choice) else None)
+            metavar = spec.metavar or (None if not isinstance(check, Choice) else "CORNER"
+                                       if check.options == CORNERS else
+                                       "{" + ",".join(check.options) + "}")
             g.add_argument(flag(key), dest=key, type=text_type(spec.check), metavar=metavar,
                            default=None, help=help_)
 
@@ -207,6 +213,10 @@ def build_parser() -> Parser:
                "--repeat 2,2,2 -o sio2.png\n"
                "  holorender render scenes/lj.dump --frame -1 --atom-colors 1=0.9,0.5,0.1 "
                "-o lj.png\n"
+               "  holorender render scenes/4e43.pdb.gz --hide water --atom-color-by b_factor "
+               "--legend --tripod -o 4e43-b.png\n"
+               "  holorender render scenes/lj.dump --frame 2 --label 'step {timestep}' "
+               "--projection orthographic --scale-bar --scale-bar-unit σ -o lj.png\n"
                "  holorender render scan.ply --map emission=temperature --emission-colormap "
                "inferno -o scan.png")
     add_sources(cmd)
@@ -285,6 +295,8 @@ def build_parser() -> Parser:
                "  holorender turntable scenes/palm.scf --frames 120 --out frames/ --resume --video palm.mp4\n"
                "  holorender turntable scenes/atoms.toml --frames 60 --out frames/ "
                "--projection orthographic\n"
+               "  holorender turntable scenes/crystal.toml --frames 60 --out frames/ --tripod "
+               "--legend --video crystal.mp4\n"
                "  holorender turntable scenes/palm.toml --frames 120 --out frames/ "
                "--scheduler tls://HOST:8786 --tls-ca-file ca.pem --tls-cert me.pem "
                "--tls-key me-key.pem")
@@ -326,6 +338,8 @@ def build_parser() -> Parser:
                     "stops; --resume then renders only the frames that are missing.",
         epilog="examples:\n"
                "  holorender animate scenes/lj.dump -o frames/ --video lj.mp4\n"
+               "  holorender animate scenes/lj-film.toml -o frames/ --label "
+               "'step {timestep} ({frame} of {frames})' --video lj.gif\n"
                "  holorender animate scenes/tip125_tric_C36.psf --trajectory "
                "scenes/tip125_tric_C36.dcd -o frames/ --orbit 90 --video water.gif --fps 10\n"
                "  holorender animate traj.gsd -o frames/ --frames 0:1000:10 --atom-color-by "
@@ -403,7 +417,7 @@ def build_parser() -> Parser:
                      help="the folder the page's saved views and stills go into, by file name "
                           "(default: the folder view is started in; created if missing)")
     add_quiet(cmd)
-    add_option_flags(cmd)
+    add_option_flags(cmd, VIEW_OPTIONS)
     cmd.set_defaults(run="view")
 
     cmd = commands.add_parser(

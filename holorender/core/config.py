@@ -1,7 +1,7 @@
 """Settings: every option of holorender with its default, its check and its help, in one place.
 
-There are four groups of options, each a frozen dataclass whose fields are made by
-:func:`setting`: :class:`RenderSettings` (here),
+There are five groups of options, each a frozen dataclass whose fields are made by
+:func:`setting`: :class:`RenderSettings` and :class:`OverlayOptions` (here),
 :class:`~holorender.sources.objects.SpherizeOptions`,
 :class:`~holorender.sources.pointcloud.CloudOptions` and
 :class:`~holorender.sources.atoms.style.AtomOptions`.
@@ -18,7 +18,7 @@ number >= 1, got 0``, ``--spp: ...`` for a flag, ``spp: ...`` in Python::
 
 A scene file is TOML; ``source`` names the sphere file (relative to the TOML file's folder),
 every other top-level key is a :class:`RenderSettings` field, and the tables ``[spherize]``,
-``[cloud]``, ``[atoms]`` and ``[golden]`` hold the options of their tools
+``[cloud]``, ``[atoms]``, ``[overlays]`` and ``[golden]`` hold the options of their tools
 (:func:`read_scene_file`)::
 
     source = "palm.scf"
@@ -35,6 +35,7 @@ import dataclasses
 import math
 import numbers
 import re
+import string
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -576,6 +577,112 @@ class RenderSettings(Options):
         return LOOKS[self.look]
 
 
+# --------------------------------------------------------------------------- overlays
+# where an overlay goes: a corner, or the middle of the top or bottom edge
+CORNERS = ("top-left", "top", "top-right", "bottom-left", "bottom", "bottom-right")
+SHARE = Number(inside=(0, 1), what="a share of the image height, in (0, 1)")
+
+
+class Template(Text):
+    """A label's text: Python's format syntax, its fields named (``step {timestep}``,
+    ``t = {time:.1f} ps``); the names are checked against the source when it is read."""
+
+    what = "a text with {name} or {name:spec} fields (Python's format syntax)"
+
+    def __call__(self, value):
+        value = super().__call__(value)
+        try:
+            fields = [f for _, f, _, _ in string.Formatter().parse(value) if f is not None]
+        except ValueError as exc:  # a lone brace
+            raise Invalid(f"must be {self.what}: {exc} in {value!r}") from None
+        if "" in fields or any(f.isdigit() for f in fields):
+            raise Invalid(f"must be {self.what}: name each field, as {{timestep}}, in "
+                          f"{value!r}")
+        return value
+
+
+class Ink(Color):
+    """``auto`` or a :class:`Color`."""
+
+    what = "auto (dark on a light background, light on a dark one), r,g,b in [0, 1] or #rrggbb"
+
+    def __call__(self, value):
+        if isinstance(value, str) and value.strip().lower() == "auto":
+            return "auto"
+        return super().__call__(value)
+
+
+@dataclass(frozen=True)
+class OverlayOptions(Options):
+    """What is drawn over the image (a scene file's ``[overlays]`` table): a color legend, a
+    text label of the frame's values, a coordinate tripod and a scale bar, each in a corner
+    (:data:`CORNERS`) and sized as a share of the image height (see
+    :mod:`holorender.renderer.overlays`). A PNG gets them over its pixels, an EXR as a layer
+    of its own."""
+
+    KIND: ClassVar[str] = "overlays "
+
+    legend: bool | None = setting(
+        None, Optional(Boolean()), "a color legend: the colormap with its range, ticks and "
+        "the property's name where atoms are colored by a property, else the key of their "
+        "elements, types or chains", "overlays", shown="off")
+    legend_corner: str = setting("top-right", Choice(CORNERS), "where the legend goes",
+                                 "overlays")
+    legend_size: float = setting(0.3, SHARE, "the legend's height (a colormap's bar), a share "
+                                 "of the image height", "overlays", metavar="SHARE")
+    label: str | None = setting(
+        None, Optional(Template()), "a text label of the frame's values: {frame}, {frames}, "
+        "{timestep}, {time}, {atoms}, {spheres}, {name} and any attribute of the source, with "
+        "Python's format specs, e.g. --label 't = {time:.1f} ps'", "overlays", metavar="TEXT",
+        shown="none")
+    label_corner: str = setting("top-left", Choice(CORNERS), "where the label goes",
+                                "overlays")
+    label_size: float = setting(0.04, SHARE, "the label's text height, a share of the image "
+                                "height", "overlays", metavar="SHARE")
+    tripod: bool | None = setting(None, Optional(Boolean()), "a coordinate tripod: where the "
+                                  "data's x, y and z point in this view", "overlays",
+                                  shown="off")
+    tripod_corner: str = setting("bottom-left", Choice(CORNERS), "where the tripod goes",
+                                 "overlays")
+    tripod_size: float = setting(0.1, SHARE, "the tripod's arrows' length, a share of the "
+                                 "image height", "overlays", metavar="SHARE")
+    scale_bar: bool | None = setting(None, Optional(Boolean()), "a scale bar in the data's "
+                                     "units; needs an orthographic camera (--projection "
+                                     "orthographic)", "overlays", shown="off")
+    scale_bar_corner: str = setting("bottom-right", Choice(CORNERS),
+                                    "where the scale bar goes", "overlays")
+    scale_bar_size: float = setting(0.035, SHARE, "the scale bar's text height, a share of "
+                                    "the image height", "overlays", metavar="SHARE")
+    scale_bar_length: float | None = setting(
+        None, Optional(Number(positive=True)), "the scale bar's length in the data's units",
+        "overlays", metavar="LENGTH", shown="a round length (1, 2 or 5 x 10^k) near a fifth "
+        "of the view's width")
+    scale_bar_unit: str | None = setting(
+        None, Optional(Text()), "the unit written by the scale bar", "overlays",
+        metavar="UNIT", shown="Å for molecules and crystals, a LAMMPS dump's ITEM: UNITS (lj: "
+        "σ), else none")
+    overlay_color: str | tuple = setting(
+        "auto", Ink(), "the overlays' text and lines: auto (dark on a light background, light "
+        "on a dark one), r,g,b in [0, 1] or #rrggbb; a halo of the other keeps them legible",
+        "overlays", metavar="COLOR")
+    overlay_margin: float = setting(0.02, SHARE, "the overlays' distance from the image's "
+                                    "edges, a share of its height", "overlays",
+                                    metavar="SHARE")
+
+    @property
+    def drawn(self) -> bool:
+        """Whether anything is drawn."""
+        return bool(self.legend or self.label or self.tripod or self.scale_bar)
+
+    def check_camera(self, settings: RenderSettings, name: Callable[[str], str] = plain):
+        """:class:`InputError` for an overlay the camera of ``settings`` cannot have: a
+        scale bar in a perspective view (its scale changes with the depth)."""
+        if self.scale_bar and settings.projection != "orthographic":
+            raise InputError(f"{name('scale_bar')}: a scale bar needs an orthographic camera "
+                             "(--projection orthographic); in perspective the scale changes "
+                             "with the depth")
+
+
 # The preview: a quick look, not a production still (flags still win)
 PREVIEW_SPP = 4
 PREVIEW_MAX_DEPTH = 3
@@ -591,7 +698,7 @@ def preview_layer(settings: RenderSettings) -> dict:
 
 
 # --------------------------------------------------------------------------- scene files
-SCENE_TABLES = ("spherize", "cloud", "atoms", "golden")
+SCENE_TABLES = ("spherize", "cloud", "atoms", "overlays", "golden")
 # arrays of tables: [[materials]] (holorender.sources.material_groups)
 SCENE_ARRAYS = ("materials",)
 
@@ -600,8 +707,8 @@ SCENE_ARRAYS = ("materials",)
 class SceneFile:
     """A scene file read: its ``path``, the ``source`` it names (resolved against the file's
     folder), its render ``settings`` (checked, by key) and its ``tables`` (``[spherize]``,
-    ``[cloud]``, ``[atoms]``, ``[golden]``, the list of ``[[materials]]``; raw, for the tools
-    that read them)."""
+    ``[cloud]``, ``[atoms]``, ``[overlays]``, ``[golden]``, the list of ``[[materials]]``;
+    raw, for the tools that read them)."""
     path: Path
     source: Path
     settings: dict

@@ -11,7 +11,10 @@ Arrays are float32 NumPy arrays with rows top to bottom:
 EXR channel names follow the ``layer.channel`` convention that compositors (Nuke, Blender,
 OpenImageIO) read as layers: ``R G B`` (+ ``A``) for the beauty image, then ``albedo.R
 albedo.G albedo.B``, ``normal.X normal.Y normal.Z`` and ``depth.Z``. All are 32-bit float,
-ZIP-compressed, and never have exposure applied.
+ZIP-compressed, and never have exposure applied. The overlays drawn over an image (a legend,
+a label: :mod:`.overlays`) are composited over a PNG's pixels, and kept apart in an EXR, as
+the layer ``overlay.R overlay.G overlay.B overlay.A`` (linear, premultiplied), the beauty
+image as rendered.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from PIL.PngImagePlugin import PngInfo
 from ..core.atomic import atomic_write
 from ..core.colors import linear_to_srgb
 from ..errors import InputError
+from .overlays import Overlay
 
 IMAGE_TYPES = (".png", ".exr")
 
@@ -38,6 +42,7 @@ AOV_CHANNELS = {
     "variance": ("variance.R", "variance.G", "variance.B"),  # of each pixel's mean
     "spp": ("spp.Y",),  # samples each pixel got (adaptive sampling gives them unequally)
 }
+OVERLAY_CHANNELS = ("overlay.R", "overlay.G", "overlay.B", "overlay.A")
 
 LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 
@@ -114,22 +119,27 @@ def check_output_path(path) -> Path:
     return path
 
 
-def save_image(path, rgb, alpha=None, aovs=None, exposure=0.0) -> Path:
+def save_image(path, rgb, alpha=None, aovs=None, exposure=0.0,
+               overlay: Overlay | None = None) -> Path:
     """Write an image to ``path``, as EXR or PNG by its extension; return the path.
 
     ``rgb`` (H, W, 3) linear radiance, premultiplied by ``alpha`` (H, W) if given. ``aovs``
     maps any of ``albedo``, ``normal``, ``depth`` to arrays (see the module docstring); only
     EXR stores them, PNG ignores them. ``exposure`` in stops scales PNG values by
-    ``2**exposure``; EXR stays radiometric and ignores it. The file is replaced atomically, so
-    a failed write leaves an existing file as it was, and says why in one line
-    (:class:`~holorender.errors.OutputError`).
+    ``2**exposure``; EXR stays radiometric and ignores it. ``overlay``: drawn over a PNG's
+    pixels, an EXR's layer of its own (the module docstring). The file is replaced
+    atomically, so a failed write leaves an existing file as it was, and says why in one
+    line (:class:`~holorender.errors.OutputError`).
     """
     path = _image_path(path)
     rgb, alpha, aovs = _checked_arrays(rgb, alpha, aovs or {})
+    if overlay is not None and (overlay.height, overlay.width) != rgb.shape[:2]:
+        raise ValueError(f"the overlay is {overlay.width}x{overlay.height}, the image "
+                         f"{rgb.shape[1]}x{rgb.shape[0]}")
     if path.suffix.lower() == ".exr":
-        _save_exr(path, rgb, alpha, aovs)
+        _save_exr(path, rgb, alpha, aovs, overlay)
     else:
-        _save_png(path, rgb, alpha, exposure)
+        _save_png(path, rgb, alpha, exposure, overlay)
     return path
 
 
@@ -144,8 +154,9 @@ def _image_path(path) -> Path:
 def read_exr(path) -> dict[str, np.ndarray]:
     """Read an EXR written by :func:`save_image` (or any with R, G, B channels).
 
-    Returns float32 arrays: ``rgb`` (H, W, 3), ``alpha`` (H, W) if the file has ``A``, and
-    ``albedo``/``normal`` (H, W, 3), ``depth`` (H, W) for the layers present. Raises
+    Returns float32 arrays: ``rgb`` (H, W, 3), ``alpha`` (H, W) if the file has ``A``,
+    ``albedo``/``normal`` (H, W, 3), ``depth`` (H, W) for the layers present, and ``overlay``
+    (H, W, 4, linear premultiplied RGBA; :meth:`.overlays.Overlay.of_layer`). Raises
     InputError naming the file if it is missing, unreadable, or lacks R, G or B.
     """
     path = Path(path)
@@ -171,7 +182,17 @@ def read_exr(path) -> dict[str, np.ndarray]:
         if all(n in channels for n in names):
             layer = stack(names)
             out[aov] = layer[..., 0] if len(names) == 1 else layer
+    if all(n in channels for n in OVERLAY_CHANNELS):
+        out["overlay"] = stack(OVERLAY_CHANNELS)
     return out
+
+
+def exr_display(layers: dict, exposure: float = 0.0) -> np.ndarray:
+    """uint8 ``(H, W, 3|4)``: an EXR read by :func:`read_exr` as its PNG would show it (see
+    :func:`display_image`), its overlay layer composited over it."""
+    overlay = layers.get("overlay")
+    return np.asarray(display_image(layers["rgb"], layers.get("alpha"), exposure,
+                                    None if overlay is None else Overlay.of_layer(overlay)))
 
 
 def to_srgb8(rgb, exposure=0.0) -> np.ndarray:
@@ -224,7 +245,7 @@ def _checked_arrays(rgb, alpha, aovs):
     return rgb, alpha, checked
 
 
-def _save_exr(path, rgb, alpha, aovs):
+def _save_exr(path, rgb, alpha, aovs, overlay):
     # Separate contiguous planes so that every channel is stored as FLOAT under its own name.
     planes = {c: rgb[..., i] for i, c in enumerate("RGB")}
     if alpha is not None:
@@ -235,25 +256,31 @@ def _save_exr(path, rgb, alpha, aovs):
             planes[names[0]] = value
         else:
             planes.update({c: value[..., i] for i, c in enumerate(names)})
+    if overlay is not None:
+        layer = overlay.layer()
+        planes.update({c: layer[..., i] for i, c in enumerate(OVERLAY_CHANNELS)})
     channels = {c: np.ascontiguousarray(p, dtype=np.float32) for c, p in planes.items()}
     header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
     with atomic_write(path) as f, OpenEXR.File(header, channels) as exr:
         exr.write(f)
 
 
-def display_image(rgb, alpha=None, exposure=0.0) -> Image.Image:
+def display_image(rgb, alpha=None, exposure=0.0, overlay: Overlay | None = None) -> Image.Image:
     """The 8-bit image a PNG holds: sRGB, ``exposure`` applied; RGBA of straight color
-    where there is an ``alpha``."""
+    where there is an ``alpha``; ``overlay`` drawn over it."""
     if alpha is None:
-        return Image.fromarray(to_srgb8(rgb, exposure))
-    # PNG stores straight (not premultiplied) colour; alpha itself is linear, not sRGB.
-    color = to_srgb8(unpremultiply(rgb, alpha), exposure)
-    a8 = np.round(np.clip(alpha, 0.0, 1.0) * 255).astype(np.uint8)
-    return Image.fromarray(np.dstack([color, a8]))
+        pixels = to_srgb8(rgb, exposure)
+    else:  # PNG stores straight (not premultiplied) colour; alpha itself is linear, not sRGB.
+        color = to_srgb8(unpremultiply(rgb, alpha), exposure)
+        a8 = np.round(np.clip(alpha, 0.0, 1.0) * 255).astype(np.uint8)
+        pixels = np.dstack([color, a8])
+    if overlay is not None:
+        pixels = overlay.over(pixels)
+    return Image.fromarray(pixels)
 
 
-def _save_png(path, rgb, alpha, exposure):
+def _save_png(path, rgb, alpha, exposure, overlay):
     info = PngInfo()
     info.add_text("Software", "holorender")
     with atomic_write(path) as f:
-        display_image(rgb, alpha, exposure).save(f, format="PNG", pnginfo=info)
+        display_image(rgb, alpha, exposure, overlay).save(f, format="PNG", pnginfo=info)

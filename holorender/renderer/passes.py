@@ -37,7 +37,9 @@ from ..errors import to_stderr
 from ..core.progress import STOP_NOTICE, PassProgress, StopRequest, stop_after_pass
 from ..core.spheres import SphereSet
 from . import aovs, splitting
+from .camera import CameraView
 from .film import Accumulator, composite_background, display_image, save_image
+from .overlays import Overlay
 from .scene import build_scene, from_y_up
 from .variant import one_blas_thread, resolve_backend, use_variant
 
@@ -78,6 +80,10 @@ class RenderResult:
         backend: ``"fast"`` or ``"reference"``, the one that rendered.
         seconds: wall-clock time of the build and the passes.
         exposure: stops applied when saved as PNG (the settings').
+        view: the camera it was rendered from, as overlays see it
+            (:class:`~holorender.renderer.camera.CameraView`), or None.
+        overlay: what is drawn over the image (:class:`~holorender.renderer.overlays.Overlay`:
+            a legend, a label...; over a PNG's pixels, an EXR's layer of its own), or None.
     """
     rgb: np.ndarray
     alpha: np.ndarray | None
@@ -90,24 +96,28 @@ class RenderResult:
     exposure: float = 0.0
     samples: np.ndarray | None = None
     time_limited: bool = False
+    view: CameraView | None = None
+    overlay: Overlay | None = None
 
     def save(self, path):
         """Write the image atomically by the extension of ``path``: PNG (the exposure
-        applied), or EXR with the AOV layers and, when known, the variance and sample-count
-        layers (linear, 32-bit float). Returns the path."""
+        applied, the overlay drawn over it), or EXR with the AOV layers, when known the
+        variance and sample-count layers (linear, 32-bit float), and the overlay's layer.
+        Returns the path."""
         layers = dict(self.aovs)
         if str(path).lower().endswith(".exr"):
             if self.variance is not None:
                 layers["variance"] = self.variance
             if self.samples is not None:
                 layers["spp"] = self.samples
-        return save_image(path, self.rgb, self.alpha, layers, self.exposure)
+        return save_image(path, self.rgb, self.alpha, layers, self.exposure, self.overlay)
 
     def _repr_png_(self) -> bytes:
         """The image as a PNG file's bytes (sRGB, the exposure applied, as :meth:`save`
         writes it): a notebook shows a result inline."""
         buffer = io.BytesIO()
-        display_image(self.rgb, self.alpha, self.exposure).save(buffer, format="PNG")
+        display_image(self.rgb, self.alpha, self.exposure, self.overlay).save(buffer,
+                                                                              format="PNG")
         return buffer.getvalue()
 
 
@@ -335,7 +345,8 @@ class Renderer:
             None if variance is None else variance[:, :3].reshape(*shape, 3).astype(np.float32),
             done, stop.requested and done < settings.spp, self.backend,
             time.perf_counter() - start, settings.exposure,
-            film.samples.reshape(shape).astype(np.float32), time_limited)
+            film.samples.reshape(shape).astype(np.float32), time_limited,
+            self.built.camera_view())
 
     def _pass_size(self, done: int, pixels: int) -> int:
         """Samples per pixel of the pass after ``done``, in ``pixels`` pixels."""
