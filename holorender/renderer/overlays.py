@@ -578,20 +578,25 @@ class Overlays:
         return items
 
     def _measured(self, kind: str, corner: str, content: tuple, paint) -> _Item:
-        """An :class:`_Item` whose size is its tile's (drawn once in the dark ink and kept:
-        a tile's size does not depend on its ink)."""
-        probe = (kind, content, _ink(DARK))
+        """An :class:`_Item` whose size is its tile's, drawn and kept (a tile's size does
+        not depend on its ink: it is drawn in the ink the kind took before, else dark)."""
+        ink = self._fixed_ink() or self._inks.get(kind, _ink(DARK))
+        probe = (kind, content, ink)
         if probe not in self._tiles:
-            self._tiles[probe] = paint(_ink(DARK))
+            self._tiles[probe] = paint(ink)
         h, w = self._tiles[probe].shape[:2]
         return _Item(kind, corner, (w, h), content, paint)
+
+    def _fixed_ink(self) -> Ink | None:
+        color = self.options.overlay_color
+        return None if color == "auto" else ink_of(color)
 
     def _ink(self, item: _Item, result, x: int, y: int) -> Ink:
         """The ink of ``item`` at ``(x, y)``: ``overlay_color``'s, or (auto) dark over light
         pixels and light over dark ones, chosen at the first frame."""
-        color = self.options.overlay_color
-        if color != "auto":
-            return ink_of(color)
+        fixed = self._fixed_ink()
+        if fixed is not None:
+            return fixed
         if item.kind not in self._inks:
             self._inks[item.kind] = _ink(DARK if _light_under(result, x, y, *item.size)
                                          else LIGHT)
