@@ -506,3 +506,19 @@ def test_a_scene_files_overlays_table(tmp_path):
     toml.write_text(f'source = "{LJ.as_posix()}"\n[overlays]\nscale_bar = true\n')
     with pytest.raises(InputError, match=r"lj.toml: \[overlays\] scale_bar: a scale bar needs"):
         load_scene(toml)
+
+
+def test_a_figures_images_carry_their_overlays_into_its_grid(tmp_path):
+    batch = hr.figure([LJ, ROOT / "scenes" / "cu_hot.extxyz"], out_dir=tmp_path, fmt="exr",
+                      grid=tmp_path / "grid.png", label="{name}", label_size=0.15,
+                      progress=False, **TINY)
+    assert len(batch.saved) == 2 and batch.grid is not None
+    for still, result in batch.saved:
+        assert [kind for kind, *_ in result.overlay.tiles] == ["label"]
+        assert "overlay" in read_exr(still.output)
+    with Image.open(batch.grid) as grid:
+        pixels = np.asarray(grid.convert("RGB"))
+    first = exr_display(read_exr(batch.saved[0][0].output))[..., :3]
+    h, w = first.shape[:2]
+    cell = pixels[8:8 + h, 8:8 + w]  # the first tile, 8 pixels in (save_grid's pad)
+    assert np.array_equal(cell, first)

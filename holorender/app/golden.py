@@ -100,8 +100,8 @@ GOLDEN_KEYS = ("width", "height", "spp", "seed", "pass_spp", "same_as")
 THRESHOLDS = {"flip": 0.15, "mean_rel": 0.015, "beyond": 0.01, "k": 4.0, "overlay": 0.01}
 # The overlay's limit, measured on lj-film's golden (240x180: a label, a key of two types,
 # a tripod): drawn again, 0 % of its drawn pixels differ; with "step 75" for "step 50",
-# 5.7 %; type 2's swatch recolored (1, 0.21, 0) -> (0.9, 0.5, 0.1), 2.4 %; recolored
-# (1, 0.25, 0.01), 0 % (under the color's tenth); the tripod 10 % larger, 46 %.
+# 5.2 %; type 2's swatch recolored (1, 0.21, 0) -> (0.9, 0.5, 0.1), 2.2 %; recolored
+# (1, 0.25, 0.01), 0 % (under the color's tenth); the tripod 10 % larger, 47 %.
 THRESHOLD_KEYS = tuple(THRESHOLDS)
 # alpha's figures are held to the rgb ones' thresholds. Against 8 other seeds the three
 # transparent scenes reached alpha mean rel 0.78 % (paper-transparent: its shadow is alpha,

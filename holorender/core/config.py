@@ -612,6 +612,15 @@ class Ink(Color):
         return super().__call__(value)
 
 
+def _corner(default: str, what: str):
+    return setting(default, Choice(CORNERS), f"where {what} goes", "overlays")
+
+
+def _share(default: float, what: str):
+    return setting(default, SHARE, f"{what}, a share of the image height", "overlays",
+                   metavar="SHARE")
+
+
 @dataclass(frozen=True)
 class OverlayOptions(Options):
     """What is drawn over the image (a scene file's ``[overlays]`` table): a color legend, a
@@ -626,33 +635,25 @@ class OverlayOptions(Options):
         None, Optional(Boolean()), "a color legend: the colormap with its range, ticks and "
         "the property's name where atoms are colored by a property, else the key of their "
         "elements, types or chains", "overlays", shown="off")
-    legend_corner: str = setting("top-right", Choice(CORNERS), "where the legend goes",
-                                 "overlays")
-    legend_size: float = setting(0.3, SHARE, "the legend's height (a colormap's bar), a share "
-                                 "of the image height", "overlays", metavar="SHARE")
+    legend_corner: str = _corner("top-right", "the legend")
+    legend_size: float = _share(0.3, "the legend's height (a colormap's bar)")
     label: str | None = setting(
         None, Optional(Template()), "a text label of the frame's values: {frame}, {frames}, "
         "{timestep}, {time}, {atoms}, {spheres}, {name} and any attribute of the source, with "
         "Python's format specs, e.g. --label 't = {time:.1f} ps'", "overlays", metavar="TEXT",
         shown="none")
-    label_corner: str = setting("top-left", Choice(CORNERS), "where the label goes",
-                                "overlays")
-    label_size: float = setting(0.04, SHARE, "the label's text height, a share of the image "
-                                "height", "overlays", metavar="SHARE")
+    label_corner: str = _corner("top-left", "the label")
+    label_size: float = _share(0.04, "the label's text height")
     tripod: bool | None = setting(None, Optional(Boolean()), "a coordinate tripod: where the "
                                   "data's x, y and z point in this view", "overlays",
                                   shown="off")
-    tripod_corner: str = setting("bottom-left", Choice(CORNERS), "where the tripod goes",
-                                 "overlays")
-    tripod_size: float = setting(0.1, SHARE, "the tripod's arrows' length, a share of the "
-                                 "image height", "overlays", metavar="SHARE")
+    tripod_corner: str = _corner("bottom-left", "the tripod")
+    tripod_size: float = _share(0.1, "the tripod's arrows' length")
     scale_bar: bool | None = setting(None, Optional(Boolean()), "a scale bar in the data's "
                                      "units; needs an orthographic camera (--projection "
                                      "orthographic)", "overlays", shown="off")
-    scale_bar_corner: str = setting("bottom-right", Choice(CORNERS),
-                                    "where the scale bar goes", "overlays")
-    scale_bar_size: float = setting(0.035, SHARE, "the scale bar's text height, a share of "
-                                    "the image height", "overlays", metavar="SHARE")
+    scale_bar_corner: str = _corner("bottom-right", "the scale bar")
+    scale_bar_size: float = _share(0.035, "the scale bar's text height")
     scale_bar_length: float | None = setting(
         None, Optional(Number(positive=True)), "the scale bar's length in the data's units",
         "overlays", metavar="LENGTH", shown="a round length (1, 2 or 5 x 10^k) near a fifth "
@@ -665,9 +666,7 @@ class OverlayOptions(Options):
         "auto", Ink(), "the overlays' text and lines: auto (dark on a light background, light "
         "on a dark one), r,g,b in [0, 1] or #rrggbb; a halo of the other keeps them legible",
         "overlays", metavar="COLOR")
-    overlay_margin: float = setting(0.02, SHARE, "the overlays' distance from the image's "
-                                    "edges, a share of its height", "overlays",
-                                    metavar="SHARE")
+    overlay_margin: float = _share(0.02, "the overlays' distance from the image's edges")
 
     @property
     def drawn(self) -> bool:

@@ -178,10 +178,12 @@ def _font(size: float):
 
 @functools.cache
 def _metrics(text: str, size: float) -> tuple[float, float, float]:
-    """``(width, height, descent)`` in pixels of one line of ``text`` at ``size``."""
-    from matplotlib.backends.backend_agg import RendererAgg
+    """``(width, height, descent)`` in pixels of one line of ``text`` at ``size``, as its
+    outlines lie (a halo draws the text as paths, unhinted: a little wider than Agg's
+    hinted glyphs measure)."""
+    from matplotlib.textpath import TextToPath
 
-    return RendererAgg(1, 1, 72).get_text_width_height_descent(text, _font(size), ismath=False)
+    return TextToPath().get_text_width_height_descent(text, _font(size), ismath=False)
 
 
 def _line_box(size: float) -> tuple[float, float]:
@@ -243,12 +245,18 @@ def _halo_width(size: float) -> float:
     return max(1.0, 0.1 * size)
 
 
+def _pad(size: float) -> int:
+    """The pixels around a tile's text: its halo, and room for glyphs that reach past
+    their advance (a j's hook, an f's arm)."""
+    return math.ceil(_halo_width(size) + 0.08 * size) + 1
+
+
 def label_tile(text: str, size: float, align: str, ink: Ink) -> np.ndarray:
     """A text label, ``size`` pixels high, lines aligned ``left``, ``center`` or ``right``."""
     lines = text.split("\n")
     ascent, descent = _line_box(size)
     halo = _halo_width(size)
-    pad = math.ceil(halo) + 1
+    pad = _pad(size)
     step = (ascent + descent) * 1.15
     widths = [_metrics(line, size)[0] if line else 0.0 for line in lines]
     width = math.ceil(max(widths)) + 2 * pad
@@ -276,7 +284,7 @@ def legend_tile(key: ColorKey, length: float, ink: Ink,
     colors one a row; the text a tenth of ``length`` high (smaller where the rows would
     pass ``height_limit`` pixels). Returns the tile and, where there is a bar, its
     :class:`LegendLayout`."""
-    from matplotlib.patches import Circle, Rectangle
+    from matplotlib.patches import Circle
 
     rows = len(key.entries) + (key.more > 0)
     size = max(MIN_FONT, 0.1 * length)
@@ -284,7 +292,7 @@ def legend_tile(key: ColorKey, length: float, ink: Ink,
         budget = height_limit - (length + 2 * size if key.colormap else 0)
         size = max(MIN_FONT, min(size, budget / (1.45 * (rows + 1.5))))
     halo = _halo_width(size)
-    pad = math.ceil(halo) + 1
+    pad = _pad(size)
     ascent, descent = _line_box(size)
     line = ascent + descent
     row = 1.45 * size
@@ -315,9 +323,6 @@ def legend_tile(key: ColorKey, length: float, ink: Ink,
             places.append((float(value), y - 0.5))
             canvas.add(_line(x1, y, x1 + tick, y, max(1.0, 0.08 * size), ink.color))
             canvas.text(x1 + tick + 0.3 * size, y + (ascent - descent) / 2, text, size)
-        frame = Rectangle((x0 - 0.5, y0 - 0.5), bar_width + 1, bar_length + 1, fill=False,
-                          edgecolor=ink.color, linewidth=1.0)
-        canvas.add(frame)
         layout = LegendLayout((x0, y0, x1, y1), tuple(places))
     for k, (name, rgb) in enumerate(key.entries):
         y = rows_top + (k + 0.5) * row
@@ -335,6 +340,7 @@ def legend_tile(key: ColorKey, length: float, ink: Ink,
         x0, y0, x1, y1 = layout.bar
         unit = 1 - (np.arange(y1 - y0) + 0.5) / (y1 - y0)
         colors = np.asarray(matplotlib.colormaps[key.colormap](unit))[:, :3]
+        _frame(pixels, layout.bar, ink)
         pixels[y0:y1, x0:x1, :3] = np.round(colors * 255).astype(np.uint8)[:, None]
         pixels[y0:y1, x0:x1, 3] = 255
     return pixels, layout
@@ -381,10 +387,10 @@ def tripod_tile(axes: np.ndarray, length: float, ink: Ink) -> np.ndarray:
 
 
 def scale_bar_tile(length_px: float, text: str, size: float, ink: Ink) -> np.ndarray:
-    """A scale bar ``round(length_px)`` pixels long under ``text`` (``size`` pixels high);
-    the bar's pixels are drawn as they are (no smoothing), its halo a pixel around it."""
+    """A scale bar ``round(length_px)`` pixels long under ``text`` (``size`` pixels high),
+    its pixels drawn as they are (:func:`_frame`)."""
     halo = _halo_width(size)
-    pad = math.ceil(halo) + 1
+    pad = _pad(size)
     ascent, descent = _line_box(size)
     bar = max(1, round(length_px))
     thick = max(2, round(0.25 * size))
@@ -396,10 +402,19 @@ def scale_bar_tile(length_px: float, text: str, size: float, ink: Ink) -> np.nda
     pixels = canvas.pixels()
     x0 = (width - bar) // 2
     y0 = height - pad - thick - 1
-    # (halo first, a pixel around; then the ink)
-    pixels[y0 - 1:y0 + thick + 1, x0 - 1:x0 + bar + 1] = [*_bytes(ink.halo), 255]
-    pixels[y0:y0 + thick, x0:x0 + bar] = [*_bytes(ink.color), 255]
+    _frame(pixels, (x0, y0, x0 + bar, y0 + thick), ink, 0)
     return pixels
+
+
+def _frame(pixels: np.ndarray, rectangle: tuple, ink: Ink, border: int = 1) -> None:
+    """Fill the pixels ``[y0, y1) x [x0, x1)`` of ``rectangle`` ``(x0, y0, x1, y1)`` with
+    the ink, ``border`` of them more around it, and a pixel of halo around that (where
+    nothing is drawn yet: a tick mark stays): lines drawn as they are (no smoothing),
+    their ends exact."""
+    x0, y0, x1, y1 = (v + d for v, d in zip(rectangle, (-border, -border, border, border)))
+    around = pixels[y0 - 1:y1 + 1, x0 - 1:x1 + 1]
+    around[around[..., 3] < 128] = [*_bytes(ink.halo), 255]
+    pixels[y0:y1, x0:x1] = [*_bytes(ink.color), 255]
 
 
 def _bytes(srgb) -> list[int]:
