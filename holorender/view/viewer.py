@@ -336,8 +336,9 @@ class Viewer:
 
     def save_view(self, view: View, path) -> Path:
         """Write a scene file (``.toml``) that renders ``view``: the source (relative to
-        the file's folder), every render setting, the spherize, cloud or atom options that
-        are not the defaults. Atomic; returns the path."""
+        the file's folder), every render setting, the spherize, cloud, atom and overlay
+        options that are not the defaults (the viewer draws no overlays; the still of the
+        file does). Atomic; returns the path."""
         path = Path(path)
         if path.suffix.lower() != ".toml":
             raise InputError(f"{path}: a view is saved as a .toml scene file")
@@ -352,7 +353,7 @@ class Viewer:
         lines += [f"{key} = {_toml(value)}" for key, value in
                   self.view_settings(view).values().items() if value is not None]
         for table, options in (("spherize", self.scene.spherize), ("cloud", self.scene.cloud),
-                               ("atoms", self.scene.atoms)):
+                               ("atoms", self.scene.atoms), ("overlays", self.scene.overlays)):
             defaults = type(options)().values()
             changed = {k: v for k, v in options.values().items()
                        if v is not None and v != defaults[k]}
