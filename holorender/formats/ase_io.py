@@ -35,7 +35,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..sources.atoms import AtomFrames, Atoms
-from .atom_common import check_positions, head, library_error, normal_case
+from ..sources.atoms.elements import element_symbols
+from .atom_common import check_positions, head, library_error, scalars
 from .base import read_bytes, read_error
 
 _SYMBOL = re.compile(rb"^[A-Za-z][a-z]?$")
@@ -168,9 +169,12 @@ def _read_all(path, fmt: str) -> AtomFrames:
 
 
 def from_ase(atoms, source: str, name: str, where: str) -> Atoms:
-    """The :class:`Atoms` of an ``ase.Atoms``: symbols, positions (Å), cell (rows a, b, c;
-    None where ASE has none), pbc, every other per-atom array ASE read, and the frame's
-    values (:func:`ase_attributes`)."""
+    """The :class:`Atoms` of an ``ase.Atoms``: its elements (by atomic number), positions
+    (Å), cell (rows a, b, c; None where ASE has none), pbc, every other per-atom array
+    (``arrays``, and a calculator's per-atom results: an extended XYZ's forces) as a
+    property or, of words, a label, and the numbers and words of its ``info`` and its
+    calculator's results of one value (the ``energy`` ASE takes from an extended XYZ's
+    comment line) as ``attributes``."""
     positions = np.asarray(atoms.get_positions(), dtype=np.float64)
     check_positions(name, where, positions)
     cell = np.asarray(atoms.cell.array, dtype=np.float64)
@@ -191,19 +195,25 @@ def from_ase(atoms, source: str, name: str, where: str) -> Atoms:
             parts = "xyz" if values.shape[1] == 3 else [str(k) for k in range(values.shape[1])]
             for k, part in enumerate(parts):
                 properties[f"{key}_{part}"] = values[:, k].astype(np.float64)
-    return Atoms(positions, normal_case(atoms.get_chemical_symbols()),
+    return Atoms(positions, element_symbols(atoms.numbers),
                  properties=properties, labels=labels,
                  cell=cell if np.any(cell) else None, pbc=np.asarray(atoms.pbc, bool),
-                 source=source, attributes=ase_attributes(atoms))
+                 source=source, attributes=scalars(
+                     {**(atoms.calc.results if atoms.calc is not None else {}), **atoms.info}))
 
 
-def ase_attributes(atoms) -> dict:
-    """The frame's own values of an ``ase.Atoms``: its ``info`` (an extended XYZ's
-    comment-line ``key=value`` pairs, a trajectory's ``time``) and its calculator's results
-    of one value (the ``energy`` ASE takes from that line), those that are one number, flag
-    or word."""
-    found = dict(atoms.calc.results) if atoms.calc is not None else {}
-    found.update(atoms.info)
-    return {key: value.item() if isinstance(value, np.generic) else value
-            for key, value in found.items()
-            if isinstance(value, (str, bool, int, float, np.generic))}
+def ase_frames(frames, name: str) -> AtomFrames:
+    """The frames of ``ase.Atoms`` held in memory: a sequence of them (a list, an
+    ``ase.io.Trajectory``, each of its frames read when asked for), named ``name`` in
+    messages (``ase.Atoms (64 atoms)``)."""
+    many = len(frames) > 1
+
+    def frame(i: int) -> Atoms:
+        where = f"frame {i}" if many else "atoms"
+        try:
+            atoms = frames[i]
+        except Exception as e:  # noqa: BLE001 -- a trajectory's file cut short, one line
+            raise library_error(name, where, e) from None
+        return from_ase(atoms, f"{name}[{i}]" if many else name, name, where)
+
+    return AtomFrames(len(frames), frame, name)
