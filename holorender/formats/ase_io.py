@@ -172,8 +172,9 @@ def from_ase(atoms, source: str, name: str, where: str) -> Atoms:
     """The :class:`Atoms` of an ``ase.Atoms``: its elements (by atomic number), positions
     (Å), cell (rows a, b, c; None where ASE has none), pbc, every other per-atom array
     (``arrays``, and a calculator's per-atom results: an extended XYZ's forces) as a
-    property or, of words, a label, and the numbers and words of its ``info`` as
-    ``attributes``."""
+    property or, of words, a label, and the numbers and words of its ``info`` and its
+    calculator's results of one value (the ``energy`` ASE takes from an extended XYZ's
+    comment line) as ``attributes``."""
     positions = np.asarray(atoms.get_positions(), dtype=np.float64)
     check_positions(name, where, positions)
     cell = np.asarray(atoms.cell.array, dtype=np.float64)
@@ -197,7 +198,8 @@ def from_ase(atoms, source: str, name: str, where: str) -> Atoms:
     return Atoms(positions, element_symbols(atoms.numbers),
                  properties=properties, labels=labels,
                  cell=cell if np.any(cell) else None, pbc=np.asarray(atoms.pbc, bool),
-                 source=source, attributes=scalars(atoms.info))
+                 source=source, attributes=scalars(
+                     {**(atoms.calc.results if atoms.calc is not None else {}), **atoms.info}))
 
 
 def ase_frames(frames, name: str) -> AtomFrames:
@@ -215,4 +217,3 @@ def ase_frames(frames, name: str) -> AtomFrames:
         return from_ase(atoms, f"{name}[{i}]" if many else name, name, where)
 
     return AtomFrames(len(frames), frame, name)
-

@@ -14,9 +14,10 @@ What a frame gives, where the topology has it: ``elements`` (else guessed from t
 names, as MDAnalysis guesses them), ``types``, ``ids``, ``radii`` (a PQR's), ``labels``
 ``atom_name``, ``residue``, ``chain`` (the chain ids, else the segment ids) and ``segment``,
 ``properties`` ``charge``, ``mass``, ``residue_number``, ``b_factor``, ``occupancy`` and the
-frame's ``velocity_x ...`` and ``force_x ...``, the ``bonds`` within the atoms, and as
+frame's ``velocity_x ...`` and ``force_x ...``, the ``bonds`` within the atoms, as
 ``attributes`` the frame's ``time`` (ps), ``frame`` and MDAnalysis' other numbers of it
-(``step``, ``dt``).
+(``step``, ``dt``), and as its ``timestep`` the trajectory's step where it records one (a
+DCD's, an XTC's), else the frame's index.
 """
 
 from __future__ import annotations
@@ -130,7 +131,8 @@ def group_frames(group, name: str, restore: bool = True) -> AtomFrames:
                 trajectory[was]
         return Atoms(positions, elements=elements, types=types, radii=radii, ids=ids,
                      properties=moving, labels=labels, cell=cell, pbc=pbc, bonds=bonds,
-                     timestep=int(step.frame), source=f"{name}[{i}]" if many else name,
+                     timestep=int(step.data.get("step", step.frame)),
+                     source=f"{name}[{i}]" if many else name,
                      attributes=attributes)
 
     return AtomFrames(count, frame, name, current=int(trajectory.ts.frame) if restore else 0)
