@@ -84,6 +84,7 @@ nav:
       - Cameras: cameras.md
       - Materials and lights: materials.md
       - Settings: settings.md
+      - Overlays: overlays.md
       - Output: output.md
       - Backends: backends.md
   - Python API:

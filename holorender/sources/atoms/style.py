@@ -39,6 +39,7 @@ from typing import Callable, ClassVar
 
 import numpy as np
 
+from ...core.colors import ColorKey
 from ...core.config import Boolean, Check, Choice, Color, Number, Numbers, Optional, \
     Options, Pairs, Text, Whole, setting
 from ...errors import InputError
@@ -47,7 +48,8 @@ from ..pointcloud import Colormap, automatic_radius, colormapped
 from ...core.spheres import MATERIAL_PRESETS, SphereSet
 from .bonds import Bonds, bond_counts, bond_spheres, bond_vectors, cell_spheres, \
     distance_bonds, wrap
-from .elements import atomic_numbers_of, category_colors, element_colors, element_radii
+from .elements import _natural, atomic_numbers_of, category_colors, distinct, element_colors, \
+    element_radii
 from .frames import Atoms
 from .selection import WATERS, Selection, Slices, kept, named
 
@@ -67,6 +69,8 @@ STICK_SCALE = 0.15
 #: of many small particles).
 CELL_SCALE = 0.1
 CELL_LENGTHS = 0.001
+#: A legend lists this many names at most (elements, types, chains), then how many more.
+KEY_ENTRIES = 24
 
 
 class AtomRadius(Check):
@@ -223,7 +227,7 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
     positions = np.asarray(atoms.positions, np.float64)
     numbers = _numbers(atoms)
     full = _radii(atoms, positions, numbers, options) * options.atom_scale
-    colors = _colors(atoms, numbers, options, say)
+    colors, key = _colors(atoms, numbers, options, say)
 
     style = options.atom_style
     bond_radius = options.bond_radius
@@ -262,7 +266,7 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
         all_colors = np.concatenate([all_colors, np.broadcast_to(options.cell_color,
                                                                  cell.shape)])
     spheres = SphereSet(np.concatenate(centers), all_radii, all_colors).validate(source)
-    return spheres, Labels(owner, _categories(atoms), atoms), bonds
+    return spheres, Labels(owner, _categories(atoms), atoms, key), bonds
 
 
 def material_groups(options: AtomOptions) -> list[MaterialGroup]:
@@ -321,24 +325,35 @@ def _radii(atoms, positions, numbers, options) -> np.ndarray:
     return np.full(len(atoms), float(how))
 
 
-def _colors(atoms, numbers, options, say) -> np.ndarray:
-    """Each atom's linear RGB, ``(N, 3)`` float64."""
+def _colors(atoms, numbers, options, say) -> tuple[np.ndarray, ColorKey]:
+    """Each atom's linear RGB, ``(N, 3)`` float64, and what they mean (their legend's
+    :class:`~holorender.core.colors.ColorKey`, made of the same colors)."""
     by = options.atom_color_by
     if by == "auto" and atoms.colors is not None:
         colors = np.array(atoms.colors, np.float64)
+        key = None if atoms.types is None else _category_key("type", atoms.types, colors,
+                                                              uniform=True)
     elif by in ("auto", "element") and numbers is not None:
         colors = element_colors(numbers)
+        key = _element_key(atoms.elements, numbers, colors)
     elif by in ("auto", "element", "type"):
         if by == "type" and atoms.types is None:
             raise InputError(f"{atoms.source}: atom_color_by: it has no types")
-        colors = category_colors(atoms.types if atoms.types is not None
-                                 else np.full(len(atoms), ""))
+        types = atoms.types if atoms.types is not None else np.full(len(atoms), "")
+        colors = category_colors(types)
+        key = _category_key("type", types, colors)
     elif by in atoms.labels:
         colors = category_colors(atoms.labels[by])
+        key = _category_key(by, atoms.labels[by], colors)
     elif by in atoms.properties:
         name = options.atom_colormap or ("coolwarm" if by == "b_factor" else "viridis")
-        colors = colormapped(np.asarray(atoms.properties[by], np.float64), name,
-                             options.atom_color_range)
+        values = np.asarray(atoms.properties[by], np.float64)
+        span = options.atom_color_range
+        if span is None:  # the values' own range (one value: its colormap's middle)
+            lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
+            span = (lo, hi) if hi > lo else (lo - 0.5, lo + 0.5)
+        colors = colormapped(values, name, span)
+        key = ColorKey(by, name, span)
     else:
         have = ", ".join([*(["element"] if numbers is not None else []),
                           *(["type"] if atoms.types is not None else []),
@@ -350,8 +365,50 @@ def _colors(atoms, numbers, options, say) -> np.ndarray:
         if not chosen.any():
             say(f"{atoms.source}: atom_colors: no atom is {name}"
                 + ("" if what == "word" else f" (as {what})"))
+            continue
         colors[chosen] = rgb
-    return colors
+        if key is not None:  # the name's entry recolored, or one of its own
+            entries = dict(key.entries)
+            entries[name] = tuple(map(float, rgb))
+            key = dataclasses.replace(key, entries=tuple(entries.items()))
+    return colors, key
+
+
+def _element_key(elements: np.ndarray, numbers: np.ndarray, colors: np.ndarray) -> ColorKey:
+    """The legend of atoms colored by element: each element present, by atomic number,
+    spelled as the file spells it, in its atoms' color."""
+    first = _firsts(numbers, int(numbers.max()) + 1)
+    present = np.flatnonzero(np.bincount(numbers))
+    return _key("element", [(str(elements[i]), colors[i]) for i in first[present]])
+
+
+def _category_key(by: str, values: np.ndarray, colors: np.ndarray,
+                  uniform: bool = False) -> ColorKey | None:
+    """The legend of atoms colored by the categories ``values`` ``(N,)``: each name with
+    its atoms' color, in natural order (type ``"2"`` before ``"10"``). ``uniform`` (colors
+    the source gave, OVITO's): None unless each name's atoms have one color (a color
+    coding's meaning is not handed over)."""
+    names, inverse = distinct(values)
+    first = _firsts(inverse, len(names))
+    if uniform and not np.array_equal(colors, colors[first[inverse]]):
+        return None
+    order = sorted(range(len(names)), key=lambda k: _natural(str(names[k])))  # a few names
+    return _key(by, [(str(names[k]), colors[first[k]]) for k in order])
+
+
+def _firsts(inverse: np.ndarray, count: int) -> np.ndarray:
+    """int64 ``(count,)``: the first row of each of ``count`` values, from ``inverse``
+    ``(N,)``, each row's value."""
+    first = np.zeros(count, np.int64)
+    first[inverse[::-1]] = np.arange(len(inverse) - 1, -1, -1)
+    return first
+
+
+def _key(by: str, entries: list) -> ColorKey:
+    """A :class:`ColorKey` of ``(name, rgb)`` entries, :data:`KEY_ENTRIES` of them at most."""
+    return ColorKey(by, entries=tuple((name, tuple(map(float, rgb)))
+                                      for name, rgb in entries[:KEY_ENTRIES]),
+                    more=max(0, len(entries) - KEY_ENTRIES))
 
 
 def _bonds(atoms, positions, numbers, options, say) -> tuple[np.ndarray, np.ndarray]:
