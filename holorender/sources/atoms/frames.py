@@ -130,18 +130,21 @@ class AtomFrames(Sequence):
     :class:`Atoms`; ``source``: the file, for messages; ``concurrent``: frames may be read
     in threads at once (each read opens the file itself, and its parser lets go of
     Python's lock: :meth:`each` then reads ahead). Readers that hold every frame anyway (a
-    small PDB) use :meth:`of`.
+    small PDB) use :meth:`of`. ``kind``: what the file holds where its format says it
+    (``molecule``, ``crystal``, ``box``: see :func:`holorender.sources.atoms.style.kind_of`),
+    None where its atoms tell.
     """
 
     def __init__(self, count: int, frame: Callable[[int], Atoms], source: str = "atoms",
-                 concurrent: bool = False):
+                 concurrent: bool = False, kind: str | None = None):
         self.count, self._frame, self.source = count, frame, source
-        self.concurrent = concurrent
+        self.concurrent, self.kind = concurrent, kind
 
     @classmethod
-    def of(cls, frames: Sequence[Atoms], source: str = "atoms") -> "AtomFrames":
+    def of(cls, frames: Sequence[Atoms], source: str = "atoms",
+           kind: str | None = None) -> "AtomFrames":
         frames = list(frames)
-        return cls(len(frames), frames.__getitem__, source)
+        return cls(len(frames), frames.__getitem__, source, kind=kind)
 
     def __len__(self) -> int:
         return self.count
@@ -170,3 +173,40 @@ class AtomFrames(Sequence):
                     yield reading.popleft().result()
             while reading:
                 yield reading.popleft().result()
+
+
+#: What a frame of atoms is drawn as (:func:`kind_of`; the defaults each gets are
+#: :data:`holorender.app.scene.KIND_DEFAULTS`).
+KINDS = ("molecule", "crystal", "box")
+#: A periodic cell of more atoms than this, of a source that does not say what it holds (an
+#: extended XYZ, atoms made in Python), is a simulation box, not a crystal's cell: a
+#: crystal's conventional cell holds a few to a few hundred atoms (a DFT supercell up to a
+#: thousand or two), a simulation thousands to billions.
+CRYSTAL_ATOMS = 2000
+
+
+def kind_of(count: int, periodic: bool, chains: bool = False, frames: int = 1) -> str:
+    """What ``count`` atoms are drawn as, where their source does not say (see
+    :data:`KINDS`): a ``molecule`` without a periodic cell or with chains (a
+    macromolecule's cell is its crystal's, not part of its picture); else a ``box`` (a
+    simulation's) when there are several ``frames`` or more than :data:`CRYSTAL_ATOMS`
+    atoms, and a ``crystal`` otherwise."""
+    if not periodic or chains:
+        return "molecule"
+    return "box" if frames > 1 or count > CRYSTAL_ATOMS else "crystal"
+
+
+def is_periodic(atoms: Atoms) -> bool:
+    """Whether ``atoms`` have a periodic cell: a cell, a periodic axis, and a volume (a flat
+    cell, of a vector 0 along an open axis, has no fractional coordinates)."""
+    return atoms.cell is not None and bool(np.any(atoms.pbc)) \
+        and abs(np.linalg.det(atoms.cell)) > 0
+
+
+def kind_of_frames(frames: AtomFrames, index: int = 0) -> str:
+    """What ``frames`` are drawn as: their reader's ``kind``, else what frame ``index``'s
+    atoms are (:func:`kind_of`)."""
+    if frames.kind is not None:
+        return frames.kind
+    atoms = frames[index]
+    return kind_of(len(atoms), is_periodic(atoms), "chain" in atoms.labels, len(frames))

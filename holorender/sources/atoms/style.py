@@ -5,8 +5,11 @@
 ``[atoms]`` table, the ``--atom-*`` flags), every step vectorized:
 
 1. ``hide``: atoms left out by element (or type), ``hydrogen`` or ``water``;
-2. ``wrap``: atoms moved into a periodic cell (fractional coordinates mod 1), and
-   ``repeat``: copies of the cell (a supercell);
+2. ``wrap``: atoms moved into a periodic cell (fractional coordinates mod 1),
+   ``repeat``: copies of the cell (a supercell), and ``boundary``: the atoms on the cell's
+   (the block's) faces, edges and corners repeated at each equivalent boundary, as VESTA
+   draws a crystal (:mod:`~holorender.sources.atoms.boundary`; bonds then join the atoms
+   drawn);
 3. size: ``atom_radius`` (van der Waals, covalent, the file's, a number) times
    ``atom_scale``, and the style's share of it (ball-and-stick: :data:`BALL_SCALE`);
 4. color: ``atom_color_by`` element (Jmol's colors), type or any category (chain, residue:
@@ -39,8 +42,9 @@ from ..pointcloud import Colormap, automatic_radius, colormapped
 from ...core.spheres import MATERIAL_PRESETS, SphereSet
 from .bonds import Bonds, bond_counts, bond_spheres, bond_vectors, cell_spheres, \
     distance_bonds, wrap
+from .boundary import TOLERANCE, with_images
 from .elements import atomic_numbers_of, category_colors, element_colors, element_radii
-from .frames import Atoms
+from .frames import Atoms, is_periodic
 from .selection import WATERS, is_hydrogen, is_water
 
 STYLES = ("spacefill", "ball-and-stick", "sticks")
@@ -97,7 +101,8 @@ class AtomOptions(Options):
     atom_style: str = setting("spacefill", Choice(STYLES),
                               "spacefill (atoms at their van der Waals radii), ball-and-stick "
                               f"(balls at {BALL_SCALE:g} of that, bonds), sticks (bonds and "
-                              "atoms of one thin radius)", "atoms")
+                              "atoms of one thin radius)", "atoms",
+                              shown="ball-and-stick for crystals, else spacefill")
     atom_radius: str | float = setting(
         "auto", AtomRadius(), "vdw, covalent, file (the file's radii) or one radius; auto: "
         "vdw where the file has elements, else the file's radii, else half the median "
@@ -143,7 +148,8 @@ class AtomOptions(Options):
     cell_radius: float | None = setting(
         None, Optional(Number(positive=True)), "the cell's edges' radius", "atoms",
         metavar="R", shown="thin")
-    cell_color: tuple = setting((0.2, 0.2, 0.2), Color(), "the cell's edges' color", "atoms",
+    cell_color: tuple = setting((0.0, 0.0, 0.0), Color(), "the cell's edges' color (black, "
+                                "as VESTA and OVITO draw them)", "atoms",
                                 metavar="R,G,B")
     repeat: tuple = setting((1, 1, 1), REPEAT, "copies of the cell along a, b, c (a "
                             "supercell; the cell drawn is the whole block)", "atoms",
@@ -152,6 +158,15 @@ class AtomOptions(Options):
                                 "cell along its periodic axes (a bond across a face is "
                                 "drawn as two halves, each from its atom out)", "atoms",
                                 shown="on")
+    boundary: bool | None = setting(
+        None, Optional(Boolean()), "repeat the wrapped atoms on the cell's faces, edges and "
+        "corners at each equivalent boundary, along its periodic axes (VESTA's cell: a "
+        "corner atom at all eight corners); bonds then join the atoms drawn, none pointing "
+        "out of the cell", "atoms",
+        shown="on for crystals (CIF, POSCAR), off for simulation boxes and molecules")
+    boundary_tolerance: float = setting(
+        TOLERANCE, Number(inside=(0, 0.5)), "boundary: an atom within this fractional "
+        "distance of a face is on it", "atoms", metavar="T")
 
 
 def to_spheres(atoms: Atoms, options: AtomOptions | None = None,
@@ -180,16 +195,18 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
         atoms = atoms.subset(~_hidden(atoms, options.hide, say))
         if len(atoms) == 0:
             raise InputError(f"{source}: hide: every atom is hidden")
-    # (a flat cell, of a vector 0 along an open axis, has no fractional coordinates)
-    periodic = atoms.cell is not None and bool(np.any(atoms.pbc)) \
-        and abs(np.linalg.det(atoms.cell)) > 0
-    if options.wrap is not False and periodic:
+    periodic = is_periodic(atoms)
+    wrapped = options.wrap is not False and periodic
+    if wrapped:
         atoms = dataclasses.replace(atoms, positions=wrap(atoms.positions, atoms.cell,
                                                           atoms.origin, atoms.pbc))
     if options.repeat != (1, 1, 1):
         if atoms.cell is None:
             raise InputError(f"{source}: repeat: the file has no cell")
         atoms = atoms.repeat(options.repeat)
+    if options.boundary and wrapped:
+        atoms = with_images(atoms, options.boundary_tolerance)
+        bonds = None  # (another frame's images may be others)
     positions = np.asarray(atoms.positions, np.float64)
     numbers = _numbers(atoms)
     full = _radii(atoms, positions, numbers, options) * options.atom_scale
@@ -364,8 +381,14 @@ def _bonds(atoms, positions, numbers, options, say) -> tuple[np.ndarray, np.ndar
                                     options.bond_tolerance, atoms.cell, atoms.origin,
                                     atoms.pbc))
     pairs, vectors = (np.concatenate(parts) for parts in zip(*found))
-    # a bond both in the file and found by distance is drawn once
-    _, first = np.unique(pairs[:, 0] * len(atoms) + pairs[:, 1], return_index=True)
+    # a bond both in the file and found by distance is drawn once; two bonds of one pair
+    # of atoms to different images of the other (a small periodic cell) are two bonds
+    key = pairs[:, 0] * len(atoms) + pairs[:, 1]
+    if is_periodic(atoms):
+        crossed = np.rint(np.linalg.solve(atoms.cell.T, (
+            vectors - positions[pairs[:, 1]] + positions[pairs[:, 0]]).T).T).astype(np.int64)
+        key = key * 125 + (crossed.clip(-2, 2) + 2) @ np.array([25, 5, 1])
+    _, first = np.unique(key, return_index=True)
     return pairs[first], vectors[first]
 
 
