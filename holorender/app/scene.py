@@ -27,7 +27,7 @@ from typing import Callable, Mapping
 
 from .. import formats
 from ..sources.atoms.bonds import Bonds
-from ..sources.atoms.frames import AtomFrames, Atoms
+from ..sources.atoms.frames import AtomFrames, Atoms, kind_of_frames
 from ..sources.atoms.style import AtomOptions, material_groups as atom_groups
 from ..sources.atoms.style import spheres_and_bonds
 from ..core.config import RenderSettings, SceneFile, plain, preview_layer, read_scene_file
@@ -49,6 +49,19 @@ OPTION_GROUPS = (RenderSettings, SpherizeOptions, CloudOptions, AtomOptions)
 # on white, floating (no floor), glossy under the studio light. Under the shaded look only:
 # the other looks have backdrops and materials of their own.
 ATOM_LOOK = {"background": (1.0, 1.0, 1.0), "ground": False, "material": "plastic"}
+# What each kind of atoms (holorender.sources.atoms.frames.kind_of) gets by default, under
+# the scene file and the overrides: (render settings over ATOM_LOOK, [atoms] options).
+# A crystal as VESTA draws it: ball-and-stick, its bonds, the atoms on the cell's boundary
+# at every equivalent place, the cell filling the view. A simulation box as OVITO shows
+# it: lit from beside the camera (every atom the camera sees is lit, its color read at full
+# strength) under an even sky that darkens where atoms touch, its box filling the view.
+# (Boundary atoms are never a box's default: a dump's atoms are particles, each counted
+# once, its box no unit of symmetry, and a million of them would pay for the search.)
+KIND_DEFAULTS = {
+    "molecule": ({}, {"boundary": False}),
+    "crystal": ({"framing": "box"}, {"atom_style": "ball-and-stick", "boundary": True}),
+    "box": ({"lighting": "headlight", "framing": "box"}, {"boundary": False}),
+}
 
 
 @dataclass(frozen=True)
@@ -245,23 +258,43 @@ def load_scene(source, overrides: Overrides | Mapping | None = None, *,
     else:
         path, index, file_settings = Path(given), None, {}
     settings_layers = [file_settings]
-    options = {table: group.from_layers(file_layers[table], overrides.layer(group))
+    trajectory = AtomOptions.from_layers(file_layers["atoms"],
+                                         overrides.layer(AtomOptions)).trajectory
+    # (a topology with a trajectory, read by MDAnalysis: its atoms have segments, the
+    # chains that make its frames a molecule's picture by kind_of, known without reading)
+    kind = "molecule" if trajectory is not None else _atoms_kind(
+        path, file_layers["atoms"], overrides.layer(AtomOptions))
+    kind_settings, kind_options = KIND_DEFAULTS.get(kind, ({}, {}))
+    options = {table: group.from_layers(kind_options if table == "atoms" else {},
+                                        file_layers[table], overrides.layer(group))
                for table, group in tables.items()}
-    trajectory = options["atoms"].trajectory
     if trajectory is not None and file is not None and "trajectory" in file_layers["atoms"] \
             and overrides.values.get("trajectory") is None:
         # a scene file's trajectory is relative to it, as its source is
         options["atoms"] = options["atoms"].replace(
             trajectory=os.fspath(file.path.parent / trajectory))
-    if trajectory is not None or _holds_atoms(path):
+    if kind is not None:
         look = RenderSettings.from_layers(file_settings, overrides.layer(RenderSettings)).look
         if look == "shaded":
-            settings_layers.insert(0, ATOM_LOOK)
+            settings_layers.insert(0, {**ATOM_LOOK, **kind_settings})
     if profile is not None:
         settings_layers.append(profile(RenderSettings.from_layers(*settings_layers)))
     settings = RenderSettings.from_layers(*settings_layers, overrides.layer(RenderSettings))
     return Scene(path, settings, options["spherize"], options["cloud"], index, given, file,
                  materials, options["atoms"])
+
+
+def _atoms_kind(path: Path, *atom_layers) -> str | None:
+    """What the file at ``path`` holds, if atoms (:data:`KIND_DEFAULTS`' keys), by its reader
+    (the frames it gives are kept, and read again from there); None for any other file, and
+    for a file that cannot be read (it says what is wrong when it is)."""
+    if not _holds_atoms(path):
+        return None
+    try:
+        frames = formats.read(path)[1]
+        return kind_of_frames(frames, AtomOptions.from_layers(*atom_layers).frame)
+    except (InputError, IndexError):
+        return "molecule"
 
 
 def _holds_atoms(path: Path) -> bool:

@@ -43,11 +43,12 @@ from typing import Callable, ClassVar, Mapping
 from ..errors import InputError
 
 MATERIALS = ("matte", "plastic", "metal", "glass", "paper")
-LIGHTINGS = ("studio", "sun", "sunsky", "none")
+LIGHTINGS = ("studio", "sun", "sunsky", "headlight", "none")
 BACKENDS = ("fast", "reference")
 UP_AXES = ("y", "z")
 SAMPLERS = ("multijitter", "sobol", "stratified", "independent", "ldsampler")
 PROJECTIONS = ("perspective", "orthographic")
+FRAMINGS = ("sphere", "box")
 # the standard views (OVITO's Top, Front, Left ... viewports), in the data's up axis; iso
 # from the (1, 1, 1) diagonal (see holorender.renderer.camera.standard_direction)
 STANDARD_VIEWS = ("top", "bottom", "front", "back", "left", "right", "iso")
@@ -523,6 +524,13 @@ class RenderSettings(Options):
     look_at: tuple | None = setting(None, Optional(TRIPLE), "explicit point to look at", "camera",
                                     metavar="X,Y,Z", shown="the spheres' center")
     up: str = setting("y", Choice(UP_AXES), "the data's up axis", "camera")
+    framing: str = setting(
+        "sphere", Choice(FRAMINGS),
+        "what the automatic camera fits in the view: sphere (the spheres' bounding sphere: "
+        "the same distance from every side, as a turntable turns) or box (the corners of "
+        "their bounding box, seen from this side: tighter, as OVITO's zoom to extents); a "
+        "shared frame (a figure's, a film's) is a sphere", "camera",
+        shown="box for crystals and simulation boxes, else sphere")
     projection: str = setting(
         "perspective", Choice(PROJECTIONS),
         "perspective (a pinhole, or a lens with --aperture) or orthographic (parallel rays: "
@@ -547,8 +555,10 @@ class RenderSettings(Options):
     # the scene around the spheres
     lighting: str = setting("studio", Choice(LIGHTINGS),
                             "studio: a soft key light and a dim even environment; sun: a sun "
-                            "and an even sky; sunsky: Mitsuba's sun and sky; none: only "
-                            "emitting spheres light the scene", "scene")
+                            "and an even sky; sunsky: Mitsuba's sun and sky; headlight: a "
+                            "light from beside the camera and a bright sky, as OVITO lights "
+                            "a simulation box; none: only emitting spheres light the scene",
+                            "scene", shown="headlight for simulation boxes, else studio")
     material: str = setting("matte", Choice(MATERIALS),
                             "sphere material; each sphere's color is its albedo", "scene")
     look: str = setting("shaded", Choice(LOOKS),

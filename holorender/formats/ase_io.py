@@ -35,6 +35,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..sources.atoms import AtomFrames, Atoms
+from ..sources.atoms.frames import kind_of
 from .atom_common import check_positions, head, library_error, normal_case
 from .base import read_bytes, read_error
 
@@ -96,6 +97,10 @@ def read_xyz_atoms(path) -> AtomFrames:
                 raise InputError(f"{name}: frame {len(frames) - 1} (line {line_count}): "
                                  f"expected {want} columns, got {got} (the file is "
                                  "truncated?)")
+    # what the file holds, by its first frame's count and comment lines (not parsed twice)
+    first = frames[0][0]
+    kind = kind_of(int(data[starts[first]:ends[first]]),
+                   _periodic(data[starts[first + 1]:ends[first + 1]]), frames=len(frames))
     del data  # frames are read again from the file, by their byte range
 
     def frame(i: int) -> Atoms:
@@ -117,7 +122,19 @@ def read_xyz_atoms(path) -> AtomFrames:
             raise library_error(name, where, e) from None
         return from_ase(atoms, f"{name}[{i}]", name, where)
 
-    return AtomFrames(len(frames), frame, name)
+    return AtomFrames(len(frames), frame, name, kind=kind)
+
+
+def _periodic(comment: bytes) -> bool:
+    """Whether a frame's comment line gives a periodic cell: a ``Lattice`` and a ``pbc``
+    with an axis ``T`` (ASE's default with a ``Lattice``: all three)."""
+    try:
+        from ase.io.extxyz import key_val_str_to_dict
+
+        info = key_val_str_to_dict(comment.decode("utf-8", errors="replace").strip())
+    except Exception:  # noqa: BLE001 -- a bad comment line is reported when its frame is read
+        return False
+    return "Lattice" in info and bool(np.any(info.get("pbc", True)))
 
 
 def _columns(comment: bytes) -> int:
@@ -164,7 +181,7 @@ def _read_all(path, fmt: str) -> AtomFrames:
     many = len(blocks) > 1
     return AtomFrames.of([from_ase(a, f"{name}[{i}]" if many else name, name,
                                    f"frame {i}" if many else "atoms")
-                          for i, a in enumerate(blocks)], name)
+                          for i, a in enumerate(blocks)], name, kind="crystal")
 
 
 def from_ase(atoms, source: str, name: str, where: str) -> Atoms:

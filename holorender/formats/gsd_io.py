@@ -69,7 +69,7 @@ def read_gsd(path) -> AtomFrames:
                      bonds=bonds, timestep=int(snapshot.configuration.step),
                      source=f"{name}[{i}]")
 
-    return AtomFrames(count, frame, name)
+    return AtomFrames(count, frame, name, kind="box")
 
 
 def _stored(file, i: int) -> set[str]:

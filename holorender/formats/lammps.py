@@ -70,7 +70,7 @@ def read_dump(path) -> AtomFrames:
         raise read_error(name, e) from None
     ends = offsets[1:] + [size]
     return AtomFrames(len(offsets), lambda i: _frame(name, i, offsets[i], ends[i]), name,
-                      concurrent=True)
+                      concurrent=True, kind="box")
 
 
 def _frame_offsets(mm) -> list[int]:

@@ -138,7 +138,7 @@ def _read_macromolecule(name: str, hydrogens: bool, waters: bool) -> AtomFrames:
             atoms = without_waters(atoms)
         return atoms
 
-    return AtomFrames(len(models), frame, name)
+    return AtomFrames(len(models), frame, name, kind="molecule")
 
 
 def _pdb_serials(name: str, count: int) -> list[str] | None:

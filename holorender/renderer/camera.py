@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 FRAME_MARGIN = 1.08  # the bounding sphere fills the view's smaller side with a little air
+BOX_MARGIN = 1.02    # a bounding box's corners touch the view: less air (OVITO's zoom all has none)
 # An orthographic camera's plane, by default this many bounding radii from the center: just
 # outside the framed sphere, so what stands in front of a perspective camera's view (the
 # studio key light at 4 radii) stays out of the orthographic one, which sees everything in
@@ -64,6 +65,31 @@ def framing_height(radius: float, width: int, height: int) -> float:
     return side if height <= width else side * height / width
 
 
+def box_framing(lo: np.ndarray, hi: np.ndarray, radius: float, target: np.ndarray,
+                towards_camera, settings) -> float:
+    """The ``box`` framing (``settings.framing``): the distance from ``target`` (perspective)
+    or the view's height (orthographic) at which the eight corners of the bounding box ``lo``
+    .. ``hi`` ``(3,)`` just fit the view of a camera looking at ``target`` from the
+    direction ``towards_camera`` ``(3,)``, with :data:`BOX_MARGIN`'s air -- or the bounding
+    sphere of ``radius`` does, where that is closer (a round cluster's box corners lie far
+    outside it)."""
+    back = np.asarray(towards_camera, float) / np.linalg.norm(towards_camera)
+    right, up = camera_axes(back)
+    bits = (np.arange(8)[:, None] >> np.arange(3)) & 1
+    corners = np.where(bits, hi, lo) - target                   # (8, 3)
+    across = np.abs(corners @ np.stack([up, right], axis=1))    # (8, 2): up, right
+    # the tangents of the half view angles, up and right (fov_axis "smaller")
+    aspect = settings.width / settings.height
+    half = math.tan(math.radians(settings.fov) / 2)
+    tangents = np.array([half, half * aspect] if aspect >= 1 else [half / aspect, half])
+    if settings.projection == "orthographic":
+        return min(2 * BOX_MARGIN * float(np.max(across / (tangents / tangents[0]))),
+                   framing_height(radius, settings.width, settings.height))
+    # each corner in view: its offset across over its depth within the tangents
+    return min(float(np.max(corners @ back + BOX_MARGIN * np.max(across / tangents, axis=1))),
+               framing_distance(radius, settings.fov))
+
+
 def camera_pose(center: np.ndarray, radius: float, settings) -> tuple[np.ndarray, np.ndarray]:
     """``(origin (3,), target (3,))`` from the settings and the spheres' bounding sphere.
 
@@ -76,12 +102,26 @@ def camera_pose(center: np.ndarray, radius: float, settings) -> tuple[np.ndarray
     distance = settings.distance or (ORTHOGRAPHIC_DISTANCE * radius
                                      if settings.projection == "orthographic" else
                                      framing_distance(radius, settings.fov))
-    if settings.standard_view is not None:
-        return target + distance * standard_direction(settings.standard_view,
-                                                      settings.up), target
-    if settings.look_from is not None:
+    if settings.look_from is not None and settings.standard_view is None:
         return np.asarray(settings.look_from, float), target
-    return target + distance * orbit_direction(settings.azimuth, settings.elevation), target
+    return target + distance * view_direction(settings), target
+
+
+def view_direction(settings) -> np.ndarray:
+    """Unit vector ``(3,)`` from the target towards the camera of a standard view or of the
+    orbit's angles (not of an explicit ``look_from``)."""
+    if settings.standard_view is not None:
+        return standard_direction(settings.standard_view, settings.up)
+    return orbit_direction(settings.azimuth, settings.elevation)
+
+
+def camera_axes(towards_camera) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vectors ``(right, up)`` ``(3,)`` of the image of a camera looking at its target
+    from the direction ``towards_camera`` (its up as :func:`camera_up` gives it)."""
+    forward = -np.asarray(towards_camera, float) / np.linalg.norm(towards_camera)
+    right = np.cross(forward, camera_up(forward))
+    right /= np.linalg.norm(right)
+    return right, np.cross(right, forward)
 
 
 def camera_up(forward) -> list:

@@ -252,6 +252,20 @@ def display_image(rgb, alpha=None, exposure=0.0) -> Image.Image:
     return Image.fromarray(np.dstack([color, a8]))
 
 
+def subject_brightness(encoded, background=(1.0, 1.0, 1.0),
+                       margin: float = 0.02) -> tuple[float, float]:
+    """``(luminance, fill)`` of a picture's subject on a plain ``background``: the mean Rec.
+    709 luminance of the sRGB-encoded values ``encoded`` ``(H, W, 3)`` in [0, 1] over the
+    pixels farther than ``margin`` from the background in some channel, and the share of
+    the image those pixels are -- how brightly the subject's colors read, and how much of
+    the frame it fills, the same way for any renderer's PNG (benchmarks/bench_science.py)."""
+    encoded = np.asarray(encoded, np.float64)
+    subject = np.abs(encoded - np.asarray(background)).max(axis=-1) > margin
+    if not subject.any():
+        return 0.0, 0.0
+    return float((encoded[subject] @ LUMINANCE).mean()), float(subject.mean())
+
+
 def _save_png(path, rgb, alpha, exposure):
     info = PngInfo()
     info.add_text("Software", "holorender")

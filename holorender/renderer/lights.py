@@ -6,12 +6,18 @@ the share of shadow rays it gets.
 * ``sun``: a sun (a directional light) of irradiance 2, from 45 degrees beside the camera
   and 35 degrees up, and an even sky of radiance 0.3;
 * ``sunsky``: Mitsuba's ``sunsky`` (Hosek-Wilkie sky and sun), scaled to the same exposure;
+* ``headlight``: a distant light from just above and left of the camera, as OVITO's
+  renderers light a scene, and a bright even sky whose light the spheres keep from each
+  other where they touch (OVITO's ambient occlusion, path-traced): every sphere the camera
+  sees is lit, so a dense box of atoms reads in its atoms' colors (the simulation box's
+  default: see :data:`holorender.app.scene.KIND_DEFAULTS`);
 * ``none``: no light at all, a black sky: the scene is lit by its emitting spheres alone;
 * ``paper`` (the paper look's own): a large square area light high above the spheres and a
   white constant sky of radiance 1.1 (on the reference path also the white backdrop).
 
-All but ``none`` aim for mid-grey on a white matte sphere at exposure 0, so presets can be swapped
-without touching the exposure.
+All but ``none`` and ``headlight`` aim for mid-grey on a white matte sphere at exposure 0, so
+presets can be swapped without touching the exposure; the headlight is brighter, for the
+many spheres that shade each other in a dense box.
 
 Which light a shadow ray goes to (Mitsuba's ``sampling_weight``, :func:`sampling_weight`):
 each light's irradiance at the spheres' center, times the share of it that sampling the
@@ -28,7 +34,7 @@ import math
 
 import numpy as np
 
-from .camera import orbit_direction
+from .camera import camera_axes, orbit_direction
 
 STUDIO_KEY_RADIANCE = 10.0    # a (2 R)^2 light at 4 R: irradiance ~2.3 at the spheres
 STUDIO_KEY_DISTANCE = 4.0     # in bounding radii R
@@ -37,6 +43,14 @@ SUN_IRRADIANCE = 2.0
 SUN_SKY_RADIANCE = 0.3
 SUN_PLACE = (45.0, math.degrees(math.atan(1 / math.sqrt(2))))  # (azimuth from the camera's,
                                                               # elevation): from (1, 1, 1)
+# headlight: a distant light where OVITO's renderers put theirs, (0.2, -0.2, -1) in the
+# camera's frame (16 degrees above and left of the view), and an even sky that the atoms
+# shade each other from (OVITO's ambient occlusion, here the path tracing's own); a white
+# matte atom facing the camera under an open sky is over-exposed (radiance 1.95), one in a
+# dense box (a third of its sky seen) reads at its color (measured: benchmarks/bench_science.py)
+HEADLIGHT_IRRADIANCE = 3.0
+HEADLIGHT_SKY_RADIANCE = 1.0
+HEADLIGHT_OFFSET = 0.2        # towards the light: its tilt up and left, per unit towards the camera
 SUNSKY_SCALE = 1.0
 SUNSKY_PLACE = (-50.0, 45.0)  # the sunsky sun's (azimuth from the camera's, elevation)
 # paper: a (2 * 5 R)^2 light 10 R above the center, tilted a little towards the camera's left
@@ -53,21 +67,23 @@ PAPER_LIGHT_TILT = (-60.0, 70.0)  # (azimuth from the camera's, elevation) of th
 SUNSKY_Z_UP_TO_Y_UP = [[1, 0, 0, 0], [0, 0, 1, 0], [0, -1, 0, 0], [0, 0, 0, 1]]
 
 
-def lighting_dicts(mi, preset: str, center, radius: float, camera_azimuth: float) -> dict:
+def lighting_dicts(mi, preset: str, center, radius: float, camera_azimuth: float,
+                   towards_camera=None) -> dict:
     """Emitters for ``preset`` around a bounding sphere (``center`` (3,), ``radius``), each
     with its ``sampling_weight`` (see the module docstring)."""
     center = np.asarray(center, float)
-    if preset == "studio":
+    if preset == "headlight":
+        lights = {"headlight": _directional(headlight_direction(towards_camera),
+                                            HEADLIGHT_IRRADIANCE),
+                  "sky": _sky(HEADLIGHT_SKY_RADIANCE)}
+    elif preset == "studio":
         distance = STUDIO_KEY_DISTANCE * radius
         position = center + distance * orbit_direction(camera_azimuth + 40, 50)
         lights = {"key_light": _area_light(mi, position, center, radius, STUDIO_KEY_RADIANCE,
                                            distance),
                   "fill_light": _sky(STUDIO_FILL_RADIANCE)}
     elif preset == "sun":
-        towards_sun = sun_direction(preset, camera_azimuth)
-        lights = {"sun": ({"type": "directional", "direction": (-towards_sun).tolist(),
-                           "irradiance": {"type": "rgb", "value": SUN_IRRADIANCE}},
-                          sampling_weight(SUN_IRRADIANCE, 0.0)),
+        lights = {"sun": _directional(sun_direction(preset, camera_azimuth), SUN_IRRADIANCE),
                   "sky": _sky(SUN_SKY_RADIANCE)}
     elif preset == "sunsky":  # one emitter: Mitsuba shares its rays between sun and sky
         sun = sun_direction(preset, camera_azimuth)
@@ -90,9 +106,22 @@ def lighting_dicts(mi, preset: str, center, radius: float, camera_azimuth: float
     return {name: light for name, (light, _) in lights.items()}
 
 
-def sun_direction(preset: str, camera_azimuth: float) -> np.ndarray | None:
-    """The unit direction towards the sun of ``preset`` (``sun``, ``sunsky``), None for the
-    presets without one."""
+def headlight_direction(towards_camera) -> np.ndarray:
+    """The unit direction ``(3,)`` towards the headlight of a camera on the side
+    ``towards_camera`` of the spheres: :data:`HEADLIGHT_OFFSET` above and left of it."""
+    back = np.asarray(towards_camera, float) / np.linalg.norm(towards_camera)
+    right, up = camera_axes(back)
+    towards = back + HEADLIGHT_OFFSET * (up - right)
+    return towards / np.linalg.norm(towards)
+
+
+def sun_direction(preset: str, camera_azimuth: float,
+                  towards_camera=None) -> np.ndarray | None:
+    """The unit direction towards the sun of ``preset`` (``sun``, ``sunsky``; the
+    ``headlight``, from the camera's side ``towards_camera``), None for the presets without
+    one."""
+    if preset == "headlight":
+        return headlight_direction(towards_camera)
     if preset == "sun":
         return orbit_direction(camera_azimuth + SUN_PLACE[0], SUN_PLACE[1])
     if preset == "sunsky":
@@ -124,6 +153,14 @@ def _area_light(mi, position, target, half_size: float, radiance: float, distanc
                  up=[0, 1, 0]) @ mi.ScalarTransform4f().scale([half_size, half_size, 1]),
              "emitter": {"type": "area", "radiance": {"type": "rgb", "value": radiance}}},
             sampling_weight(radiance * omega, omega))
+
+
+def _directional(towards: np.ndarray, irradiance: float):
+    """``(dict, weight)`` of a distant light from the direction ``towards``: every shadow ray's
+    (see the module docstring)."""
+    return ({"type": "directional", "direction": (-towards).tolist(),
+             "irradiance": {"type": "rgb", "value": irradiance}},
+            sampling_weight(irradiance, 0.0))
 
 
 def _sky(radiance: float):

@@ -24,7 +24,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..core.spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, PRINCIPLED, SphereSet
-from .camera import camera_pose, camera_up, framing_height, sensor_dict
+from .camera import box_framing, camera_pose, camera_up, framing_height, sensor_dict, \
+    view_direction
 from .lights import lighting_dicts, sun_direction
 from .materials import material_dict, paper_ground_dict, sphere_bsdf_dict
 from .shapes import SEGMENT_AXIS, VERTEX_COLOR, ground_plane_dict, set_sphere_curves, \
@@ -257,11 +258,18 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
         aperture=settings.aperture / unit,
         focus=settings.focus if settings.focus == "auto" else settings.focus / unit)
     placed = SphereSet(centers, radii, spheres.colors)
-    lo, _ = placed.bounds
+    lo, hi = placed.bounds
     center, radius = placed.bounding_sphere()
     if settings.frame_to is not None:  # one camera for many sphere sets (a batch, a grid)
         center = np.asarray(_to_scene(settings.frame_to[:3], settings.up, unit), np.float64)
         radius = float(settings.frame_to[3]) / unit
+    elif settings.framing == "box" and (view.look_from is None or view.standard_view):
+        # the box seen from the camera's side, in place of the sphere (see box_framing)
+        key = "view_height" if settings.projection == "orthographic" else "distance"
+        if getattr(view, key) is None:
+            target = center if view.look_at is None else np.asarray(view.look_at)
+            view = dataclasses.replace(view, **{key: box_framing(
+                lo, hi, radius, target, view_direction(view), view)})
     origin, target = camera_pose(center, radius, view)
     view_height = None if settings.projection != "orthographic" else \
         view.view_height or framing_height(radius, settings.width, settings.height)
@@ -295,7 +303,7 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
                                                      sampler=sampler)}
     if look.lit:
         scene.update(lighting_dicts(mi, look.lighting or settings.lighting, center, radius,
-                                    settings.azimuth))
+                                    settings.azimuth, origin - target))
     ground = floor
     if ground is None:
         ground = look.ground and background != "transparent"
@@ -346,7 +354,7 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
             bsdfs if len(bsdfs) > 1 else None, slots, held.opacity, lights=not look.emits)
         if look.lit:
             loaded.integrator().set_sun(sun_direction(look.lighting or settings.lighting,
-                                                      settings.azimuth))
+                                                      settings.azimuth, origin - target))
     else:
         scene.update(sphere_dicts(centers, radii, spheres, look, settings.material,
                                   emission))
