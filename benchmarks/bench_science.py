@@ -15,11 +15,18 @@ alone:
 * still (``--render``): ``holorender.render(path, width=640, height=480, spp=16)`` end to end
   (read, spheres, scene build, kernels, passes) against OVITO's ``import_file`` +
   ``Viewport.render_image`` of the same size with ``TachyonRenderer(antialiasing_samples=16)``
-  and ``OSPRayRenderer(samples_per_pixel=16, refinement_iterations=1)``; the three images
-  are saved side by side as ``stills_<N>.png`` in ``--out``. Every particle has OVITO's
-  default radius, 0.5, on both sides (holorender's own default for particles of types alone,
-  half the median nearest-neighbour distance, is 0.28 in these uniformly random boxes). The
-  cameras and lights are each program's own: the same spheres, not the same image.
+  and ``OSPRayRenderer(samples_per_pixel=16, refinement_iterations=1)``; the images are
+  saved side by side as ``stills_<N>.png`` in ``--out``. Every particle has the radius
+  :data:`RADIUS`, 0.5, on both sides, given to OVITO too (OVITO 3.17's own default is 1.2,
+  spheres that overlap in these boxes; holorender's for particles of types alone, half the
+  median nearest-neighbour distance, is 0.28). The cameras and lights are each program's
+  own: the same spheres, not the same image. Beside them, holorender under the studio light
+  and the sphere framing, what a box got before it had the box look (``holorender
+  (studio)``), as the baseline of the legibility figures;
+* legibility (with ``--render``): each still's mean luminance (Rec. 709 weights on the sRGB
+  values) over the box's pixels, those not the white background, and the share of the frame
+  they fill (:func:`holorender.renderer.film.subject_brightness`), for every engine from its
+  image of the same run.
 
 Run from the repository root::
 
@@ -41,6 +48,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import resource
 import subprocess
 import sys
@@ -51,7 +59,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 DENSITY = 0.8
 WIDTH, HEIGHT, SPP = 640, 480, 16
-RADIUS = 0.5  # OVITO's default particle radius, given to holorender too: the same spheres
+RADIUS = 0.5  # every particle's radius, on both sides: the same spheres
+# what a box of atoms got before the box look (holorender.app.scene.KIND_DEFAULTS)
+STUDIO_LOOK = {"lighting": "studio", "framing": "sphere"}
 
 
 def make_dump(path: Path, n: int, seed: int = 0, frames: int = 1, step: float = 0.05) -> Path:
@@ -122,7 +132,7 @@ def holorender_still(job: dict) -> dict:
 
     start = time.perf_counter()
     result = holorender.render(job["path"], width=WIDTH, height=HEIGHT, spp=SPP,
-                               atom_radius=RADIUS, progress=False)
+                               atom_radius=RADIUS, progress=False, **job.get("look", {}))
     # (the image written, as OVITO's render_image writes its own)
     holorender.save_image(job["image"], result.rgb, result.alpha, exposure=result.exposure)
     return {"seconds": time.perf_counter() - start, "peak_mb": peak_mb()}
@@ -138,6 +148,7 @@ def ovito_scene(job: dict):
     renderer = (TachyonRenderer(antialiasing_samples=SPP) if job["renderer"] == "tachyon"
                 else OSPRayRenderer(samples_per_pixel=SPP, refinement_iterations=1))
     pipeline = import_file(job["path"])
+    pipeline.source.data.particles.vis.radius = RADIUS
     pipeline.add_to_scene()
     viewport = Viewport(type=Viewport.Type.Perspective, camera_dir=(-1, -1, -1))
     viewport.zoom_all((WIDTH, HEIGHT))
@@ -193,26 +204,37 @@ def cells(result: dict, width: int) -> str:
 
 
 def measure_stills(args, dumps) -> None:
+    import numpy as np
     from PIL import Image
+
+    from holorender.renderer.film import subject_brightness
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     print(f"\n{WIDTH}x{HEIGHT} still at {SPP} spp, end to end (read included): seconds, "
           "peak RSS MB")
-    sides = [("holorender", sys.executable, {"worker": "holorender_still"})]
+    sides = [("holorender", sys.executable, {"worker": "holorender_still"}),
+             ("holorender (studio)", sys.executable,
+              {"worker": "holorender_still", "look": STUDIO_LOOK})]
     if args.ovito:
         sides += [(f"OVITO {r}", args.ovito, {"worker": "ovito_still", "renderer": r})
                   for r in ("tachyon", "ospray")]
     for n, path in dumps:
-        images, cells_ = [], []
+        images, cells_, legible = [], [], []
         for label, python, job in sides:
-            image = out / f"{label.replace(' ', '_').lower()}_{n}.png"
+            image = out / f"{re.sub(r'[^a-z]+', '_', label.lower()).strip('_')}_{n}.png"
+            image.unlink(missing_ok=True)  # (a failed side leaves no old image behind)
             result = run(python, {**job, "path": str(path), "image": str(image)})
             cells_.append(f"{label} {result['error']}" if "error" in result else
                           f"{label} {result['seconds']:.2f} s {result['peak_mb']:.0f} MB")
             if image.exists():
-                images.append(Image.open(image).convert("RGB"))
+                rgb = Image.open(image).convert("RGB")
+                luminance, fill = subject_brightness(np.asarray(rgb) / 255.0)
+                legible.append(f"{label} {luminance:.3f} {100 * fill:.1f} %")
+                if label != "holorender (studio)":  # (the figure shows today's look)
+                    images.append(rgb)
         print(f"{n:>9,}: " + " | ".join(cells_), flush=True)
+        print(f"{'':>9}  mean luminance, fill: " + " | ".join(legible), flush=True)
         if images:
             row = Image.new("RGB", (sum(i.width for i in images), max(i.height for i in images)))
             for k, image in enumerate(images):
