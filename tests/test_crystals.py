@@ -282,5 +282,18 @@ def test_a_dense_box_reads_brightly_and_fills_the_frame(tmp_path):
         png = hr.save_image(tmp_path / f"{name}.png", result.rgb, result.alpha)
         measured[name] = subject_brightness(np.asarray(Image.open(png).convert("RGB")) / 255)
     (luminance, fill), (before, before_fill) = measured["box"], measured["studio"]
-    assert luminance > 0.48 and luminance > before + 0.15
+    assert luminance > 0.46 and luminance > before + 0.12
     assert fill > 0.37 and fill > before_fill + 0.04
+
+
+def test_atoms_held_in_memory_are_told_by_their_library_or_their_atoms():
+    ase_build = pytest.importorskip("ase.build")
+    salt = ase_build.bulk("NaCl", "rocksalt", a=5.64, cubic=True)
+    scene = load_scene(salt)
+    assert (scene.atoms.atom_style, scene.atoms.boundary) == ("ball-and-stick", True)
+    assert scene.settings.lighting == "studio"
+    slab = ase_build.fcc111("Cu", size=(12, 12, 8), vacuum=4.0, periodic=True)  # 1,152 atoms
+    assert load_scene(slab).settings.lighting == "headlight"
+    ovito_io = pytest.importorskip("ovito.io.ase", reason="OVITO's pip package")
+    data = load_scene(ovito_io.ase_to_ovito(salt))  # OVITO's data: a simulation's
+    assert (data.settings.lighting, data.atoms.boundary) == ("headlight", False)

@@ -45,11 +45,13 @@ SUN_PLACE = (45.0, math.degrees(math.atan(1 / math.sqrt(2))))  # (azimuth from t
                                                               # elevation): from (1, 1, 1)
 # headlight: a distant light where OVITO's renderers put theirs, (0.2, -0.2, -1) in the
 # camera's frame (16 degrees above and left of the view), and an even sky that the atoms
-# shade each other from (OVITO's ambient occlusion, here the path tracing's own); a white
-# matte atom facing the camera under an open sky is over-exposed (radiance 1.95), one in a
-# dense box (a third of its sky seen) reads at its color (measured: benchmarks/bench_science.py)
+# shade each other from (OVITO's ambient occlusion, here the path tracing's own). An atom in
+# a dense box sees a third of its sky: lit so, it reads at its color (the box as bright as
+# OVITO's Tachyon shows it: benchmarks/bench_science.py). A brighter sky makes a dense box
+# brighter still but the atoms that see all of it -- a slab's white surface -- white on
+# white (a sky of 1: radiance 1.95 on a white matte atom facing the camera; of 0.6: 1.55)
 HEADLIGHT_IRRADIANCE = 3.0
-HEADLIGHT_SKY_RADIANCE = 1.0
+HEADLIGHT_SKY_RADIANCE = 0.6
 HEADLIGHT_OFFSET = 0.2        # towards the light: its tilt up and left, per unit towards the camera
 SUNSKY_SCALE = 1.0
 SUNSKY_PLACE = (-50.0, 45.0)  # the sunsky sun's (azimuth from the camera's, elevation)

@@ -4,22 +4,30 @@
 :class:`~holorender.core.spheres.SphereSet` under :class:`AtomOptions` (a scene file's
 ``[atoms]`` table, the ``--atom-*`` flags), every step vectorized:
 
-1. ``hide``: atoms left out by element (or type), ``hydrogen`` or ``water``;
-2. ``wrap``: atoms moved into a periodic cell (fractional coordinates mod 1),
+1. ``wrap``: atoms moved into a periodic cell (fractional coordinates mod 1),
    ``repeat``: copies of the cell (a supercell), and ``boundary``: the atoms on the cell's
    (the block's) faces, edges and corners repeated at each equivalent boundary, as VESTA
    draws a crystal (:mod:`~holorender.sources.atoms.boundary`; bonds then join the atoms
    drawn);
-3. size: ``atom_radius`` (van der Waals, covalent, the file's, a number) times
+2. ``select``, ``hide`` and ``slice`` (:func:`~holorender.sources.atoms.selection.kept`): the
+   atoms left out by names or expressions and cut by planes, with their bonds. After wrap
+   and repeat (and the copies of boundary atoms they make), so that a slab through a crystal
+   keeps every atom in it, images and copies too, and ``z > 10`` means where an atom is
+   drawn; before sizes and colors (a colormap spans the atoms shown) and before bonds (none
+   is found or drawn to an atom left out);
+3. size: ``atom_radius`` (the source's own, van der Waals, covalent, a number) times
    ``atom_scale``, and the style's share of it (ball-and-stick: :data:`BALL_SCALE`);
-4. color: ``atom_color_by`` element (Jmol's colors), type or any category (chain, residue:
-   a qualitative palette) or per-atom property (b_factor, charge: a colormap), then
-   ``atom_colors`` recolors elements or types;
+4. color: ``atom_color_by`` the source's own colors (an OVITO pipeline's), element (Jmol's
+   colors), type or any category (chain, residue: a qualitative palette) or per-atom
+   property (b_factor, charge: a colormap), then ``atom_colors`` recolors elements or types;
 5. bonds (the file's and/or by distance, :mod:`~holorender.sources.atoms.bonds`) and the cell's
    twelve edges as the thesis' lines of spheres.
 
-A *name* in ``hide``, ``atom_colors`` and ``atom_materials`` is an element where the file
-has elements (``O``, ``Fe``, as the file spells them), else a type (``1``, ``A``).
+A *name* in ``select``, ``hide``, ``atom_colors`` and ``atom_materials`` is an element where
+the file has elements (``O``, ``Fe``, as the file spells them), else a type (``1``, ``A``), or
+a word (``water``, ``protein``, ``ligand``: :data:`~holorender.sources.atoms.selection.WORDS`);
+``select`` and ``hide`` also take an expression
+(:mod:`~holorender.sources.atoms.expression`).
 
 The spheres come with their :class:`~holorender.sources.material_groups.Labels`: whose atom each
 sphere is (a half-bond is its atom's), and the atoms' elements, types and chains, so that
@@ -34,7 +42,7 @@ from typing import Callable, ClassVar
 
 import numpy as np
 
-from ...core.config import Boolean, Check, Choice, Color, Names, Number, Numbers, Optional, \
+from ...core.config import Boolean, Check, Choice, Color, Number, Numbers, Optional, \
     Options, Pairs, Text, Whole, setting
 from ...errors import InputError
 from ..material_groups import Labels, MaterialGroup
@@ -45,7 +53,7 @@ from .bonds import Bonds, bond_counts, bond_spheres, bond_vectors, cell_spheres,
 from .boundary import TOLERANCE, with_images
 from .elements import atomic_numbers_of, category_colors, element_colors, element_radii
 from .frames import Atoms, is_periodic
-from .selection import WATERS, is_hydrogen, is_water
+from .selection import WATERS, Selection, Slices, kept, named
 
 STYLES = ("spacefill", "ball-and-stick", "sticks")
 BONDS = ("auto", "off", "file", "distance")
@@ -92,8 +100,10 @@ class AtomOptions(Options):
 
     KIND: ClassVar[str] = "atoms "
 
-    frame: int = setting(0, Whole(), "which frame of a file of many (0: the first; -1: the "
-                         "last)", "atoms")
+    frame: int | None = setting(None, Optional(Whole()), "which frame of a file of many "
+                                "(0: the first; -1: the last)", "atoms",
+                                shown="0; an MDAnalysis Universe held in memory: its "
+                                "current frame")
     trajectory: str | None = setting(
         None, Optional(Text()), "a trajectory (DCD, XTC, TRR, ...) of the source's atoms, the "
         "source its topology (PSF, PDB, GRO, TPR), read through MDAnalysis (the md extra); "
@@ -104,15 +114,18 @@ class AtomOptions(Options):
                               "atoms of one thin radius)", "atoms",
                               shown="ball-and-stick for crystals, else spacefill")
     atom_radius: str | float = setting(
-        "auto", AtomRadius(), "vdw, covalent, file (the file's radii) or one radius; auto: "
-        "vdw where the file has elements, else the file's radii, else half the median "
+        "auto", AtomRadius(), "vdw, covalent, file (the source's radii) or one radius; auto: "
+        "the source's radii where it gives them (a dump's radius, a GSD's diameter, OVITO's "
+        "Radius or its types' radii), else vdw where it has elements, else half the median "
         "nearest-neighbour distance", "atoms", metavar="{auto,vdw,covalent,file,R}")
     atom_scale: float = setting(1.0, Number(positive=True), "every atom's radius times this",
                                 "atoms")
     atom_color_by: str = setting(
-        "element", Text(), "element (Jmol's colors; types where the file has no elements), "
-        "type, a category of the file (chain, residue: a palette) or a per-atom property "
-        "(b_factor, charge: a colormap)", "atoms", metavar="BY")
+        "auto", Text(), "element (Jmol's colors; types where the source has no elements), "
+        "type, a category of the source (chain, residue: a palette) or a per-atom property "
+        "(b_factor, charge: a colormap); auto: the source's own colors where it has them "
+        "(an OVITO pipeline's Color, its types' colors), else element", "atoms",
+        metavar="BY")
     atom_colormap: str | None = setting(
         None, Optional(Colormap()), "matplotlib colormap for a property", "atoms",
         metavar="NAME", shown="coolwarm for b_factor, as PyMOL's blue-white-red, else viridis")
@@ -127,9 +140,20 @@ class AtomOptions(Options):
                   "of " + ", ".join(MATERIAL_PRESETS)),
         "material presets for elements or types, as [[materials]] groups after the scene "
         "file's", "atoms", metavar="NAME=PRESET,...", shown="none")
-    hide: tuple = setting((), Names(), "leave out these elements or types, hydrogen, water "
-                          f"(residues {', '.join(WATERS[:3])}, ...)", "atoms",
-                          metavar="NAME,...", shown="none")
+    select: tuple | str | None = setting(
+        None, Optional(Selection()), "keep only these atoms: names (elements, types, words "
+        "such as protein, ligand) or an expression (\"resname HOH or z > 10\", "
+        "\"Position.Z > 10 && ParticleType == 2\")", "atoms", metavar="EXPR",
+        shown="all")
+    hide: tuple | str = setting((), Selection(), "leave out these elements or types, "
+                                f"hydrogen, water (residues {', '.join(WATERS[:3])}, ...), "
+                                "any word, or the atoms of an expression", "atoms",
+                                metavar="NAME,...|EXPR", shown="none")
+    slice: tuple = setting((), Slices(), "keep the atoms on one side of a plane, n . p <= "
+                           "DISTANCE (n the unit NORMAL), or within WIDTH/2 of it; invert: "
+                           "the other side, or outside the slab, as OVITO's Slice. Given "
+                           "again, each applies", "atoms",
+                           metavar="NX,NY,NZ,DISTANCE[,WIDTH][,invert]", shown="none")
     bonds: str = setting("auto", Choice(BONDS), "file (the file's bonds), distance (ASE's "
                          "covalent-radius rule), off; auto: for ball-and-stick and sticks, "
                          "the file's and those by distance where the file has elements "
@@ -181,20 +205,18 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
                       announce: Callable[[str], None] | None = None,
                       bonds: Bonds | None = None) -> tuple[SphereSet, Labels, Bonds]:
     """:func:`to_spheres`, and the bonds drawn: ``(spheres, labels, bonds)``, the
-    :class:`~holorender.sources.atoms.bonds.Bonds`' pairs rows of the atoms left after ``hide`` and
-    ``repeat``. ``bonds``: draw these (another frame's, of as many atoms: the same pairs,
-    each of as many spheres) instead of finding them -- a film keeps its first frame's
-    bonds, as finding them by distance costs more than the rest of a frame's spheres, and
-    a bond that stretches keeps its spheres, so the frame's spheres can be moved."""
+    :class:`~holorender.sources.atoms.bonds.Bonds`' pairs rows of the atoms left after
+    ``repeat``, ``select``, ``hide`` and ``slice``. ``bonds``: draw these (another frame's,
+    of as many atoms: the same pairs, each of as many spheres) instead of finding them -- a
+    film keeps its first frame's bonds, as finding them by distance costs more than the rest
+    of a frame's spheres, and a bond that stretches keeps its spheres, so the frame's spheres
+    can be moved; unless this frame's selection keeps other atoms (a slab through a liquid),
+    then its own are found."""
     options = options or AtomOptions()
     source = atoms.source
     say = announce or (lambda message: None)
     if len(atoms) == 0:
         raise InputError(f"{source}: no atoms")
-    if options.hide:
-        atoms = atoms.subset(~_hidden(atoms, options.hide, say))
-        if len(atoms) == 0:
-            raise InputError(f"{source}: hide: every atom is hidden")
     periodic = is_periodic(atoms)
     wrapped = options.wrap is not False and periodic
     if wrapped:
@@ -202,11 +224,19 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
                                                           atoms.origin, atoms.pbc))
     if options.repeat != (1, 1, 1):
         if atoms.cell is None:
-            raise InputError(f"{source}: repeat: the file has no cell")
+            raise InputError(f"{source}: repeat: it has no cell")
         atoms = atoms.repeat(options.repeat)
     if options.boundary and wrapped:
         atoms = with_images(atoms, options.boundary_tolerance)
         bonds = None  # (another frame's images may be others)
+    keep = kept(atoms, options.select, options.hide, options.slice, say)
+    if keep is not None:
+        # particles of types alone are sized by the spacing of them all, not of those
+        # kept (a slab, every tenth atom), as a film is by its first frame's
+        radius = spacing_radius(atoms, options)
+        if radius is not None:
+            options = options.replace(atom_radius=radius)
+        atoms = atoms.subset(keep)
     positions = np.asarray(atoms.positions, np.float64)
     numbers = _numbers(atoms)
     full = _radii(atoms, positions, numbers, options) * options.atom_scale
@@ -221,9 +251,11 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
         radii = full * (BALL_SCALE if style == "ball-and-stick" else 1.0)
         bond_radius = bond_radius or BOND_SCALE * float(np.median(radii))
     centers, owners = [positions], [np.arange(len(atoms))]
+    if bonds is not None and not _same_kept(bonds.kept, keep):
+        bonds = None  # a film's frame whose selection keeps other atoms: its own bonds
     if bonds is None:
         pairs, vectors = _bonds(atoms, positions, numbers, options, say)
-        bonds = Bonds(pairs, bond_counts(vectors, options.bond_quality, bond_radius))
+        bonds = Bonds(pairs, bond_counts(vectors, options.bond_quality, bond_radius), keep)
     else:
         pairs = bonds.pairs
         vectors = bond_vectors(positions, pairs, atoms.cell, atoms.pbc)
@@ -247,14 +279,14 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
         all_colors = np.concatenate([all_colors, np.broadcast_to(options.cell_color,
                                                                  cell.shape)])
     spheres = SphereSet(np.concatenate(centers), all_radii, all_colors).validate(source)
-    return spheres, Labels(owner, _categories(atoms)), bonds
+    return spheres, Labels(owner, _categories(atoms), atoms), bonds
 
 
-def material_groups(options: AtomOptions, labels: Labels) -> list[MaterialGroup]:
+def material_groups(options: AtomOptions) -> list[MaterialGroup]:
     """The ``atom_materials`` of ``options`` as ``[[materials]]`` groups, each picking
-    the atoms of its name (an element where ``labels`` has elements, else a type)."""
-    key = "element" if "element" in labels.values else "type"
-    return [MaterialGroup(material=preset, **{key: (name,)})
+    the atoms of its name (a word, or an element where the atoms have elements, else a
+    type)."""
+    return [MaterialGroup(material=preset, select=(name,))
             for name, preset in options.atom_materials]
 
 
@@ -269,31 +301,11 @@ def _numbers(atoms: Atoms) -> np.ndarray | None:
     return atomic_numbers_of(atoms.elements)
 
 
-def _named(atoms: Atoms, names) -> tuple[np.ndarray, str]:
-    """``(chosen (N,) bool, what)``: the atoms of ``names`` (elements where the file has
-    them, else types), and what the names were taken for."""
-    if _numbers(atoms) is not None:
-        return np.isin(atoms.elements, list(names)), "element"
-    if atoms.types is not None:
-        return np.isin(atoms.types, list(names)), "type"
-    return np.zeros(len(atoms), bool), "element or type"
-
-
-def _hidden(atoms: Atoms, names: tuple, say) -> np.ndarray:
-    """Which atoms ``hide``'s ``names`` leave out: ``(N,)`` bool."""
-    hidden = np.zeros(len(atoms), bool)
-    for name in names:  # a few names, each a vectorized test
-        if name == "hydrogen":
-            chosen = is_hydrogen(atoms)
-        elif name == "water":
-            chosen = is_water(atoms)
-        else:
-            chosen, what = _named(atoms, (name,))
-        if not chosen.any():
-            say(f"{atoms.source}: hide: no atom is {name}"
-                + ("" if name in ("hydrogen", "water") else f" (as {what})"))
-        hidden |= chosen
-    return hidden
+def _same_kept(a: np.ndarray | None, b: np.ndarray | None) -> bool:
+    """Whether two frames' selections (:func:`~holorender.sources.atoms.selection.kept`)
+    keep the same atoms."""
+    return (a is None and b is None) or (a is not None and b is not None
+                                         and np.array_equal(a, b))
 
 
 def spacing_radius(atoms: Atoms, options: AtomOptions) -> float | None:
@@ -310,18 +322,18 @@ def _radii(atoms, positions, numbers, options) -> np.ndarray:
     """The space-filling radius of each atom, ``(N,)`` float64 (before ``atom_scale``)."""
     how = options.atom_radius
     if how == "auto":
-        how = "vdw" if numbers is not None else "file" if atoms.radii is not None else None
+        how = "file" if atoms.radii is not None else "vdw" if numbers is not None else None
     if how is None:  # particles of types alone: sized by their spacing, as point clouds
         return np.full(len(atoms), spacing_radius(atoms, options))
     if how == "file":
         if atoms.radii is None:
-            raise InputError(f"{atoms.source}: atom_radius: the file gives no radii (use auto, "
+            raise InputError(f"{atoms.source}: atom_radius: it gives no radii (use auto, "
                              "vdw, covalent or a number)")
         return np.asarray(atoms.radii, np.float64)
     if how in ("vdw", "covalent"):
         if numbers is None:
-            raise InputError(f"{atoms.source}: atom_radius: {how} radii need elements; the "
-                             "file has none (use auto, file or a number)")
+            raise InputError(f"{atoms.source}: atom_radius: {how} radii need elements; it "
+                             "has none (use auto, file or a number)")
         return element_radii(numbers, how)
     return np.full(len(atoms), float(how))
 
@@ -329,11 +341,13 @@ def _radii(atoms, positions, numbers, options) -> np.ndarray:
 def _colors(atoms, numbers, options, say) -> np.ndarray:
     """Each atom's linear RGB, ``(N, 3)`` float64."""
     by = options.atom_color_by
-    if by == "element" and numbers is not None:
+    if by == "auto" and atoms.colors is not None:
+        colors = np.array(atoms.colors, np.float64)
+    elif by in ("auto", "element") and numbers is not None:
         colors = element_colors(numbers)
-    elif by in ("element", "type"):
+    elif by in ("auto", "element", "type"):
         if by == "type" and atoms.types is None:
-            raise InputError(f"{atoms.source}: atom_color_by: the file has no types")
+            raise InputError(f"{atoms.source}: atom_color_by: it has no types")
         colors = category_colors(atoms.types if atoms.types is not None
                                  else np.full(len(atoms), ""))
     elif by in atoms.labels:
@@ -346,12 +360,13 @@ def _colors(atoms, numbers, options, say) -> np.ndarray:
         have = ", ".join([*(["element"] if numbers is not None else []),
                           *(["type"] if atoms.types is not None else []),
                           *sorted(atoms.labels), *sorted(atoms.properties)])
-        raise InputError(f"{atoms.source}: atom_color_by: the file has no {by!r} "
+        raise InputError(f"{atoms.source}: atom_color_by: it has no {by!r} "
                          f"(it has: {have})")
     for name, rgb in options.atom_colors:  # a few names
-        chosen, what = _named(atoms, (name,))
+        chosen, what = named(atoms, name)
         if not chosen.any():
-            say(f"{atoms.source}: atom_colors: no atom is {name} (as {what})")
+            say(f"{atoms.source}: atom_colors: no atom is {name}"
+                + ("" if what == "word" else f" (as {what})"))
         colors[chosen] = rgb
     return colors
 
@@ -364,14 +379,14 @@ def _bonds(atoms, positions, numbers, options, say) -> tuple[np.ndarray, np.ndar
     if how == "off" or (how == "auto" and options.atom_style == "spacefill"):
         return none
     if how == "auto" and numbers is None and not has_file:
-        say(f"{atoms.source}: no bonds in the file and no elements to find them by; "
+        say(f"{atoms.source}: no bonds listed and no elements to find them by; "
             "drawing atoms alone")
         return none
     if how == "file" and not has_file:
-        raise InputError(f"{atoms.source}: bonds: the file lists no bonds (use distance)")
+        raise InputError(f"{atoms.source}: bonds: it lists no bonds (use distance)")
     if how == "distance" and numbers is None:
         raise InputError(f"{atoms.source}: bonds: finding bonds by distance needs elements; "
-                         "the file has types only (use file)")
+                         "it has types only (use file)")
     found = [none]
     if has_file and how in ("auto", "file"):
         pairs = np.sort(np.asarray(atoms.bonds, np.int64), axis=1)
@@ -394,7 +409,7 @@ def _bonds(atoms, positions, numbers, options, say) -> tuple[np.ndarray, np.ndar
 
 def _draws_cell(atoms: Atoms, options: AtomOptions, periodic: bool) -> bool:
     if options.cell == "on" and atoms.cell is None:
-        raise InputError(f"{atoms.source}: cell: the file has no cell")
+        raise InputError(f"{atoms.source}: cell: it has no cell")
     if options.cell == "auto":
         # a macromolecule's cell is its crystal's, not part of its picture
         return periodic and "chain" not in atoms.labels
