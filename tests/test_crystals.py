@@ -15,8 +15,8 @@ from PIL import Image
 import holorender as hr
 from holorender.app.scene import load_scene
 from holorender.core.config import RenderSettings
-from holorender.renderer.camera import (BOX_MARGIN, box_framing, camera_axes, framing_distance,
-                                        view_direction)
+from holorender.renderer.camera import (BOX_MARGIN, box_framing, framing_distance,
+                                        view_basis, view_direction)
 from holorender.renderer.film import subject_brightness
 from holorender.renderer.lights import HEADLIGHT_OFFSET, headlight_direction
 from holorender.sources.atoms import AtomFrames, Atoms
@@ -235,7 +235,7 @@ def test_the_box_framing_fits_the_corners_and_never_more_than_the_sphere():
     back = view_direction(settings)
     distance = box_framing(lo, hi, math.sqrt(3), np.zeros(3), back, settings)
     assert distance < framing_distance(math.sqrt(3), settings.fov)
-    right, up = camera_axes(back)
+    right, up, _ = view_basis(back, np.zeros(3))
     bits = (np.arange(8)[:, None] >> np.arange(3)) & 1
     corners = np.where(bits, hi, lo)
     depth = distance - corners @ back
@@ -251,7 +251,7 @@ def test_the_box_framing_fits_the_corners_and_never_more_than_the_sphere():
 def test_the_headlight_shines_from_just_above_left_of_the_camera():
     back = view_direction(RenderSettings())
     towards = headlight_direction(back)
-    right, up = camera_axes(back)
+    right, up, _ = view_basis(back, np.zeros(3))
     assert math.degrees(math.acos(towards @ back)) == pytest.approx(
         math.degrees(math.atan(HEADLIGHT_OFFSET * math.sqrt(2))))
     assert towards @ up > 0 > towards @ right

@@ -14,6 +14,7 @@ for its rays, its lens samples drawn from the pixel's pattern (see
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,6 +32,44 @@ ORTHOGRAPHIC_DISTANCE = 1.5
 STANDARD_DIRECTIONS = {"top": (0, 1, 0), "bottom": (0, -1, 0), "front": (0, 0, 1),
                        "back": (0, 0, -1), "left": (-1, 0, 0), "right": (1, 0, 0)}
 ISO_DIRECTIONS = {"y": (1, 1, 1), "z": (1, 1, -1)}
+
+
+@dataclass(frozen=True)
+class CameraView:
+    """A camera as the overlays drawn over its image see it (a tripod, a scale bar): the
+    image's ``right``, ``up`` and ``forward`` (into the image) as unit vectors in the data's
+    own axes, and an orthographic view's height in the data's units (``view_height``; None:
+    a perspective camera)."""
+    right: tuple[float, float, float]
+    up: tuple[float, float, float]
+    forward: tuple[float, float, float]
+    view_height: float | None = None
+
+    def axes(self) -> np.ndarray:
+        """Where the data's x, y and z point in the image: ``(3, 3)``, row ``i`` axis
+        ``i``'s components along the image's right, its up and towards the viewer."""
+        return np.stack([self.right, self.up, -np.asarray(self.forward)], axis=1)
+
+
+def rotate_y(vectors: np.ndarray, degrees: float) -> np.ndarray:
+    """Turn ``(..., 3)`` vectors about +y the way the azimuth grows (+z towards +x)."""
+    t = math.radians(degrees)
+    c, s = math.cos(t), math.sin(t)
+    v = np.asarray(vectors, dtype=np.float64)
+    out = v.copy()
+    out[..., 0] = v[..., 0] * c + v[..., 2] * s
+    out[..., 2] = -v[..., 0] * s + v[..., 2] * c
+    return out
+
+
+def view_basis(origin, target) -> np.ndarray:
+    """The image's right, up and forward (rows, ``(3, 3)``, unit) of a camera at ``origin``
+    looking at ``target``, with :func:`camera_up`'s up (as Mitsuba's ``look_at`` makes it)."""
+    forward = np.asarray(target, float) - np.asarray(origin, float)
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, camera_up(forward))
+    right /= np.linalg.norm(right)
+    return np.stack([right, np.cross(right, forward), forward])
 
 
 def orbit_direction(azimuth: float, elevation: float) -> np.ndarray:
@@ -74,7 +113,7 @@ def box_framing(lo: np.ndarray, hi: np.ndarray, radius: float, target: np.ndarra
     sphere of ``radius`` does, where that is closer (a round cluster's box corners lie far
     outside it)."""
     back = np.asarray(towards_camera, float) / np.linalg.norm(towards_camera)
-    right, up = camera_axes(back)
+    right, up, _ = view_basis(back, np.zeros(3))
     bits = (np.arange(8)[:, None] >> np.arange(3)) & 1
     corners = np.where(bits, hi, lo) - target                   # (8, 3)
     across = np.abs(corners @ np.stack([up, right], axis=1))    # (8, 2): up, right
@@ -113,15 +152,6 @@ def view_direction(settings) -> np.ndarray:
     if settings.standard_view is not None:
         return standard_direction(settings.standard_view, settings.up)
     return orbit_direction(settings.azimuth, settings.elevation)
-
-
-def camera_axes(towards_camera) -> tuple[np.ndarray, np.ndarray]:
-    """Unit vectors ``(right, up)`` ``(3,)`` of the image of a camera looking at its target
-    from the direction ``towards_camera`` (its up as :func:`camera_up` gives it)."""
-    forward = -np.asarray(towards_camera, float) / np.linalg.norm(towards_camera)
-    right = np.cross(forward, camera_up(forward))
-    right /= np.linalg.norm(right)
-    return right, np.cross(right, forward)
 
 
 def camera_up(forward) -> list:

@@ -34,7 +34,7 @@ import math
 
 import numpy as np
 
-from .camera import camera_axes, orbit_direction
+from .camera import orbit_direction, view_basis
 
 STUDIO_KEY_RADIANCE = 10.0    # a (2 R)^2 light at 4 R: irradiance ~2.3 at the spheres
 STUDIO_KEY_DISTANCE = 4.0     # in bounding radii R
@@ -112,7 +112,7 @@ def headlight_direction(towards_camera) -> np.ndarray:
     """The unit direction ``(3,)`` towards the headlight of a camera on the side
     ``towards_camera`` of the spheres: :data:`HEADLIGHT_OFFSET` above and left of it."""
     back = np.asarray(towards_camera, float) / np.linalg.norm(towards_camera)
-    right, up = camera_axes(back)
+    right, up, _ = view_basis(back, np.zeros(3))
     towards = back + HEADLIGHT_OFFSET * (up - right)
     return towards / np.linalg.norm(towards)
 

@@ -48,6 +48,7 @@ import numpy as np
 
 from ..core.config import RGB, TRIPLE, Check, Choice, Invalid, Names, Number, Optional, Options, \
     setting
+from ..core.colors import ColorKey
 from ..errors import InputError
 from ..core.spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, SphereSet
 from .atoms.frames import Atoms
@@ -83,11 +84,14 @@ CATEGORIES = ("element", "type", "chain")
 class Labels:
     """Whose the spheres are: ``owner`` int64 ``(N,)``, each sphere's atom (a row of
     ``values``' arrays; -1: no atom's, as a cell's edges), ``values``, the atoms'
-    categories ``{"element" | "type" | "chain": (A,) str}`` that the file has, and
-    ``atoms``, the :class:`~holorender.sources.atoms.Atoms` drawn (for ``select``)."""
+    categories ``{"element" | "type" | "chain": (A,) str}`` that the file has, ``atoms``,
+    the :class:`~holorender.sources.atoms.Atoms` drawn (for ``select``), and ``key``, what
+    the atoms' colors mean (:class:`~holorender.core.colors.ColorKey`, a legend's), where
+    known."""
     owner: np.ndarray
     values: dict
     atoms: Atoms | None = None
+    key: ColorKey | None = None
 
     def picks(self, key: str, names: tuple) -> np.ndarray:
         """bool ``(N,)``: the spheres whose atom's ``key`` is one of ``names``."""

@@ -351,8 +351,9 @@ class Viewer:
 
     def save_view(self, view: View, path) -> Path:
         """Write a scene file (``.toml``) that renders ``view``: the source (relative to
-        the file's folder), every render setting, the spherize, cloud or atom options that
-        are not the defaults. Atomic; returns the path.
+        the file's folder), every render setting, the spherize, cloud, atom and overlay
+        options that are not the defaults (the viewer draws no overlays; the still of the
+        file does). Atomic; returns the path.
 
         A scene file names files, so it cannot hold a source held in memory (an
         ``ase.Atoms``, a ``Universe``, a pipeline): for one, the spheres the viewer shows
@@ -382,7 +383,8 @@ class Viewer:
         lines += [f"{key} = {_toml(value)}" for key, value in
                   self.view_settings(view).values().items() if value is not None]
         tables = (("spherize", self.scene.spherize), ("cloud", self.scene.cloud),
-                  ("atoms", self.scene.atoms)) if spheres is None else ()
+                  ("atoms", self.scene.atoms),
+                  ("overlays", self.scene.overlays)) if spheres is None else ()
         for table, options in tables:
             defaults = type(options)().values()
             changed = {k: v for k, v in options.values().items()
