@@ -297,3 +297,11 @@ def test_atoms_held_in_memory_are_told_by_their_library_or_their_atoms():
     ovito_io = pytest.importorskip("ovito.io.ase", reason="OVITO's pip package")
     data = load_scene(ovito_io.ase_to_ovito(salt))  # OVITO's data: a simulation's
     assert (data.settings.lighting, data.atoms.boundary) == ("headlight", False)
+
+
+def test_a_slab_through_a_crystal_keeps_the_boundary_atoms_in_it():
+    # the images are made before the selection step: the plane z = 0 of 3C SiC holds its 4
+    # corner atoms and the face centre between them, not the 2 atoms of the cell there
+    plane = dict(atom_style="spacefill", cell="off", slice="0,0,1,0,0.2")
+    assert len(hr.load_spheres(SIC, **plane)) == 5
+    assert len(hr.load_spheres(SIC, boundary=False, **plane)) == 2
