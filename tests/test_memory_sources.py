@@ -71,7 +71,8 @@ def test_an_ase_atoms_is_read_by_its_own_attributes(copper):
     assert atoms.labels["site"][:2].tolist() == ["corner", "face"]
     # info: its numbers and words as the frame's attributes (the stress array left out)
     assert atoms.attributes == {"energy": -3.5, "comment": "relaxed"}
-    spheres = hr.load_spheres(copper)
+    # (a cell of 32 atoms is a crystal: ball-and-stick with its boundary atoms by default)
+    spheres = hr.load_spheres(copper, atom_style="spacefill", boundary=False)
     cu = atomic_numbers_of(np.array(["Cu"]))
     assert cell_edges(spheres, 32) > 0  # a periodic cell is drawn, as for a file's crystal
     assert np.allclose(spheres.radii[:32], element_radii(cu, "vdw")[0])
@@ -79,10 +80,11 @@ def test_an_ase_atoms_is_read_by_its_own_attributes(copper):
 
 
 def test_the_atom_options_apply_to_an_ase_atoms_as_to_a_file(copper):
-    colored = hr.load_spheres(copper, atom_color_by="initial_charges", cell="off")
+    colored = hr.load_spheres(copper, atom_color_by="initial_charges", cell="off",
+                              atom_style="spacefill", boundary=False)
     assert len(colored) == 32 and len(np.unique(colored.colors, axis=0)) > 10
     supercell = hr.load_spheres(copper, repeat="2,1,1", cell="off",
-                                atom_style="ball-and-stick")
+                                atom_style="ball-and-stick", boundary=False)
     assert np.sum(supercell.radii == supercell.radii.max()) == 64  # the atoms, then bonds
     assert len(supercell) > 64
     with pytest.raises(InputError) as error:
@@ -441,7 +443,7 @@ def test_a_figure_of_objects_names_each_image_by_its_place(copper, tmp_path):
 
 
 def test_an_object_spherizes_as_its_atoms_and_is_no_mesh(copper, tmp_path):
-    assert len(hr.spherize(copper, cell="off")) == 32
+    assert len(hr.spherize(copper, cell="off", atom_style="spacefill", boundary=False)) == 32
     with pytest.raises(InputError) as error:
         hr.convert(copper, tmp_path / "cu.iof")
     assert one_line(error) == ("ase.Atoms (32 atoms): not a mesh (convert reads .off .obj "

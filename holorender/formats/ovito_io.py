@@ -52,8 +52,9 @@ _OWN = ("Position", "Particle Type", "Color", "Radius", "Particle Identifier", "
 
 
 def data_frames(data, name: str) -> AtomFrames:
-    """The one frame of an OVITO ``DataCollection``, named ``name`` in messages."""
-    return AtomFrames(1, lambda i: from_ovito(data, name), name)
+    """The one frame of an OVITO ``DataCollection``, named ``name`` in messages. OVITO's
+    data is a simulation's (``kind`` box: drawn as OVITO shows it)."""
+    return AtomFrames(1, lambda i: from_ovito(data, name), name, kind="box")
 
 
 def pipeline_frames(pipeline, name: str) -> AtomFrames:
@@ -69,7 +70,7 @@ def pipeline_frames(pipeline, name: str) -> AtomFrames:
             raise library_error(name, f"frame {i}: OVITO's pipeline failed", e) from None
         return from_ovito(data, source)
 
-    return AtomFrames(count, frame, name)
+    return AtomFrames(count, frame, name, kind="box")
 
 
 def from_ovito(data, source: str) -> Atoms:

@@ -4,8 +4,11 @@
 :class:`~holorender.core.spheres.SphereSet` under :class:`AtomOptions` (a scene file's
 ``[atoms]`` table, the ``--atom-*`` flags), every step vectorized:
 
-1. ``wrap``: atoms moved into a periodic cell (fractional coordinates mod 1), and
-   ``repeat``: copies of the cell (a supercell);
+1. ``wrap``: atoms moved into a periodic cell (fractional coordinates mod 1),
+   ``repeat``: copies of the cell (a supercell), and ``boundary``: the atoms on the cell's
+   (the block's) faces, edges and corners repeated at each equivalent boundary, as VESTA
+   draws a crystal (:mod:`~holorender.sources.atoms.boundary`; bonds then join the atoms
+   drawn);
 2. ``select``, ``hide`` and ``slice`` (:func:`~holorender.sources.atoms.selection.kept`): the
    atoms left out by names or expressions and cut by planes, with their bonds. After wrap
    and repeat (and the copies of boundary atoms they make), so that a slab through a crystal
@@ -48,9 +51,10 @@ from ..pointcloud import Colormap, automatic_radius, colormapped
 from ...core.spheres import MATERIAL_PRESETS, SphereSet
 from .bonds import Bonds, bond_counts, bond_spheres, bond_vectors, cell_spheres, \
     distance_bonds, wrap
+from .boundary import TOLERANCE, with_images
 from .elements import _natural, atomic_numbers_of, category_colors, distinct, element_colors, \
     element_radii
-from .frames import Atoms
+from .frames import Atoms, is_periodic
 from .selection import WATERS, Selection, Slices, kept, named
 
 STYLES = ("spacefill", "ball-and-stick", "sticks")
@@ -111,7 +115,8 @@ class AtomOptions(Options):
     atom_style: str = setting("spacefill", Choice(STYLES),
                               "spacefill (atoms at their van der Waals radii), ball-and-stick "
                               f"(balls at {BALL_SCALE:g} of that, bonds), sticks (bonds and "
-                              "atoms of one thin radius)", "atoms")
+                              "atoms of one thin radius)", "atoms",
+                              shown="ball-and-stick for crystals, else spacefill")
     atom_radius: str | float = setting(
         "auto", AtomRadius(), "vdw, covalent, file (the source's radii) or one radius; auto: "
         "the source's radii where it gives them (a dump's radius, a GSD's diameter, OVITO's "
@@ -171,7 +176,8 @@ class AtomOptions(Options):
     cell_radius: float | None = setting(
         None, Optional(Number(positive=True)), "the cell's edges' radius", "atoms",
         metavar="R", shown="thin")
-    cell_color: tuple = setting((0.2, 0.2, 0.2), Color(), "the cell's edges' color", "atoms",
+    cell_color: tuple = setting((0.0, 0.0, 0.0), Color(), "the cell's edges' color (black, "
+                                "as VESTA and OVITO draw them)", "atoms",
                                 metavar="R,G,B")
     repeat: tuple = setting((1, 1, 1), REPEAT, "copies of the cell along a, b, c (a "
                             "supercell; the cell drawn is the whole block)", "atoms",
@@ -180,6 +186,15 @@ class AtomOptions(Options):
                                 "cell along its periodic axes (a bond across a face is "
                                 "drawn as two halves, each from its atom out)", "atoms",
                                 shown="on")
+    boundary: bool | None = setting(
+        None, Optional(Boolean()), "repeat the wrapped atoms on the cell's faces, edges and "
+        "corners at each equivalent boundary, along its periodic axes (VESTA's cell: a "
+        "corner atom at all eight corners); bonds then join the atoms drawn, none pointing "
+        "out of the cell", "atoms",
+        shown="on for crystals (CIF, POSCAR), off for simulation boxes and molecules")
+    boundary_tolerance: float = setting(
+        TOLERANCE, Number(inside=(0, 0.5)), "boundary: an atom within this fractional "
+        "distance of a face is on it", "atoms", metavar="T")
 
 
 def to_spheres(atoms: Atoms, options: AtomOptions | None = None,
@@ -206,16 +221,18 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
     say = announce or (lambda message: None)
     if len(atoms) == 0:
         raise InputError(f"{source}: no atoms")
-    # (a flat cell, of a vector 0 along an open axis, has no fractional coordinates)
-    periodic = atoms.cell is not None and bool(np.any(atoms.pbc)) \
-        and abs(np.linalg.det(atoms.cell)) > 0
-    if options.wrap is not False and periodic:
+    periodic = is_periodic(atoms)
+    wrapped = options.wrap is not False and periodic
+    if wrapped:
         atoms = dataclasses.replace(atoms, positions=wrap(atoms.positions, atoms.cell,
                                                           atoms.origin, atoms.pbc))
     if options.repeat != (1, 1, 1):
         if atoms.cell is None:
             raise InputError(f"{source}: repeat: it has no cell")
         atoms = atoms.repeat(options.repeat)
+    if options.boundary and wrapped:
+        atoms = with_images(atoms, options.boundary_tolerance)
+        bonds = None  # (another frame's images may be others)
     keep = kept(atoms, options.select, options.hide, options.slice, say)
     if keep is not None:
         # particles of types alone are sized by the spacing of them all, not of those
@@ -436,8 +453,14 @@ def _bonds(atoms, positions, numbers, options, say) -> tuple[np.ndarray, np.ndar
                                     options.bond_tolerance, atoms.cell, atoms.origin,
                                     atoms.pbc))
     pairs, vectors = (np.concatenate(parts) for parts in zip(*found))
-    # a bond both in the file and found by distance is drawn once
-    _, first = np.unique(pairs[:, 0] * len(atoms) + pairs[:, 1], return_index=True)
+    # a bond both in the file and found by distance is drawn once; two bonds of one pair
+    # of atoms to different images of the other (a small periodic cell) are two bonds
+    key = pairs[:, 0] * len(atoms) + pairs[:, 1]
+    if is_periodic(atoms):
+        crossed = np.rint(np.linalg.solve(atoms.cell.T, (
+            vectors - positions[pairs[:, 1]] + positions[pairs[:, 0]]).T).T).astype(np.int64)
+        key = key * 125 + (crossed.clip(-2, 2) + 2) @ np.array([25, 5, 1])
+    _, first = np.unique(key, return_index=True)
     return pairs[first], vectors[first]
 
 
