@@ -309,6 +309,42 @@ def test_lammps_dump_frames_types_and_image_flags():
     np.testing.assert_array_equal(frames[0].positions[1], [0.8, 0.8, 0.0])
 
 
+def test_the_nanocrystal_dump_is_its_generators_with_ovitos_centrosymmetry(tmp_path):
+    """scenes/nanocrystal.dump (box-slab.toml's) is what make_atom_files.py writes (to the
+    file's 0.001, in case a newer library rounds one value the other way), and its
+    centrosymmetry column OVITO's analysis of the file: 0 deep inside the grains, high at
+    their boundaries; no two atoms of neighbouring grains left on top of each other."""
+    pytest.importorskip("ovito", reason="OVITO's Python module (pip ovito) is not installed")
+    from importlib.util import module_from_spec, spec_from_file_location
+
+    from ovito.io import import_file
+    from ovito.modifiers import CentroSymmetryModifier
+    from scipy.spatial import cKDTree
+
+    spec = spec_from_file_location("make_atom_files", SCENES / "make_atom_files.py")
+    make = module_from_spec(spec)
+    spec.loader.exec_module(make)
+    box = make.NANOCRYSTAL
+    positions, seeds, values = make.nanocrystal_dump(tmp_path / "n.dump", **box)
+    atoms = frames_of(SCENES / "nanocrystal.dump")[0]
+    assert len(atoms) == len(positions) == 3235 and atoms.attributes["units"] == "metal"
+    np.testing.assert_allclose(atoms.cell, np.eye(3) * box["side"])
+    np.testing.assert_allclose(atoms.positions, positions, atol=1.5e-3)
+    np.testing.assert_allclose(atoms.properties["centrosymmetry"], values, atol=1.5e-3)
+    pipeline = import_file(str(SCENES / "nanocrystal.dump"))
+    pipeline.modifiers.append(CentroSymmetryModifier())
+    np.testing.assert_allclose(pipeline.compute().particles["Centrosymmetry"],
+                               atoms.properties["centrosymmetry"], atol=1.5e-3)
+    depth = make.boundary_distance(positions, seeds, box["side"])
+    inside, boundary = values[depth >= 5], values[depth < 1]
+    assert len(inside) > 400 and inside.max() < 1e-3  # a perfect fcc one, to 0.001 Å
+    assert len(boundary) > 400 and np.median(boundary) > 5 and boundary.min() > 1
+    wrapped = (positions + box["side"] / 2) % box["side"]
+    nearest = cKDTree(wrapped, boxsize=box["side"]).query(wrapped, k=2)[0][:, 1]
+    spacing = 3.61 / 2 ** 0.5  # ASE's copper: a = 3.61 Å
+    assert nearest.min() >= 0.75 * spacing and abs(np.median(nearest) - spacing) < 2e-3
+
+
 def test_lammps_triclinic_scaled_matches_ase(tmp_path):
     import ase.io
 
