@@ -240,6 +240,11 @@ class Trajectory:
         self.spheres, self._bonds, self._atoms = spheres, bonds, len(atoms)
         self._shown = index
 
+    def show_frame(self, index: int) -> None:
+        """Put film frame ``index`` into the scene, without rendering it (a viewer steps
+        through the frames)."""
+        self._show(self.plan.indices[index])
+
     def _movable(self, spheres: SphereSet) -> bool:
         """Whether the scene can show ``spheres`` by moving (and recoloring) its own."""
         # new colors can be set where they are the albedo alone, not the emission too

@@ -1,9 +1,10 @@
 """The interactive viewer's model: one scene built once, views of it that move and refine.
 
 A :class:`Viewer` loads a source (any that ``render`` takes) and builds its scene once, on
-the fast path. Each browser tab gets a :class:`View`: an orbit camera (target, azimuth,
-elevation, distance, in the scene's frame: y up, in units of the median radius) and the
-samples gathered at that camera. :meth:`Viewer.step` renders the next frame of a view:
+the fast path. Each browser tab or notebook widget gets a :class:`View`: an orbit camera
+(target, azimuth, elevation, distance, in the scene's frame: y up, in units of the median
+radius) and the samples gathered at that camera. :meth:`Viewer.step` renders the next frame
+of a view:
 
 * while the camera moves, one sample in every other pixel of every other row -- a quarter
   of the work, the same kernels as a still (a camera move poses the built scene, as a
@@ -16,9 +17,17 @@ samples gathered at that camera. :meth:`Viewer.step` renders the next frame of a
 An orthographic view zooms by scaling its height; :meth:`View.standard` turns to a standard
 view, :meth:`Viewer.focus_at` focuses a lens on the point under the cursor.
 
+A source of atoms with several frames (a simulation, a trajectory, the models of an NMR
+structure) is a film: :meth:`Viewer.show_frame` puts another of its frames into the scene,
+through :class:`~holorender.anim.trajectory.Trajectory` (its spheres moved where the next
+frame has the same ones, as ``animate`` does; its colormap range and spacing radius fixed at
+the first frame's, so that a color means one value in every frame).
+
 :meth:`Viewer.save_view` writes a scene file that renders the view (``holorender render
-view.toml``), :meth:`Viewer.render_still` renders it in place. Look, material, lighting and
-background are build settings: changing one rebuilds the scene for every view.
+view.toml``), :meth:`Viewer.render_still` renders it in place. :meth:`Viewer.update`
+changes settings (look, lighting, spp, atom options...): the scene is built again for every
+view, its spheres made again where the change reaches them, and each view keeps its camera
+(in the data's units) but where the change is to the camera's own settings.
 
     viewer = Viewer(load_scene("scenes/palm.toml", width=320, height=240))
     view = viewer.new_view()
@@ -29,6 +38,7 @@ background are build settings: changing one rebuilds the scene for every view.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import os
@@ -39,20 +49,26 @@ from pathlib import Path
 import mitsuba as mi
 import numpy as np
 
+from .. import formats
+from ..anim.trajectory import Trajectory, plan_film
+from ..app.scene import OPTION_GROUPS, Overrides, Scene
 from ..core.atomic import atomic_write
 from ..core.config import LIGHTINGS, LOOKS, MATERIALS, STANDARD_VIEWS, RenderSettings
+from ..core.spheres import SphereSet
 from ..errors import InputError, to_stderr
 from ..renderer.camera import camera_pose, camera_up, orbit_direction, standard_direction, \
     view_angles
-from ..renderer.film import display_image
+from ..renderer.film import check_output_path, display_image
 from ..renderer.passes import Pass, Renderer
-from ..renderer.scene import from_y_up
-from ..app.scene import Scene
+from ..renderer.scene import from_y_up, to_y_up
 
 # what the page may change, and the values it offers
 CHOICES = {"look": tuple(LOOKS), "material": MATERIALS, "lighting": LIGHTINGS,
            "background": ("environment", "transparent", "white", "black")}
 BACKGROUND_COLORS = {"white": (1.0, 1.0, 1.0), "black": (0.0, 0.0, 0.0)}
+# render settings that place the camera: a change to one puts every view at the new camera
+CAMERA_SETTINGS = ("azimuth", "elevation", "distance", "look_from", "look_at", "up",
+                   "projection", "view_height", "standard_view", "frame_to")
 PATHS_PER_PASS = 1 << 18  # a refining pass at most: ~0.2 s here, so a drag is never kept waiting
 MAX_ELEVATION = 89.0
 MIN_DISTANCE = 1e-3  # of the framed radius: zooming in stops short of the target
@@ -88,6 +104,7 @@ class View:
         built = self.viewer.renderer.built
         origin, target = camera_pose(built.frame_center, built.frame_radius, built.view)
         self.view_height, self.focus = built.view_height, None
+        self.unit, self.cameras = built.unit, self.viewer.cameras
         self.look_at(origin, target)
 
     def look_at(self, origin, target) -> None:
@@ -143,6 +160,52 @@ class View:
             standard_direction(name, self.viewer.settings.up))
         self.changed()
 
+    def place(self, camera: dict) -> None:
+        """Move to the camera ``camera`` describes, in the data's units and axes, as
+        :meth:`camera` gives it: ``look_from`` and ``look_at`` (either kept where left out),
+        or ``azimuth``, ``elevation`` and ``distance`` about the target; an orthographic
+        ``view_height``, a lens's ``focus`` (a distance, or ``auto``). InputError names a
+        key it does not know or a value that is not a number."""
+        known = ("look_from", "look_at", "azimuth", "elevation", "distance", "view_height",
+                 "focus", "fov", "projection", "aperture")  # the last three: only read
+        if not isinstance(camera, dict):
+            raise InputError(f"camera: a dict of {', '.join(known[:7])}, got "
+                             f"{type(camera).__name__}")
+        unknown = sorted(set(camera) - set(known))
+        if unknown:
+            raise InputError(f"camera: unknown key {unknown[0]!r} (known: {', '.join(known)})")
+        unit, up = self.viewer.renderer.built.unit, self.viewer.settings.up
+
+        def point(key, default):
+            if camera.get(key) is None:
+                return default
+            value = _numbers(camera[key], 3, f"camera: {key}")
+            return to_y_up(np.asarray(value, float), up) / unit
+
+        def length(key):
+            value = _numbers(camera[key], 1, f"camera: {key}")[0]
+            if not value > 0:
+                raise InputError(f"camera: {key} must be > 0, got {value:g}")
+            return value / unit
+
+        if camera.get("look_from") is not None or camera.get("look_at") is not None:
+            self.look_at(point("look_from", self.origin), point("look_at", self.target))
+        for key in ("azimuth", "elevation"):
+            if camera.get(key) is not None:
+                setattr(self, key, _numbers(camera[key], 1, f"camera: {key}")[0])
+        self.azimuth = (self.azimuth + 180.0) % 360.0 - 180.0
+        self.elevation = float(np.clip(self.elevation, -MAX_ELEVATION, MAX_ELEVATION))
+        if camera.get("distance") is not None:
+            self.distance = max(length("distance"), self._min_distance)
+        if camera.get("view_height") is not None:
+            if self.view_height is None:
+                raise InputError("camera: view_height is an orthographic view's; this one "
+                                 "is perspective (projection = orthographic makes one)")
+            self.view_height = length("view_height")
+        if camera.get("focus") is not None:
+            self.focus = None if camera["focus"] == "auto" else length("focus")
+        self.changed()
+
     def changed(self) -> None:
         """The camera moved: the samples start again, the next frames are quick ones."""
         self.sums = None
@@ -154,6 +217,7 @@ class View:
         """The camera in numbers, in the data's units and axes (``look_from``,
         ``look_at``, ``distance``, an orthographic ``view_height``, a lens's ``aperture``
         and ``focus``) and the scene's angles (``azimuth``, ``elevation``)."""
+        self.viewer.sync(self)
         to_data, unit = self.viewer.to_data, self.viewer.renderer.built.unit
         settings = self.viewer.settings
         return {"look_from": to_data(self.origin), "look_at": to_data(self.target),
@@ -166,29 +230,54 @@ class View:
 
     def aim(self) -> None:
         """Pose the viewer's built scene at this camera."""
+        self.viewer.sync(self)
         self.viewer.renderer.built.aim_camera(self.origin, self.target, self.view_height,
                                               self.focus)
 
 
 class Viewer:
     """One scene built once for the views of it (see the module docstring). ``scene``: a
-    :class:`~holorender.app.scene.Scene`; ``announce``: one-line notices (default stderr).
-    Methods that render are not thread-safe: call them from one thread."""
+    :class:`~holorender.app.scene.Scene`; ``spheres``: its spheres where they are not read
+    from its source (a :class:`~holorender.core.spheres.SphereSet` shown as it is);
+    ``announce``: one-line notices (default stderr). Methods that render are not
+    thread-safe: call them from one thread."""
 
-    def __init__(self, scene: Scene, announce=None, moving_for: float = 0.15):
+    def __init__(self, scene: Scene, announce=None, moving_for: float = 0.15,
+                 spheres: SphereSet | None = None):
         self.announce = announce or to_stderr
-        self.scene = scene
-        self.spheres = scene.spheres(self.announce)
-        self.surface = scene.surface()
         self.moving_for = moving_for  # seconds after a camera change that frames stay quick
-        self.generation = -1
-        self._build(scene.settings)
+        self.given_spheres = spheres
+        self.generation = -1  # of the built scene: a view of an older one starts again
+        self.cameras = 0      # of the camera settings: a view of older ones is reset
+        frames = None if spheres is not None else film_frames(scene)
+        self.frames = frames if frames is not None and len(frames) > 1 else None
+        self.frame = scene.atoms.frame % len(self.frames) if self.frames else 0
+        self._load(scene)
 
-    def _build(self, settings: RenderSettings) -> None:
-        renderer = Renderer(self.spheres, settings, self.announce, self.surface)
+    def _load(self, scene: Scene, spheres_too: bool = True) -> None:
+        """Build ``scene`` (its spheres made again unless ``spheres_too`` is False)."""
+        if self.given_spheres is not None and scene.settings.as_mesh:
+            raise InputError("as_mesh: renders a mesh source's own triangles; a SphereSet "
+                             "has none")
+        if self.frames is not None:
+            plan = plan_film(scene, self.frames, range(len(self.frames)), "first")
+            film = Trajectory(scene, plan, frames=self.frames, announce=self.announce)
+            film.show_frame(self.frame)
+            self.film, renderer = film, film.renderer
+        else:
+            if spheres_too:
+                self.spheres = (self.given_spheres if self.given_spheres is not None
+                                else scene.spheres(self.announce))
+                self.surface = scene.surface()
+            self.film = None
+            renderer = Renderer(self.spheres, scene.settings, self.announce, self.surface)
         if renderer.backend != "fast":
             raise InputError("holorender view needs the fast path (Dr.Jit with LLVM 17 or "
                              "newer); 'render' still works on the reference path")
+        self.scene = scene
+        self._built(renderer)
+
+    def _built(self, renderer: Renderer) -> None:
         self.renderer = renderer
         self.channels = renderer.channels(aovs=False)
         self.pixels = np.arange(self.width * self.height, dtype=np.uint32)
@@ -209,8 +298,32 @@ class Viewer:
     def height(self) -> int:
         return self.settings.height
 
+    @property
+    def shown_spheres(self) -> SphereSet:
+        """The spheres in the scene now (a film's: its frame's)."""
+        return self.film.spheres if self.film is not None else self.spheres
+
     def new_view(self) -> View:
         return View(self)
+
+    def sync(self, view: View) -> None:
+        """Bring ``view`` to the scene built now: its samples cleared; its camera kept, in
+        the data's units (the scene's unit, the median radius, may have changed), unless
+        the camera's settings changed, which put it at their camera."""
+        if view.generation == self.generation:
+            return
+        view.generation = self.generation
+        if view.cameras != self.cameras:
+            view.reset()
+            return
+        scale = view.unit / self.renderer.built.unit
+        if scale != 1:
+            view.unit = self.renderer.built.unit
+            view.target = view.target * scale
+            view.distance *= scale
+            view.view_height = None if view.view_height is None else view.view_height * scale
+            view.focus = None if view.focus is None else view.focus * scale
+        view.changed()
 
     # ---------------------------------------------------------------- settings
     def options(self) -> dict:
@@ -223,18 +336,76 @@ class Viewer:
         return {key: (list(CHOICES[key]), current[key]) for key in CHOICES}
 
     def set_option(self, key: str, value: str) -> None:
-        """Change a build setting (look, material, lighting, background) and rebuild."""
+        """Change a build setting the page picks (look, material, lighting, background)."""
         if key not in CHOICES:
             raise InputError(f"{key}: not a setting the viewer changes (one of "
                              f"{', '.join(CHOICES)})")
-        value = BACKGROUND_COLORS.get(value, value) if key == "background" else value
-        settings = self.settings.replace(**{key: value})  # checked: a bad value says so
-        if settings != self.settings:
-            self._build(settings)
+        self.update(**{key: BACKGROUND_COLORS.get(value, value) if key == "background"
+                       else value})
+
+    def values(self) -> dict:
+        """Every setting of the scene by key: the render settings, then the options of its
+        kind of source (atoms, spherizing, point clouds)."""
+        scene = self.scene
+        values = scene.settings.values()
+        values.update(scene.atoms.values() if self._holds_atoms() else
+                      {**scene.spherize.values(), **scene.cloud.values()})
+        return values
+
+    def update(self, **values) -> None:
+        """Change settings by key (any of ``load_scene``'s: render settings, atom,
+        spherize and point-cloud options), each checked (a bad one is an InputError naming
+        it, and nothing changes), and build the scene again where they change it."""
+        overrides = Overrides.of(values)
+        scene = self.scene
+        settings, spherize, cloud, atoms = (overrides.layer(group) for group in OPTION_GROUPS)
+        changed = dataclasses.replace(
+            scene, settings=scene.settings.replace(**settings),
+            spherize=scene.spherize.replace(**spherize), cloud=scene.cloud.replace(**cloud),
+            atoms=scene.atoms.replace(**atoms))
+        if changed == scene:
+            return
+        before, after = scene.settings, changed.settings
+        if self.frames is not None and changed.atoms.frame != scene.atoms.frame:
+            self.frame = changed.atoms.frame % len(self.frames)
+        if any(getattr(before, key) != getattr(after, key) for key in CAMERA_SETTINGS):
+            self.cameras += 1
+        # the spheres depend on the render settings through the look (the thesis' shading of
+        # objects under one that glows) and the material (which [[materials]] groups keep)
+        groups = scene.materials or scene.atoms.atom_materials
+        spheres_too = (changed.spherize != scene.spherize or changed.cloud != scene.cloud
+                       or changed.atoms != scene.atoms or before.as_mesh != after.as_mesh
+                       or before.look_preset.emits != after.look_preset.emits
+                       or (groups and before.material != after.material))
+        self._load(changed, spheres_too)
+
+    def _holds_atoms(self) -> bool:
+        return self.frames is not None or (self.given_spheres is None
+                                           and _kind(self.scene) == "atoms")
+
+    # ---------------------------------------------------------------- a film's frames
+    def show_frame(self, index: int) -> None:
+        """Put frame ``index`` of the film into the scene (negative: from the end); every
+        view starts again at its camera. InputError past the film's frames, or for a source
+        of one frame."""
+        count = len(self.frames) if self.frames is not None else 1
+        if isinstance(index, bool) or not isinstance(index, (int, np.integer)) \
+                or not -count <= index < count:
+            raise InputError(f"frame: must be a whole number in 0 .. {count - 1} (the "
+                             f"source's frames), got {index!r}")
+        index = int(index) % count
+        if index != self.frame:
+            self.frame = index
+            self.film.show_frame(index)
+            self._built(self.film.renderer)
 
     # ---------------------------------------------------------------- frames
     def moving(self, view: View) -> bool:
-        return time.monotonic() - view.moved_at < self.moving_for
+        return self.moving_left(view) > 0
+
+    def moving_left(self, view: View) -> float:
+        """Seconds until ``view``'s camera counts as still (0 or less: it is)."""
+        return view.moved_at + self.moving_for - time.monotonic()
 
     def needs_work(self, view: View) -> bool:
         """Whether :meth:`step` would render something new for ``view``."""
@@ -245,10 +416,8 @@ class Viewer:
         """Render ``view``'s next frame: a quick one while its camera moves (``moving``:
         default, within ``moving_for`` seconds of its last change), else one more pass."""
         start = time.perf_counter()
+        self.sync(view)
         moving = self.moving(view) if moving is None else moving
-        if view.generation != self.generation:
-            view.generation = self.generation
-            view.changed()
         view.aim()
         view.dirty = False
         if moving:
@@ -334,43 +503,110 @@ class Viewer:
         # (the exact camera replaces the framing and a standard view)
         return dataclasses.replace(settings, distance=None, standard_view=None)
 
-    def save_view(self, view: View, path) -> Path:
-        """Write a scene file (``.toml``) that renders ``view``: the source (relative to
-        the file's folder), every render setting, the spherize, cloud or atom options that
-        are not the defaults. Atomic; returns the path."""
-        path = Path(path)
-        if path.suffix.lower() != ".toml":
-            raise InputError(f"{path}: a view is saved as a .toml scene file")
+    def scene_text(self, view: View, folder=None, name: str = "view.toml") -> str:
+        """The scene file (TOML) that renders ``view``: the source (relative to ``folder``,
+        default the working folder), every render setting, the spherize, cloud or atom
+        options that are not the defaults (a film's: the frame shown, and the radius and
+        colormap range fixed for the film). ``name``: the file's, for its first line. A
+        source that is not a file (spheres given as they are) is left out, said in a
+        comment: save it to a file and name it there."""
         if self.scene.index is not None:
             raise InputError(f"{self.scene.given}: one cloud of a batch file cannot be named "
                              "in a scene file")
-        folder = path.parent.resolve()
-        source = os.path.relpath(Path(self.scene.source).resolve(), folder)
-        lines = [f"# saved by holorender view: holorender render {path.name}",
-                 "# look_from and look_at place the camera; azimuth places the lights",
-                 f"source = {_toml(Path(source).as_posix())}"]
+        folder = Path(folder or ".").resolve()
+        lines = [f"# saved by holorender view: holorender render {name}",
+                 "# look_from and look_at place the camera; azimuth places the lights"]
+        if self.given_spheres is not None:
+            lines += ["# source: spheres given in Python; save them (hr.save_spheres) and "
+                      "name the file here", '# source = "spheres.ply"']
+        else:
+            lines.append(f"source = {_toml(_relative(self.scene.source, folder))}")
         lines += [f"{key} = {_toml(value)}" for key, value in
                   self.view_settings(view).values().items() if value is not None]
-        for table, options in (("spherize", self.scene.spherize), ("cloud", self.scene.cloud),
-                               ("atoms", self.scene.atoms)):
+        scene = self.scene
+        atoms = scene.atoms
+        if self.film is not None:
+            atoms = self.film.scene.atoms.replace(frame=self.frame)
+        if atoms.trajectory is not None:  # a scene file's trajectory is relative to it
+            atoms = dataclasses.replace(atoms, trajectory=_relative(atoms.trajectory, folder))
+        for table, options in (("spherize", scene.spherize), ("cloud", scene.cloud),
+                               ("atoms", atoms)):
             defaults = type(options)().values()
             changed = {k: v for k, v in options.values().items()
                        if v is not None and v != defaults[k]}
             if changed:
                 lines += ["", f"[{table}]"] + [f"{k} = {_toml(v)}" for k, v in changed.items()]
+        return "\n".join(lines) + "\n"
+
+    def save_view(self, view: View, path) -> Path:
+        """Write :meth:`scene_text` of ``view`` as the scene file ``path`` (``.toml``),
+        the source relative to its folder. Atomic; returns the path. InputError where the
+        source is not a file."""
+        path = Path(path)
+        if path.suffix.lower() != ".toml":
+            raise InputError(f"{path}: a view is saved as a .toml scene file")
+        if self.given_spheres is not None:
+            raise InputError(f"{path}: the spheres were given in Python, not read from a "
+                             "file: save them (hr.save_spheres) to name them in a scene file")
+        text = self.scene_text(view, path.parent, path.name)
         with atomic_write(path, "w") as f:
-            f.write("\n".join(lines) + "\n")
+            f.write(text)
         return path
 
-    def render_still(self, view: View, path, on_pass=None):
-        """Render ``view`` as a still of the settings' ``spp`` into ``path`` (PNG or EXR,
-        atomic) on the built scene; ``on_pass(spp)`` after each pass. Returns the
-        :class:`~holorender.renderer.passes.RenderResult`."""
-        view.aim()
-        result = self.renderer.render(progress=False, aovs=Path(path).suffix.lower() == ".exr",
-                                      interruptible=False, on_pass=on_pass)
+    def render_still(self, view: View, path, on_pass=None, spp: int | None = None,
+                     **settings):
+        """Render ``view`` as a still into ``path`` (PNG or EXR, atomic): of the settings'
+        ``spp`` (or ``spp``) on the built scene, or with other render ``settings``
+        (``width``, ``max_depth``...) on a scene built for it; ``on_pass(spp)`` after each
+        pass. Returns the :class:`~holorender.renderer.passes.RenderResult`."""
+        path = check_output_path(path)
+        aovs = path.suffix.lower() == ".exr"
+        if settings:  # (not the built scene's: a scene of its own, the view's camera exactly)
+            still = self.view_settings(view).replace(**settings, spp=spp)
+            renderer = Renderer(self.shown_spheres, still, self.announce,
+                                None if self.film is not None else self.surface)
+        else:
+            view.aim()
+            renderer = self.renderer
+            if spp is not None and spp != self.settings.spp:  # the same scene, more samples
+                renderer = copy.copy(renderer)
+                renderer.settings = self.settings.replace(spp=spp)
+        result = renderer.render(progress=False, aovs=aovs, interruptible=False,
+                                 on_pass=on_pass)
         result.save(path)
         return result
+
+
+def film_frames(scene: Scene):
+    """The :class:`~holorender.sources.atoms.frames.AtomFrames` of a source of atoms, None
+    for any other source."""
+    if scene.atoms.trajectory is None and _kind(scene) != "atoms":
+        return None
+    return scene.frames()
+
+
+def _kind(scene: Scene) -> str | None:
+    """What the scene's source holds, by its format (None where it is not a file)."""
+    if not isinstance(scene.source, (str, os.PathLike)):
+        return None
+    return formats.format_of(scene.source).kind
+
+
+def _relative(path, folder: Path) -> str:
+    """``path`` relative to ``folder``, with forward slashes."""
+    return Path(os.path.relpath(Path(path).resolve(), folder)).as_posix()
+
+
+def _numbers(value, count: int, name: str) -> list[float]:
+    """``value`` as ``count`` finite numbers (one: a number alone); InputError naming it."""
+    values = [value] if count == 1 and not isinstance(value, (list, tuple, np.ndarray)) \
+        else list(np.ravel(value)) if isinstance(value, np.ndarray) else value
+    if not isinstance(values, (list, tuple)) or len(values) != count or any(
+            isinstance(v, bool) or not isinstance(v, (int, float, np.number))
+            or not math.isfinite(v) for v in values):
+        what = "a finite number" if count == 1 else f"{count} finite numbers"
+        raise InputError(f"{name}: must be {what}, got {value!r}")
+    return [float(v) for v in values]
 
 
 def _toml(value) -> str:
