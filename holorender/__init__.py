@@ -8,7 +8,8 @@
 Everything the ``holorender`` command does is here: :func:`load_scene`, :func:`spherize`,
 :func:`render`, :func:`render_batch` and :func:`figure`, :func:`turntable` and :func:`video`,
 :func:`animate` (a film of a simulation's frames), :func:`convert`,
-and the :mod:`holorender.app.golden` checks. The names are imported when first used, so that
+and the :mod:`holorender.app.golden` checks; :func:`show` is ``holorender view`` in a
+notebook (a widget that orbits and refines). The names are imported when first used, so that
 ``import holorender.formats`` (the file readers) does not load the renderer.
 
 The package's folders are the pipeline's stages, from the bottom up: :mod:`.core` (the
@@ -47,6 +48,7 @@ _EXPORTS = {
     "turntable": "app.turntable",
     "video": "app.turntable",
     "animate": "app.film",
+    "show": "view.widget",
 }
 
 __all__ = sorted(_EXPORTS) + ["golden", "__version__"]

@@ -30,7 +30,7 @@ one render thread, in turn (Dr.Jit already uses every core).
 
 The host (:class:`~.server.ViewServer`, or the widget's) gives the sessions
 ``run(function, *args)`` (a coroutine: the call on the render thread), ``sessions`` (those
-of the one viewer, each told when a picker changes it), ``stopping`` and ``announce``.
+of the one viewer, each told when a picker changes it) and ``stopping``.
 """
 
 from __future__ import annotations
@@ -106,11 +106,11 @@ class Session:
                 "views": list(STANDARD_VIEWS), "frames": len(viewer.frames or [0]),
                 "frame": viewer.frame}
 
-    async def receive(self, text: str) -> None:
-        """A message from the client: checked, then queued (a ``shown`` is taken at once);
-        a bad one is answered with an error."""
+    async def receive(self, message: str | dict) -> None:
+        """A message from the client (JSON text, or its object): checked, then queued (a
+        ``shown`` is taken at once); a bad one is answered with an error."""
         try:
-            request = parse(text, self.OPS)
+            request = parse(message, self.OPS)
         except Exception as exc:  # noqa: BLE001 -- a bad request: said on the page
             await self.send({"type": "error", "message": error_message(exc)})
             return
@@ -161,10 +161,14 @@ class Session:
 
     async def changed_all(self) -> None:
         """The viewer changed for every session of it: each is told and woken."""
-        for session in list(self.host.sessions):
+        for session in list(self.peers()):
             await session.send({"type": "options", "options": self.viewer.options(),
                                 "frame": self.viewer.frame})
             session.wake.set()
+
+    def peers(self):
+        """The sessions of this one's viewer (this one among them)."""
+        return self.host.sessions
 
     async def render(self, path, spp: int | None = None, **settings):
         """A still of the view into ``path`` (see :meth:`Viewer.render_still`), its passes
@@ -275,11 +279,11 @@ class Inbox:
             await self.changed.wait_for(lambda: not self.waiting and not self.doing)
 
 
-def parse(text: str, ops=OPS) -> dict:
-    """A request from the page, its shape checked: a JSON object with an ``op`` of ``ops``;
-    a camera move's numbers finite (and a zoom's factor > 0), a ``shown`` frame's a whole
-    number. ValueError says what is wrong."""
-    message = json.loads(text)
+def parse(message: str | dict, ops=OPS) -> dict:
+    """A request from the page (JSON text, or its object), its shape checked: a JSON
+    object with an ``op`` of ``ops``; a camera move's numbers finite (and a zoom's factor >
+    0), a ``shown`` frame's a whole number. ValueError says what is wrong."""
+    message = json.loads(message) if isinstance(message, str) else dict(message)
     if not isinstance(message, dict):
         raise ValueError("a message is a JSON object with an 'op'")
     op = message.get("op")

@@ -249,7 +249,8 @@ class Viewer:
         self.given_spheres = spheres
         self.generation = -1  # of the built scene: a view of an older one starts again
         self.cameras = 0      # of the camera settings: a view of older ones is reset
-        frames = None if spheres is not None else film_frames(scene)
+        self.kind = None if spheres is not None else _kind(scene)  # what the source holds
+        frames = None if spheres is not None else film_frames(scene, self.kind)
         self.frames = frames if frames is not None and len(frames) > 1 else None
         self.frame = scene.atoms.frame % len(self.frames) if self.frames else 0
         self._load(scene)
@@ -345,12 +346,12 @@ class Viewer:
 
     def values(self) -> dict:
         """Every setting of the scene by key: the render settings, then the options of its
-        kind of source (atoms, spherizing, point clouds)."""
+        kind of source (atoms, spherizing, point clouds; none for spheres)."""
         scene = self.scene
-        values = scene.settings.values()
-        values.update(scene.atoms.values() if self._holds_atoms() else
-                      {**scene.spherize.values(), **scene.cloud.values()})
-        return values
+        options = {"atoms": scene.atoms, "clouds": scene.cloud, "spheres": None,
+                   None: None}.get("atoms" if self.frames is not None else self.kind,
+                                   scene.spherize)
+        return {**scene.settings.values(), **(options.values() if options else {})}
 
     def update(self, **values) -> None:
         """Change settings by key (any of ``load_scene``'s: render settings, atom,
@@ -378,10 +379,6 @@ class Viewer:
                        or before.look_preset.emits != after.look_preset.emits
                        or (groups and before.material != after.material))
         self._load(changed, spheres_too)
-
-    def _holds_atoms(self) -> bool:
-        return self.frames is not None or (self.given_spheres is None
-                                           and _kind(self.scene) == "atoms")
 
     # ---------------------------------------------------------------- a film's frames
     def show_frame(self, index: int) -> None:
@@ -577,19 +574,24 @@ class Viewer:
         return result
 
 
-def film_frames(scene: Scene):
-    """The :class:`~holorender.sources.atoms.frames.AtomFrames` of a source of atoms, None
-    for any other source."""
-    if scene.atoms.trajectory is None and _kind(scene) != "atoms":
+def film_frames(scene: Scene, kind: str | None):
+    """The :class:`~holorender.sources.atoms.frames.AtomFrames` of a source of atoms (one
+    that holds ``kind``), None for any other source."""
+    if scene.atoms.trajectory is None and kind != "atoms":
         return None
     return scene.frames()
 
 
 def _kind(scene: Scene) -> str | None:
-    """What the scene's source holds, by its format (None where it is not a file)."""
-    if not isinstance(scene.source, (str, os.PathLike)):
+    """What the scene's source holds, by its format; a source that is not a file (an
+    object in memory): ``atoms`` where it has frames of atoms, else None."""
+    if isinstance(scene.source, (str, os.PathLike)):
+        return formats.format_of(scene.source).kind
+    try:
+        scene.frames()
+    except InputError:
         return None
-    return formats.format_of(scene.source).kind
+    return "atoms"
 
 
 def _relative(path, folder: Path) -> str:
