@@ -2,13 +2,23 @@
 
 * the ``slow`` marker: the heaviest renders (they still run by default; deselect them with
   ``-m "not slow"``);
-* sphere scenes used by more than one test, built once per session.
+* sphere scenes used by more than one test, built once per session;
+* ``browser``: headless Chromium through Playwright (skipped, saying why, without either).
 """
+
+import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from holorender.core.spheres import SphereSet
+
+# Debian's Chromium, driven by Playwright, for the viewer's page and the notebook widget
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update",
+                 "--disable-sync", "--host-resolver-rules=MAP evil.example 127.0.0.1"]
 
 
 def pytest_configure(config):
@@ -54,3 +64,16 @@ def four_spheres() -> SphereSet:
     colors = np.array([[0.9, 0.1, 0.1], [0.1, 0.8, 0.2], [0.2, 0.3, 0.9], [0.7, 0.7, 0.2]],
                       dtype=np.float32)
     return SphereSet(centers, np.full(4, 1.2, np.float32), colors)
+
+
+@pytest.fixture
+def browser():
+    """Debian's Chromium, headless, through Playwright (``.ci/run`` installs both)."""
+    sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright is not installed")
+    if not Path(CHROMIUM).exists():
+        pytest.skip("Debian's chromium is not installed (.ci/run installs it)")
+    with sync_api.sync_playwright() as playwright:
+        launched = playwright.chromium.launch(executable_path=CHROMIUM, headless=True,
+                                              args=CHROMIUM_ARGS)
+        yield launched
+        launched.close()

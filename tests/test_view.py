@@ -16,7 +16,6 @@ import http.server
 import json
 import os
 import re
-import shutil
 import signal
 import socket
 import struct
@@ -45,10 +44,6 @@ from holorender.view import server as view_server
 from holorender.view.server import ViewServer, listen
 from holorender.view.viewer import Viewer
 
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update",
-                 "--disable-sync", "--host-resolver-rules=MAP evil.example 127.0.0.1"]
 SETTINGS = dict(width=48, height=36, spp=8, lighting="studio", max_depth=4)
 
 
@@ -834,18 +829,6 @@ def test_the_server_stays_up_under_a_flood_and_its_memory_stays_bounded(pile_fil
 # ----------------------------------------------------------------------------------------
 # The page, in Chromium
 # ----------------------------------------------------------------------------------------
-
-@pytest.fixture
-def browser():
-    sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright is not installed")
-    if not Path(CHROMIUM).exists():
-        pytest.skip("Debian's chromium is not installed (.ci/run installs it)")
-    with sync_api.sync_playwright() as playwright:
-        launched = playwright.chromium.launch(executable_path=CHROMIUM, headless=True,
-                                              args=CHROMIUM_ARGS)
-        yield launched
-        launched.close()
-
 
 def _distance(camera_text: str) -> float:
     return float(re.search(r"distance\s+([\d.]+)", camera_text)[1])

@@ -10,11 +10,11 @@ is missing).
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import queue
 import re
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -28,7 +28,6 @@ from holorender.view import session, widget as view_widget
 ROOT = Path(__file__).resolve().parents[1]
 VIEW = ROOT / "holorender" / "view"
 SETTINGS = dict(width=48, height=36, spp=8, lighting="studio", max_depth=4)
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 
 
 @pytest.fixture(scope="module")
@@ -71,11 +70,17 @@ class Frontend:
                 return frame, image
 
 
-def shown(widget, **settings):
-    """``widget`` with a view: its hello, and the frontend."""
-    frontend = Frontend(widget)
-    frontend.say(op="hello")
-    return frontend.next("hello")[0], frontend
+@contextlib.contextmanager
+def shown(source, **settings):
+    """``(widget, hello, frontend)``: ``hr.show(source, **settings)`` with a view, closed
+    afterwards."""
+    widget = hr.show(source, **settings)
+    try:
+        frontend = Frontend(widget)
+        frontend.say(op="hello")
+        yield widget, frontend.next("hello")[0], frontend
+    finally:
+        widget.close()
 
 
 # ----------------------------------------------------------------------------------------
@@ -103,10 +108,8 @@ def test_the_widgets_module_carries_the_pages_own_camera_and_input_code():
 # ----------------------------------------------------------------------------------------
 
 def test_frames_go_over_the_comm_as_pngs_and_wait_for_a_view_to_show_them(pile_file):
-    w = hr.show(pile_file, **SETTINGS)
-    try:
+    with shown(pile_file, **SETTINGS) as (w, hello, frontend):
         assert isinstance(w, view_widget.ViewWidget)
-        hello, frontend = shown(w)
         assert (hello["width"], hello["height"], hello["spheres"]) == (48, 36, 300)
         assert hello["frames"] == 1 and hello["views"][0] == "top"
         assert hello["options"]["look"] == [["shaded", "holodeck", "paper"], "shaded"]
@@ -123,15 +126,11 @@ def test_frames_go_over_the_comm_as_pngs_and_wait_for_a_view_to_show_them(pile_f
         frontend.next("hello")
         again, repeat = frontend.next("frame")
         assert again["number"] == frame["number"] and np.array_equal(repeat, image)
-    finally:
-        w.close()
 
 
 def test_python_and_the_view_talk_both_ways(pile_file, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    w = hr.show(pile_file, **SETTINGS)
-    try:
-        _, frontend = shown(w)
+    with shown(pile_file, **SETTINGS) as (w, _, frontend):
         _, first = frontend.converge(8)
         start = w.camera
 
@@ -190,16 +189,12 @@ def test_python_and_the_view_talk_both_ways(pile_file, tmp_path, monkeypatch):
         rendered.save(tmp_path / "again.png")
         again = np.asarray(Image.open(tmp_path / "again.png").convert("RGB"), float)
         assert np.abs(again - paper).mean() < 2  # (the camera re-derived from its numbers)
-    finally:
-        w.close()
     with pytest.raises(hr.InputError, match="the widget is closed"):
         w.camera = "top"
 
 
 def test_a_films_frames_step_by_the_slider_and_from_python(tmp_path):
-    w = hr.show(ROOT / "scenes" / "lj.dump", **{**SETTINGS, "spp": 2})
-    try:
-        hello, frontend = shown(w)
+    with shown(ROOT / "scenes" / "lj.dump", **{**SETTINGS, "spp": 2}) as (w, hello, frontend):
         assert hello["frames"] == 5 and hello["frame"] == 0 and w.frames == 5
         _, first = frontend.converge(2)
         frontend.say(op="frame", index=1)  # the slider, dragged: the last one counts
@@ -216,15 +211,11 @@ def test_a_films_frames_step_by_the_slider_and_from_python(tmp_path):
         frontend.say(op="frame", index="two")
         error, _ = frontend.next("error")
         assert error["message"].startswith("frame: must be a whole number in 0 .. 4")
-    finally:
-        w.close()
 
 
 def test_spheres_from_python_and_what_the_page_may_not_ask(pile, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    w = hr.show(pile, **SETTINGS)
-    try:
-        hello, frontend = shown(w)
+    with shown(pile, **SETTINGS) as (w, hello, frontend):
         assert hello["spheres"] == 300 and hello["source"] == "spheres"
         frontend.converge(8)
         # the view writes no file: the kernel's Python does (still, scene)
@@ -236,8 +227,6 @@ def test_spheres_from_python_and_what_the_page_may_not_ask(pile, tmp_path, monke
         assert "# source: spheres given in Python" in w.scene()
         with pytest.raises(hr.InputError, match=r"the spheres were given in Python"):
             w.scene("view.toml")
-    finally:
-        w.close()
     with pytest.raises(hr.InputError, match=r"missing\.scf: no such file"):
         hr.show(tmp_path / "missing.scf")
     with pytest.raises(hr.InputError, match=r"unknown setting 'colour'"):
@@ -250,29 +239,14 @@ def test_the_view_fits_480_by_360_unless_a_size_is_given(pile_file):
         {"width": 480, "height": 270}
     assert view_widget.display_size(hr.RenderSettings(width=96, height=72)) == \
         {"width": 96, "height": 72}
-    w = hr.show(pile_file, spp=1, height=40)  # a size given wins
-    try:
-        assert (w.settings["width"], w.settings["height"]) == (480, 40)
-    finally:
-        w.close()
+    with shown(pile_file, spp=1, height=40) as (w, hello, _):  # a size given wins
+        assert (w.settings["width"], w.settings["height"]) == (480, 40) == \
+            (hello["width"], hello["height"])
 
 
 # ----------------------------------------------------------------------------------------
 # For real: JupyterLab, a notebook in Chromium
 # ----------------------------------------------------------------------------------------
-
-@pytest.fixture
-def browser():
-    sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright is not installed")
-    if not Path(CHROMIUM).exists():
-        pytest.skip("Debian's chromium is not installed (.ci/run installs it)")
-    from test_view import CHROMIUM_ARGS
-    with sync_api.sync_playwright() as playwright:
-        launched = playwright.chromium.launch(executable_path=CHROMIUM, headless=True,
-                                              args=CHROMIUM_ARGS)
-        yield launched
-        launched.close()
-
 
 FRAME = "document.querySelector('.holorender-view img')"
 
@@ -307,7 +281,8 @@ def test_the_widget_in_jupyterlab_orbits_refines_and_writes_a_still(pile, tmp_pa
              'max_depth=4)\nw',
              'json.dump(w.camera, open("before.json", "w"))',
              'json.dump(w.camera, open("after.json", "w"))\n'
-             'result = w.still("still.png")\nprint("still", result.rgb.shape, result.spp)')
+             'result = w.still("still.png")\nprint("still", result.rgb.shape, result.spp)',
+             'json.dump(w.camera, open("top.json", "w"))')
     with running_lab(tmp_path) as (url, token):
         page, errors = open_notebook(browser, url, token, "view.ipynb")
         run_cell(page, 0)  # the widget: its first frame, then refined to 4 spp
@@ -343,4 +318,17 @@ def test_the_widget_in_jupyterlab_orbits_refines_and_writes_a_still(pile, tmp_pa
                                timeout=60_000)
         still = np.asarray(Image.open(tmp_path / "still.png").convert("RGB"), float)
         assert np.abs(still - dragged).mean() < 1  # the converged frame is the still
+
+        # a key on the clicked view turns it (the top view), not the notebook's cell
+        frames = int(page.evaluate(f"{FRAME}.dataset.frames"))
+        image.click()
+        page.keyboard.press("1")
+        page.wait_for_function(f"Number({FRAME}.dataset.frames) > {frames} && "
+                               f"{FRAME}.dataset.spp === '4'", timeout=60_000)
+        run_cell(page, 3)
+        wait_for(tmp_path / "top.json", page)
+        assert json.loads((tmp_path / "top.json").read_text())["elevation"] == \
+            pytest.approx(90)
+        assert page.evaluate("window.jupyterapp.shell.currentWidget.content.widgets.map("
+                             "(cell) => cell.model.type)") == ["code"] * 4
         assert errors == []
