@@ -471,7 +471,14 @@ def test_the_servers_own_page_and_a_client_without_origin_are_let_in(served):
                      origin=f"http://localhost:{port}") == 101
     assert handshake(socket_url(url)) == 101  # no Origin: not a browser; it has the token
     assert get_status(url.partition("?")[0] + "favicon.ico") == 204  # asks no token
+    # the page's script: the same for every launch, so it asks no token (but the Host check)
+    with urllib.request.urlopen(url.partition("?")[0] + "controls.js", timeout=30) as response:
+        assert response.headers["Content-Type"].startswith("text/javascript")
+        assert response.read().decode() == (Path(view_server.__file__).parent
+                                            / "controls.js").read_text()
     assert server.said == []
+    assert get_status(url.partition("?")[0] + "controls.js",
+                      {"Host": f"evil.example:{port}"}) == 403
 
 
 def test_a_scan_of_the_port_says_a_few_lines_not_hundreds(served):
@@ -848,14 +855,14 @@ def shown(page) -> np.ndarray:
     return luminance(Image.open(BytesIO(bytes(data))))
 
 
-def opened(browser, url):
-    """``(page, errors)``: ``url`` in a new 900x600 page, its first image converged, and the
-    list its script errors go to."""
+def opened(browser, url, spp=SETTINGS["spp"]):
+    """``(page, errors)``: ``url`` in a new 900x600 page, its first image converged (to
+    ``spp``), and the list its script errors go to."""
     page = browser.new_page(viewport={"width": 900, "height": 600})
     errors = []
     page.on("pageerror", lambda error: errors.append(str(error)))
     page.goto(url)
-    wait_converged(page)
+    wait_converged(page, spp)
     return page, errors
 
 
@@ -1038,6 +1045,30 @@ def test_the_page_turns_to_standard_views_by_key_and_focuses_on_shift_double_cli
     page.keyboard.press("3")  # the front view
     page.wait_for_function(
         "document.getElementById('camera').textContent.includes('elevation 0.0')")
+    assert errors == []
+
+
+@pytest.fixture(scope="module")
+def film_viewer():
+    return Viewer(load_scene(Path(__file__).resolve().parents[1] / "scenes" / "lj.dump",
+                             **{**SETTINGS, "spp": 2}), announce=lambda message: None)
+
+
+@pytest.mark.parametrize("served", ["film_viewer"], indirect=True)
+def test_the_page_steps_a_films_frames_with_its_slider(served, browser, tmp_path):
+    server, url = served
+    page, errors = opened(browser, url, spp=2)
+    assert page.inner_text("#film") == "frame 0 / 4"
+    first = shown(page)
+    page.locator("#film input").fill("3")  # the slider, moved
+    page.wait_for_function("document.getElementById('film').textContent === 'frame 3 / 4'")
+    page.wait_for_function("document.getElementById('status').dataset.spp === '1'")
+    wait_converged(page, 2)
+    assert server.viewer.frame == 3 and np.abs(shown(page) - first).mean() > 1
+    page.fill("#save-path", "film.toml")
+    page.click("#save")
+    page.wait_for_function("document.getElementById('job').textContent.startsWith('saved')")
+    assert "\n[atoms]\nframe = 3\n" in (tmp_path / "film.toml").read_text()
     assert errors == []
 
 
