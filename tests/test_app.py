@@ -189,4 +189,4 @@ def test_the_readme_examples_run(tmp_path, monkeypatch, capsys):
     written = {p.name for p in tmp_path.rglob("*") if p.is_file() and "scenes" not in p.parts
                and "golden" not in p.parts}
     assert {"palm.exr", "palm.png", "tetrahedron.scf", "cloud.png", "atoms.gif",
-            "palm-view.toml"} <= written
+            "palm-view.toml", "palm-widget.png", "palm-widget.toml"} <= written

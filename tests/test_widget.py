@@ -11,10 +11,13 @@ is missing).
 from __future__ import annotations
 
 import contextlib
+import gc
 import io
 import json
 import queue
 import re
+import time
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -224,13 +227,32 @@ def test_spheres_from_python_and_what_the_page_may_not_ask(pile, tmp_path, monke
             error, _ = frontend.next("error")
             assert error["message"].startswith(f"unknown op {op!r}")
         assert list(tmp_path.iterdir()) == []
-        assert "# source: spheres given in Python" in w.scene()
-        with pytest.raises(hr.InputError, match=r"the spheres were given in Python"):
+        assert "# source: the SphereSet given in Python, not a file" in w.scene()
+        with pytest.raises(hr.InputError, match=r"the source is the SphereSet given in Python"):
             w.scene("view.toml")
     with pytest.raises(hr.InputError, match=r"missing\.scf: no such file"):
         hr.show(tmp_path / "missing.scf")
     with pytest.raises(hr.InputError, match=r"unknown setting 'colour'"):
         hr.show(pile, colour=1)
+
+
+def test_closing_the_widget_frees_its_scene(pile_file):
+    with shown(pile_file, **SETTINGS) as (w, _, frontend):
+        frontend.converge(8)
+        viewer = weakref.ref(w._viewer)
+    for _ in range(100):  # (its loops stop on their thread)
+        gc.collect()
+        if viewer() is None:
+            break
+        time.sleep(0.05)
+    assert viewer() is None
+    for use in (lambda: w.camera, lambda: w.settings["spp"], lambda: w.still("x.png"),
+                lambda: w.scene()):
+        with pytest.raises(hr.InputError, match="the widget is closed"):
+            use()
+    frontend.say(op="orbit", azimuth=1, elevation=0)  # a view still open: nothing happens
+    with pytest.raises(queue.Empty):
+        frontend.next("frame", timeout=0.3)
 
 
 def test_the_view_fits_480_by_360_unless_a_size_is_given(pile_file):

@@ -304,6 +304,14 @@ class Viewer:
         """The spheres in the scene now (a film's: its frame's)."""
         return self.film.spheres if self.film is not None else self.spheres
 
+    @property
+    def in_memory(self) -> str | None:
+        """The type of the source where it is not a file (``SphereSet``), else None."""
+        if self.given_spheres is not None:
+            return "SphereSet"
+        source = self.scene.source
+        return None if isinstance(source, (str, os.PathLike)) else type(source).__name__
+
     def new_view(self) -> View:
         return View(self)
 
@@ -505,17 +513,17 @@ class Viewer:
         default the working folder), every render setting, the spherize, cloud or atom
         options that are not the defaults (a film's: the frame shown, and the radius and
         colormap range fixed for the film). ``name``: the file's, for its first line. A
-        source that is not a file (spheres given as they are) is left out, said in a
-        comment: save it to a file and name it there."""
+        source that is not a file (:attr:`in_memory`: spheres or atoms given in Python) is
+        left out, said in a comment: save it to a file and name it there."""
         if self.scene.index is not None:
             raise InputError(f"{self.scene.given}: one cloud of a batch file cannot be named "
                              "in a scene file")
         folder = Path(folder or ".").resolve()
         lines = [f"# saved by holorender view: holorender render {name}",
                  "# look_from and look_at place the camera; azimuth places the lights"]
-        if self.given_spheres is not None:
-            lines += ["# source: spheres given in Python; save them (hr.save_spheres) and "
-                      "name the file here", '# source = "spheres.ply"']
+        if self.in_memory:
+            lines += [f"# source: the {self.in_memory} given in Python, not a file; save it "
+                      "to one and name it here", '# source = "FILE"']
         else:
             lines.append(f"source = {_toml(_relative(self.scene.source, folder))}")
         lines += [f"{key} = {_toml(value)}" for key, value in
@@ -542,9 +550,10 @@ class Viewer:
         path = Path(path)
         if path.suffix.lower() != ".toml":
             raise InputError(f"{path}: a view is saved as a .toml scene file")
-        if self.given_spheres is not None:
-            raise InputError(f"{path}: the spheres were given in Python, not read from a "
-                             "file: save them (hr.save_spheres) to name them in a scene file")
+        if self.in_memory:
+            raise InputError(f"{path}: the source is the {self.in_memory} given in Python, "
+                             "not a file: save it to one (hr.save_spheres, for spheres) to "
+                             "name it in a scene file")
         text = self.scene_text(view, path.parent, path.name)
         with atomic_write(path, "w") as f:
             f.write(text)

@@ -29,6 +29,7 @@ Calls from Python wait for their request (a still: for its passes; the view show
 from __future__ import annotations
 
 import asyncio
+import atexit
 import functools
 import re
 import threading
@@ -107,8 +108,26 @@ class Host:
         self.loop = asyncio.new_event_loop()
         self.pool = ThreadPoolExecutor(1, thread_name_prefix="holorender-render")
         self.stopping = False
-        threading.Thread(target=self.loop.run_forever, name="holorender-widgets",
-                         daemon=True).start()
+        self.thread = threading.Thread(target=self.loop.run_forever, name="holorender-widgets",
+                                       daemon=True)
+        self.thread.start()
+        atexit.register(self.shutdown)
+
+    def shutdown(self) -> None:
+        """Stop every widget's loops, then the loop itself (the kernel is ending): a still
+        stops after its pass."""
+        self.stopping = True
+
+        async def cancelled():
+            tasks = [t for t in asyncio.all_tasks() if t is not asyncio.current_task()]
+            for task in tasks:
+                task.cancel()
+            await asyncio.gather(*tasks, return_exceptions=True)
+
+        if self.loop.is_running():
+            asyncio.run_coroutine_threadsafe(cancelled(), self.loop).result(10)
+            self.loop.call_soon_threadsafe(self.loop.stop)
+            self.thread.join(10)
 
     async def run(self, function, *args):
         """``function(*args)`` on the render thread."""
@@ -196,7 +215,7 @@ class Settings(MutableMapping):
         self._widget = widget
 
     def _values(self) -> dict:
-        return self._widget._viewer.values()
+        return self._widget._open().values()
 
     def __getitem__(self, key):
         return self._values()[key]
@@ -216,7 +235,7 @@ class Settings(MutableMapping):
     def update(self, values=(), **more) -> None:
         """Change these settings at once (one rebuild)."""
         values = {**dict(values), **more}
-        self._widget._apply(self._widget._viewer.update, **values)
+        self._widget._apply(self._widget._open().update, **values)
 
     def __repr__(self) -> str:
         return f"Settings({self._values()!r})"
@@ -244,16 +263,23 @@ class ViewWidget(anywidget.AnyWidget):
 
     def _received(self, widget, content, buffers) -> None:
         """A message from a view of the widget (on the kernel's thread): to the loop."""
-        asyncio.run_coroutine_threadsafe(self._session.receive(content), self._host.loop)
+        if self._session is not None:
+            asyncio.run_coroutine_threadsafe(self._session.receive(content), self._host.loop)
 
-    def _call(self, coroutine, timeout: float | None = CALL_TIMEOUT):
+    def _open(self) -> Viewer:
+        """The viewer; InputError once the widget is closed."""
         if self._viewer is None:
-            coroutine.close()
             raise InputError("the widget is closed")
-        return self._host.call(coroutine, timeout)
+        return self._viewer
+
+    def _call(self, name: str, *args, timeout: float | None = CALL_TIMEOUT, **values):
+        """The session's coroutine ``name(*args, **values)``, run on the loop: its result."""
+        if self._session is None:
+            raise InputError("the widget is closed")
+        return self._host.call(getattr(self._session, name)(*args, **values), timeout)
 
     def _apply(self, function, *args, **values):
-        return self._call(self._session.apply(functools.partial(function, *args, **values)))
+        return self._call("apply", functools.partial(function, *args, **values))
 
     # ---------------------------------------------------------------- the view
     @property
@@ -261,14 +287,14 @@ class ViewWidget(anywidget.AnyWidget):
         """The camera now, in the data's units and axes (``look_from``, ``look_at``,
         ``distance``, ``azimuth``, ``elevation``, ``fov``, ``projection``,
         ``view_height``, ``aperture``, ``focus``), after every move the view has sent."""
-        return self._call(self._session.camera())
+        return self._call("camera")
 
     @camera.setter
     def camera(self, camera) -> None:
         """Move the view: a dict of any of ``look_from``, ``look_at``, ``azimuth``,
         ``elevation``, ``distance``, ``view_height``, ``focus`` (another widget's
         ``camera`` too), or the name of a standard view (``"top"``, ``"iso"``...)."""
-        self._call(self._session.place(camera))
+        self._call("place", camera)
 
     @property
     def settings(self) -> Settings:
@@ -283,20 +309,20 @@ class ViewWidget(anywidget.AnyWidget):
     @property
     def frames(self) -> int:
         """How many frames the source has (1 unless it is a film)."""
-        return len(self._viewer.frames or [0])
+        return len(self._open().frames or [0])
 
     @property
     def frame(self) -> int:
         """The film's frame shown (0 for a source of one frame)."""
-        return self._viewer.frame
+        return self._open().frame
 
     @frame.setter
     def frame(self, index: int) -> None:
-        self._apply(self._viewer.show_frame, index)
+        self._apply(self._open().show_frame, index)
 
     def reset(self) -> None:
         """Back to the scene's own camera."""
-        self._call(self._session.place(None))
+        self._call("place", None)
 
     # ---------------------------------------------------------------- stills and scenes
     def still(self, path, spp: int | None = None, **settings):
@@ -306,25 +332,26 @@ class ViewWidget(anywidget.AnyWidget):
         built for the view; other render ``settings`` (``width=1920, height=1080``) build
         one for the still. The view shows its passes; an interrupt of the kernel stops it
         after the current pass."""
+        session = self._session
         try:
-            return self._call(self._session.render(path, spp, **settings), None)
+            return self._call("render", path, spp, timeout=None, **settings)
         except KeyboardInterrupt:
-            self._session.cancel_still = True
+            session.cancel_still = True
             raise
 
     def scene(self, path=None):
         """A scene file (TOML) that renders this view, as ``holorender view``'s *Save view*
         writes it: the source, every setting, the exact camera. Its text, or with ``path``
         (a ``.toml``) the file written, its path returned (the source relative to it)."""
-        viewer, view = self._viewer, self._session.view
+        viewer, view = self._open(), self._session.view
         if path is None:
-            return self._call(self._session.apply(viewer.scene_text, view))
-        return self._call(self._session.apply(viewer.save_view, view, path))
+            return self._apply(viewer.scene_text, view)
+        return self._apply(viewer.save_view, view, path)
 
     def close(self) -> None:
         """Close the widget (its views in the notebook go blank) and free its scene."""
         if self._viewer is not None:
-            self._host.call(self._session.stop())
-            super().close()
-            self._viewer = None
-            self._session.viewer = None
+            session, self._viewer, self._session = self._session, None, None
+            if self._host.loop.is_running():  # (not once the kernel is ending)
+                asyncio.run_coroutine_threadsafe(session.stop(), self._host.loop)
+        super().close()
