@@ -15,8 +15,8 @@ scene of ``bench_cycles.py``), the ``sun`` lighting, a floor, depth 4. A
 compiled, from an empty kernel cache: *setup*); then, timed, in this process:
 
 * **camera change -> first frame**: an orbit step and the quick frame that follows it (one
-  sample in a quarter of the pixels, shown 2x2), PNG encoding included, as the server sends
-  it; median of 20;
+  sample in a quarter of the pixels, an image half as wide and high that the page shows
+  2x2), PNG encoding included, as the server sends it; median of 20;
 * **dragging**: 30 orbit steps, each followed by its quick frame: frames per second (what
   the renderer allows: the ceiling of the loops below);
 * **camera change -> full frame**: the first full-resolution pass of one sample after a

@@ -126,9 +126,8 @@ def test_moving_frames_are_quarter_frames_and_compile_nothing(viewer):
         dr.set_flag(dr.JitFlag.KernelHistory, False)
     assert compiled == []
     assert all(f.moving and f.spp == 1 for f in frames) and still.spp == SETTINGS["spp"]
-    quick = np.asarray(frames[-1].image)
-    # a quarter of the pixels, each shown 2x2
-    np.testing.assert_array_equal(quick[0::2, 0::2], quick[1::2, 1::2])
+    # a quarter of the pixels: half the width and height (the page shows each 2x2)
+    assert frames[-1].image.size == (24, 18) and still.image.size == (48, 36)
     assert not np.array_equal(luminance(frames[0].image), luminance(frames[-1].image))
 
 

@@ -118,9 +118,11 @@ def test_frames_go_over_the_comm_as_pngs_and_wait_for_a_view_to_show_them(pile_f
         assert hello["options"]["look"] == [["shaded", "holodeck", "paper"], "shaded"]
         # before the view said it showed any, the widget sent a frame or two and waited
         first, image = frontend.next("frame")
-        assert w._session.sent <= session.AHEAD and image.shape == (36, 48, 3)
+        assert w._session.sent <= session.AHEAD
+        assert first["moving"] and image.shape == (18, 24, 3)  # quick: half as wide and high
         frame, image = frontend.converge(8)
         assert frame["cap"] == 8 and len(frame["camera"]["look_from"]) == 3
+        assert image.shape == (36, 48, 3)
         assert image.std() > 10  # the pile, lit, on its floor
         with pytest.raises(queue.Empty):  # converged: nothing more is rendered or sent
             frontend.next("frame", timeout=0.5)

@@ -104,6 +104,8 @@ export function attach(ui, send) {
     if (message.type === "frame") { meta = message; showCamera(message.camera); }
     else if (message.type === "hello") {
       info = message;
+      frame.width = message.width;  // the image's size, whatever the frame's (a quick
+      frame.height = message.height;  // frame is half as wide and high, stretched 2x2)
       showPickers(message.options);
       showViews(message.views);
       showFilm(message.frames, message.frame);
@@ -127,6 +129,7 @@ export function attach(ui, send) {
     const done = () => {
       if (shownUrl && shownUrl !== url) URL.revokeObjectURL(shownUrl);
       shownUrl = url;
+      frame.style.imageRendering = shownMeta && shownMeta.moving ? "pixelated" : "";
       if (shownMeta && shownMeta.number) send({op: "shown", frame: shownMeta.number});
     };
     frame.onload = done;

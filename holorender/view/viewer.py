@@ -8,7 +8,8 @@ of a view:
 
 * while the camera moves, one sample in every other pixel of every other row -- a quarter
   of the work, the same kernels as a still (a camera move poses the built scene, as a
-  turntable does, and compiles nothing);
+  turntable does, and compiles nothing) -- an image of half the width and height, which
+  the page stretches 2x2 (a quarter of the PNG to encode and send);
 * once it stops, passes over every pixel (1, 1, 2, 4, ... samples, at most
   :data:`PATHS_PER_PASS` paths) until ``spp``: the very samples a still of the same
   settings takes (:mod:`holorender.renderer.sampler`), so the
@@ -78,7 +79,8 @@ MIN_DISTANCE = 1e-3  # of the framed radius: zooming in stops short of the targe
 class Frame:
     """A frame of a view: ``image`` (PIL, 8-bit, RGBA over a transparent background),
     ``spp`` (samples per pixel in it; 1 while moving), ``cap`` (the samples it refines
-    to), ``moving`` (a quarter-resolution frame of a moving camera), ``seconds`` (its
+    to), ``moving`` (a moving camera's quick frame: half the width and height, to be shown
+    stretched 2x2), ``seconds`` (its
     render time)."""
     image: object
     spp: int
@@ -428,7 +430,6 @@ class Viewer:
         if moving:
             sums = self.renderer.trace(Pass(0, 0, 1, self.settings.seed, self.quarter))
             image = self._image(sums, self.quarter_shape)
-            image = image.resize((self.width, self.height), resample=0)  # nearest
             return Frame(image, 1, self.settings.spp, True, time.perf_counter() - start)
         count = max(1, min(view.done, self.settings.spp - view.done,  # 1, 1, 2, 4, ...
                            PATHS_PER_PASS // len(self.pixels)))
