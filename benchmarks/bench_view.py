@@ -37,7 +37,12 @@ Then the widget's **first frame**: ``hr.show`` of a LAMMPS dump of 100k atoms (t
 ``bench_science.py``) in a process that has shown it once already (imports done, kernels
 compiled: "after the kernel has rendered once"), from the call to the first frame sent to
 the view that said hello when the call returned; the call's own part (the file read, the
-spheres, the scene built) beside it.
+spheres, the scene built) beside it. And **in a real notebook** (unless ``--no-notebook``;
+where JupyterLab, Playwright and Chromium are installed): JupyterLab started headless on
+loopback, a notebook in Chromium whose first cell shows the dump once; from running the
+second cell (the same ``hr.show``) to its first frame on the page, and quick frames a second
+on the page while the mouse drags it -- the whole way, ZeroMQ, Jupyter's WebSocket and the
+browser's PNG decoding included.
 
 Targets (printed, not asserted): camera change -> first frame <= 0.2 s at 100k, 320x240;
 quick frames while dragging >= 10/s through both loops at 100k, 480x360; the widget's first
@@ -243,15 +248,19 @@ def widget_drag(scene, seconds: float) -> float:
         widget.close()
 
 
+def atoms_dump(folder: Path) -> Path:
+    """bench_science's LAMMPS dump of :data:`ATOMS` atoms, made in ``folder``."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from bench_science import make_dump
+    return make_dump(folder / f"atoms_{ATOMS}.dump", ATOMS)
+
+
 def widget_first_frame(folder: Path, width: int, height: int) -> tuple[float, float]:
     """``(call, first frame)`` seconds of ``hr.show`` of a 100k-atom dump, shown once
     before in this process."""
     import holorender as hr
 
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    from bench_science import make_dump
-
-    dump = make_dump(folder / f"atoms_{ATOMS}.dump", ATOMS)
+    dump = atoms_dump(folder)
     times = []
     for _ in range(2):  # the first: "the kernel has rendered once"
         start = time.perf_counter()
@@ -263,6 +272,64 @@ def widget_first_frame(folder: Path, width: int, height: int) -> tuple[float, fl
     return times[-1]
 
 
+def in_notebook(folder: Path, width: int, height: int, seconds: float) -> dict | None:
+    """In a real notebook (JupyterLab headless on loopback, Chromium through Playwright, as
+    ``tests/test_widget.py`` drives it): seconds from running a cell of ``hr.show`` of the
+    100k-atom dump (a cell before it showed it once) to its first frame on the page, and
+    quick frames a second on the page while the mouse drags it (a step every 1/60 s).
+    None where JupyterLab, Playwright or Chromium is missing."""
+    import shutil
+
+    try:
+        import jupyterlab  # noqa: F401
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        return None
+    chromium = shutil.which("chromium") or "/usr/bin/chromium"
+    if not Path(chromium).exists():
+        return None
+    sys.path.insert(0, str(ROOT / "tests"))
+    from jupyter_lab import notebook, open_notebook, run_cell, running_lab
+
+    root = folder / "notebook"
+    root.mkdir()
+    shutil.copy(atoms_dump(folder), root / "atoms.dump")
+    show = f'hr.show("atoms.dump", width={width}, height={height})'
+    # (the first converges at once: the second's frames do not wait for its passes)
+    notebook(root / "bench.ipynb", f"import holorender as hr\nfirst = {show[:-1]}, spp=1)\nfirst",
+             f"w = {show}\nw")
+    frame = "document.querySelectorAll('.holorender-view img')[{}]"
+    with running_lab(root) as (url, token), sync_playwright() as playwright:
+        browser = playwright.chromium.launch(executable_path=chromium, headless=True,
+                                             args=["--no-sandbox", "--disable-gpu"])
+        page, _ = open_notebook(browser, url, token, "bench.ipynb")
+        run_cell(page, 0)  # the kernel renders once
+        page.wait_for_function(f"{frame.format(0)} && {frame.format(0)}.dataset.frames > 0",
+                               timeout=300_000, polling="raf")
+        page.wait_for_timeout(2000)
+        start = time.perf_counter()
+        run_cell(page, 1)
+        page.wait_for_function(f"{frame.format(1)} && {frame.format(1)}.dataset.frames > 0",
+                               timeout=300_000, polling="raf")
+        first = time.perf_counter() - start
+        image = page.locator(".holorender-view img").nth(1)
+        image.scroll_into_view_if_needed()
+        box = image.bounding_box()
+        page.wait_for_timeout(3000)  # refined a while
+        page.mouse.move(box["x"] + 10, box["y"] + box["height"] / 2)
+        page.mouse.down()
+        count = f"Number({frame.format(1)}.dataset.frames)"
+        before, stop, x = page.evaluate(count), time.perf_counter() + seconds, 10
+        while time.perf_counter() < stop:
+            x = 10 + (x + 3) % (box["width"] - 20)
+            page.mouse.move(box["x"] + x, box["y"] + box["height"] / 2)
+            page.wait_for_timeout(1000 * STEP_S)
+        frames = page.evaluate(count) - before
+        page.mouse.up()
+        browser.close()
+    return {"first": first, "fps": frames / seconds}
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[100_000, 1_000_000])
@@ -270,12 +337,16 @@ def main(argv=None) -> int:
     parser.add_argument("--height", type=int, default=360)
     parser.add_argument("--spp", type=int, default=64)
     parser.add_argument("--drag", type=float, default=4.0, help="seconds of each drag")
+    parser.add_argument("--no-notebook", dest="notebook", action="store_false",
+                        help="leave out the measures in a real JupyterLab")
     args = parser.parse_args(argv)
     os.environ["HOME"] = tempfile.mkdtemp(prefix="bench_view_home_")  # an empty kernel cache
     sys.path.insert(0, str(ROOT))
     with tempfile.TemporaryDirectory(prefix="bench_view_") as folder:
         rows = [measure(n, args, Path(folder)) for n in args.sizes]
         call, shown = widget_first_frame(Path(folder), args.width, args.height)
+        notebook = in_notebook(Path(folder), args.width, args.height, args.drag) \
+            if args.notebook else None
     print(f"\nholorender view: {args.width}x{args.height}, sun, depth 4, seconds (medians)")
     print(f"{'N':>9} | {'setup':>6} {'change->frame':>13} {'drag fps':>8} "
           f"{'change->full':>12} | {'still pass (1 spp)':>18} {'compiled':>8}")
@@ -291,6 +362,11 @@ def main(argv=None) -> int:
               f"{r['before']:27.1f}")
     print(f"\nhr.show of {ATOMS:,} atoms (a LAMMPS dump), shown once before: the call "
           f"{call:.2f} s, the first frame {shown:.2f} s after the call began")
+    if notebook is not None:
+        print(f"in JupyterLab (Chromium): the first frame on the page {notebook['first']:.2f} "
+              f"s after the cell ran; dragging, {notebook['fps']:.1f} frames/s on the page")
+    elif args.notebook:
+        print("in JupyterLab: not measured (JupyterLab, Playwright or Chromium is missing)")
     for r in rows:
         if r["n"] == 100_000 and (args.width, args.height) == (320, 240):
             verdict = "PASS" if r["first"] <= TARGET_FIRST_FRAME_S else "MISS"
@@ -301,9 +377,10 @@ def main(argv=None) -> int:
                 verdict = "PASS" if r[loop] >= TARGET_DRAG_FPS else "MISS"
                 print(f"  [{verdict}] quick frames through the {loop} while dragging >= "
                       f"{TARGET_DRAG_FPS:g}/s at 100k, 480x360: {r[loop]:.1f}/s")
-    verdict = "PASS" if shown <= TARGET_WIDGET_FIRST_S else "MISS"
+    first = notebook["first"] if notebook is not None else shown
+    verdict = "PASS" if first <= TARGET_WIDGET_FIRST_S else "MISS"
     print(f"  [{verdict}] the widget's first frame <= {TARGET_WIDGET_FIRST_S:g} s at "
-          f"{ATOMS // 1000}k atoms: {shown:.2f} s")
+          f"{ATOMS // 1000}k atoms{' in JupyterLab' if notebook else ''}: {first:.2f} s")
     return 0
 
 
