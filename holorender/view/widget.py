@@ -20,6 +20,7 @@ Python and the view talk both ways::
     w.still("palm.png", spp=256)             # this view as a still, into a file
     print(w.scene())                         # a scene file that renders it
     w.frame = 10                             # a film's frame (a slider in the view too)
+    w.reset()                                # the scene's own camera again
 
 The renders of every widget of the kernel run on one thread, in turn, driven by an event
 loop of their own on another (:class:`Host`), so the kernel stays free for the cells.
@@ -30,11 +31,12 @@ from __future__ import annotations
 
 import asyncio
 import atexit
+import concurrent.futures
+import contextlib
 import functools
 import re
 import threading
 from collections.abc import MutableMapping
-from concurrent.futures import ThreadPoolExecutor
 from importlib.resources import files
 
 import anywidget
@@ -43,6 +45,8 @@ from ..app.scene import Scene, load_scene
 from ..core.config import RenderSettings
 from ..core.spheres import SphereSet
 from ..errors import InputError
+from ..sources.objects import SpherizeOptions
+from ..sources.pointcloud import CloudOptions
 from .session import OPS, Session
 from .viewer import Viewer
 
@@ -85,19 +89,13 @@ def show(source, settings: RenderSettings | None = None, *, announce=None,
         if settings is None:
             settings = RenderSettings().replace(**display_size(RenderSettings()))
         spheres = source
-        scene = Scene(None, settings.replace(**options), *_plain_options(), given="spheres")
+        scene = Scene(None, settings.replace(**options), SpherizeOptions(), CloudOptions(),
+                      given="spheres")
     elif isinstance(source, Scene):
         scene = source.replace(**options) if options else source
     else:
         scene = load_scene(source, options, profile=display_size)
     return ViewWidget(Viewer(scene, announce, spheres=spheres))
-
-
-def _plain_options():
-    """The spherize and cloud options of a SphereSet's scene: the defaults."""
-    from ..sources.objects import SpherizeOptions
-    from ..sources.pointcloud import CloudOptions
-    return SpherizeOptions(), CloudOptions()
 
 
 class Host:
@@ -106,7 +104,8 @@ class Host:
 
     def __init__(self):
         self.loop = asyncio.new_event_loop()
-        self.pool = ThreadPoolExecutor(1, thread_name_prefix="holorender-render")
+        self.pool = concurrent.futures.ThreadPoolExecutor(
+            1, thread_name_prefix="holorender-render")
         self.stopping = False
         self.thread = threading.Thread(target=self.loop.run_forever, name="holorender-widgets",
                                        daemon=True)
@@ -125,7 +124,8 @@ class Host:
             await asyncio.gather(*tasks, return_exceptions=True)
 
         if self.loop.is_running():
-            asyncio.run_coroutine_threadsafe(cancelled(), self.loop).result(10)
+            with contextlib.suppress(concurrent.futures.TimeoutError):
+                asyncio.run_coroutine_threadsafe(cancelled(), self.loop).result(10)
             self.loop.call_soon_threadsafe(self.loop.stop)
             self.thread.join(10)
 
