@@ -31,7 +31,9 @@ compiled, from an empty kernel cache: *setup*); then, timed, in this process:
   played in this process, as ``tests/test_widget.py`` does; the notebook's own way to the
   browser, ZeroMQ and Jupyter's WebSocket, is not in it). Beside them, in the same run,
   the server's loop as it was before issue 33: after each quick frame it slept a fixed
-  ``moving_for`` (0.15 s) before looking at the camera again.
+  ``moving_for`` (0.15 s) before looking at the camera again, unless a camera message had
+  come in while it rendered; and for each loop, the share of the drag the renderer spent
+  on its frames (near 100 %: the loop does not keep it waiting).
 
 Then the widget's **first frame**: ``hr.show`` of a LAMMPS dump of 100k atoms (that of
 ``bench_science.py``) in a process that has shown it once already (imports done, kernels
@@ -144,9 +146,11 @@ def measure(n: int, args, folder: Path) -> dict:
             "compiled": compiled, **loops}
 
 
-def server_drag(viewer, seconds: float, fixed_sleep: bool = False) -> float:
-    """Quick frames a second that a page dragging for ``seconds`` gets from ``holorender
-    view``'s server on loopback (``fixed_sleep``: its loop as before issue 33)."""
+def server_drag(viewer, seconds: float, fixed_sleep: bool = False) -> tuple[float, float]:
+    """``(frames a second, busy)``: the quick frames a page dragging for ``seconds`` gets
+    from ``holorender view``'s server on loopback (``fixed_sleep``: its loop as before
+    issue 33), and the share of the time the renderer spent on them (the frames' own
+    ``seconds``: 1 where the loop keeps it busy, whatever else runs on the machine)."""
     import aiohttp
 
     from holorender.view import server as view_server
@@ -171,7 +175,7 @@ def server_drag(viewer, seconds: float, fixed_sleep: bool = False) -> float:
         async with aiohttp.ClientSession() as session:
             async with session.ws_connect(url.replace("http", "ws").replace("/?", "/ws?"),
                                           max_msg_size=0) as ws:
-                frames, meta, stop = [], None, None
+                frames, busy, meta, stop = [], 0.0, None, None
 
                 async def drag():
                     nonlocal stop
@@ -189,9 +193,10 @@ def server_drag(viewer, seconds: float, fixed_sleep: bool = False) -> float:
                     await ws.send_str(json.dumps({"op": "shown", "frame": meta["number"]}))
                     if stop is not None and time.perf_counter() < stop and meta["moving"]:
                         frames.append(time.perf_counter())
+                        busy += meta["seconds"]
                     if dragging.done():
                         break
-                return len(frames) / seconds
+                return len(frames) / seconds, busy / seconds
 
     try:
         return asyncio.run(page())
@@ -222,8 +227,9 @@ class Frontend:
         return at
 
 
-def widget_drag(scene, seconds: float) -> float:
-    """Quick frames a second that a view dragging for ``seconds`` gets from ``hr.show``."""
+def widget_drag(scene, seconds: float) -> tuple[float, float]:
+    """``(frames a second, busy)`` (see :func:`server_drag`) of a view dragging ``hr.show``'s
+    widget for ``seconds``."""
     from holorender.view.widget import ViewWidget
     from holorender.view.viewer import Viewer
 
@@ -232,7 +238,7 @@ def widget_drag(scene, seconds: float) -> float:
     try:
         view.first()
         stop = time.perf_counter() + seconds
-        count = 0
+        count, busy = 0, 0.0
         while time.perf_counter() < stop:
             view.say(op="orbit", azimuth=0.5, elevation=0)
             deadline = time.perf_counter() + STEP_S
@@ -242,8 +248,9 @@ def widget_drag(scene, seconds: float) -> float:
                 except queue.Empty:
                     break
                 view.say(op="shown", frame=frame["number"])
-                count += frame["moving"] and at < stop
-        return count / seconds
+                if frame["moving"] and at < stop:
+                    count, busy = count + 1, busy + frame["seconds"]
+        return count / seconds, busy / seconds
     finally:
         widget.close()
 
@@ -355,11 +362,13 @@ def main(argv=None) -> int:
               f"{r['full']:12.3f} | {r['pass']:18.3f} {r['compiled']:8d}")
     print(f"\nquick frames a second while dragging (camera steps at {1 / STEP_S:.0f}/s), "
           f"{args.width}x{args.height}")
-    print(f"{'N':>9} | {'renderer':>8} {'server':>7} {'widget':>7} | "
+    print("(and the share of the drag the renderer spent on them: 100 % where the loop keeps "
+          "it busy)")
+    print(f"{'N':>9} | {'renderer':>8} {'server':>12} {'widget':>12} | "
           f"{'server before (fixed sleep)':>27}")
     for r in rows:
-        print(f"{r['n']:>9,} | {r['fps']:8.1f} {r['server']:7.1f} {r['widget']:7.1f} | "
-              f"{r['before']:27.1f}")
+        cells = [f"{r[k][0]:5.1f} ({r[k][1]:4.0%})" for k in ("server", "widget", "before")]
+        print(f"{r['n']:>9,} | {r['fps']:8.1f} {cells[0]:>12} {cells[1]:>12} | {cells[2]:>27}")
     print(f"\nhr.show of {ATOMS:,} atoms (a LAMMPS dump), shown once before: the call "
           f"{call:.2f} s, the first frame {shown:.2f} s after the call began")
     if notebook is not None:
@@ -374,9 +383,9 @@ def main(argv=None) -> int:
                   f"100k, 320x240: {r['first']:.3f} s")
         if r["n"] == 100_000 and (args.width, args.height) == (480, 360):
             for loop in ("server", "widget"):
-                verdict = "PASS" if r[loop] >= TARGET_DRAG_FPS else "MISS"
+                verdict = "PASS" if r[loop][0] >= TARGET_DRAG_FPS else "MISS"
                 print(f"  [{verdict}] quick frames through the {loop} while dragging >= "
-                      f"{TARGET_DRAG_FPS:g}/s at 100k, 480x360: {r[loop]:.1f}/s")
+                      f"{TARGET_DRAG_FPS:g}/s at 100k, 480x360: {r[loop][0]:.1f}/s")
     first = notebook["first"] if notebook is not None else shown
     verdict = "PASS" if first <= TARGET_WIDGET_FIRST_S else "MISS"
     print(f"  [{verdict}] the widget's first frame <= {TARGET_WIDGET_FIRST_S:g} s at "
