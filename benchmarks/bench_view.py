@@ -276,6 +276,7 @@ def widget_first_frame(folder: Path, width: int, height: int) -> tuple[float, fl
         view = Frontend(widget)
         times.append((called - start, view.first() - start))
         widget.close()
+        time.sleep(1)  # its pass in hand done: the next call has the render thread to itself
     return times[-1]
 
 
