@@ -218,6 +218,26 @@ def test_a_films_frames_step_by_the_slider_and_from_python(tmp_path):
         assert error["message"].startswith("frame: must be a whole number in 0 .. 4")
 
 
+def test_atom_options_make_the_spheres_again_and_keep_the_camera():
+    crystal = ROOT / "scenes" / "cristobalite.cif"
+    sticks_alone = len(hr.load_scene(crystal, atom_style="ball-and-stick", hide=["O"])
+                       .spheres(lambda message: None))
+    with shown(crystal, **{**SETTINGS, "spp": 2}) as (w, hello, frontend):
+        assert hello["spheres"] == 904 and w.settings["atom_style"] == "spacefill"
+        _, first = frontend.converge(2)
+        w.camera = {"azimuth": 10.0}
+        camera = w.camera
+        w.settings.update(atom_style="ball-and-stick", hide=["O"])
+        frontend.say(op="hello")
+        assert frontend.next("hello")[0]["spheres"] == sticks_alone  # made again, as render
+        assert sticks_alone != 904
+        frame, sticks = frontend.converge(2)
+        assert np.abs(sticks.astype(float) - first).mean() > 2
+        for key in ("look_from", "look_at", "azimuth"):  # the camera stays where it was
+            assert frame["camera"][key] == pytest.approx(camera[key]), key
+        assert 'atom_style = "ball-and-stick"' in w.scene() and 'hide = ["O"]' in w.scene()
+
+
 def test_spheres_from_python_and_what_the_page_may_not_ask(pile, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     with shown(pile, **SETTINGS) as (w, hello, frontend):
