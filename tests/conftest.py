@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from holorender.core.spheres import SphereSet
+from holorender.formats import save_spheres
 
 # Debian's Chromium, driven by Playwright, for the viewer's page and the notebook widget
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
@@ -54,6 +55,14 @@ def sphere_pile(n: int = 300, seed: int = 7) -> SphereSet:
 def pile() -> SphereSet:
     """300 overlapping spheres, 4 sizes (r 0.08 .. 0.32), 5 colors, resting on y = 0."""
     return sphere_pile()
+
+
+@pytest.fixture(scope="session")
+def pile_file(tmp_path_factory, pile):
+    """The pile as a sphere file (``.scf``), for the viewer and the widget."""
+    path = tmp_path_factory.mktemp("pile") / "pile.scf"
+    save_spheres(path, pile)
+    return path
 
 
 @pytest.fixture(scope="session")

@@ -38,20 +38,12 @@ from PIL import Image
 from holorender.app.scene import load_scene
 from holorender.cli import main
 from holorender.errors import InputError
-from holorender.formats import save_spheres
 from holorender.renderer.film import read_exr
 from holorender.view import server as view_server
 from holorender.view.server import ViewServer, listen
 from holorender.view.viewer import Viewer
 
 SETTINGS = dict(width=48, height=36, spp=8, lighting="studio", max_depth=4)
-
-
-@pytest.fixture(scope="module")
-def pile_file(tmp_path_factory, pile):
-    path = tmp_path_factory.mktemp("view") / "pile.scf"
-    save_spheres(path, pile)
-    return path
 
 
 @pytest.fixture(scope="module")

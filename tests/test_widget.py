@@ -33,13 +33,6 @@ VIEW = ROOT / "holorender" / "view"
 SETTINGS = dict(width=48, height=36, spp=8, lighting="studio", max_depth=4)
 
 
-@pytest.fixture(scope="module")
-def pile_file(tmp_path_factory, pile):
-    path = tmp_path_factory.mktemp("widget") / "pile.scf"
-    save_spheres(path, pile)
-    return path
-
-
 class Frontend:
     """A view of ``widget`` in the notebook, played in this process: what the widget sends
     it (``next``), and what it sends the widget (``say``), as the notebook hands it over."""
