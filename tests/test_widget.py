@@ -213,22 +213,44 @@ def test_a_films_frames_step_by_the_slider_and_from_python(tmp_path):
 
 def test_atom_options_make_the_spheres_again_and_keep_the_camera():
     crystal = ROOT / "scenes" / "cristobalite.cif"
-    sticks_alone = len(hr.load_scene(crystal, atom_style="ball-and-stick", hide=["O"])
-                       .spheres(lambda message: None))
+
+    def count(**options):
+        return len(hr.load_scene(crystal, **options).spheres(lambda message: None))
+
     with shown(crystal, **{**SETTINGS, "spp": 2}) as (w, hello, frontend):
-        assert hello["spheres"] == 904 and w.settings["atom_style"] == "spacefill"
+        assert hello["spheres"] == count()  # its field's picture: ball-and-stick
         _, first = frontend.converge(2)
         w.camera = {"azimuth": 10.0}
         camera = w.camera
-        w.settings.update(atom_style="ball-and-stick", hide=["O"])
+        w.settings.update(atom_style="spacefill", hide=["O"])
         frontend.say(op="hello")
-        assert frontend.next("hello")[0]["spheres"] == sticks_alone  # made again, as render
-        assert sticks_alone != 904
-        frame, sticks = frontend.converge(2)
-        assert np.abs(sticks.astype(float) - first).mean() > 2
+        spheres = frontend.next("hello")[0]["spheres"]  # made again, as render makes them
+        assert spheres == count(atom_style="spacefill", hide=["O"]) != hello["spheres"]
+        frame, silicon = frontend.converge(2)
+        assert np.abs(silicon.astype(float) - first).mean() > 2
         for key in ("look_from", "look_at", "azimuth"):  # the camera stays where it was
             assert frame["camera"][key] == pytest.approx(camera[key]), key
-        assert 'atom_style = "ball-and-stick"' in w.scene() and 'hide = ["O"]' in w.scene()
+        assert 'atom_style = "spacefill"' in w.scene() and 'hide = ["O"]' in w.scene()
+
+
+def test_atoms_held_in_memory_show_as_a_file_would_and_a_list_of_them_is_a_film(tmp_path):
+    ase_build = pytest.importorskip("ase.build")
+    molecule = ase_build.molecule("C60")
+    moved = [molecule.copy() for _ in range(3)]
+    for step, atoms in enumerate(moved):
+        atoms.positions += [0.5 * step, 0, 0]
+    with shown(moved, **{**SETTINGS, "spp": 2}) as (w, hello, frontend):
+        assert (hello["frames"], hello["spheres"]) == (3, 60)
+        _, first = frontend.converge(2)
+        frontend.say(op="frame", index=2)
+        frame, last = frontend.converge(2)
+        assert frame["frame"] == 2 and np.abs(last.astype(float) - first).mean() > 1
+        saved = w.scene(tmp_path / "c60.toml")  # the spheres shown, frame 2, beside the file
+        assert 'source = "c60.ply"' in saved.read_text()
+        spheres = hr.load_scene(saved).spheres()
+        assert len(spheres) == 60
+        assert spheres.centers[:, 0].mean() == pytest.approx(molecule.positions[:, 0].mean()
+                                                             + 1.0, abs=1e-4)
 
 
 def test_spheres_from_python_and_what_the_page_may_not_ask(pile, tmp_path, monkeypatch):
@@ -242,9 +264,10 @@ def test_spheres_from_python_and_what_the_page_may_not_ask(pile, tmp_path, monke
             error, _ = frontend.next("error")
             assert error["message"].startswith(f"unknown op {op!r}")
         assert list(tmp_path.iterdir()) == []
-        assert "# source: the SphereSet given in Python, not a file" in w.scene()
-        with pytest.raises(hr.InputError, match=r"the source is the SphereSet given in Python"):
-            w.scene("view.toml")
+        assert "# the source, a SphereSet, was held in memory" in w.scene()
+        saved = w.scene("view.toml")  # and view.ply beside it: the spheres, its source
+        assert 'source = "view.ply"' in saved.read_text()
+        assert len(hr.load_scene(saved).spheres()) == len(pile)
     with pytest.raises(hr.InputError, match=r"missing\.scf: no such file"):
         hr.show(tmp_path / "missing.scf")
     with pytest.raises(hr.InputError, match=r"unknown setting 'colour'"):

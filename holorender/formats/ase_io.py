@@ -35,7 +35,9 @@ import numpy as np
 
 from ..errors import InputError
 from ..sources.atoms import AtomFrames, Atoms
-from .atom_common import check_positions, head, library_error, normal_case
+from ..sources.atoms.elements import element_symbols
+from ..sources.atoms.frames import kind_of
+from .atom_common import check_positions, head, library_error, scalars
 from .base import read_bytes, read_error
 
 _SYMBOL = re.compile(rb"^[A-Za-z][a-z]?$")
@@ -96,6 +98,10 @@ def read_xyz_atoms(path) -> AtomFrames:
                 raise InputError(f"{name}: frame {len(frames) - 1} (line {line_count}): "
                                  f"expected {want} columns, got {got} (the file is "
                                  "truncated?)")
+    # what the file holds, by its first frame's count and comment lines (not parsed twice)
+    first = frames[0][0]
+    kind = kind_of(int(data[starts[first]:ends[first]]),
+                   _periodic(data[starts[first + 1]:ends[first + 1]]), frames=len(frames))
     del data  # frames are read again from the file, by their byte range
 
     def frame(i: int) -> Atoms:
@@ -117,7 +123,19 @@ def read_xyz_atoms(path) -> AtomFrames:
             raise library_error(name, where, e) from None
         return from_ase(atoms, f"{name}[{i}]", name, where)
 
-    return AtomFrames(len(frames), frame, name)
+    return AtomFrames(len(frames), frame, name, kind=kind)
+
+
+def _periodic(comment: bytes) -> bool:
+    """Whether a frame's comment line gives a periodic cell: a ``Lattice`` and a ``pbc``
+    with an axis ``T`` (ASE's default with a ``Lattice``: all three)."""
+    try:
+        from ase.io.extxyz import key_val_str_to_dict
+
+        info = key_val_str_to_dict(comment.decode("utf-8", errors="replace").strip())
+    except Exception:  # noqa: BLE001 -- a bad comment line is reported when its frame is read
+        return False
+    return "Lattice" in info and bool(np.any(info.get("pbc", True)))
 
 
 def _columns(comment: bytes) -> int:
@@ -164,12 +182,16 @@ def _read_all(path, fmt: str) -> AtomFrames:
     many = len(blocks) > 1
     return AtomFrames.of([from_ase(a, f"{name}[{i}]" if many else name, name,
                                    f"frame {i}" if many else "atoms")
-                          for i, a in enumerate(blocks)], name)
+                          for i, a in enumerate(blocks)], name, kind="crystal")
 
 
 def from_ase(atoms, source: str, name: str, where: str) -> Atoms:
-    """The :class:`Atoms` of an ``ase.Atoms``: symbols, positions (Å), cell (rows a, b, c;
-    None where ASE has none), pbc, and every other per-atom array ASE read."""
+    """The :class:`Atoms` of an ``ase.Atoms``: its elements (by atomic number), positions
+    (Å), cell (rows a, b, c; None where ASE has none), pbc, every other per-atom array
+    (``arrays``, and a calculator's per-atom results: an extended XYZ's forces) as a
+    property or, of words, a label, and the numbers and words of its ``info`` and its
+    calculator's results of one value (the ``energy`` ASE takes from an extended XYZ's
+    comment line) as ``attributes``."""
     positions = np.asarray(atoms.get_positions(), dtype=np.float64)
     check_positions(name, where, positions)
     cell = np.asarray(atoms.cell.array, dtype=np.float64)
@@ -190,7 +212,25 @@ def from_ase(atoms, source: str, name: str, where: str) -> Atoms:
             parts = "xyz" if values.shape[1] == 3 else [str(k) for k in range(values.shape[1])]
             for k, part in enumerate(parts):
                 properties[f"{key}_{part}"] = values[:, k].astype(np.float64)
-    return Atoms(positions, normal_case(atoms.get_chemical_symbols()),
+    return Atoms(positions, element_symbols(atoms.numbers),
                  properties=properties, labels=labels,
                  cell=cell if np.any(cell) else None, pbc=np.asarray(atoms.pbc, bool),
-                 source=source)
+                 source=source, attributes=scalars(
+                     {**(atoms.calc.results if atoms.calc is not None else {}), **atoms.info}))
+
+
+def ase_frames(frames, name: str) -> AtomFrames:
+    """The frames of ``ase.Atoms`` held in memory: a sequence of them (a list, an
+    ``ase.io.Trajectory``, each of its frames read when asked for), named ``name`` in
+    messages (``ase.Atoms (64 atoms)``)."""
+    many = len(frames) > 1
+
+    def frame(i: int) -> Atoms:
+        where = f"frame {i}" if many else "atoms"
+        try:
+            atoms = frames[i]
+        except Exception as e:  # noqa: BLE001 -- a trajectory's file cut short, one line
+            raise library_error(name, where, e) from None
+        return from_ase(atoms, f"{name}[{i}]" if many else name, name, where)
+
+    return AtomFrames(len(frames), frame, name)

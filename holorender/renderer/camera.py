@@ -14,10 +14,12 @@ for its rays, its lens samples drawn from the pixel's pattern (see
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 FRAME_MARGIN = 1.08  # the bounding sphere fills the view's smaller side with a little air
+BOX_MARGIN = 1.02    # a bounding box's corners touch the view: less air (OVITO's zoom all has none)
 # An orthographic camera's plane, by default this many bounding radii from the center: just
 # outside the framed sphere, so what stands in front of a perspective camera's view (the
 # studio key light at 4 radii) stays out of the orthographic one, which sees everything in
@@ -30,6 +32,44 @@ ORTHOGRAPHIC_DISTANCE = 1.5
 STANDARD_DIRECTIONS = {"top": (0, 1, 0), "bottom": (0, -1, 0), "front": (0, 0, 1),
                        "back": (0, 0, -1), "left": (-1, 0, 0), "right": (1, 0, 0)}
 ISO_DIRECTIONS = {"y": (1, 1, 1), "z": (1, 1, -1)}
+
+
+@dataclass(frozen=True)
+class CameraView:
+    """A camera as the overlays drawn over its image see it (a tripod, a scale bar): the
+    image's ``right``, ``up`` and ``forward`` (into the image) as unit vectors in the data's
+    own axes, and an orthographic view's height in the data's units (``view_height``; None:
+    a perspective camera)."""
+    right: tuple[float, float, float]
+    up: tuple[float, float, float]
+    forward: tuple[float, float, float]
+    view_height: float | None = None
+
+    def axes(self) -> np.ndarray:
+        """Where the data's x, y and z point in the image: ``(3, 3)``, row ``i`` axis
+        ``i``'s components along the image's right, its up and towards the viewer."""
+        return np.stack([self.right, self.up, -np.asarray(self.forward)], axis=1)
+
+
+def rotate_y(vectors: np.ndarray, degrees: float) -> np.ndarray:
+    """Turn ``(..., 3)`` vectors about +y the way the azimuth grows (+z towards +x)."""
+    t = math.radians(degrees)
+    c, s = math.cos(t), math.sin(t)
+    v = np.asarray(vectors, dtype=np.float64)
+    out = v.copy()
+    out[..., 0] = v[..., 0] * c + v[..., 2] * s
+    out[..., 2] = -v[..., 0] * s + v[..., 2] * c
+    return out
+
+
+def view_basis(origin, target) -> np.ndarray:
+    """The image's right, up and forward (rows, ``(3, 3)``, unit) of a camera at ``origin``
+    looking at ``target``, with :func:`camera_up`'s up (as Mitsuba's ``look_at`` makes it)."""
+    forward = np.asarray(target, float) - np.asarray(origin, float)
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, camera_up(forward))
+    right /= np.linalg.norm(right)
+    return np.stack([right, np.cross(right, forward), forward])
 
 
 def orbit_direction(azimuth: float, elevation: float) -> np.ndarray:
@@ -64,6 +104,31 @@ def framing_height(radius: float, width: int, height: int) -> float:
     return side if height <= width else side * height / width
 
 
+def box_framing(lo: np.ndarray, hi: np.ndarray, radius: float, target: np.ndarray,
+                towards_camera, settings) -> float:
+    """The ``box`` framing (``settings.framing``): the distance from ``target`` (perspective)
+    or the view's height (orthographic) at which the eight corners of the bounding box ``lo``
+    .. ``hi`` ``(3,)`` just fit the view of a camera looking at ``target`` from the
+    direction ``towards_camera`` ``(3,)``, with :data:`BOX_MARGIN`'s air -- or the bounding
+    sphere of ``radius`` does, where that is closer (a round cluster's box corners lie far
+    outside it)."""
+    back = np.asarray(towards_camera, float) / np.linalg.norm(towards_camera)
+    right, up, _ = view_basis(back, np.zeros(3))
+    bits = (np.arange(8)[:, None] >> np.arange(3)) & 1
+    corners = np.where(bits, hi, lo) - target                   # (8, 3)
+    across = np.abs(corners @ np.stack([up, right], axis=1))    # (8, 2): up, right
+    # the tangents of the half view angles, up and right (fov_axis "smaller")
+    aspect = settings.width / settings.height
+    half = math.tan(math.radians(settings.fov) / 2)
+    tangents = np.array([half, half * aspect] if aspect >= 1 else [half / aspect, half])
+    if settings.projection == "orthographic":
+        return min(2 * BOX_MARGIN * float(np.max(across / (tangents / tangents[0]))),
+                   framing_height(radius, settings.width, settings.height))
+    # each corner in view: its offset across over its depth within the tangents
+    return min(float(np.max(corners @ back + BOX_MARGIN * np.max(across / tangents, axis=1))),
+               framing_distance(radius, settings.fov))
+
+
 def camera_pose(center: np.ndarray, radius: float, settings) -> tuple[np.ndarray, np.ndarray]:
     """``(origin (3,), target (3,))`` from the settings and the spheres' bounding sphere.
 
@@ -76,12 +141,17 @@ def camera_pose(center: np.ndarray, radius: float, settings) -> tuple[np.ndarray
     distance = settings.distance or (ORTHOGRAPHIC_DISTANCE * radius
                                      if settings.projection == "orthographic" else
                                      framing_distance(radius, settings.fov))
-    if settings.standard_view is not None:
-        return target + distance * standard_direction(settings.standard_view,
-                                                      settings.up), target
-    if settings.look_from is not None:
+    if settings.look_from is not None and settings.standard_view is None:
         return np.asarray(settings.look_from, float), target
-    return target + distance * orbit_direction(settings.azimuth, settings.elevation), target
+    return target + distance * view_direction(settings), target
+
+
+def view_direction(settings) -> np.ndarray:
+    """Unit vector ``(3,)`` from the target towards the camera of a standard view or of the
+    orbit's angles (not of an explicit ``look_from``)."""
+    if settings.standard_view is not None:
+        return standard_direction(settings.standard_view, settings.up)
+    return orbit_direction(settings.azimuth, settings.elevation)
 
 
 def camera_up(forward) -> list:

@@ -259,9 +259,15 @@ class Tab(Session):
     async def handle(self, message: dict) -> None:
         op = message["op"]
         if op == "save":
-            path = await self.server.run(self.viewer.save_view, self.view,
-                                         self.target(message))
-            self.server.folder.wrote(path)
+            server, viewer = self.server, self.viewer
+            path = self.target(message)
+            spheres = viewer.spheres_file(path)  # a source held in memory: its spheres too
+            if spheres is not None:
+                self.target({**message, "path": spheres.name})
+            path = await server.run(viewer.save_view, self.view, path)
+            server.folder.wrote(path)
+            if spheres is not None:
+                server.folder.wrote(spheres)
             await self.send({"type": "saved", "path": str(path)})
         elif op == "render":
             if self.still is not None and not self.still.done():

@@ -1,10 +1,10 @@
 """The interactive viewer's model: one scene built once, views of it that move and refine.
 
-A :class:`Viewer` loads a source (any that ``render`` takes) and builds its scene once, on
-the fast path. Each browser tab or notebook widget gets a :class:`View`: an orbit camera
-(target, azimuth, elevation, distance, in the scene's frame: y up, in units of the median
-radius) and the samples gathered at that camera. :meth:`Viewer.step` renders the next frame
-of a view:
+A :class:`Viewer` loads a source (any that ``load_scene`` takes: a file, a scene file,
+atoms held in memory; or spheres as they are) and builds its scene once, on the fast path.
+Each browser tab or notebook widget gets a :class:`View`: an orbit camera (target, azimuth,
+elevation, distance, in the scene's frame: y up, in units of the median radius) and the
+samples gathered at that camera. :meth:`Viewer.step` renders the next frame of a view:
 
 * while the camera moves, one sample in every other pixel of every other row -- a quarter
   of the work, the same kernels as a still (a camera move poses the built scene, as a
@@ -31,6 +31,7 @@ view, its spheres made again where the change reaches them, and each view keeps 
 (in the data's units) but where the change is to the camera's own settings.
 
     viewer = Viewer(load_scene("scenes/palm.toml", width=320, height=240))
+    viewer = Viewer(ase.build.molecule("C60"), width=320, height=240)   # held in memory
     view = viewer.new_view()
     view.orbit(30, 0)                     # degrees of azimuth, of elevation
     frame = viewer.step(view)             # Frame: the image, its samples, the camera
@@ -52,9 +53,10 @@ import numpy as np
 
 from .. import formats
 from ..anim.trajectory import Trajectory, plan_film
-from ..app.scene import OPTION_GROUPS, Overrides, Scene
+from ..app.scene import KIND_DEFAULTS, Overrides, Scene, load_scene
 from ..core.atomic import atomic_write
-from ..core.config import LIGHTINGS, LOOKS, MATERIALS, STANDARD_VIEWS, RenderSettings
+from ..core.config import LIGHTINGS, LOOKS, MATERIALS, STANDARD_VIEWS, Options, \
+    RenderSettings
 from ..core.spheres import SphereSet
 from ..errors import InputError, to_stderr
 from ..renderer.camera import camera_pose, camera_up, orbit_direction, standard_direction, \
@@ -62,6 +64,8 @@ from ..renderer.camera import camera_pose, camera_up, orbit_direction, standard_
 from ..renderer.film import check_output_path, display_image
 from ..renderer.passes import Pass, Renderer
 from ..renderer.scene import from_y_up, to_y_up
+from ..formats import save_spheres
+from ..formats.memory import MemorySource
 
 # what the page may change, and the values it offers
 CHOICES = {"look": tuple(LOOKS), "material": MATERIALS, "lighting": LIGHTINGS,
@@ -70,6 +74,7 @@ BACKGROUND_COLORS = {"white": (1.0, 1.0, 1.0), "black": (0.0, 0.0, 0.0)}
 # render settings that place the camera: a change to one puts every view at the new camera
 CAMERA_SETTINGS = ("azimuth", "elevation", "distance", "look_from", "look_at", "up",
                    "projection", "view_height", "standard_view", "frame_to")
+KIND_ATOM_OPTIONS = {key for _, options in KIND_DEFAULTS.values() for key in options}
 PATHS_PER_PASS = 1 << 18  # a refining pass at most: ~0.2 s here, so a drag is never kept waiting
 MAX_ELEVATION = 89.0
 MIN_DISTANCE = 1e-3  # of the framed radius: zooming in stops short of the target
@@ -239,14 +244,20 @@ class View:
 
 class Viewer:
     """One scene built once for the views of it (see the module docstring). ``scene``: a
-    :class:`~holorender.app.scene.Scene`; ``spheres``: its spheres where they are not read
-    from its source (a :class:`~holorender.core.spheres.SphereSet` shown as it is);
-    ``announce``: one-line notices (default stderr). Methods that render are not
-    thread-safe: call them from one thread."""
+    :class:`~holorender.app.scene.Scene`, or a source (a file's path, atoms held in memory)
+    loaded with :func:`~holorender.app.scene.load_scene` and the settings ``values``;
+    ``spheres``: the scene's spheres where they are not read from its source (a
+    :class:`~holorender.core.spheres.SphereSet` shown as it is); ``announce``: one-line
+    notices (default stderr). Methods that render are not thread-safe: call them from one
+    thread."""
 
-    def __init__(self, scene: Scene, announce=None, moving_for: float = 0.15,
-                 spheres: SphereSet | None = None):
+    def __init__(self, scene, announce=None, moving_for: float = 0.15,
+                 spheres: SphereSet | None = None, **values):
         self.announce = announce or to_stderr
+        if not isinstance(scene, Scene):
+            scene = load_scene(scene, **values)
+        elif values:
+            scene = scene.replace(**values)
         self.moving_for = moving_for  # seconds after a camera change that frames stay quick
         self.given_spheres = spheres
         self.generation = -1  # of the built scene: a view of an older one starts again
@@ -254,8 +265,16 @@ class Viewer:
         self.kind = None if spheres is not None else _kind(scene)  # what the source holds
         frames = None if spheres is not None else film_frames(scene, self.kind)
         self.frames = frames if frames is not None and len(frames) > 1 else None
-        self.frame = scene.atoms.frame % len(self.frames) if self.frames else 0
+        self.frame = self._frame_asked(scene)
         self._load(scene)
+
+    def _frame_asked(self, scene: Scene) -> int:
+        """The film's frame ``scene`` asks for (``atoms.frame``; None: the one its source
+        shows now), or 0 for a source of one frame."""
+        if self.frames is None:
+            return 0
+        index = self.frames.current if scene.atoms.frame is None else scene.atoms.frame
+        return index % len(self.frames)
 
     def _load(self, scene: Scene, spheres_too: bool = True) -> None:
         """Build ``scene`` (its spheres made again unless ``spheres_too`` is False)."""
@@ -305,14 +324,6 @@ class Viewer:
     def shown_spheres(self) -> SphereSet:
         """The spheres in the scene now (a film's: its frame's)."""
         return self.film.spheres if self.film is not None else self.spheres
-
-    @property
-    def in_memory(self) -> str | None:
-        """The type of the source where it is not a file (``SphereSet``), else None."""
-        if self.given_spheres is not None:
-            return "SphereSet"
-        source = self.scene.source
-        return None if isinstance(source, (str, os.PathLike)) else type(source).__name__
 
     def new_view(self) -> View:
         return View(self)
@@ -369,16 +380,17 @@ class Viewer:
         it, and nothing changes), and build the scene again where they change it."""
         overrides = Overrides.of(values)
         scene = self.scene
-        settings, spherize, cloud, atoms = (overrides.layer(group) for group in OPTION_GROUPS)
-        changed = dataclasses.replace(
-            scene, settings=scene.settings.replace(**settings),
-            spherize=scene.spherize.replace(**spherize), cloud=scene.cloud.replace(**cloud),
-            atoms=scene.atoms.replace(**atoms))
+        groups = [f.name for f in dataclasses.fields(scene)  # settings, spherize, atoms...
+                  if isinstance(getattr(scene, f.name), Options)]
+        changed = dataclasses.replace(scene, **{
+            name: getattr(scene, name).replace(**overrides.layer(type(getattr(scene, name))))
+            for name in groups})
+        changed.overlays.check_camera(changed.settings)
         if changed == scene:
             return
         before, after = scene.settings, changed.settings
         if self.frames is not None and changed.atoms.frame != scene.atoms.frame:
-            self.frame = changed.atoms.frame % len(self.frames)
+            self.frame = self._frame_asked(changed)
         if any(getattr(before, key) != getattr(after, key) for key in CAMERA_SETTINGS):
             self.cameras += 1
         # the spheres depend on the render settings through the look (the thesis' shading of
@@ -509,24 +521,41 @@ class Viewer:
         # (the exact camera replaces the framing and a standard view)
         return dataclasses.replace(settings, distance=None, standard_view=None)
 
+    @property
+    def in_memory(self) -> str | None:
+        """How messages name the source where it is not a file (spheres given as they are,
+        atoms held in memory: ``ase.Atoms (64 atoms)``), else None."""
+        if self.given_spheres is not None:
+            return "a SphereSet"
+        return self.scene.given if isinstance(self.scene.source, MemorySource) else None
+
+    def spheres_file(self, path) -> Path | None:
+        """The sphere file that :meth:`save_view` writes beside the scene file ``path`` for
+        a source held in memory (``NAME.ply``); None for a file's source."""
+        return Path(path).with_suffix(".ply") if self.in_memory else None
+
     def scene_text(self, view: View, folder=None, name: str = "view.toml") -> str:
         """The scene file (TOML) that renders ``view``: the source (relative to ``folder``,
-        default the working folder), every render setting, the spherize, cloud or atom
-        options that are not the defaults (a film's: the frame shown, and the radius and
-        colormap range fixed for the film). ``name``: the file's, for its first line. A
-        source that is not a file (:attr:`in_memory`: spheres or atoms given in Python) is
-        left out, said in a comment: save it to a file and name it there."""
+        default the working folder), every render setting, the spherize, cloud, atom and
+        overlay options that are not the defaults (a film's: the frame shown, and the radius
+        and colormap range fixed for the film; the viewer draws no overlays, the still of
+        the file does). ``name``: the file's. A source held in memory is named as the
+        :meth:`spheres_file` of ``name``, which :meth:`save_view` writes."""
         if self.scene.index is not None:
             raise InputError(f"{self.scene.given}: one cloud of a batch file cannot be named "
                              "in a scene file")
         folder = Path(folder or ".").resolve()
         lines = [f"# saved by holorender view: holorender render {name}",
                  "# look_from and look_at place the camera; azimuth places the lights"]
-        if self.in_memory:
-            lines += [f"# source: the {self.in_memory} given in Python, not a file; save it "
-                      "to one and name it here", '# source = "FILE"']
+        spheres = self.spheres_file(name)
+        if spheres is not None:
+            lines += [f"# the source, {self.in_memory}, was held in memory: its spheres as "
+                      "shown are in", f"# {spheres.name} (its other frames and the [atoms] "
+                      "options are not kept)"]
+            source = spheres.name
         else:
-            lines.append(f"source = {_toml(_relative(self.scene.source, folder))}")
+            source = _relative(self.scene.source, folder)
+        lines.append(f"source = {_toml(source)}")
         lines += [f"{key} = {_toml(value)}" for key, value in
                   self.view_settings(view).values().items() if value is not None]
         scene = self.scene
@@ -535,27 +564,35 @@ class Viewer:
             atoms = self.film.scene.atoms.replace(frame=self.frame)
         if atoms.trajectory is not None:  # a scene file's trajectory is relative to it
             atoms = dataclasses.replace(atoms, trajectory=_relative(atoms.trajectory, folder))
-        for table, options in (("spherize", scene.spherize), ("cloud", scene.cloud),
-                               ("atoms", atoms)):
+        tables = (("spherize", scene.spherize), ("cloud", scene.cloud), ("atoms", atoms),
+                  ("overlays", scene.overlays)) if spheres is None else ()
+        for table, options in tables:
             defaults = type(options)().values()
-            changed = {k: v for k, v in options.values().items()
-                       if v is not None and v != defaults[k]}
+            # (the options a kind of atoms has defaults of its own for are written as they
+            # are: a crystal's spacefill, the class's default, is not the crystal's)
+            changed = {k: v for k, v in options.values().items() if v is not None and (
+                v != defaults[k] or (table == "atoms" and k in KIND_ATOM_OPTIONS))}
             if changed:
                 lines += ["", f"[{table}]"] + [f"{k} = {_toml(v)}" for k, v in changed.items()]
         return "\n".join(lines) + "\n"
 
     def save_view(self, view: View, path) -> Path:
         """Write :meth:`scene_text` of ``view`` as the scene file ``path`` (``.toml``),
-        the source relative to its folder. Atomic; returns the path. InputError where the
-        source is not a file."""
+        the source relative to its folder. Atomic; returns the path.
+
+        A scene file names files, so it cannot hold a source held in memory (an
+        ``ase.Atoms``, a ``Universe``, a pipeline, spheres given as they are): for one, the
+        spheres the viewer shows (its frame, under its atom options and materials) are
+        written as the binary PLY :meth:`spheres_file` beside the scene file, which names it
+        as its source. That scene renders the view as it is; the object's other frames and
+        the atom options (to change them) are not kept."""
         path = Path(path)
         if path.suffix.lower() != ".toml":
             raise InputError(f"{path}: a view is saved as a .toml scene file")
-        if self.in_memory:
-            raise InputError(f"{path}: the source is the {self.in_memory} given in Python, "
-                             "not a file: save it to one (hr.save_spheres, for spheres) to "
-                             "name it in a scene file")
         text = self.scene_text(view, path.parent, path.name)
+        spheres = self.spheres_file(path)
+        if spheres is not None:
+            save_spheres(spheres, self.shown_spheres)
         with atomic_write(path, "w") as f:
             f.write(text)
         return path
@@ -592,16 +629,11 @@ def film_frames(scene: Scene, kind: str | None):
     return scene.frames()
 
 
-def _kind(scene: Scene) -> str | None:
-    """What the scene's source holds, by its format; a source that is not a file (an
-    object in memory): ``atoms`` where it has frames of atoms, else None."""
-    if isinstance(scene.source, (str, os.PathLike)):
-        return formats.format_of(scene.source).kind
-    try:
-        scene.frames()
-    except InputError:
-        return None
-    return "atoms"
+def _kind(scene: Scene) -> str:
+    """What the scene's source holds: by its format, or ``atoms`` (held in memory)."""
+    if isinstance(scene.source, MemorySource):
+        return "atoms"
+    return formats.format_of(scene.source).kind
 
 
 def _relative(path, folder: Path) -> str:

@@ -78,7 +78,9 @@ def show(source, settings: RenderSettings | None = None, *, announce=None,
          **options) -> "ViewWidget":
     """A notebook widget of ``source``, path-traced, that orbits and refines (see the
     module docstring): any source :func:`~holorender.app.stills.render` takes -- a file (a
-    ``.toml`` scene file too), a :class:`~holorender.app.scene.Scene`, a
+    ``.toml`` scene file too), atoms held in memory (an ``ase.Atoms`` or a list of them, an
+    MDAnalysis ``Universe``, a ``gemmi.Structure``, an OVITO pipeline: several frames are a
+    film), a :class:`~holorender.app.scene.Scene`, a
     :class:`~holorender.core.spheres.SphereSet` (with ``settings``) -- loaded with
     ``options`` (render settings, atom, spherize and cloud options, as ``load_scene``
     takes them). The view is the scene's size fitted into 480x360 unless ``width`` or
@@ -342,7 +344,9 @@ class ViewWidget(anywidget.AnyWidget):
     def scene(self, path=None):
         """A scene file (TOML) that renders this view, as ``holorender view``'s *Save view*
         writes it: the source, every setting, the exact camera. Its text, or with ``path``
-        (a ``.toml``) the file written, its path returned (the source relative to it)."""
+        (a ``.toml``) the file written, its path returned (the source relative to it; a
+        source held in memory, not a file, is written beside it as the spheres shown,
+        ``NAME.ply``)."""
         viewer, view = self._open(), self._session.view
         if path is None:
             return self._apply(viewer.scene_text, view)
