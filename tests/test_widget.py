@@ -152,6 +152,8 @@ def test_python_and_the_view_talk_both_ways(pile_file, tmp_path, monkeypatch):
             w.camera = {"azimut": 3}
         with pytest.raises(hr.InputError, match=r"camera: look_at: must be 3 finite numbers"):
             w.camera = {"look_at": [0, 0]}
+        with pytest.raises(hr.InputError, match=r"camera: focus is a lens's"):
+            w.camera = {"focus": 3.0}
 
         # the settings: any of load_scene's, checked, re-rendered
         assert w.settings["look"] == "shaded" and w.settings["spp"] == 8

@@ -176,7 +176,7 @@ class Session:
         result (None where the host stopped or the still was cancelled)."""
         loop = asyncio.get_running_loop()
         viewer = self.viewer
-        total = spp or settings.get("spp") or viewer.settings.spp
+        total = spp or viewer.settings.spp
         done = [0]
         self.cancel_still = False
 

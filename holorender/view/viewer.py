@@ -209,8 +209,13 @@ class View:
                 raise InputError("camera: view_height is an orthographic view's; this one "
                                  "is perspective (projection = orthographic makes one)")
             self.view_height = length("view_height")
-        if camera.get("focus") is not None:
-            self.focus = None if camera["focus"] == "auto" else length("focus")
+        if camera.get("focus") == "auto":  # (as camera() reads a pinhole's too)
+            self.focus = None
+        elif camera.get("focus") is not None:
+            if not self.viewer.settings.aperture > 0:
+                raise InputError("camera: focus is a lens's; this camera has none (aperture "
+                                 "> 0 gives it one)")
+            self.focus = length("focus")
         self.changed()
 
     def changed(self) -> None:
