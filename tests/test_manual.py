@@ -268,7 +268,9 @@ PYTHON_PAGES = [p for p in PAGES if any(lang == "python" for _, lang, _ in block
 # what a page's Python says it writes
 WRITES = {"python-api.md": {"palm.exr", "palm.png", "tetrahedron.scf", "tetrahedron.png", "cloud.png",
                             "figure.png", "cristobalite.png", "atoms.gif", "lj.gif", "palm-view.toml",
-                            "salt-view.toml", "salt-view.ply", "frame_0003.png"}}
+                            "salt-view.toml", "salt-view.ply", "frame_0003.png",
+                            "salt-widget.png", "salt-widget.toml", "salt-widget.ply"},
+          "view.md": {"protein.png", "poster.png"}}
 
 
 @pytest.mark.parametrize("page", PYTHON_PAGES, ids=lambda p: p.name)

@@ -16,7 +16,6 @@ import http.server
 import json
 import os
 import re
-import shutil
 import signal
 import socket
 import struct
@@ -39,24 +38,12 @@ from PIL import Image
 from holorender.app.scene import load_scene
 from holorender.cli import main
 from holorender.errors import InputError
-from holorender.formats import save_spheres
 from holorender.renderer.film import read_exr
 from holorender.view import server as view_server
 from holorender.view.server import ViewServer, listen
 from holorender.view.viewer import Viewer
 
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update",
-                 "--disable-sync", "--host-resolver-rules=MAP evil.example 127.0.0.1"]
 SETTINGS = dict(width=48, height=36, spp=8, lighting="studio", max_depth=4)
-
-
-@pytest.fixture(scope="module")
-def pile_file(tmp_path_factory, pile):
-    path = tmp_path_factory.mktemp("view") / "pile.scf"
-    save_spheres(path, pile)
-    return path
 
 
 @pytest.fixture(scope="module")
@@ -131,9 +118,8 @@ def test_moving_frames_are_quarter_frames_and_compile_nothing(viewer):
         dr.set_flag(dr.JitFlag.KernelHistory, False)
     assert compiled == []
     assert all(f.moving and f.spp == 1 for f in frames) and still.spp == SETTINGS["spp"]
-    quick = np.asarray(frames[-1].image)
-    # a quarter of the pixels, each shown 2x2
-    np.testing.assert_array_equal(quick[0::2, 0::2], quick[1::2, 1::2])
+    # a quarter of the pixels: half the width and height (the page shows each 2x2)
+    assert frames[-1].image.size == (24, 18) and still.image.size == (48, 36)
     assert not np.array_equal(luminance(frames[0].image), luminance(frames[-1].image))
 
 
@@ -476,7 +462,14 @@ def test_the_servers_own_page_and_a_client_without_origin_are_let_in(served):
                      origin=f"http://localhost:{port}") == 101
     assert handshake(socket_url(url)) == 101  # no Origin: not a browser; it has the token
     assert get_status(url.partition("?")[0] + "favicon.ico") == 204  # asks no token
+    # the page's script: the same for every launch, so it asks no token (but the Host check)
+    with urllib.request.urlopen(url.partition("?")[0] + "controls.js", timeout=30) as response:
+        assert response.headers["Content-Type"].startswith("text/javascript")
+        assert response.read().decode() == (Path(view_server.__file__).parent
+                                            / "controls.js").read_text()
     assert server.said == []
+    assert get_status(url.partition("?")[0] + "controls.js",
+                      {"Host": f"evil.example:{port}"}) == 403
 
 
 def test_a_scan_of_the_port_says_a_few_lines_not_hundreds(served):
@@ -835,18 +828,6 @@ def test_the_server_stays_up_under_a_flood_and_its_memory_stays_bounded(pile_fil
 # The page, in Chromium
 # ----------------------------------------------------------------------------------------
 
-@pytest.fixture
-def browser():
-    sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright is not installed")
-    if not Path(CHROMIUM).exists():
-        pytest.skip("Debian's chromium is not installed (.ci/run installs it)")
-    with sync_api.sync_playwright() as playwright:
-        launched = playwright.chromium.launch(executable_path=CHROMIUM, headless=True,
-                                              args=CHROMIUM_ARGS)
-        yield launched
-        launched.close()
-
-
 def _distance(camera_text: str) -> float:
     return float(re.search(r"distance\s+([\d.]+)", camera_text)[1])
 
@@ -865,14 +846,14 @@ def shown(page) -> np.ndarray:
     return luminance(Image.open(BytesIO(bytes(data))))
 
 
-def opened(browser, url):
-    """``(page, errors)``: ``url`` in a new 900x600 page, its first image converged, and the
-    list its script errors go to."""
+def opened(browser, url, spp=SETTINGS["spp"]):
+    """``(page, errors)``: ``url`` in a new 900x600 page, its first image converged (to
+    ``spp``), and the list its script errors go to."""
     page = browser.new_page(viewport={"width": 900, "height": 600})
     errors = []
     page.on("pageerror", lambda error: errors.append(str(error)))
     page.goto(url)
-    wait_converged(page)
+    wait_converged(page, spp)
     return page, errors
 
 
@@ -1055,6 +1036,30 @@ def test_the_page_turns_to_standard_views_by_key_and_focuses_on_shift_double_cli
     page.keyboard.press("3")  # the front view
     page.wait_for_function(
         "document.getElementById('camera').textContent.includes('elevation 0.0')")
+    assert errors == []
+
+
+@pytest.fixture(scope="module")
+def film_viewer():
+    return Viewer(load_scene(Path(__file__).resolve().parents[1] / "scenes" / "lj.dump",
+                             **{**SETTINGS, "spp": 2}), announce=lambda message: None)
+
+
+@pytest.mark.parametrize("served", ["film_viewer"], indirect=True)
+def test_the_page_steps_a_films_frames_with_its_slider(served, browser, tmp_path):
+    server, url = served
+    page, errors = opened(browser, url, spp=2)
+    assert page.inner_text("#film") == "frame 0 / 4"
+    first = shown(page)
+    page.locator("#film input").fill("3")  # the slider, moved
+    page.wait_for_function("document.getElementById('film').textContent === 'frame 3 / 4'")
+    page.wait_for_function("document.getElementById('status').dataset.spp === '1'")
+    wait_converged(page, 2)
+    assert server.viewer.frame == 3 and np.abs(shown(page) - first).mean() > 1
+    page.fill("#save-path", "film.toml")
+    page.click("#save")
+    page.wait_for_function("document.getElementById('job').textContent.startsWith('saved')")
+    assert "\n[atoms]\nframe = 3\n" in (tmp_path / "film.toml").read_text()
     assert errors == []
 
 
