@@ -22,6 +22,7 @@ import numpy as np
 from ..errors import InputError
 from ..renderer.camera import camera_pose
 from ..renderer.passes import RenderResult, Renderer
+from ..renderer.scene import to_y_up
 from ..core.spheres import SphereSet
 
 
@@ -77,14 +78,15 @@ class Turntable:
         start = time.perf_counter()
         self.renderer = Renderer(spheres, settings, announce, surface)
         built = self.renderer.built
-        # the scene's own frame, as build_scene made it (y up, in units of the median radius)
-        self._centers = built.centers.astype(np.float64)
+        # the spheres' centers that spin turns: the scene's own frame, as build_scene made it
+        # (y up, in units of the median radius)
+        self._centers = built.centers.astype(np.float64) if spin else None
         self.center, self.radius, self._view = built.frame_center, built.frame_radius, built.view
         self._origin, self._target = camera_pose(self.center, self.radius, self._view)
         self._pose = None  # the angle step (degrees from the start) the spheres are posed at
         if spin:
-            # pose once now: the first update of the scene's parameters changes the kernel
-            # the integrator traces (measured: one more compilation at frame 1 otherwise)
+            # posed now as every frame is (turned by a step from the centers): so frame 0
+            # comes out the same whichever frames were rendered before it
             self._spin_to(0.0)
         self.setup_seconds = time.perf_counter() - start
 
@@ -106,15 +108,15 @@ class Turntable:
         else:
             self.renderer.built.aim_camera(*self.camera(index))
 
-    def set_centers(self, centers: np.ndarray) -> None:
-        """Move the spheres to ``centers`` ``(N, 3)`` (the scene's frame and units; radii and
-        colors kept): a film's next frame. With ``spin`` they turn into the frame's pose at
-        the next :meth:`pose`."""
-        self._centers = np.asarray(centers, np.float64)
+    def set_centers(self, centers: np.ndarray, unit: float = 1.0, up: str = "y") -> None:
+        """Move the spheres to ``centers`` ``(N, 3)`` (the scene's frame and units, or the
+        data's axes ``up`` and ``unit`` long; radii and colors kept): a film's next frame.
+        With ``spin`` they turn into the frame's pose at the next :meth:`pose`."""
         if self.spin:
+            self._centers = to_y_up(np.asarray(centers, np.float64), up) / unit
             self._pose = None
         else:
-            self.renderer.built.move_spheres(self._centers)
+            self.renderer.built.move_spheres(centers, unit, up)
 
     def _spin_to(self, step: float) -> None:
         if step != self._pose:

@@ -42,7 +42,6 @@ from ..sources.atoms.bonds import wrap
 from ..sources.atoms.style import spacing_radius
 from ..sources.atoms.frames import AtomFrames, Atoms
 from ..errors import InputError
-from ..renderer.scene import to_y_up
 from ..core.spheres import SphereSet
 from .orbit import Turntable, frame_seed
 
@@ -216,8 +215,7 @@ class Trajectory:
             built = self.table.renderer.built
             if not np.array_equal(self.spheres.colors, spheres.colors):
                 built.recolor(spheres.colors)
-            self.table.set_centers(to_y_up(spheres.centers.astype(np.float64),
-                                           self.settings.up) / built.unit)
+            self.table.set_centers(spheres.centers, built.unit, self.settings.up)
         else:
             # (said once: by the plan where it saw the count change)
             told = self._told or (self.plan.counts is not None
@@ -229,13 +227,6 @@ class Trajectory:
                 self._told = True
             self.table = Turntable(spheres, self.settings, len(self.plan.indices), self.orbit,
                                    self.lights_follow, announce=lambda message: None)
-            # moved (a float's step, and back) now, so that the first frame traces the
-            # kernel the moved frames use: the first real update of the spheres changes it
-            # (measured: a second compilation at frame 1 otherwise); Mitsuba skips updates
-            # to the same values
-            centers = self.table.renderer.built.centers
-            self.table.set_centers(np.nextafter(centers, np.float32(np.inf)))
-            self.table.set_centers(centers)
             self.builds += 1
         self.spheres, self._bonds, self._atoms = spheres, bonds, len(atoms)
         self._shown = index

@@ -26,8 +26,9 @@ the environment weighted too), Russian roulette, a maximum depth -- and makes th
 spheres' shape a set of spheres:
 
 * the shape's hit is on a capsule around the sphere (its segment is 1e-3 r long) and in
-  float32, so sphere hits are solved again, exactly, from the centers and radii, with the
-  sphere's normal, ``Frame3f(n)`` and a fresh ``wi``;
+  float32, so sphere hits are solved again, exactly, from the centers and radii (the first
+  control point of each segment, :func:`~.shapes.sphere_of`), with the sphere's normal,
+  ``Frame3f(n)`` and a fresh ``wi``;
 * the shape reports no hit from inside, so a ray that refracted into a glass sphere would
   never find its way out: the integrator keeps the (up to four, overlapping) spheres a path
   is inside and intersects their far sides itself; the nearest of those and the next scene
@@ -67,8 +68,10 @@ It also writes the AOVs of :mod:`.aovs` from the camera ray's first hit: ``albed
 The sphere data comes from :meth:`~HolorenderPathIntegrator.set_spheres` after loading::
 
     integrator = mi.load_dict({"type": "holorender_path", "max_depth": 8, "clamp": 10})
-    integrator.set_spheres(shape, centers, radii, colors, emission=None,
-                           bsdfs=None, slots=None, opacity=None)
+    points = sphere_points(centers, radii, order, unit)   # the shape's data, see .shapes
+    set_sphere_curves(mi.traverse(scene), points)
+    integrator.set_spheres(shape, points, held_values(mi.Color3f, colors, order),
+                           emission=None, bsdfs=None, slots=None, opacity=None)
     integrator.set_shadow_catcher(floor_shape)   # optional
     sums = integrator.trace(scene, pixels, first=0, count=16, pattern=64, seed=0,
                             write_aovs=True)
@@ -89,6 +92,7 @@ import numpy as np
 
 from . import aovs
 from .sampler import sampler_type
+from .shapes import held_radii, jit_array, sphere_of
 from .splitting import SHADOWS_MAX, SPLIT_RANGE
 from .variant import INTEGRATOR_PLUGIN
 
@@ -121,7 +125,7 @@ def mis_weight(pdf_a, pdf_b):
 
 
 def _columns(array: np.ndarray):
-    return [np.ascontiguousarray(array[:, i], dtype=np.float32) for i in range(array.shape[1])]
+    return [jit_array(mi.Float, array[:, i]) for i in range(array.shape[1])]
 
 
 class HolorenderPathIntegrator(mi.SamplingIntegrator):
@@ -145,22 +149,23 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         self.track_inside = False
         self.passes = False
         self.catcher = None
-        self.glossy_power = None  # each sphere's r^2 where its BSDF has a glossy coat
+        self.glints = False       # some spheres have a glossy coat (see set_spheres)
         self.sun = None           # the direction towards the sun, where glints are sampled
 
-    def set_spheres(self, shape, centers: np.ndarray, radii: np.ndarray,
-                    colors: np.ndarray, emission: np.ndarray | None = None,
+    def set_spheres(self, shape, points, colors, emission: np.ndarray | None = None,
                     bsdfs=None, slots: np.ndarray | None = None,
                     opacity: np.ndarray | None = None, lights: bool = False) -> None:
-        """The spheres' shape and its data: centers ``(N, 3)``, radii ``(N,)``,
-        colors ``(N, 3)`` (for the albedo AOV) and optional emitted radiance ``(N, 3)``,
-        linear RGB. ``bsdfs`` (a list of loaded BSDFs) and ``slots`` (uint32 ``(N,)``):
-        sphere i has ``bsdfs[slots[i]]`` in place of the shape's one BSDF. ``opacity``
-        ``(N,)`` in [0, 1]: the share of the rays that meet a sphere's near side and stop
-        there; the others pass it (see :meth:`sample`). ``lights``: the glowing spheres
-        are sampled as lights where they are the scene's only lights (see the module);
-        else they are found by BSDF samples alone (the holodeck look's, whose spheres all
-        glow and reflect nothing)."""
+        """The spheres' shape and its data: ``points`` (the shape's control points, whose
+        first of each segment is its sphere's center and radius: see
+        :func:`~.shapes.sphere_points`), ``colors`` (``mi.Color3f``, for the albedo AOV)
+        and optional emitted radiance ``(N, 3)``, linear RGB. ``bsdfs`` (a list of loaded
+        BSDFs) and ``slots`` (uint32 ``(N,)``): sphere i has ``bsdfs[slots[i]]`` in place of
+        the shape's one BSDF. ``opacity`` ``(N,)`` in [0, 1]: the share of the rays that meet
+        a sphere's near side and stop there; the others pass it (see :meth:`sample`).
+        ``lights``: the glowing spheres are sampled as lights where they are the scene's
+        only lights (see the module); else they are found by BSDF samples alone (the
+        holodeck look's, whose spheres all glow and reflect nothing). Every array is in the
+        shape's order."""
         self.sphere_shape = mi.ShapePtr(shape)
         dr.make_opaque(self.sphere_shape)  # a literal pointer would make the 2nd pass recompile
         self.object_shape = self.sphere_shape
@@ -168,51 +173,52 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         self.sphere_bsdfs = None
         if bsdfs is not None:
             self.sphere_bsdfs = dr.gather(mi.BSDFPtr, mi.BSDFPtr(bsdfs),
-                                          mi.UInt32(np.ascontiguousarray(slots, np.uint32)))
+                                          jit_array(mi.UInt32, slots, np.uint32))
             dr.make_opaque(self.sphere_bsdfs)
         # only light that enters a sphere needs its way out found
         self.track_inside = any(mi.has_flag(bsdf.flags(), mi.BSDFFlags.Transmission)
                                 for bsdf in bsdfs or [shape.bsdf()])
         glossy = np.array([mi.has_flag(bsdf.flags(), mi.BSDFFlags.GlossyReflection)
                            for bsdf in bsdfs or [shape.bsdf()]])
-        self.glossy_power = (np.asarray(radii, np.float64) ** 2
-                             * glossy[slots if bsdfs is not None else 0])
+        self.points = points
+        # some spheres are glossy (their glints can be sampled); which ones, if not all
+        self.glints = bool(glossy.any())
+        self.glossy = jit_array(mi.Float, glossy[slots]) if self.glints and not glossy.all() \
+            else None
         self.sun = None
         self.passes = opacity is not None and bool((opacity < 1).any())  # some let rays pass
         if self.passes:
-            self.opacity = mi.Float(np.ascontiguousarray(opacity, np.float32))
-        self.move_spheres(centers)
-        self.radii = mi.Float(np.ascontiguousarray(radii, dtype=np.float32))
-        self.colors = mi.Color3f(*_columns(colors))
+            self.opacity = jit_array(mi.Float, opacity)
+        self.colors = colors
         self.emission = None if emission is None else mi.Color3f(*_columns(emission))
         self.light_pick = None
         if lights and emission is not None:
+            radii = points.numpy().reshape(-1, 8)[:, 3]
             power = (np.asarray(emission, np.float64) @ [0.2126, 0.7152, 0.0722]) * radii ** 2
             glowing = np.flatnonzero(power > 0)
             if glowing.size:
-                self.light_index = mi.UInt32(glowing.astype(np.uint32))
-                self.light_pick = mi.DiscreteDistribution(mi.Float(power[glowing]))
-                self.light_pmf = mi.Float((power / power.sum()).astype(np.float32))
+                self.light_index = jit_array(mi.UInt32, glowing, np.uint32)
+                self.light_pick = mi.DiscreteDistribution(jit_array(mi.Float, power[glowing]))
+                self.light_pmf = jit_array(mi.Float, power / power.sum())
 
     def set_sun(self, direction) -> None:
         """Sample the sun's glints off the spheres' glossy coats (see :meth:`sample_glint`)
         towards ``direction`` (world space, towards the sun); None: none. Off where no
         sphere is glossy and where spheres let rays pass (their opacity)."""
         self.sun = None
-        if direction is None or self.passes or not (self.glossy_power > 0).any():
+        if direction is None or self.passes or not self.glints:
             return
         self.sun = mi.Vector3f(*(float(v) for v in np.asarray(direction) /
                                  np.linalg.norm(direction)))
         dr.make_opaque(self.sun)
-        self.glint_pick = mi.DiscreteDistribution(mi.Float(self.glossy_power))
-        self.glint_pmf = mi.Float((self.glossy_power / self.glossy_power.sum())
-                                  .astype(np.float32))
+        power = dr.square(mi.Float64(held_radii(self.points)))  # each glossy sphere's area
+        if self.glossy is not None:
+            power *= mi.Float64(self.glossy)
+        self.glint_pick = mi.DiscreteDistribution(mi.Float(power))
+        self.glint_pmf = mi.Float(power / dr.sum(power))
+        dr.eval(self.glint_pmf)
         self.glint_normals = mi.MicrofacetDistribution(mi.MicrofacetType.GGX, GLINT_ALPHA,
                                                        sample_visible=False)
-
-    def move_spheres(self, centers: np.ndarray) -> None:
-        """New centers ``(N, 3)`` for the spheres (the shape's data is moved alike)."""
-        self.centers = mi.Point3f(*_columns(centers))
 
     def set_surface(self, shape) -> None:
         """A surface (``--as-mesh``) in place of the spheres: an ordinary shape, which a
@@ -265,7 +271,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         per_pixel = dr.opaque(mi.UInt32, count)
         lane = dr.arange(mi.UInt32, len(pixels) * count)
         slot = lane // per_pixel
-        pixel = dr.gather(mi.UInt32, mi.UInt32(np.ascontiguousarray(pixels, np.uint32)), slot)
+        pixel = dr.gather(mi.UInt32, jit_array(mi.UInt32, pixels, np.uint32), slot)
         sampler = sampler_type(self.sampler)(pixel, dr.opaque(mi.UInt32, first) + lane
                                              - slot * per_pixel, pattern, seed)
         if learn:
@@ -275,8 +281,9 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
             # (within the factors' range: a shadow-ray count of 2^32 would never end)
             split = np.clip(np.nan_to_num(splits[:, 0], nan=1), *SPLIT_RANGE)
             shadows = np.clip(np.nan_to_num(splits[:, 1], nan=1), 1, SHADOWS_MAX)
-            factors = (dr.gather(mi.Float, mi.Float(split.astype(np.float32)), slot),
-                       dr.gather(mi.UInt32, mi.UInt32(np.rint(shadows).astype(np.uint32)), slot))
+            factors = (dr.gather(mi.Float, jit_array(mi.Float, split), slot),
+                       dr.gather(mi.UInt32, jit_array(mi.UInt32, np.rint(shadows), np.uint32),
+                                 slot))
 
         # --------------------- Camera ray through the pixel ---------------------
         row = pixel // width
@@ -316,8 +323,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         """Distance along ``ray`` to the near (or ``far``) side of sphere ``index``; inf
         where it misses. Solved from the ray's closest approach, which stays accurate
         for spheres small against their distance."""
-        center = dr.gather(mi.Point3f, self.centers, index, active)
-        radius = dr.gather(mi.Float, self.radii, index, active)
+        center, radius = sphere_of(self.points, index, active)
         oc = ray.o - center
         b = dr.dot(oc, ray.d)
         h = dr.square(radius) - dr.squared_norm(oc - b * ray.d)
@@ -357,8 +363,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         hit = on_sphere | exits
         index = dr.select(exits, exit_index, si.prim_index)
         t = dr.select(exits, t_exit, t_hit)
-        center = dr.gather(mi.Point3f, self.centers, index, hit)
-        radius = dr.gather(mi.Float, self.radii, index, hit)
+        center, radius = sphere_of(self.points, index, hit)
         n = dr.normalize(ray(t) - center)
         si.t[hit] = t
         si.p[hit] = dr.fma(n, radius, center)
@@ -398,8 +403,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
             t = dr.minimum(self.sphere_distance(ray, hit.prim_index, on_sphere, far=False),
                            hit.t)
             p = ray(t)
-            inward = dr.normalize(dr.gather(mi.Point3f, self.centers, hit.prim_index,
-                                            on_sphere) - p)
+            inward = dr.normalize(sphere_of(self.points, hit.prim_index, on_sphere)[0] - p)
             ray = mi.Ray3f(mi.Ray3f(dr.fma(inward, (1 + dr.max(dr.abs(p))) * RAY_OFFSET, p),
                                     ray.d), ray.maxt - t)
         return share
@@ -432,8 +436,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         """Of the sphere ``index`` seen from points ``p``: ``(axis, distance, 1 - cos)``,
         the direction to its center, the distance there and one minus the cosine of the
         cone it fills (0 where ``p`` is inside it)."""
-        center = dr.gather(mi.Point3f, self.centers, index, active)
-        radius = dr.gather(mi.Float, self.radii, index, active)
+        center, radius = sphere_of(self.points, index, active)
         to_center = center - p
         distance = dr.norm(to_center)
         sin2 = dr.square(radius / distance)
@@ -464,7 +467,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         d = mi.Frame3f(axis).to_world(mi.Vector3f(sin_theta * cos_phi, sin_theta * sin_phi,
                                                   cos_theta))
         t = self.sphere_distance(mi.Ray3f(si.p, d), index, active, far=False)
-        radius = dr.gather(mi.Float, self.radii, index, active)
+        radius = sphere_of(self.points, index, active)[1]
         ray = mi.Ray3f(si.spawn_ray(d), dr.maximum(t - SPHERE_LIGHT_MARGIN * radius, 0))
         pdf = dr.select(active, self.sphere_light_pdf(si.p, index, active, opening), 0)
         emitted = dr.gather(mi.Color3f, self.emission, index, active)
@@ -474,8 +477,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         """Of sphere ``index`` seen from points ``p``: its center, radius and the normal
         of its mirror point, where the sun's light reflects towards ``p`` (the half vector
         of the ways to ``p`` and to the sun, found in GLINT_STEPS fixed-point steps)."""
-        center = dr.gather(mi.Point3f, self.centers, index, active)
-        radius = dr.gather(mi.Float, self.radii, index, active)
+        center, radius = sphere_of(self.points, index, active)
         axis = dr.normalize(dr.normalize(p - center) + self.sun)
         for _ in range(GLINT_STEPS):
             axis = dr.normalize(dr.normalize(p - dr.fma(axis, radius, center)) + self.sun)

@@ -38,7 +38,7 @@ from ..core.progress import STOP_NOTICE, PassProgress, StopRequest, stop_after_p
 from ..core.spheres import SphereSet
 from . import aovs, splitting
 from .film import Accumulator, composite_background, display_image, save_image
-from .scene import build_scene, from_y_up
+from .scene import Stages, build_scene, from_y_up
 from .variant import one_blas_thread, resolve_backend, use_variant
 
 REFERENCE_AOV_LIMIT = 10_000
@@ -196,17 +196,21 @@ class Renderer:
 
     Attributes: ``spheres``, ``settings``, ``backend`` (resolved), ``built`` (the
     :class:`~holorender.renderer.scene.BuiltScene`, which can be posed between renders: a
-    turntable moves its camera or spheres), ``build_seconds``.
+    turntable moves its camera or spheres; its ``stages``: what each step of the build
+    took), ``build_seconds``.
     """
 
     @one_blas_thread
     def __init__(self, spheres: SphereSet, settings, announce=None, surface=None):
         start = time.perf_counter()
+        stages = Stages()
         spheres.validate()
+        stages.done("validate")
         self.spheres = spheres
         self.settings = settings
         self.backend = resolve_backend(settings.backend, announce)
         use_variant(self.backend)
+        stages.done("variant")
         look = settings.look_preset
         material = look.material(settings.material)
         if self.backend == "reference" and material in GLOSSY_PRESETS and surface is None:
@@ -220,6 +224,7 @@ class Renderer:
         self.built = build_scene(spheres, settings, self.backend,
                                  pass_size(settings.spp, pixels, settings.spp, settings.pass_spp),
                                  surface)
+        self.built.stages = {**stages, **self.built.stages}
         self.build_seconds = time.perf_counter() - start
         if (look.shadow_catcher and settings.background != "environment"
                 and settings.ground is not False and self.backend == "reference"):

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import time
 from dataclasses import dataclass
 
 import drjit as dr
@@ -23,12 +24,14 @@ import mitsuba as mi
 import numpy as np
 
 from ..errors import InputError
-from ..core.spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, PRINCIPLED, SphereSet
+from ..core.spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, PRINCIPLED, SphereSet, \
+    enclosing_sphere, surface_bounds
 from .camera import camera_pose, camera_up, framing_height, sensor_dict
 from .lights import lighting_dicts, sun_direction
 from .materials import material_dict, paper_ground_dict, sphere_bsdf_dict
-from .shapes import SEGMENT_AXIS, VERTEX_COLOR, ground_plane_dict, set_sphere_curves, \
-    spatial_order, sphere_curves_dict, sphere_dicts, sphere_transform, surface_mesh
+from .shapes import SEGMENT_AXIS, VERTEX_COLOR, ground_plane_dict, held_radii, held_values, \
+    set_sphere_curves, spatial_order, sphere_curves_dict, sphere_dicts, sphere_points, \
+    sphere_transform, surface_mesh, turned_points
 from .variant import INTEGRATOR_PLUGIN, SURFACE_TEXTURE_PLUGIN, TEXTURE_PLUGIN, \
     VALUE_TEXTURE_PLUGIN
 
@@ -56,7 +59,8 @@ def scene_unit(radii: np.ndarray) -> float:
     solved its quadratic exactly only for radius 1: a sphere of radius 0.01 seen from 5
     units drew ten times too large.)
     """
-    return float(np.median(radii))
+    lo, hi = radii.min(), radii.max()
+    return float(lo) if lo == hi else float(np.median(radii))  # (one radius: no partition)
 
 
 def segment_axis(view, forward) -> tuple:
@@ -82,9 +86,7 @@ class BuiltScene:
     background: object         # "environment", "transparent" or an RGB triple to composite
     shadow_catcher: bool       # the floor is a shadow catcher (with AOVs of its own)
     unit: float                # one scene unit in the data's units (see scene_unit)
-    # the scene's own frame (y up, in units): the spheres, and what the camera framed
-    centers: np.ndarray        # float32 (N, 3)
-    radii: np.ndarray          # float32 (N,)
+    # the scene's own frame (y up, in units): what the camera framed
     frame_center: np.ndarray   # (3,) the center the camera was framed on
     frame_radius: float        # the radius it was framed to fit
     view: object               # the settings with the camera's lengths in units
@@ -92,10 +94,34 @@ class BuiltScene:
     view_height: float | None = None  # an orthographic view's height (units), as framed
     segment_axis: tuple = SEGMENT_AXIS  # the fast path's sphere segments lie along this
     albedo: object = None      # the fast path's sphere_color texture (see recolor)
-    # the fast path's shape holds sphere order[k] k-th (see shapes.spatial_order); None:
-    # in the caller's order. centers, radii and the arguments of move_spheres and recolor
-    # are in the caller's order
+    # the fast path's shape holds sphere order[k] k-th (uint32, see shapes.spatial_order);
+    # its points (Dr.Jit, see shapes.sphere_points) are the spheres' one copy. centers,
+    # radii and the arguments of move_spheres and recolor are in the caller's order
     order: np.ndarray | None = None
+    points: object = None
+    # the reference path's spheres: centers float32 (N, 3), radii float32 (N,)
+    reference_spheres: tuple | None = None
+    # what the build's stages took: {stage: (wall seconds, CPU seconds of every thread)}
+    stages: dict = dataclasses.field(default_factory=dict)
+
+    @property
+    def centers(self) -> np.ndarray:
+        """The spheres' centers, float32 ``(N, 3)``, in the scene's frame and units, in the
+        caller's order (the fast path's read back from its shape: a copy)."""
+        return self._callers(slice(0, 3), 0)
+
+    @property
+    def radii(self) -> np.ndarray:
+        """The spheres' radii, float32 ``(N,)``, in the scene's units, in the caller's order."""
+        return self._callers(3, 1)
+
+    def _callers(self, columns, reference: int) -> np.ndarray:
+        if self.points is None:
+            return self.reference_spheres[reference]
+        held = self.points.numpy().reshape(-1, 8)[:, columns]
+        values = np.empty_like(held)
+        values[self.order] = held
+        return values
 
     def held(self, values: np.ndarray) -> np.ndarray:
         """Per-sphere ``values`` ``(N, ...)`` in the order the scene's shape holds them."""
@@ -121,8 +147,8 @@ class BuiltScene:
         params = self.params
         sensor = self.sensor(origin, target, view_height, focus)
         axis = segment_axis(self.view, np.asarray(target, float) - np.asarray(origin, float))
-        if self.backend == "fast" and not self.surface and axis != self.segment_axis:
-            set_sphere_curves(params, self.held(self.centers), self.held(self.radii), axis)
+        if self.points is not None and axis != self.segment_axis:
+            self._set_points(turned_points(self.points, axis))
             self.segment_axis = axis
         params["camera.to_world"] = sensor["to_world"]
         if "focus_distance" in sensor:  # (opaque: a new focus compiles nothing new)
@@ -162,24 +188,30 @@ class BuiltScene:
         """The scene's parameters (``mi.traverse``), found once."""
         return mi.traverse(self.scene)
 
-    def move_spheres(self, centers: np.ndarray) -> None:
-        """Move the spheres to ``centers`` ``(N, 3)`` (scene frame and units), radii kept."""
+    def move_spheres(self, centers: np.ndarray, unit: float = 1.0, up: str = "y") -> None:
+        """Move the spheres to ``centers`` ``(N, 3)``, radii kept: in the scene's frame and
+        units, or given in the data's axes ``up`` and ``unit`` long (as build_scene takes
+        them: ``unit=self.unit, up=settings.up`` gives the very points a new build would)."""
         if self.surface:
             raise InputError("--spin turns the spheres, and --as-mesh renders the mesh in "
                              "their place: orbit the camera instead")
-        centers = np.ascontiguousarray(centers, dtype=np.float32)
-        params = self.params
-        if self.backend == "fast":
-            held = self.held(centers)
-            set_sphere_curves(params, held, self.held(self.radii), self.segment_axis)
-            integrator = self.scene.integrator()
-            integrator.move_spheres(held)
-            dr.make_opaque(integrator.centers)
+        if self.points is not None:
+            self._set_points(sphere_points(centers, held_radii(self.points), self.order,
+                                           unit, up, self.segment_axis))
         else:  # the reference path: one sphere shape each
+            centers = (to_y_up(np.asarray(centers, np.float64), up) / unit).astype(np.float32)
+            params = self.params
             for i, (c, r) in enumerate(zip(centers.tolist(), self.radii.tolist())):
                 params[f"sphere_{i}.to_world"] = sphere_transform(mi, c, r)
             params.update()
-        self.centers = centers
+            self.reference_spheres = (centers, self.reference_spheres[1])
+
+    def _set_points(self, points) -> None:
+        """Make ``points`` (see :func:`~.shapes.sphere_points`) the shape's and the
+        integrator's spheres."""
+        set_sphere_curves(self.params, points)
+        self.scene.integrator().points = points
+        self.points = points
 
     def recolor(self, colors: np.ndarray) -> None:
         """New colors ``(N, 3)`` (linear RGB) for the spheres, on the fast path (a film's
@@ -188,31 +220,42 @@ class BuiltScene:
         sampling, not the image's expectation, depends on it)."""
         if self.albedo is None:
             raise InputError("recolor: only the fast path's spheres can be recolored")
-        colors = self.held(colors)
-        columns = [np.ascontiguousarray(colors[:, c], dtype=np.float32) for c in range(3)]
-        self.albedo.data = mi.Color3f(*columns)
-        self.scene.integrator().colors = mi.Color3f(*columns)
+        self.albedo.data = self.scene.integrator().colors = held_values(mi.Color3f, colors,
+                                                                        self.order)
 
 
-def _value_texture(values: np.ndarray):
+def _value_texture(values: np.ndarray, order: np.ndarray):
+    """A texture of per-sphere ``values`` ``(N,)`` (the caller's order), held in ``order``."""
     texture = mi.load_dict({"type": VALUE_TEXTURE_PLUGIN})
-    texture.set_values(values)
+    texture.data = held_values(mi.Float, values, order)
+    texture.mean_value = float(values.mean(dtype=np.float64))
     return texture
 
 
-def _sphere_bsdfs(spheres: SphereSet, presets: np.ndarray, look, albedo):
-    """The fast path's BSDFs of the spheres: one for each preset they use (``presets``:
-    their indices into MATERIAL_PRESETS), the look's replacement of it, the spheres' own
-    parameters as per-sphere textures (their opacities are the integrator's). Returns
-    ``(bsdfs, slots)``: the loaded BSDFs and each sphere's index into them (uint32
-    ``(N,)``)."""
-    used, slots = np.unique(presets, return_inverse=True)
-    parameters = ([_value_texture(spheres.parameter(name)) for name in MATERIAL_DEFAULTS]
+def _sphere_bsdfs(spheres: SphereSet, preset: str, look, albedo, order: np.ndarray):
+    """The fast path's BSDFs of the spheres: one for each preset they use (their
+    ``material`` indices into MATERIAL_PRESETS, else ``preset`` or principled, see
+    :meth:`~holorender.core.spheres.SphereSet.presets`), the look's replacement of it, the
+    spheres' own parameters as per-sphere textures (their opacities are the integrator's).
+    Returns ``(bsdfs, slots)``: the loaded BSDFs and each sphere's index into them, uint32
+    ``(N,)`` in ``order`` (None where there is one BSDF)."""
+    presets = spheres.presets(preset) if spheres.material is not None else None
+    if presets is None:  # one preset for all: no array of N to count
+        own = any(getattr(spheres, name) is not None for name in MATERIAL_DEFAULTS)
+        used = np.array([PRINCIPLED if own else MATERIAL_PRESETS.index(preset)])
+    else:
+        used = np.flatnonzero(np.bincount(presets, minlength=len(MATERIAL_PRESETS)))
+    parameters = ([_value_texture(spheres.parameter(name), order) for name in MATERIAL_DEFAULTS]
                   if PRINCIPLED in used else None)
     bsdfs = [mi.load_dict(sphere_bsdf_dict(look.material(MATERIAL_PRESETS[k]), albedo,
                                            parameters))
              for k in used]
-    return bsdfs, slots.astype(np.uint32)
+    slots = None
+    if len(used) > 1:
+        slot = np.zeros(len(MATERIAL_PRESETS), np.uint32)
+        slot[used] = np.arange(len(used))
+        slots = np.take(slot, np.take(presets, order))
+    return bsdfs, slots
 
 
 def _surface_bsdf(bsdf: dict) -> dict:
@@ -235,6 +278,22 @@ def _surface_albedo(surface, backend: str, material: str):
     return VERTEX_COLOR
 
 
+class Stages(dict):
+    """``{stage: (wall seconds, CPU seconds)}`` of steps done one after another: each
+    :meth:`done` closes the stage begun where the last one ended."""
+
+    def __init__(self):
+        super().__init__()
+        self._start = time.perf_counter(), time.process_time()
+
+    def done(self, name: str) -> None:
+        dr.sync_thread()  # (Dr.Jit's kernels run on its own threads: theirs too)
+        now = time.perf_counter(), time.process_time()
+        before = self.get(name, (0.0, 0.0))
+        self[name] = tuple(b + n - s for b, n, s in zip(before, now, self._start))
+        self._start = now
+
+
 def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
                 surface=None) -> BuiltScene:
     """Load the Mitsuba scene for ``spheres`` under ``settings`` on a resolved ``backend``.
@@ -244,10 +303,23 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
     spheres would have (``--as-mesh``). The variant (``llvm_ad_rgb`` or ``scalar_rgb``) must
     already be selected.
     """
+    stages = Stages()
     look = settings.look_preset
     unit = scene_unit(spheres.radii)
-    centers = (to_y_up(spheres.centers.astype(np.float64), settings.up) / unit).astype(np.float32)
-    radii = spheres.radii / np.float32(unit)
+    fast_spheres = backend == "fast" and surface is None
+    order = points = reference = None
+    if fast_spheres:  # the spheres' one copy: the shape's points, in space order
+        order = spatial_order(spheres.centers, *spheres.bounds)
+        stages.done("space order")
+        points = sphere_points(spheres.centers, spheres.radii, order, unit, settings.up)
+        stages.done("points")
+        held = points.numpy().reshape(-1, 8)
+        centers, radii = held[:, :3], held[:, 3]
+    else:
+        centers = (to_y_up(spheres.centers.astype(np.float64), settings.up)
+                   / unit).astype(np.float32)
+        radii = spheres.radii / np.float32(unit)
+        reference = (centers, radii)
     view = dataclasses.replace(
         settings,
         look_from=_to_scene(settings.look_from, settings.up, unit),
@@ -256,9 +328,9 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
         view_height=None if settings.view_height is None else settings.view_height / unit,
         aperture=settings.aperture / unit,
         focus=settings.focus if settings.focus == "auto" else settings.focus / unit)
-    placed = SphereSet(centers, radii, spheres.colors)
-    lo, _ = placed.bounds
-    center, radius = placed.bounding_sphere()
+    lo, hi = surface_bounds(centers, radii)
+    center, radius = enclosing_sphere(centers, radii, lo, hi)
+    stages.done("framing")
     if settings.frame_to is not None:  # one camera for many sphere sets (a batch, a grid)
         center = np.asarray(_to_scene(settings.frame_to[:3], settings.up, unit), np.float64)
         radius = float(settings.frame_to[3]) / unit
@@ -286,9 +358,13 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
     sampler = {"type": ({"sobol": "multijitter"}.get(settings.sampler, settings.sampler)
                         if backend == "reference" else "independent"),
                "sample_count": pass_spp}
-    posed = BuiltScene(None, backend, has_alpha, background, catcher, unit, centers, radii,
-                       center, radius, view, surface is not None, view_height,
-                       segment_axis(view, target - origin))
+    posed = BuiltScene(None, backend, has_alpha, background, catcher, unit, center, radius,
+                       view, surface is not None, view_height, order=order,
+                       reference_spheres=reference)
+    axis = segment_axis(view, target - origin)
+    if fast_spheres and axis != posed.segment_axis:
+        points = turned_points(points, axis)
+    posed.segment_axis = axis
     # (an auto focus traces a ray of the loaded scene: focused below, once it is loaded)
     focus = float(np.linalg.norm(target - origin)) if view.focus == "auto" else None
     scene = {"type": "scene", "camera": posed.sensor(origin, target, focus=focus, film=film,
@@ -330,20 +406,28 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
             loaded.integrator().set_surface(
                 next(s for s in loaded.shapes() if s.id() == "surface"))
     elif backend == "fast":
-        posed.order = spatial_order(centers, *placed.bounds)
-        # the spheres as the shape holds them, in the scene's frame and units
-        held = spheres.replace(centers=centers, radii=radii).take(posed.order)
         albedo = sphere_albedo = mi.load_dict({"type": TEXTURE_PLUGIN})
-        albedo.set_colors(held.colors)
-        bsdfs, slots = _sphere_bsdfs(held, held.presets(settings.material), look, albedo)
+        # (the glossy BSDFs weigh their lobes by the albedo's mean as they load; its data
+        # comes after the shape's update, which needs the memory more)
+        albedo.mean_value = float(spheres.colors.mean(dtype=np.float64))
+        bsdfs, slots = _sphere_bsdfs(spheres, settings.material, look, albedo, order)
         with sphere_curves_dict(bsdfs[0]) as curves:
             loaded = mi.load_dict({**scene, "spheres": curves})
-        set_sphere_curves(mi.traverse(loaded), held.centers, held.radii, posed.segment_axis)
+        stages.done("scene")
+        set_sphere_curves(mi.traverse(loaded), points)
+        # Mitsuba's update leaves its bounding box's temporaries (48 B a sphere) in Dr.Jit's
+        # cache of freed memory: given back before more is taken
+        dr.flush_malloc_cache()
+        stages.done("Mitsuba's update")
+        albedo.data = held_values(mi.Color3f, spheres.colors, order)
         shape = next(s for s in loaded.shapes() if s.id() == "spheres")
         loaded.integrator().set_spheres(
-            shape, held.centers, held.radii, held.colors,
+            shape, points, albedo.data,
             None if emission is None else posed.held(emission),
-            bsdfs if len(bsdfs) > 1 else None, slots, held.opacity, lights=not look.emits)
+            bsdfs if len(bsdfs) > 1 else None, slots,
+            None if spheres.opacity is None else posed.held(spheres.opacity),
+            lights=not look.emits)
+        posed.points = points
         if look.lit:
             loaded.integrator().set_sun(sun_direction(look.lighting or settings.lighting,
                                                       settings.azimuth))
@@ -355,6 +439,8 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
         loaded.integrator().set_shadow_catcher(
             next(s for s in loaded.shapes() if s.id() == "ground"))
     posed.scene, posed.albedo = loaded, sphere_albedo
+    stages.done("integrator" if fast_spheres else "scene")
+    posed.stages = stages
     if view.aperture > 0 and view.focus == "auto":
         posed.aim_camera(origin, target)
     return posed

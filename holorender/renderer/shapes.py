@@ -1,9 +1,11 @@
 """Shapes: the spheres (one ``linearcurve`` shape, or one ``sphere`` per element) and the floor.
 
-The fast path's spheres are Embree's round linear curves: one segment per sphere, both its
-control points at the sphere's center (``SEGMENT`` radii apart: Embree drops segments of
-length zero) and of its radius -- a capsule that holds the sphere, which the integrator's
-exact re-solve of each hit makes a sphere. Embree intersects curves natively, where
+The fast path's spheres are Embree's round linear curves: one segment per sphere, its first
+control point the sphere's center, its second ``SEGMENT`` radii from there (Embree drops
+segments of length zero), both of the sphere's radius -- a capsule that holds the sphere,
+which the integrator's exact re-solve of each hit makes a sphere. The integrator reads each
+sphere's center and radius from that first point (:func:`sphere_of`): the shape's data is
+the spheres' only copy. Embree intersects curves natively, where
 Mitsuba's ``ellipsoids`` (the shape before) is a user geometry called back per candidate:
 measured, 2 % less time per sample at 100k spheres, 14 % at 1M. ``linearcurve`` loads only
 from a file, so the shape is loaded from a file of one segment and its data then replaced
@@ -16,6 +18,8 @@ import contextlib
 import os
 import tempfile
 
+import drjit as dr
+import mitsuba as mi
 import numpy as np
 
 from ..core.spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS
@@ -45,38 +49,133 @@ def sphere_curves_dict(bsdf):
         os.unlink(path)
 
 
+# the grid the spheres are ordered along (see spatial_order): 2^5 cells an axis, a 15-bit
+# Morton key, which NumPy's stable argsort sorts by radix (linear in N)
+ORDER_BITS = 5
+# each axis' 5 bits spread to every third place: the Morton key of a cell is
+# SPREAD[x] | SPREAD[y] << 1 | SPREAD[z] << 2
+SPREAD = np.array([sum(((v >> b) & 1) << (3 * b) for b in range(ORDER_BITS))
+                   for v in range(1 << ORDER_BITS)], np.uint16)
+CHUNK = 1 << 16  # spheres a pass over the arrays takes at a time (its temporaries stay cached)
+
+
 def spatial_order(centers: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """The order ``(N,)`` of the spheres ``centers`` ``(N, 3)`` along a Morton curve through
-    bounds ``lo``, ``hi`` ``(3,)`` that hold them (1024 steps an axis): spheres near in
-    space come near in memory, so that the shape's data and the integrator's gathers for a
-    ray's candidates share cache lines (a simulation's file lists its particles by id,
-    scattered through the box). Measured at 1M random spheres, 640x480, 10 interleaved
-    passes: -10 % time (median), -7.5 % (best)."""
-    step = max(float((np.asarray(hi) - lo).max()), 1e-30) / 1023
-    code = np.zeros(len(centers), np.uint32)
-    for axis in range(3):  # each axis' 10 bits spread to every third place, interleaved
-        v = ((centers[:, axis] - lo[axis]) / step).astype(np.uint32)
-        v = (v | (v << 16)) & 0x030000FF
-        v = (v | (v << 8)) & 0x0300F00F
-        v = (v | (v << 4)) & 0x030C30C3
-        v = (v | (v << 2)) & 0x09249249
-        code |= v << axis
-    return np.argsort(code)  # (the same order for the same spheres: an image's seed holds)
+    """The order ``(N,)`` (uint32) of the spheres ``centers`` ``(N, 3)`` along a Morton curve
+    through the cells of a grid of 32^3 over the bounds ``lo``, ``hi`` ``(3,)`` that hold
+    them, the caller's order kept within a cell: spheres near in space come near in memory,
+    so that Embree's build, its traversal and the integrator's gathers for a ray's candidates
+    share cache lines (a simulation's file lists its particles by id, scattered through the
+    box). Measured at 10M random spheres, in the caller's order against this one: Embree's
+    build 1.7x the CPU time, passes 1.15x; a finer curve (2^10 cells an axis, a 30-bit key)
+    gave neither more. The key takes 16 bits, so the sort is NumPy's radix sort: linear in N
+    and stable (the same order for the same spheres: an image's seed holds)."""
+    scale = np.float32((1 << ORDER_BITS) / max(float((np.asarray(hi) - lo).max()), 1e-30))
+    key = np.empty(len(centers), np.uint16)
+    for start in range(0, len(centers), CHUNK):  # (a column at a time: see surface_bounds)
+        chunk, part = centers[start:start + CHUNK], key[start:start + CHUNK]
+        for axis in range(3):
+            cell = ((chunk[:, axis] - lo[axis]) * scale).astype(np.int32)
+            spread = SPREAD.take(np.clip(cell, 0, (1 << ORDER_BITS) - 1, out=cell))
+            part[...] = spread if axis == 0 else part | spread << axis
+    return np.argsort(key, kind="stable").astype(np.uint32)
 
 
-def set_sphere_curves(params, centers: np.ndarray, radii: np.ndarray,
-                      axis=SEGMENT_AXIS) -> None:
-    """Make the loaded shape's segments the spheres ``centers (N, 3)``, ``radii (N,)``
-    (``params``: the scene's ``mi.traverse``; the shape's id is ``spheres``), along the
-    unit vector ``axis``."""
-    offset = (0.5 * SEGMENT * radii)[:, None] * np.asarray(axis, np.float32)
-    points = np.empty((len(radii), 2, 4), np.float32)
-    points[:, 0, :3], points[:, 1, :3] = centers - offset, centers + offset
-    points[:, :, 3] = radii[:, None]
-    params["spheres.control_point_count"] = 2 * len(radii)
-    params["spheres.control_points"] = type(params["spheres.control_points"])(points.ravel())
-    params["spheres.segment_indices"] = type(params["spheres.segment_indices"])(
-        np.arange(0, 2 * len(radii), 2, dtype=np.uint32))
+def jit_array(kind, values: np.ndarray, dtype=np.float32):
+    """``values`` as the Dr.Jit array type ``kind`` (``mi.Float``, ``mi.UInt32``...), in
+    memory aligned for its vector loads. Dr.Jit maps a NumPy array's memory as it is, and a
+    kernel's code (its hash, so whether it is compiled again) depends on whether each array
+    it reads is aligned: NumPy's buffers come at addresses that vary from one allocation to
+    the next (measured: a film's first moved frame compiled the render's kernel anew)."""
+    values = np.ascontiguousarray(values, dtype)
+    if values.ctypes.data % 64:
+        buffer = np.empty(values.nbytes + 64, np.uint8)
+        offset = -buffer.ctypes.data % 64
+        aligned = buffer[offset:offset + values.nbytes].view(dtype).reshape(values.shape)
+        aligned[...] = values
+        values = aligned
+    return kind(values.ravel())
+
+
+def held_values(kind, values: np.ndarray, order: np.ndarray):
+    """Per-sphere ``values`` ``(N,)`` or ``(N, k)`` (float32) in ``order`` (uint32 ``(N,)``,
+    see :func:`spatial_order`) as the Dr.Jit array ``kind`` (``mi.Float``, ``mi.Color3f``):
+    one gather, in a kernel of Dr.Jit's own memory."""
+    values = np.ascontiguousarray(values, np.float32)
+    held = dr.gather(kind, mi.Float(values.ravel()), mi.UInt32(order))
+    dr.eval(held)
+    return held
+
+
+def sphere_points(centers: np.ndarray, radii: np.ndarray, order: np.ndarray, unit: float,
+                  up: str = "y", axis=SEGMENT_AXIS):
+    """The control points of the spheres' segments as the shape holds them: ``mi.Float``
+    ``(8 N)``, sphere ``order[k]`` the k-th segment, its first point ``(x, y, z, r)`` its center
+    and radius, its second ``SEGMENT`` radii along the unit vector ``axis`` from there.
+    ``centers`` ``(N, 3)`` (float32 or float64, the caller's order) are given in the data's
+    axes (``up``) and units, ``radii`` ``(N,)`` so too (float32), or as the held radii of
+    points already made (:func:`held_radii`: moved spheres keep theirs); the points are in the
+    scene's frame (y up) and units (``unit`` long): the values :func:`~.scene.to_y_up` and a
+    float64 division give (the centers, from float32), a float32 division (the radii). One
+    kernel, on all cores; every value it depends on is opaque, so another scene or pose
+    compiles nothing new."""
+    n = len(radii)
+    k = dr.arange(mi.UInt32, n)
+    i = dr.gather(mi.UInt32, mi.UInt32(np.ascontiguousarray(order, np.uint32)), k)
+    c = dr.gather(mi.Point3f, mi.Float(np.ascontiguousarray(centers, np.float32).ravel()), i)
+    x, y, z = (mi.Float(mi.Float64(v) / dr.opaque(mi.Float64, unit)) for v in c)
+    if up != "y":  # z up: (x, y, z) -> (x, z, -y)
+        y, z = z, -y
+    r = radii if not isinstance(radii, np.ndarray) else \
+        dr.gather(mi.Float, mi.Float(np.ascontiguousarray(radii, np.float32)), i) \
+        / dr.opaque(mi.Float, np.float32(unit))
+    points = _segments(k, x, y, z, r, axis, n)
+    dr.eval(points)
+    return points
+
+
+def held_radii(points):
+    """The radii of ``points`` (see :func:`sphere_points`), in their order (unevaluated: read
+    by the kernel that uses them)."""
+    return dr.gather(mi.Float, points, dr.arange(mi.UInt32, dr.width(points) // 8) * 8 + 3)
+
+
+def turned_points(points, axis):
+    """``points`` (see :func:`sphere_points`) with each segment's second point along the unit
+    vector ``axis`` instead (an orthographic view's, across its rays)."""
+    n = dr.width(points) // 8
+    k = dr.arange(mi.UInt32, n)
+    first = dr.gather(mi.Point4f, points, 2 * k)
+    turned = _segments(k, first.x, first.y, first.z, first.w, axis, n)
+    dr.eval(turned)
+    return turned
+
+
+def _segments(k, x, y, z, r, axis, n):
+    """The flat control points ``(8 n)`` of segments ``k`` from ``(x, y, z, r)``, the
+    second point ``SEGMENT r`` along ``axis`` (opaque: a new axis compiles nothing)."""
+    step = SEGMENT * r
+    ax, ay, az = (dr.opaque(mi.Float, float(a)) for a in axis)
+    points = dr.empty(mi.Float, 8 * n)
+    # (one packet of eight floats a sphere: one kernel, where a scatter a value made eight)
+    dr.scatter(points, dr.llvm.ad.ArrayXf(x, y, z, r, dr.fma(step, ax, x), dr.fma(step, ay, y),
+                                          dr.fma(step, az, z), r), k)
+    return points
+
+
+def sphere_of(points, index, active=True):
+    """``(center, radius)`` of the spheres ``index`` (uint32, the shape's order) in
+    ``points`` (see :func:`sphere_points`): each one load of its segment's first point."""
+    first = dr.gather(mi.Point4f, points, 2 * index, active)
+    return mi.Point3f(first.x, first.y, first.z), first.w
+
+
+def set_sphere_curves(params, points) -> None:
+    """Make the loaded shape's segments those of ``points`` (see :func:`sphere_points`;
+    ``params``: the scene's ``mi.traverse``, the shape's id ``spheres``)."""
+    n = dr.width(points) // 8
+    params["spheres.control_point_count"] = 2 * n
+    params["spheres.control_points"] = points
+    params["spheres.segment_indices"] = dr.arange(mi.UInt32, n) * 2
     params.update()
 
 

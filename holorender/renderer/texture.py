@@ -21,7 +21,7 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from .shapes import VERTEX_COLOR_ATTRIBUTE
+from .shapes import VERTEX_COLOR_ATTRIBUTE, jit_array
 from .variant import SURFACE_TEXTURE_PLUGIN, TEXTURE_PLUGIN, VALUE_TEXTURE_PLUGIN
 
 
@@ -36,7 +36,7 @@ class SphereColorTexture(mi.Texture):
     def set_colors(self, colors: np.ndarray) -> None:
         """``colors``: float32 ``(N, 3)``, linear RGB, row i for sphere i."""
         colors = np.ascontiguousarray(colors, dtype=np.float32)
-        self.data = mi.Color3f(*(colors[:, c] for c in range(3)))
+        self.data = mi.Color3f(*(jit_array(mi.Float, colors[:, c]) for c in range(3)))
         self.mean_value = float(colors.mean()) if len(colors) else 0.0
 
     def eval(self, si, active=True):
@@ -72,13 +72,8 @@ class SurfaceColorTexture(SphereColorTexture):
 
 class SphereValueTexture(SphereColorTexture):
     """Each sphere's own value of a material parameter (roughness, metallic,
-    transmission), gathered by ``si.prim_index`` as the colors are."""
-
-    def set_values(self, values: np.ndarray) -> None:
-        """``values``: float32 ``(N,)``, row i for sphere i."""
-        values = np.ascontiguousarray(values, dtype=np.float32)
-        self.data = mi.Float(values)
-        self.mean_value = float(values.mean()) if len(values) else 0.0
+    transmission), gathered by ``si.prim_index`` as the colors are: ``data`` a ``mi.Float``
+    ``(N,)``, ``mean_value`` its mean."""
 
     def eval_1(self, si, active=True):
         return dr.gather(mi.Float, self.data, si.prim_index, active)
