@@ -31,7 +31,6 @@ wrong.
 from __future__ import annotations
 
 import io
-import mmap
 import os
 import warnings
 
@@ -59,13 +58,14 @@ def read_dump(path) -> AtomFrames:
             size = os.fstat(f.fileno()).st_size
             if size == 0:
                 raise InputError(f"{name}: no atoms (the file is empty)")
-            with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as mm:
-                offsets = _frame_offsets(mm)
-                # dump_modify units / time put their items before the first TIMESTEP
-                before = mm[:offsets[0]].strip() if offsets else b""
-                if not offsets or (before and not before.startswith(b"ITEM:")):
-                    raise InputError(f"{name}:1: not a LAMMPS dump (expected "
-                                     "'ITEM: TIMESTEP')")
+            offsets = _frame_offsets(f)
+            # dump_modify units / time put their items before the first TIMESTEP
+            if offsets:
+                f.seek(0)
+                before = f.read(offsets[0]).strip()
+            if not offsets or (before and not before.startswith(b"ITEM:")):
+                raise InputError(f"{name}:1: not a LAMMPS dump (expected "
+                                 "'ITEM: TIMESTEP')")
     except OSError as e:
         raise read_error(name, e) from None
     ends = offsets[1:] + [size]
@@ -73,13 +73,23 @@ def read_dump(path) -> AtomFrames:
                       concurrent=True)
 
 
-def _frame_offsets(mm) -> list[int]:
-    """The byte offsets of the ``ITEM: TIMESTEP`` lines (each at a line's start)."""
-    offsets, at = [], mm.find(_TIMESTEP)
-    while at >= 0:
-        if at == 0 or mm[at - 1] == 10:
-            offsets.append(at)
-        at = mm.find(_TIMESTEP, at + len(_TIMESTEP))
+def _frame_offsets(file) -> list[int]:
+    """The byte offsets of the ``ITEM: TIMESTEP`` lines (each at a line's start) of the
+    open ``file``: searched in C, a piece of :data:`_ARROW_PIECE` bytes at a time (read, not
+    mapped: see :func:`_pieces`)."""
+    # (tail: the last bytes before the piece, for a match across pieces and the test of a
+    # line's start; a match at its first byte was the piece before's)
+    offsets, base, tail = [], 0, b"\n"
+    file.seek(0)
+    while piece := file.read(_ARROW_PIECE):
+        window = tail + piece
+        at = window.find(_TIMESTEP, 1)
+        while at >= 0:
+            if window[at - 1] == 10:
+                offsets.append(base - len(tail) + at)
+            at = window.find(_TIMESTEP, at + 1)
+        base += len(piece)
+        tail = window[-len(_TIMESTEP):]
     return offsets
 
 
@@ -123,17 +133,17 @@ def _frame(name: str, index: int, start: int, end: int) -> Atoms:
             body_at = end - start if body_at < 0 else body_at + 1
             header = _header(head[:atoms_at].decode("ascii", errors="replace"), place)
             columns = head[atoms_at + 13:body_at].decode("ascii", errors="replace").split()
-            table = _table(f, start + body_at, end, columns, header["count"], place, body_at)
+            kind = next((p for p in _POSITIONS if set(p) <= set(columns)), ())
+            table = _table(f, start + body_at, end, columns, header["count"], place, body_at,
+                           kind)
     except OSError as e:
         raise read_error(name, e) from None
     cell, origin, pbc = header["box"]
-    positions = _positions(table, columns, cell, origin, place, atoms_at, body_at)
-    bad = ~np.isfinite(positions).all(axis=1)
-    if bad.any():
-        row = int(np.argmax(bad))
+    positions = _positions(table, kind, columns, cell, origin, place, atoms_at, body_at)
+    if not np.isfinite(positions).all():  # (one reduction; the row only to name it)
+        row = int(np.argmax(~np.isfinite(positions).all(axis=1)))
         raise place.error("position is not a finite number", body_at, row)
-    used = {"id", "type", "element", "radius", "diameter"}
-    used |= set(next(p for p in _POSITIONS if set(p) <= set(columns)))
+    used = {"id", "type", "element", "radius", "diameter", *kind}
     radii = None
     if "radius" in table:
         radii = _numeric(table, "radius", place, body_at)
@@ -223,9 +233,10 @@ class _Range(io.RawIOBase):
 
 
 def _table(file, start: int, end: int, columns: list[str], count: int, place: _Place,
-           body_at: int):
+           body_at: int, xyz: tuple = ()):
     """The frame's atom lines (bytes ``start:end`` of ``file``) as ``{column: (count,)
-    array}`` of the named columns."""
+    array}`` of the named columns (those of ``xyz`` also as one ``(count, 3)`` array under
+    :data:`XYZ`, where Arrow reads them)."""
     if count == 0:
         return {c: np.zeros(0) for c in columns}
     if len(set(columns)) != len(columns) or not columns:
@@ -237,7 +248,7 @@ def _table(file, start: int, end: int, columns: list[str], count: int, place: _P
     first = file.readline(end - start)
     if first.split() and len(first.split()) != len(columns):
         raise _shape_error(first, len(columns), 1, place, body_at)
-    table = _arrow_table(file.name, start, end, columns, count, first)
+    table = _arrow_table(file.name, start, end, columns, count, first, xyz)
     if table is not None:
         return table
     import pandas as pd
@@ -273,16 +284,20 @@ def _table(file, start: int, end: int, columns: list[str], count: int, place: _P
 
 
 def _arrow_table(name: str, start: int, end: int, columns: list[str], count: int,
-                 first: bytes) -> dict | None:
+                 first: bytes, xyz: tuple = ()) -> dict | None:
     """The atom lines (bytes ``start:end`` of the file ``name``; ``first`` the first one)
     by Arrow's CSV reader, as :func:`_table` returns them; None where they are not ``count``
-    lines of single-spaced values that it reads as they are (pandas reads those).
+    lines of single-spaced values that it reads as they are (pandas reads those). The
+    columns ``xyz`` (three names, the positions') come as float64 columns of one
+    ``(count, 3)`` array, also under :data:`XYZ`.
 
-    In pieces of :data:`_ARROW_PIECE` bytes (at line ends), each piece's columns copied out
-    before the next is parsed: a parse holds about four times its bytes (1M atoms at once
-    peaked at 335 MB, in 16 MB pieces at 224 MB, in the same time); the first piece's
-    types of ids and types hold for the others (a piece that does not fit them: pandas reads
-    the frame)."""
+    In pieces of :data:`_ARROW_PIECE` bytes (at line ends, :func:`_pieces`), each piece's
+    numbers copied into the frame's arrays (made once, of ``count`` rows) before the next
+    is read: a parse holds about four times its bytes (1M atoms at once peaked at 335 MB, in
+    16 MB pieces at 224 MB, in the same time), and neither the text nor a column is held
+    twice (a 100M-atom frame is its 4 GB of numbers, not also the 6.6 GB of its text). The first piece's types of ids
+    and types hold for the others (a piece that does not fit them: pandas reads the
+    frame)."""
     import pyarrow as pa
     from pyarrow import csv
 
@@ -293,48 +308,75 @@ def _arrow_table(name: str, start: int, end: int, columns: list[str], count: int
     # piece), words as words; ids and types as the first piece shows them
     types = {c: pa.string() if c in _STRINGS else pa.float64() for c in columns
              if c not in ("id", "type")}
-    pieces = {c: [] for c in columns}
+    table, words, rows = {}, {c: [] for c in columns if c in _STRINGS}, 0
     try:
-        with pa.memory_map(name) as mapped:
-            at = start
-            while at < end:
-                stop = _line_end(mapped, min(end, at + _ARROW_PIECE), end)
-                mapped.seek(at)
-                parsed = csv.read_csv(
-                    pa.BufferReader(mapped.read_buffer(stop - at)),  # (the map's own bytes)
-                    read_options=csv.ReadOptions(column_names=names),
-                    parse_options=csv.ParseOptions(delimiter=" "),
-                    convert_options=csv.ConvertOptions(
-                        include_columns=columns, null_values=[], strings_can_be_null=False,
-                        column_types=types))
-                types = {c: parsed.schema.field(c).type for c in columns}
-                for c in columns:
-                    pieces[c].append(arrow_values(parsed.column(c)))
-                del parsed  # (copied out: its memory goes back before the next piece)
-                at = stop
+        for piece in _pieces(name, start, end):
+            parsed = csv.read_csv(
+                pa.BufferReader(piece), read_options=csv.ReadOptions(column_names=names),
+                parse_options=csv.ParseOptions(delimiter=" "),
+                convert_options=csv.ConvertOptions(
+                    include_columns=columns, null_values=[], strings_can_be_null=False,
+                    column_types=types))
+            types = {c: parsed.schema.field(c).type for c in columns}
+            size = parsed.num_rows
+            if rows + size > count:
+                return None  # more lines than atoms: pandas' path names them
+            for c in columns:
+                values = arrow_values(parsed.column(c))
+                if values is None:
+                    return None
+                if c in words:  # (as wide as each piece's longest word: joined below)
+                    words[c].append(values)
+                    continue
+                if c not in table:
+                    table[c] = _frame_column(table, c, xyz, count, values.dtype)
+                table[c][rows:rows + size] = values
+            rows += size
+            del parsed  # (copied out: its memory goes back before the next piece)
     except (pa.ArrowException, OSError):
         return None
     finally:
         pa.default_memory_pool().release_unused()
-    if any(v is None for values in pieces.values() for v in values):
-        return None
-    table = {c: np.concatenate(values) if len(values) > 1 else values[0]
-             for c, values in pieces.items()}
-    if len(table[columns[0]]) != count or any(v.dtype.kind == "U" and c not in _WORDS
-                                              for c, v in table.items()):
+    table.update({c: np.concatenate(v) if len(v) > 1 else v[0] for c, v in words.items() if v})
+    if rows != count or any(v.dtype.kind == "U" and c not in _WORDS for c, v in table.items()
+                            if c != XYZ):
         return None  # a cut frame, a word among numbers: pandas' path names them
     return table
 
 
-def _line_end(mapped, at: int, end: int) -> int:
-    """The offset just past the first line end at or after ``at`` (``end`` if none)."""
-    window = 1 << 16
-    while at < end:
-        found = mapped.read_at(min(window, end - at), at).find(b"\n")
-        if found >= 0:
-            return at + found + 1
-        at, window = at + window, window * 2
-    return end
+XYZ = " xyz"  # the key of a table's positions (N, 3), where read so (never a column's name)
+
+
+def _frame_column(table: dict, column: str, xyz: tuple, count: int, dtype) -> np.ndarray:
+    """The array of ``count`` rows a frame's ``column`` is read into: for one of ``xyz``,
+    its column of the positions' ``(count, 3)`` float64 array (made with the first)."""
+    if column not in xyz or dtype.kind != "f":
+        return np.empty(count, dtype)
+    if XYZ not in table:
+        table[XYZ] = np.empty((count, 3), np.float64)
+    return table[XYZ][:, xyz.index(column)]
+
+
+def _pieces(name: str, start: int, end: int):
+    """The bytes ``start:end`` of the file ``name`` in pieces of about :data:`_ARROW_PIECE`
+    bytes, each ending at a line's end (the last at ``end``). Read, not mapped: a mapped
+    file's pages count in the process's memory once touched (a 100M-atom frame: 6.6 GB)."""
+    with open(name, "rb") as f:
+        f.seek(start)
+        left, carry = end - start, b""
+        while left > 0:
+            piece = carry + f.read(min(_ARROW_PIECE, left))
+            left -= len(piece) - len(carry)
+            if len(piece) == len(carry):  # (the file ends before its frame does)
+                left = 0
+            cut = piece.rfind(b"\n") + 1 if left > 0 else len(piece)
+            if cut == 0:  # a line longer than a piece: read on
+                carry = piece
+                continue
+            piece, carry = piece[:cut], piece[cut:]
+            yield piece
+        if carry:
+            yield carry
 
 
 def _shape_error(body: bytes, width: int, count: int, place: _Place,
@@ -398,10 +440,12 @@ def _words(values) -> np.ndarray:
     return unique[inverse]
 
 
-def _positions(table, columns, cell, origin, place, atoms_at, body_at) -> np.ndarray:
-    """``(N, 3)`` Cartesian positions from the first of x/xu/xs/xsu the frame has."""
-    for kind in _POSITIONS:
-        if set(kind) <= set(columns):
-            xyz = np.column_stack([_numeric(table, c, place, body_at) for c in kind])
-            return origin + xyz @ cell if kind[0].startswith("xs") else xyz
-    raise place.error("no x/xs/xu column (ITEM: ATOMS " + " ".join(columns) + ")", atoms_at + 1)
+def _positions(table, kind, columns, cell, origin, place, atoms_at, body_at) -> np.ndarray:
+    """``(N, 3)`` Cartesian positions from the columns ``kind`` (the first of x/xu/xs/xsu
+    the frame has)."""
+    if not kind:
+        raise place.error("no x/xs/xu column (ITEM: ATOMS " + " ".join(columns) + ")",
+                          atoms_at + 1)
+    xyz = table[XYZ] if XYZ in table else \
+        np.column_stack([_numeric(table, c, place, body_at) for c in kind])
+    return origin + xyz @ cell if kind[0].startswith("xs") else xyz
