@@ -31,6 +31,7 @@ wrong.
 from __future__ import annotations
 
 import io
+import mmap
 import os
 import warnings
 
@@ -46,6 +47,7 @@ _TIMESTEP = b"ITEM: TIMESTEP"
 _POSITIONS = (("x", "y", "z"), ("xu", "yu", "zu"), ("xs", "ys", "zs"), ("xsu", "ysu", "zsu"))
 _HEAD = 1 << 16  # bytes read first for a frame's header
 _ARROW_PIECE = 1 << 24  # bytes of atom lines Arrow parses at a time (see _arrow_table)
+_SCAN = 1 << 26  # bytes of the mapped file searched for frames at a time (a multiple of pages)
 _STRINGS = ("element",)  # columns of words
 _WORDS = ("element", "type")  # type may be words too (LAMMPS type labels)
 
@@ -75,21 +77,20 @@ def read_dump(path) -> AtomFrames:
 
 def _frame_offsets(file) -> list[int]:
     """The byte offsets of the ``ITEM: TIMESTEP`` lines (each at a line's start) of the
-    open ``file``: searched in C, a piece of :data:`_ARROW_PIECE` bytes at a time (read, not
-    mapped: see :func:`_pieces`)."""
-    # (tail: the last bytes before the piece, for a match across pieces and the test of a
-    # line's start; a match at its first byte was the piece before's)
-    offsets, base, tail = [], 0, b"\n"
-    file.seek(0)
-    while piece := file.read(_ARROW_PIECE):
-        window = tail + piece
-        at = window.find(_TIMESTEP, 1)
-        while at >= 0:
-            if window[at - 1] == 10:
-                offsets.append(base - len(tail) + at)
-            at = window.find(_TIMESTEP, at + 1)
-        base += len(piece)
-        tail = window[-len(_TIMESTEP):]
+    open ``file``: searched in C in the mapped file, a window of :data:`_SCAN` bytes at a
+    time, each window's pages given back once searched (a mapped file's pages count in the
+    process's memory once touched: a 100M-atom dump's 6.6 GB)."""
+    size = os.fstat(file.fileno()).st_size
+    offsets = []
+    with mmap.mmap(file.fileno(), 0, access=mmap.ACCESS_READ) as mm:
+        for window in range(0, size, _SCAN):
+            stop = min(size, window + _SCAN + len(_TIMESTEP) - 1)  # (a match across windows)
+            at = mm.find(_TIMESTEP, window, stop)
+            while at >= 0:
+                if at == 0 or mm[at - 1] == 10:
+                    offsets.append(at)
+                at = mm.find(_TIMESTEP, at + 1, stop)
+            mm.madvise(mmap.MADV_DONTNEED, window, min(_SCAN, size - window))
     return offsets
 
 

@@ -65,14 +65,20 @@ class Cloud:
 
 
 class Colormap(Check):
-    """A matplotlib colormap's name (matplotlib is imported to check it)."""
+    """A matplotlib colormap's name (matplotlib is imported to check it, but for the
+    :data:`BUILT_IN` ones: every scene's settings are checked, and the import takes half a
+    second)."""
 
     what = "a matplotlib colormap name (viridis, plasma, magma, turbo, gray, ...)"
 
     def __call__(self, value):
-        if not isinstance(value, str) or _colormap(value) is None:
+        if not isinstance(value, str) or (value not in BUILT_IN and _colormap(value) is None):
             self.refuse(value)
         return value
+
+
+#: colormaps every matplotlib since 3.4 has (the defaults among them)
+BUILT_IN = ("viridis", "plasma", "inferno", "magma", "cividis", "turbo", "coolwarm", "gray")
 
 
 #: ``PARAM=PROP,...`` (or a table ``{PARAM = "PROP"}``): sphere parameters each set from a
@@ -168,7 +174,7 @@ def sized_by_spacing(cloud: Cloud, options: CloudOptions) -> bool:
     return options.point_radius is None and cloud.radii is None
 
 
-RADIUS_SAMPLE = 100_000  # points whose nearest neighbours size a large cloud
+RADIUS_SAMPLE = 10_000  # points whose nearest neighbours size a large cloud
 
 
 def automatic_radius(points: np.ndarray, fraction: float = 0.5, source: str = "cloud") -> float:
@@ -191,8 +197,9 @@ def automatic_radius(points: np.ndarray, fraction: float = 0.5, source: str = "c
     return float(fraction * np.median(nearest))
 
 
-CELL_POINTS = 1  # the points nearest_distances' grid would have in a cell of a full box
+CELL_POINTS = 2  # the points nearest_distances' grid would have in a cell of a full box
 CROWDED = 16     # ... and in an asked point's cell, at most (a median), for the grid to pay
+AROUND = np.stack(np.meshgrid(*[[-1, 0, 1]] * 3, indexing="ij"), -1).reshape(-1, 3)
 
 
 def nearest_distances(points: np.ndarray, asked: np.ndarray) -> np.ndarray:
@@ -201,83 +208,72 @@ def nearest_distances(points: np.ndarray, asked: np.ndarray) -> np.ndarray:
     it has a duplicate).
 
     Points that fill their box about evenly (a simulation's box, a crystal, a scan) go on a
-    grid of cubic cells that would hold :data:`CELL_POINTS` points each: they are sorted by
-    cell (a counting sort: linear in N), and each asked point looks at the points of the 27
-    cells around its own; the nearest of them, if it is within a cell's side, is the
-    nearest of all, and the points whose nearest is farther look again on a grid of cells
-    twice the size. At 1M random points (100,000 asked): 0.15 s, where SciPy's k-d tree took
-    1.0 s (0.4 of them its import). Points crowded into a few of the cells (a surface, far
-    clusters: more than :data:`CROWDED` in an asked point's cell) go to SciPy's k-d tree."""
+    grid of cubic cells that would hold :data:`CELL_POINTS` points each: the points in the
+    27 cells around each asked point's are sorted by cell (a counting sort: linear), and
+    the nearest of them, if it is within a cell's side, is the nearest of all; the asked
+    points whose nearest is farther look again on a grid of cells twice the size. 10,000
+    asked of 1M random points: 0.16 s, where SciPy's k-d tree took 1.0 s (0.4 of them its
+    import). Points crowded into a few of the cells (a surface, far clusters: more than
+    :data:`CROWDED` in an asked point's cell) go to SciPy's k-d tree."""
     asked = np.asarray(asked)
     # (a column at a time: NumPy reduces the rows of an (N, 3) array one by one)
     lo = np.array([points[:, k].min() for k in range(3)], np.float64)
     side = max(max(float(points[:, k].max()) - lo[k] for k in range(3)), 1e-300)
-    level = int(np.clip(np.ceil(np.log2(len(points) / CELL_POINTS) / 3), 0, 20))
-    grid = _Grid(points, lo, side, level)
+    level = int(np.clip(np.round(np.log2(len(points) / CELL_POINTS) / 3), 0, 20))
     mine = np.take(points, asked, 0).astype(np.float64)
-    start, end = grid.runs(grid.cells(mine))
-    if np.median(end - start) > CROWDED:
-        from scipy.spatial import cKDTree  # (0.4 s to import: only for such points)
-
-        # (an unbalanced tree builds 3x faster and answers these queries as fast)
-        tree = cKDTree(points, balanced_tree=False, compact_nodes=False)
-        return tree.query(mine, k=2)[0][:, 1]
     nearest = np.full(len(asked), np.inf)
     left = np.arange(len(asked))
-    around = np.stack(np.meshgrid(*[[-1, 0, 1]] * 3, indexing="ij"), -1).reshape(-1, 3)
     while len(left):
-        found = np.empty(len(left))
-        for at in range(0, len(left), 8192):  # (a batch's candidates at a time)
-            part = left[at:at + 8192]
-            start, end = grid.runs((grid.cells(mine[part])[:, None, :] + around).reshape(-1, 3))
-            counts = end - start
-            owner = np.repeat(np.repeat(part, 27), counts)  # each candidate's asked point
-            rows = np.repeat(start - np.cumsum(counts) + counts, counts) \
-                + np.arange(counts.sum())
-            which = np.take(grid.order, rows)
-            near = np.take(points, which, 0).astype(np.float64)
-            far = np.take(mine, owner, 0)
-            d = np.sqrt(sum((near[:, k] - far[:, k]) ** 2 for k in range(3)))
-            d[which == np.take(asked, owner)] = np.inf  # (not itself)
-            best = np.full(len(part), np.inf)
-            some = np.flatnonzero(np.bincount(owner - part[0], minlength=len(part))) \
-                if len(part) == part[-1] - part[0] + 1 else None
-            if some is None:  # (left is not a run: owners by their place in part)
-                place = np.searchsorted(part, owner)
-                np.minimum.at(best, place, d)
-            elif len(some):
-                best[some] = np.minimum.reduceat(d, np.searchsorted(owner - part[0], some))
-            found[at:at + len(part)] = best
+        grid = _Grid(points, lo, side, level, mine[left])
+        if len(left) == len(asked) and np.median(grid.own) > CROWDED:
+            from scipy.spatial import cKDTree  # (0.4 s to import: only for such points)
+
+            # (an unbalanced tree builds 3x faster and answers these queries as fast)
+            tree = cKDTree(points, balanced_tree=False, compact_nodes=False)
+            return tree.query(mine, k=2)[0][:, 1]
+        found = np.concatenate([grid.nearest(points, mine[part], asked[part])
+                                for part in np.array_split(left, -(-len(left) // 8192))])
         # nothing nearer than a cell's side lies outside the 27 cells (nor on a grid of
         # one cell, which holds them all)
         done = (found <= grid.side * (1 - 1e-12)) | (level == 0)
         nearest[left[done]] = found[done]
-        left = left[~done]
-        if len(left):
-            level -= 1
-            grid = _Grid(points, lo, side, level)
+        left, level = left[~done], level - 1
     return nearest
 
 
 class _Grid:
-    """A grid of ``2^level`` cubic cells a side over the box ``lo`` (3,), ``side``, and
-    ``points`` sorted by its cells: ``order`` (the points' rows, cell by cell) and
-    ``starts`` (the first of each cell's, by cell id, and one more at the end)."""
+    """A grid of ``2^level`` cubic cells a side over the box ``lo`` (3,), ``side``, and the
+    points in the 27 cells around each of ``near`` ``(M, 3)`` (all, where that is most of
+    them) sorted by cell: ``order`` (their rows, cell by cell), ``starts`` (the first of each
+    cell's, by cell id, and one more at the end) and ``own`` (how many are in each of
+    ``near``'s cells)."""
 
-    def __init__(self, points, lo, side, level):
+    def __init__(self, points, lo, side, level, near):
         self.lo, self.size = lo, 1 << level
         self.side, self.scale = side / self.size, self.size / side
-        ids = self._ids(self.cells(points))
+        count = self.size ** 3
+        ids = np.empty(len(points), np.int32 if count < 1 << 31 else np.int64)
+        for start in range(0, len(points), 1 << 16):  # (no (N, 3) temporaries)
+            ids[start:start + (1 << 16)] = self._ids(self.cells(points[start:start + (1 << 16)]))
+        rows = None
+        wanted = (self.cells(near)[:, None, :] + AROUND).reshape(-1, 3)
+        if len(wanted) < count // 4:  # few asked points: the points around them alone
+            marked = np.zeros(count, bool)
+            marked[self._ids(wanted[self._inside(wanted)])] = True
+            rows = np.flatnonzero(marked[ids])
+            ids = ids[rows]
         # (a stable sort by keys of 16 bits is NumPy's radix sort, linear: by the low 16
         # bits, then the high)
-        self.order = np.argsort((ids & 0xFFFF).astype(np.uint16), kind="stable")
-        if self.size ** 3 > 1 << 16:
-            high = np.take(ids, self.order) >> 16
-            self.order = np.take(self.order, np.argsort(high.astype(np.uint16), kind="stable")
-                                 if self.size ** 3 <= 1 << 32 else
-                                 np.argsort(high, kind="stable"))
-        self.starts = np.zeros(self.size ** 3 + 1, np.int64)
-        np.cumsum(np.bincount(ids, minlength=self.size ** 3), out=self.starts[1:])
+        order = np.argsort((ids & 0xFFFF).astype(np.uint16), kind="stable")
+        if count > 1 << 16:
+            high = np.take(ids, order) >> 16
+            order = np.take(order, np.argsort(high.astype(np.uint16), kind="stable")
+                            if count <= 1 << 32 else np.argsort(high, kind="stable"))
+        self.order = order if rows is None else np.take(rows, order)
+        self.starts = np.zeros(count + 1, np.int64)
+        np.cumsum(np.bincount(ids, minlength=count), out=self.starts[1:])
+        start, end = self.runs(self.cells(near))
+        self.own = end - start
 
     def cells(self, points):
         """The cells ``(M, 3)`` (int64) of ``points`` ``(M, 3)``."""
@@ -286,16 +282,37 @@ class _Grid:
     def _ids(self, cells):
         return (cells[..., 2] * self.size + cells[..., 1]) * self.size + cells[..., 0]
 
+    def _inside(self, cells):
+        inside = np.ones(len(cells), bool)
+        for k in range(3):  # (a column at a time)
+            inside &= (cells[:, k] >= 0) & (cells[:, k] < self.size)
+        return inside
+
     def runs(self, cells):
         """The rows ``(start, end)`` in ``order`` of the points in ``cells`` ``(M, 3)``
         (none for cells outside the grid)."""
-        outside = np.zeros(len(cells), bool)
-        for k in range(3):
-            outside |= (cells[:, k] < 0) | (cells[:, k] >= self.size)
         ids = self._ids(np.clip(cells, 0, self.size - 1))
         start, end = self.starts[ids], self.starts[ids + 1]
+        outside = ~self._inside(cells)
         end[outside] = start[outside]
         return start, end
+
+    def nearest(self, points, mine, asked) -> np.ndarray:
+        """The distance from each of ``mine`` ``(M, 3)`` (the points ``asked`` ``(M,)``) to
+        the nearest other point in the 27 cells around its own (inf where none is)."""
+        start, end = self.runs((self.cells(mine)[:, None, :] + AROUND).reshape(-1, 3))
+        counts = end - start
+        owner = np.repeat(np.repeat(np.arange(len(mine)), 27), counts)  # (ascending)
+        which = np.take(self.order, np.repeat(start - np.cumsum(counts) + counts, counts)
+                        + np.arange(counts.sum()))
+        near, far = np.take(points, which, 0).astype(np.float64), np.take(mine, owner, 0)
+        d = np.sqrt(sum((near[:, k] - far[:, k]) ** 2 for k in range(3)))
+        d[which == np.take(asked, owner)] = np.inf  # (not itself)
+        best = np.full(len(mine), np.inf)
+        some = np.flatnonzero(np.bincount(owner, minlength=len(mine)))
+        if len(some):
+            best[some] = np.minimum.reduceat(d, np.searchsorted(owner, some))
+        return best
 
 
 def _coloring(cloud, points, options, announce, up) -> np.ndarray:

@@ -36,15 +36,23 @@ def wrap(positions: np.ndarray, cell: np.ndarray, origin: np.ndarray,
     (``pbc`` ``(3,)`` bool), fractional coordinates taken mod 1. Atoms inside keep their
     positions as they are (not the round trip through fractional coordinates)."""
     positions = np.asarray(positions, np.float64)
-    f = fractional(positions, cell, origin)
-    axes = [axis for axis in np.flatnonzero(pbc)  # (a column at a time: f[:, pbc] copies)
-            if not 0 <= f[:, axis].min() <= f[:, axis].max() < 1]
+    inverse = np.linalg.inv(cell)
+
+    def inside(chunk, axis):  # (a column at a time, no (N, 3) temporary nor BLAS call)
+        f = sum((chunk[:, k] - origin[k]) * inverse[k, axis] for k in range(3))
+        return (f >= 0) & (f < 1)
+
+    chunks = range(0, len(positions), 1 << 16)
+    axes = [axis for axis in np.flatnonzero(pbc)
+            if not all(inside(positions[at:at + (1 << 16)], axis).all() for at in chunks)]
     if not axes:  # the usual dump: every atom inside already
         return positions
-    outside = np.zeros(len(f), bool)
-    for axis in axes:
-        outside |= (f[:, axis] < 0) | (f[:, axis] >= 1)
-    moved = f[outside]
+    outside = np.zeros(len(positions), bool)
+    for at in chunks:
+        part = positions[at:at + (1 << 16)]
+        for axis in axes:
+            outside[at:at + (1 << 16)] |= ~inside(part, axis)
+    moved = fractional(positions[outside], cell, origin)
     for axis in axes:
         moved[:, axis] %= 1.0
     positions = positions.copy()

@@ -37,18 +37,33 @@ _RADII = {"vdw": np.where(np.isnan(_vdw), covalent_radii * VDW_PER_COVALENT, _vd
 _COLORS = srgb_to_linear(np.asarray(jmol_colors, np.float64))
 # deuterium and tritium, as PDB files name them, are hydrogen
 _SYMBOLS = {**atomic_numbers, "D": 1, "T": 1}
+# matplotlib's qualitative tab10 and tab20 (Tableau's), sRGB in [0, 1], as matplotlib has
+# them (a test holds them to it): importing matplotlib for them took a fifth of a second of
+# every file of types
+TAB10, TAB20 = (np.array([[int(c[i:i + 2], 16) for i in (0, 2, 4)] for c in hexes.split()])
+                / 255 for hexes in (
+    "1f77b4 ff7f0e 2ca02c d62728 9467bd 8c564b e377c2 7f7f7f bcbd22 17becf",
+    "1f77b4 aec7e8 ff7f0e ffbb78 2ca02c 98df8a d62728 ff9896 9467bd c5b0d5 8c564b c49c94 "
+    "e377c2 f7b6d2 7f7f7f c7c7c7 bcbd22 dbdb8d 17becf 9edae5"))
 
 
 def distinct(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(names, inverse)`` of the strings ``values`` ``(N,)``, as ``np.unique(values,
     return_inverse=True)`` gives them, but by hashing (Arrow's ``dictionary_encode``): 0.014 s
     against pandas' ``factorize``'s 0.047 s and NumPy's sort of the strings' 0.9 s for 1M
-    atoms of 3 types, once a frame in a film."""
+    atoms of 3 types, once a frame in a film; strings of one character by counting their
+    code points (no import of Arrow's compute functions, 0.05-0.1 s)."""
+    values = np.asarray(values, dtype=str).reshape(-1)
+    if values.dtype.itemsize == 4:  # one character (a LAMMPS type 1-9): counted, in NumPy
+        codes = np.ascontiguousarray(values).view(np.uint32)
+        present = np.flatnonzero(np.bincount(codes))
+        rank = np.zeros(len(present) and present[-1] + 1, np.int64)
+        rank[present] = np.arange(len(present))
+        return present.astype(np.uint32).view(values.dtype), rank[codes]
     import pyarrow as pa
     import pyarrow.compute as pc
 
-    values = np.asarray(values, dtype=str).reshape(-1)
-    short = values.dtype.itemsize in (4, 8)  # one or two characters (types, elements):
+    short = values.dtype.itemsize == 8  # two characters (types, elements):
     if short:  # hashed as numbers, handed over as they lie (pa.array would import pandas)
         keys = np.ascontiguousarray(values).view(f"u{values.dtype.itemsize}")
         keys = pa.Array.from_buffers(pa.from_numpy_dtype(keys.dtype), len(keys),
@@ -71,10 +86,11 @@ def arrow_values(column) -> np.ndarray | None:
     another type or with nulls. Numbers are copied out of Arrow's buffer: its ``to_numpy``
     imports pandas (0.25 s)."""
     import pyarrow as pa
-    import pyarrow.compute as pc
 
     array = column.combine_chunks() if isinstance(column, pa.ChunkedArray) else column
     if pa.types.is_string(array.type) or pa.types.is_large_string(array.type):
+        import pyarrow.compute as pc  # (0.1-0.3 s to import: only for words)
+
         encoded = pc.dictionary_encode(array)
         words = np.array(encoded.dictionary.to_pylist(), dtype=str)
         return words[arrow_values(encoded.indices)] if len(words) else np.zeros(len(array), str)
@@ -114,17 +130,16 @@ def element_radii(numbers: np.ndarray, kind: str) -> np.ndarray:
 
 
 def category_colors(values: np.ndarray) -> np.ndarray:
-    """float64 ``(N, 3)`` linear RGB: one color per distinct value of ``values`` ``(N,)``
-    (types, chains, residues) from matplotlib's qualitative ``tab10`` (``tab20`` for more
-    than ten, repeating beyond twenty), in natural order: type ``"2"`` before ``"10"``."""
-    import matplotlib  # only when categories are colored
-
+    """float32 ``(N, 3)`` linear RGB (the spheres' type: no float64 copy of N): one color
+    per distinct value of ``values`` ``(N,)`` (types, chains, residues) from matplotlib's
+    qualitative ``tab10`` (``tab20`` for more than ten, repeating beyond twenty), in
+    natural order: type ``"2"`` before ``"10"``."""
     names, inverse = distinct(values)
     order = sorted(range(len(names)), key=lambda k: _natural(names[k]))
     rank = np.empty(len(names), np.int64)
     rank[order] = np.arange(len(names))
-    palette = np.asarray(matplotlib.colormaps["tab10" if len(names) <= 10 else "tab20"].colors)
-    return srgb_to_linear(palette[rank % len(palette)])[inverse]
+    palette = TAB10 if len(names) <= 10 else TAB20
+    return srgb_to_linear(palette[rank % len(palette)]).astype(np.float32)[inverse]
 
 
 def _natural(name: str):

@@ -192,7 +192,9 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
         atoms = atoms.repeat(options.repeat)
     positions = np.asarray(atoms.positions, np.float64)
     numbers = _numbers(atoms)
-    full = _radii(atoms, positions, numbers, options) * options.atom_scale
+    full = _radii(atoms, positions, numbers, options)
+    if options.atom_scale != 1:  # (a copy of N only where it changes them)
+        full = full * options.atom_scale
     colors = _colors(atoms, numbers, options, say)
 
     style = options.atom_style
@@ -201,8 +203,8 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
         radii = np.full(len(atoms), bond_radius or STICK_SCALE * float(np.median(full)))
         bond_radius = radii[0]
     else:
-        radii = full * (BALL_SCALE if style == "ball-and-stick" else 1.0)
-        bond_radius = bond_radius or BOND_SCALE * float(np.median(radii))
+        radii = full * BALL_SCALE if style == "ball-and-stick" else full
+        bond_radius = bond_radius or _median(radii) * BOND_SCALE
     centers, owners = [positions], [np.arange(len(atoms))]
     if bonds is None:
         pairs, vectors = _bonds(atoms, positions, numbers, options, say)
@@ -216,12 +218,14 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
                                                 bonds.counts)
         centers.append(bond_centers)
         owners.append(bond_atoms)
-    owner = np.concatenate(owners)
-    all_radii = np.concatenate([radii, np.full(len(owner) - len(atoms), bond_radius)])
-    all_colors = np.take(colors, owner, 0)  # (a fancy index of (N, 3) costs 4x more)
+    owner = np.concatenate(owners) if len(owners) > 1 else owners[0]
+    all_radii = radii if len(owner) == len(atoms) else \
+        np.concatenate([radii, np.full(len(owner) - len(atoms), bond_radius)])
+    # (atoms alone: their arrays as they are; a fancy index of (N, 3) costs 4x np.take)
+    all_colors = colors if len(owner) == len(atoms) else np.take(colors, owner, 0)
     if _draws_cell(atoms, options, periodic):
         edge = options.cell_radius or max(
-            CELL_SCALE * float(np.median(radii)),
+            CELL_SCALE * _median(radii),
             CELL_LENGTHS * float(np.linalg.norm(atoms.cell, axis=1).sum()))
         cell = cell_spheres(atoms.cell, atoms.origin, options.bond_quality, edge)
         centers.append(cell)
@@ -229,8 +233,15 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
         all_radii = np.concatenate([all_radii, np.full(len(cell), edge)])
         all_colors = np.concatenate([all_colors, np.broadcast_to(options.cell_color,
                                                                  cell.shape)])
-    spheres = SphereSet(np.concatenate(centers), all_radii, all_colors).validate(source)
+    spheres = SphereSet(np.concatenate(centers) if len(centers) > 1 else positions, all_radii,
+                        all_colors).validate(source)
     return spheres, Labels(owner, _categories(atoms)), bonds
+
+
+def _median(radii: np.ndarray) -> float:
+    """The median radius (of one radius: no partition of N)."""
+    lo = float(radii.min())
+    return lo if lo == radii.max() else float(np.median(radii))
 
 
 def material_groups(options: AtomOptions, labels: Labels) -> list[MaterialGroup]:
@@ -310,7 +321,7 @@ def _radii(atoms, positions, numbers, options) -> np.ndarray:
 
 
 def _colors(atoms, numbers, options, say) -> np.ndarray:
-    """Each atom's linear RGB, ``(N, 3)`` float64."""
+    """Each atom's linear RGB, ``(N, 3)`` float64 (float32 by category)."""
     by = options.atom_color_by
     if by == "element" and numbers is not None:
         colors = element_colors(numbers)
