@@ -640,3 +640,41 @@ def test_xyz_crystal_poscar_and_gsd_bad_inputs(tmp_path):
     whole = (SCENES / "example_bonds.gsd").read_bytes()
     path = write(tmp_path, "cut.gsd", whole[:len(whole) // 2])
     assert error_of(path).startswith(f"{path}: ")
+
+
+def test_lammps_frames_found_and_read_a_window_and_a_piece_at_a_time(tmp_path, monkeypatch):
+    import mmap
+
+    from holorender.formats import lammps
+
+    rows = [(i + 1, 1 + i % 3, 0.001 * i, 0.5, 12.25 + i) for i in range(400)]
+    text = "".join(dump(step, "id type x y z", rows) for step in range(3))
+    path = write(tmp_path, "w.dump", text)
+    whole = frames_of(path)
+    # windows of a page (frames across them), pieces shorter than most lines (read on to a
+    # line's end)
+    monkeypatch.setattr(lammps, "_SCAN", mmap.PAGESIZE)
+    monkeypatch.setattr(lammps, "_ARROW_PIECE", 16)
+    pieces = frames_of(path)
+    assert len(whole) == len(pieces) == 3 and len(text) > 3 * mmap.PAGESIZE
+    for a, b in zip(whole, pieces):
+        assert a.timestep == b.timestep
+        np.testing.assert_array_equal(a.positions, b.positions)
+        np.testing.assert_array_equal(a.ids, b.ids)
+        assert a.types.tolist() == b.types.tolist()
+    np.testing.assert_array_equal(pieces[2].positions[:, 2], [r[4] for r in rows])
+    assert pieces[1].positions.flags.c_contiguous and pieces[1].positions.dtype == np.float64
+
+
+def test_type_colors_are_matplotlibs_palettes():
+    import matplotlib
+
+    from holorender.sources.atoms.elements import TAB10, TAB20, distinct
+
+    np.testing.assert_array_equal(TAB10, matplotlib.colormaps["tab10"].colors)
+    np.testing.assert_array_equal(TAB20, matplotlib.colormaps["tab20"].colors)
+    for values in (np.array(list("31232"), str), np.array(["He", "H", "C", "H"]), np.array(["x"])):
+        names, inverse = distinct(values)
+        expected = np.unique(values, return_inverse=True)
+        np.testing.assert_array_equal(names, expected[0])
+        np.testing.assert_array_equal(inverse, expected[1])

@@ -259,12 +259,50 @@ def test_automatic_radius_of_a_large_cloud_from_a_sample_of_its_points(monkeypat
     # past RADIUS_SAMPLE points the median comes from a seeded sample: close to the whole
     # cloud's, and the same every time
     points = np.random.default_rng(5).uniform(size=(40_000, 3))
+    monkeypatch.setattr(pointcloud, "RADIUS_SAMPLE", len(points))
     whole = pointcloud.automatic_radius(points)
     monkeypatch.setattr(pointcloud, "RADIUS_SAMPLE", 4_000)
     sampled = pointcloud.automatic_radius(points)
     assert sampled != whole  # the sample was used
     assert sampled == pytest.approx(whole, rel=0.02)
     assert pointcloud.automatic_radius(points) == sampled
+
+
+@pytest.mark.parametrize("shape", ["uniform", "lattice", "plane", "clusters", "duplicates",
+                                   "two", "line", "far"])
+def test_nearest_distances_are_a_k_d_trees(shape):
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(7)
+    points = {
+        "uniform": rng.uniform(0, 10, (6000, 3)),
+        "lattice": lattice(12, 0.3),
+        "plane": np.column_stack([rng.uniform(0, 1, (4000, 2)), np.zeros(4000)]),
+        "clusters": np.concatenate([rng.normal(0, 0.01, (2000, 3)),
+                                    rng.normal(100, 1, (2000, 3))]),
+        "duplicates": np.repeat(rng.uniform(0, 1, (1000, 3)), 3, axis=0),
+        "two": np.array([[0.0, 0, 0], [1, 2, 3]]),
+        "line": np.column_stack([rng.uniform(0, 1, 3000), np.zeros(3000), np.zeros(3000)]),
+        # evenly spread, and a few far off (their nearest past their cells: coarser grids)
+        "far": np.concatenate([rng.uniform(0, 0.6, (8000, 3)),
+                               [[1, 1, 1], [0.9, 0.95, 1], [1, 0.7, 0.8]]]),
+    }[shape]
+    asked = np.arange(len(points))
+    expected = cKDTree(points).query(points, k=2)[0][:, 1]
+    np.testing.assert_array_equal(pointcloud.nearest_distances(points, asked), expected)
+    some = rng.choice(len(points), min(500, len(points)), replace=False)
+    np.testing.assert_array_equal(pointcloud.nearest_distances(points, some), expected[some])
+    # float32 points as float32 distances' float64 (each found among its own cells)
+    np.testing.assert_array_equal(
+        pointcloud.nearest_distances(points.astype(np.float32), asked),
+        cKDTree(points.astype(np.float32).astype(np.float64)).query(
+            points.astype(np.float32).astype(np.float64), k=2)[0][:, 1])
+
+
+def test_the_built_in_colormaps_are_matplotlibs():
+    import matplotlib
+
+    assert all(name in matplotlib.colormaps for name in pointcloud.BUILT_IN)
 
 
 def test_subsampling_reproducible_and_exact():

@@ -729,3 +729,70 @@ def test_the_spheres_held_in_space_order_render_as_in_the_callers_order(monkeypa
     renderer.built.recolor(moved.colors)
     np.testing.assert_allclose(renderer.render(progress=False).rgb,
                                render(moved, settings, progress=False).rgb, atol=1e-5)
+
+
+def test_space_order_is_a_stable_sort_of_the_morton_key_of_the_grid_cells():
+    from holorender.renderer.shapes import ORDER_BITS, spatial_order
+
+    rng = np.random.default_rng(4)
+    centers = rng.uniform(-3, 5, (70_000, 3)).astype(np.float32)  # (past one chunk)
+    centers[:5000] = centers[5000:10000]  # spheres of the same cell, the caller's order kept
+    lo, hi = centers.min(axis=0), centers.max(axis=0)
+    order = spatial_order(centers, lo, hi)
+    assert order.dtype == np.uint32
+    cells = np.clip(((centers - lo) * np.float32((1 << ORDER_BITS) / (hi - lo).max()))
+                    .astype(np.int64), 0, (1 << ORDER_BITS) - 1)
+    key = sum(((cells[:, axis] >> bit) & 1) << (3 * bit + axis)
+              for bit in range(ORDER_BITS) for axis in range(3))
+    np.testing.assert_array_equal(order, np.lexsort((np.arange(len(key)), key)))
+
+
+@pytest.mark.parametrize("up", ["y", "z"])
+def test_the_shapes_points_are_the_spheres_in_the_scenes_frame_and_units_exactly(up):
+    from holorender.renderer.scene import to_y_up
+    from holorender.renderer.shapes import SEGMENT
+
+    rng = np.random.default_rng(2)
+    spheres = SphereSet(rng.uniform(-40, 40, (500, 3)), rng.uniform(0.2, 3, 500),
+                        np.full((500, 3), 0.5))
+    built = passes.Renderer(spheres, RenderSettings(width=16, height=12, spp=1, up=up)).built
+    unit = built.unit
+    assert unit == float(np.median(spheres.radii))
+    centers = (to_y_up(spheres.centers.astype(np.float64), up) / unit).astype(np.float32)
+    np.testing.assert_array_equal(built.centers, centers)  # (the caller's order, read back)
+    np.testing.assert_array_equal(built.radii, spheres.radii / np.float32(unit))
+    held = built.points.numpy().reshape(-1, 8)  # (the shape's order)
+    np.testing.assert_array_equal(held[:, :3], centers[built.order])
+    np.testing.assert_array_equal(held[:, 4:7] - held[:, :3] > 0,  # the segments along x
+                                  np.broadcast_to([True, False, False], (500, 3)))
+    np.testing.assert_allclose(held[:, 4] - held[:, 0], SEGMENT * held[:, 3], rtol=1e-2)
+    # moved by data-unit centers: the very points a new build makes
+    moved = spheres.replace(centers=spheres.centers + np.float32(0.25))
+    built.move_spheres(moved.centers, unit, up)
+    fresh = passes.Renderer(moved, RenderSettings(width=16, height=12, spp=1, up=up)).built
+    np.testing.assert_array_equal(built.points.numpy(), fresh.points.numpy())
+
+
+@pytest.mark.parametrize("look", ["shaded", "paper", "holodeck"])
+def test_moving_and_recoloring_the_spheres_compiles_no_new_kernel(pile, look):
+    import drjit as dr
+
+    settings = RenderSettings(width=24, height=16, spp=2, look=look)
+    renderer = passes.Renderer(pile, settings)
+    dr.set_flag(dr.JitFlag.KernelHistory, True)
+    try:
+        def kernels():
+            dr.kernel_history()
+            renderer.render(progress=False)
+            return {k["hash"] for k in dr.kernel_history()
+                    if k.get("operation_count", 0) > 500}
+        first = kernels()
+        # (new arrays from NumPy come at other addresses: their alignment once changed the
+        # render's kernel, so that a film's first moved frame compiled it again)
+        for step in (0.1, 0.2, 0.3):
+            renderer.built.move_spheres(renderer.built.centers + np.float32(step))
+            if renderer.built.albedo is not None:
+                renderer.built.recolor(pile.colors[::-1].copy())
+            assert kernels() == first
+    finally:
+        dr.set_flag(dr.JitFlag.KernelHistory, False)
