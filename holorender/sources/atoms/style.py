@@ -205,7 +205,8 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
     else:
         radii = full * BALL_SCALE if style == "ball-and-stick" else full
         bond_radius = bond_radius or _median(radii) * BOND_SCALE
-    centers, owners = [positions], [np.arange(len(atoms))]
+    # the atoms' spheres, then their bonds', then the cell's: each array's parts
+    centers, owners, sizes, paints = [positions], [np.arange(len(atoms))], [radii], [colors]
     if bonds is None:
         pairs, vectors = _bonds(atoms, positions, numbers, options, say)
         bonds = Bonds(pairs, bond_counts(vectors, options.bond_quality, bond_radius))
@@ -218,24 +219,32 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
                                                 bonds.counts)
         centers.append(bond_centers)
         owners.append(bond_atoms)
-    owner = np.concatenate(owners) if len(owners) > 1 else owners[0]
-    all_radii = radii if len(owner) == len(atoms) else \
-        np.concatenate([radii, np.full(len(owner) - len(atoms), bond_radius)])
-    # (atoms alone: their arrays as they are; a fancy index of (N, 3) costs 4x np.take)
-    all_colors = colors if len(owner) == len(atoms) else np.take(colors, owner, 0)
+        sizes.append(np.full(len(bond_atoms), bond_radius))
+        paints.append(np.take(colors, bond_atoms, 0))  # (a fancy index costs 4x more)
     if _draws_cell(atoms, options, periodic):
         edge = options.cell_radius or max(
             CELL_SCALE * _median(radii),
             CELL_LENGTHS * float(np.linalg.norm(atoms.cell, axis=1).sum()))
         cell = cell_spheres(atoms.cell, atoms.origin, options.bond_quality, edge)
         centers.append(cell)
-        owner = np.concatenate([owner, np.full(len(cell), -1)])
-        all_radii = np.concatenate([all_radii, np.full(len(cell), edge)])
-        all_colors = np.concatenate([all_colors, np.broadcast_to(options.cell_color,
-                                                                 cell.shape)])
-    spheres = SphereSet(np.concatenate(centers) if len(centers) > 1 else positions, all_radii,
-                        all_colors).validate(source)
-    return spheres, Labels(owner, _categories(atoms)), bonds
+        owners.append(np.full(len(cell), -1))
+        sizes.append(np.full(len(cell), edge))
+        paints.append(np.broadcast_to(options.cell_color, cell.shape))
+    spheres = SphereSet(*map(_joined, (centers, sizes, paints))).validate(source)
+    return spheres, Labels(_joined(owners, np.int64), _categories(atoms)), bonds
+
+
+def _joined(parts: list, dtype=np.float32) -> np.ndarray:
+    """The arrays ``parts`` one after another as one array of ``dtype`` (the spheres'),
+    made once: no float64 copy of N on the way (nor any copy of one part of that type)."""
+    if len(parts) == 1 and parts[0].dtype == dtype:
+        return parts[0]
+    joined = np.empty((sum(len(part) for part in parts), *parts[0].shape[1:]), dtype)
+    at = 0
+    for part in parts:
+        joined[at:at + len(part)] = part
+        at += len(part)
+    return joined
 
 
 def _median(radii: np.ndarray) -> float:
