@@ -14,8 +14,12 @@ built afresh for that frame.
 
 Bonds: finding bonds by distance (a k-d tree over the frame) costs more than the rest of a
 frame's spheres, so the first frame's bonds are kept while the atom count holds, and found
-again only in a frame whose count differs. Bonds that break or form during the film are
-therefore not shown; a file's own bonds (PSF, GSD) do not change anyway.
+again only in a frame whose count differs, or whose ``select``, ``hide`` or ``slice`` keeps
+other atoms (a slab through a liquid: atoms come and go). Bonds that break or form during
+the film are therefore not shown; a file's own bonds (PSF, GSD) do not change anyway.
+
+Selections and slices: a slice is a plane in the data's coordinates, so it stays where it
+is from frame to frame (atoms cross it); the camera frames the atoms each frame shows.
 
 Noise: a film at low spp must not shimmer where nothing moves. Each frame is rendered with
 the same seed (``seeds="same"``): a pixel whose paths meet the same spheres gets the same
@@ -39,9 +43,11 @@ import numpy as np
 from tqdm import tqdm
 
 from ..sources.atoms.bonds import wrap
+from ..sources.atoms.selection import kept
 from ..sources.atoms.style import spacing_radius
 from ..sources.atoms.frames import AtomFrames, Atoms
 from ..errors import InputError
+from ..renderer.overlays import frame_info
 from ..core.spheres import SphereSet
 from .orbit import Turntable, frame_seed
 
@@ -81,19 +87,23 @@ def _colormapped(scene, atoms: Atoms) -> str | None:
     """The property ``scene``'s atoms are colored by through a colormap, if any, without a
     range given (the rules of :func:`~holorender.sources.atoms.style.to_spheres`)."""
     by = scene.atoms.atom_color_by
-    if scene.atoms.atom_color_range is not None or by in ("element", "type") \
+    if scene.atoms.atom_color_range is not None or by in ("auto", "element", "type") \
             or by in atoms.labels or by not in atoms.properties:
         return None
     return by
 
 
-def _placed(scene, atoms: Atoms) -> np.ndarray:
-    """The atoms' positions ``(N, 3)`` as drawn: wrapped into a periodic cell."""
+def _shown(scene, atoms: Atoms) -> Atoms:
+    """The atoms as drawn, for the film's framing and colors: wrapped into a periodic cell,
+    less those that ``select``, ``hide`` and ``slice`` leave out."""
     periodic = atoms.cell is not None and bool(np.any(atoms.pbc)) \
         and abs(np.linalg.det(atoms.cell)) > 0
     if scene.atoms.wrap is not False and periodic:
-        return wrap(atoms.positions, atoms.cell, atoms.origin, atoms.pbc)
-    return np.asarray(atoms.positions, np.float64)
+        atoms = dataclasses.replace(atoms, positions=wrap(atoms.positions, atoms.cell,
+                                                          atoms.origin, atoms.pbc))
+    options = scene.atoms
+    keep = kept(atoms, options.select, options.hide, options.slice)
+    return atoms if keep is None else atoms.subset(keep)
 
 
 def plan_film(scene, frames: AtomFrames, indices, frame_on: str = "all",
@@ -103,7 +113,8 @@ def plan_film(scene, frames: AtomFrames, indices, frame_on: str = "all",
     (its positions and the colormapped property), ``"first"`` only the first (but every
     frame still when colors follow a property, for its range), with a bar on stderr if
     ``progress`` (None: on a terminal). ``announce`` is told once if the particle count
-    changes."""
+    changes. :class:`InputError` for overlays the first frame cannot have (a label of a
+    value it lacks)."""
     if frame_on not in FRAME_ON:
         raise InputError(f"frame_on: must be all or first, got {frame_on!r}")
     indices = tuple(int(i) for i in indices)
@@ -111,7 +122,9 @@ def plan_film(scene, frames: AtomFrames, indices, frame_on: str = "all",
     radius = spacing_radius(first, scene.atoms)
     if radius is not None:  # one size for the film: the first frame's spacing
         scene = dataclasses.replace(scene, atoms=scene.atoms.replace(atom_radius=radius))
-    spheres, _ = scene.frame_spheres(sorted_by_id(first), lambda message: None)
+    spheres, _, key = scene.keyed_frame_spheres(sorted_by_id(first), lambda message: None)
+    # a label the frames cannot fill, a legend of no key: said before any frame renders
+    scene.overlays_of(frame_info(first, indices[0], len(frames), key, len(spheres), scene.name))
     # the first frame's center; the reach of every frame from it (one pass, and as tight as
     # the still's framing where the system stays put)
     center, reach = spheres.bounding_sphere()
@@ -128,11 +141,12 @@ def plan_film(scene, frames: AtomFrames, indices, frame_on: str = "all",
                    disable=not progress or len(indices) < 2, dynamic_ncols=True)
         for atoms in bar:  # a few frames in memory at a time
             sizes.append(len(atoms))
+            shown = _shown(scene, atoms)
             if prop is not None:
-                v = np.asarray(atoms.properties[prop], np.float64)
+                v = np.asarray(shown.properties[prop], np.float64)
                 values.append((float(np.nanmin(v)), float(np.nanmax(v))))
             if frame_on == "all":
-                p = _placed(scene, atoms)
+                p = np.asarray(shown.positions, np.float64)
                 reach = max(reach, float(np.linalg.norm(p - center, axis=1).max()) + grow)
         counts = (min(sizes), max(sizes))
         if counts[0] != counts[1] and announce is not None:
@@ -175,7 +189,9 @@ class Trajectory:
     :class:`~holorender.sources.atoms.frames.AtomFrames`, if already open.
 
     ``builds``: how many times a scene was built (1 while the spheres only move);
-    ``setup_seconds``: the first build.
+    ``setup_seconds``: the first build. The scene's overlays are drawn over each frame, its
+    label of that frame's values (trajectory frame, timestep, time...), its legend of the
+    film's colors (one range, so the same tile every frame).
     """
 
     def __init__(self, scene, plan: FilmPlan, orbit: float = 0.0, lights_follow: bool = False,
@@ -190,6 +206,7 @@ class Trajectory:
         fixed = {"atom_color_range": plan.color_range, "atom_radius": plan.atom_radius}
         self.scene = dataclasses.replace(scene, atoms=scene.atoms.replace(**fixed))
         self.frames = frames if frames is not None else scene.frames()
+        self.overlays = self.scene.overlays_of()
         self.orbit, self.lights_follow = float(orbit), bool(lights_follow)
         self.same_seed = seeds == "same" or (seeds == "auto" and self.orbit == 0)
         self.announce = announce
@@ -209,8 +226,10 @@ class Trajectory:
             return
         atoms = sorted_by_id(self.frames[index])
         keep = self._shown is not None and len(atoms) == self._atoms
-        spheres, bonds = self.scene.frame_spheres(atoms, lambda message: None,
-                                                  self._bonds if keep else None)
+        spheres, bonds, key = self.scene.keyed_frame_spheres(
+            atoms, lambda message: None, self._bonds if keep else None)
+        self.info = frame_info(atoms, index, len(self.frames), key, len(spheres),
+                               self.scene.name)
         if keep and self._movable(spheres):
             built = self.table.renderer.built
             if not np.array_equal(self.spheres.colors, spheres.colors):
@@ -249,5 +268,9 @@ class Trajectory:
         self._show(self.plan.indices[index])
         self.table.pose(index)
         seed = self.settings.seed if self.same_seed else frame_seed(self.settings.seed, index)
-        return self.table.renderer.render(seed=seed, progress=progress, aovs=aovs,
-                                          on_pass=on_pass, interruptible=interruptible)
+        result = self.table.renderer.render(seed=seed, progress=progress, aovs=aovs,
+                                            on_pass=on_pass, interruptible=interruptible)
+        result.view = self.table.camera_view(index)
+        if self.overlays is not None:
+            result.overlay = self.overlays.draw(result, self.info)
+        return result

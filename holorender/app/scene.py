@@ -3,10 +3,11 @@
 A source is any file holorender reads (:mod:`holorender.formats`): a sphere file, an object
 to spherize (mesh, ``.iof``, ``.tfo``), a point cloud, one cloud of a batch (``clouds.npy[2]``),
 atoms (a molecule, a crystal, a simulation: one frame of it), or a ``.toml`` scene file that
-names one. :func:`load_scene` merges, in this order, the defaults (for atoms, the look of
+names one; or atoms held in memory (an ``ase.Atoms``, an MDAnalysis ``Universe``, a
+``gemmi.Structure``, an OVITO ``Pipeline``, NumPy arrays: :mod:`holorender.formats.memory`). :func:`load_scene` merges, in this order, the defaults (for atoms, the look of
 their field's pictures: :data:`ATOM_LOOK`), the scene file's settings and its
-``[spherize]``, ``[cloud]`` and ``[atoms]`` tables, and overrides -- keyword values in
-Python, flags on the command line::
+``[spherize]``, ``[cloud]``, ``[atoms]`` and ``[overlays]`` tables, and overrides -- keyword
+values in Python, flags on the command line::
 
     scene = load_scene("scenes/palm.toml", spp=128, material="plastic")
     scene.settings.spp            # 128
@@ -29,22 +30,27 @@ from .. import formats
 from ..sources.atoms.bonds import Bonds
 from ..sources.atoms.frames import AtomFrames, Atoms
 from ..sources.atoms.style import AtomOptions, material_groups as atom_groups
+from ..sources.atoms.selection import SelectionError
 from ..sources.atoms.style import spheres_and_bonds
-from ..core.config import RenderSettings, SceneFile, plain, preview_layer, read_scene_file
+from ..core.colors import ColorKey
+from ..core.config import OverlayOptions, RenderSettings, SceneFile, plain, preview_layer, \
+    read_scene_file
 from ..errors import InputError
 from ..sources.geometry.normals import smooth_triangles
 from ..sources.material_groups import Labels, MaterialGroup, apply_groups, read_groups
 from ..formats.iof import write_iof
 from ..formats.md import read_trajectory
+from ..formats.memory import MemorySource, memory_source
 from ..sources.objects import SpherizeOptions, Surface
 from ..sources.objects import spherize as spherize_object
 from ..sources.objects import resolved_shading
 from ..sources.objects import surface as object_surface
 from ..sources.pointcloud import CloudOptions, sized_by_spacing, to_spheres
 from ..core.spheres import SphereSet
+from ..renderer.overlays import FrameInfo, Overlays, frame_info
 
 BATCH = re.compile(r"^(.*)\[(\d+)\]$")  # "clouds.npy[2]": the third cloud of a batch
-OPTION_GROUPS = (RenderSettings, SpherizeOptions, CloudOptions, AtomOptions)
+OPTION_GROUPS = (RenderSettings, SpherizeOptions, CloudOptions, AtomOptions, OverlayOptions)
 # Atoms look as their field's pictures do (OVITO, VESTA, ASE's viewer, figures in papers):
 # on white, floating (no floor), glossy under the studio light. Under the shaded look only:
 # the other looks have backdrops and materials of their own.
@@ -54,7 +60,7 @@ ATOM_LOOK = {"background": (1.0, 1.0, 1.0), "ground": False, "material": "plasti
 @dataclass(frozen=True)
 class Overrides:
     """Values over a scene file's, by key, for any of the option groups (render settings,
-    spherizing, point clouds, atoms); ``None`` values are left out. A key two groups share
+    spherizing, point clouds, atoms, overlays); ``None`` values are left out. A key two groups share
     (``color``, ``seed``) goes to both. ``name(key)`` says how an error names a value:
     by its key in Python, ``--spp`` for a flag."""
     values: Mapping = dataclasses.field(default_factory=dict)
@@ -84,19 +90,26 @@ class Scene:
     """A source and how to render it.
 
     Attributes:
-        source: the file that holds the spheres, objects or point cloud.
+        source: the file that holds the spheres, objects, point cloud or atoms, or the
+            :class:`~holorender.formats.memory.MemorySource` of atoms held in memory.
         settings: the :class:`~holorender.core.config.RenderSettings`.
         spherize: the :class:`~holorender.sources.objects.SpherizeOptions` for objects.
         cloud: the :class:`~holorender.sources.pointcloud.CloudOptions` for point clouds.
         atoms: the :class:`~holorender.sources.atoms.style.AtomOptions` for molecules, crystals
             and simulations (``frame``: which of a file's frames).
         index: which cloud of a batch file (``clouds.npy[2]``), or None.
-        given: the source as given (``scenes/palm.toml``, ``clouds.npy[2]``), for messages.
+        given: the source as given (``scenes/palm.toml``, ``clouds.npy[2]``; an object
+            held in memory by its name, ``ase.Atoms (64 atoms)``), for messages.
         file: the scene file read, if there was one.
         materials: the scene file's ``[[materials]]`` groups
             (:mod:`~holorender.sources.material_groups`).
+        atom_keys: ``(key, name)`` pairs: how an error names an ``[atoms]`` value that
+            turns out bad once the source is read (a ``select`` of a name the source does
+            not have): ``scene.toml: [atoms] select``, ``--select``.
+        overlays: the :class:`~holorender.core.config.OverlayOptions`: what is drawn over
+            its images (a legend, a label, a tripod, a scale bar).
     """
-    source: Path
+    source: Path | MemorySource
     settings: RenderSettings
     spherize: SpherizeOptions
     cloud: CloudOptions
@@ -105,10 +118,15 @@ class Scene:
     file: SceneFile | None = None
     materials: tuple[MaterialGroup, ...] = ()
     atoms: AtomOptions = AtomOptions()
+    atom_keys: tuple[tuple[str, str], ...] = ()
+    overlays: OverlayOptions = OverlayOptions()
 
     @property
     def name(self) -> str:
-        """The name of its image: the given file's stem, ``clouds_002`` for a batch's cloud."""
+        """The name of its image: the given file's stem, ``clouds_002`` for a batch's cloud,
+        an object's held in memory (``atoms``; a ``gemmi.Structure``'s name)."""
+        if isinstance(self.source, MemorySource):
+            return self.source.stem
         batch = BATCH.match(self.given)
         if batch:
             return f"{Path(batch[1]).stem}_{int(batch[2]):03d}"
@@ -124,8 +142,13 @@ class Scene:
         then for atoms the ``atom_materials`` groups, picked by the atoms' labels), and
         whether a point cloud's radius came from the spacing of its points (a figure may
         then give its clouds one radius)."""
-        spheres, spaced, labels = self._read(announce)
-        return self._grouped(spheres, labels, announce), spaced
+        return self.loaded(announce)[:2]
+
+    def loaded(self, announce=None) -> tuple[SphereSet, bool, FrameInfo]:
+        """:meth:`load`, and what the source tells its overlays: the
+        :class:`~holorender.renderer.overlays.FrameInfo` of the frame read."""
+        spheres, spaced, labels, info = self._read(announce)
+        return self._grouped(spheres, labels, announce), spaced, info
 
     def frame_spheres(self, atoms: Atoms, announce=None,
                       bonds: Bonds | None = None) -> tuple[SphereSet, Bonds]:
@@ -133,63 +156,100 @@ class Scene:
         as :meth:`load` makes them, with the ``[[materials]]`` groups, and the
         :class:`~holorender.sources.atoms.bonds.Bonds` drawn (``bonds``: draw these, see
         :func:`~holorender.sources.atoms.style.spheres_and_bonds`)."""
-        spheres, labels, bonds = spheres_and_bonds(atoms, self.atoms, announce, bonds)
-        return self._grouped(spheres, labels, announce), bonds
+        return self.keyed_frame_spheres(atoms, announce, bonds)[:2]
+
+    def keyed_frame_spheres(self, atoms: Atoms, announce=None, bonds: Bonds | None = None
+                            ) -> tuple[SphereSet, Bonds, ColorKey | None]:
+        """:meth:`frame_spheres`, and what their colors mean (a
+        :class:`~holorender.core.colors.ColorKey`, for a legend): ``(spheres, bonds,
+        key)``."""
+        spheres, labels, bonds = self._atom_spheres(atoms, announce, bonds)
+        return self._grouped(spheres, labels, announce), bonds, labels.key
+
+    def overlays_of(self, info: FrameInfo | None = None) -> Overlays | None:
+        """The :class:`~holorender.renderer.overlays.Overlays` that draw this scene's
+        overlays over its images (``info``: the source's, checked against them now), or
+        None where none is asked for."""
+        if not self.overlays.drawn:
+            return None
+        return Overlays(self.overlays, self.settings, info)
+
+    def _atom_spheres(self, atoms: Atoms, announce, bonds: Bonds | None = None):
+        """:func:`~holorender.sources.atoms.style.spheres_and_bonds`, a selection's error
+        naming where the selection was given."""
+        try:
+            return spheres_and_bonds(atoms, self.atoms, announce, bonds)
+        except SelectionError as e:
+            name = dict(self.atom_keys).get(e.key)
+            if name is None:
+                raise
+            raise InputError(f"{name}: {e.source}: {e.detail}") from None
 
     def _grouped(self, spheres: SphereSet, labels: Labels | None, announce) -> SphereSet:
         groups = list(self.materials)
         names = [f"[[materials]] {i}" for i in range(1, len(groups) + 1)]
         if labels is not None:  # --atom-materials: groups after the scene file's
-            groups += atom_groups(self.atoms, labels)
+            groups += atom_groups(self.atoms)
             names += [f"atom_materials {name}" for name, _ in self.atoms.atom_materials]
         return apply_groups(spheres, groups, self.settings.material,
-                            self.given or os.fspath(self.source), announce, labels, names)
+                            self.given or str(self.source), announce, labels, names)
 
-    def _read(self, announce) -> tuple[SphereSet, bool, Labels | None]:
-        """``(spheres, spaced, labels)``: see :meth:`load`; ``labels``: whose atom each
-        sphere is, for a source of atoms (else None)."""
-        name = os.fspath(self.source)
+    def _read(self, announce) -> tuple[SphereSet, bool, Labels | None, FrameInfo]:
+        """``(spheres, spaced, labels, info)``: see :meth:`loaded`; ``labels``: whose atom
+        each sphere is, for a source of atoms (else None)."""
+        name = str(self.source)
         kind, data = (("atoms", self.frames()) if self.atoms.trajectory is not None
                       else formats.read(self.source))
-        if kind == "spheres":
-            return data, False, None
         if kind == "atoms":
-            spheres, labels, _ = spheres_and_bonds(self._frame(data), self.atoms, announce)
-            return spheres, False, labels
-        if kind != "clouds":
-            return spherize_object(kind, data, self._shading(kind, data), name,
-                                   announce), False, None
-        if self.index is None and len(data) > 1:
-            raise InputError(f"{self.given or name}: holds a batch of {len(data)} point "
-                             "clouds; render it with --out-dir (one image each)")
-        if self.index is not None and self.index >= len(data):
-            raise InputError(f"{self.given}: the file holds {len(data)} clouds, "
-                             f"not {self.index + 1}")
-        cloud = data[self.index or 0]
-        return (to_spheres(cloud, self.cloud, announce, self.settings.up),
-                sized_by_spacing(cloud, self.cloud), None)
+            atoms, index = self._frame(data)
+            spheres, labels, _ = self._atom_spheres(atoms, announce)
+            return spheres, False, labels, frame_info(atoms, index, len(data), labels.key,
+                                                      len(spheres), self.name)
+        if kind == "spheres":
+            spheres, spaced = data, False
+        elif kind != "clouds":
+            spheres, spaced = spherize_object(kind, data, self._shading(kind, data), name,
+                                              announce), False
+        else:
+            if self.index is None and len(data) > 1:
+                raise InputError(f"{self.given or name}: holds a batch of {len(data)} point "
+                                 "clouds; render it with --out-dir (one image each)")
+            if self.index is not None and self.index >= len(data):
+                raise InputError(f"{self.given}: the file holds {len(data)} clouds, "
+                                 f"not {self.index + 1}")
+            cloud = data[self.index or 0]
+            spheres = to_spheres(cloud, self.cloud, announce, self.settings.up)
+            spaced = sized_by_spacing(cloud, self.cloud)
+        return spheres, spaced, None, FrameInfo({"name": self.name, "spheres": len(spheres)},
+                                                source=self.given or name)
 
     def frames(self) -> AtomFrames:
         """The frames of a source of atoms (with ``atoms.trajectory``: the trajectory's, the
         source its topology), each read when asked for; :class:`InputError` for any other
         source."""
         if self.atoms.trajectory is not None:
+            if isinstance(self.source, MemorySource):
+                raise InputError(f"{self.given}: trajectory: names the trajectory of a "
+                                 "topology file; this source holds its own frames")
             return read_trajectory(self.source, self.atoms.trajectory)
         kind, data = formats.read(self.source)
         if kind != "atoms":
-            raise InputError(f"{self.given or os.fspath(self.source)}: not a molecule, crystal "
+            raise InputError(f"{self.given or str(self.source)}: not a molecule, crystal "
                              "or simulation file (its frames are what a film shows)")
         return data
 
-    def _frame(self, frames: AtomFrames) -> Atoms:
-        """The frame of ``frames`` that ``atoms.frame`` asks for (negative: from the end);
-        past the end, :class:`InputError` naming the file and how many it holds."""
-        count, index = len(frames), self.atoms.frame
+    def _frame(self, frames: AtomFrames) -> tuple[Atoms, int]:
+        """``(atoms, index)``: the frame of ``frames`` that ``atoms.frame`` asks for
+        (negative: from the end; None: the one an object in memory is at), and its index
+        from the start; past the end, :class:`InputError` naming the file and how many it
+        holds."""
+        count = len(frames)
+        index = frames.current if self.atoms.frame is None else self.atoms.frame
         if not -count <= index < count:
-            raise InputError(f"{self.given or os.fspath(self.source)}: frame {index}: the file "
+            raise InputError(f"{self.given or str(self.source)}: frame {index}: it "
                              f"holds {count} frame{'' if count == 1 else 's'} "
                              f"(0 to {count - 1})")
-        return frames[index]
+        return frames[index], index % count
 
     def surface(self, scheduler: str | None = None) -> Surface | None:
         """The source's own triangles when ``settings.as_mesh`` asks for them (a mesh or an
@@ -201,7 +261,7 @@ class Scene:
             raise InputError("--as-mesh renders here, not on a cluster (leave out --scheduler)")
         kind, data = formats.read(self.source)
         return object_surface(kind, data, self._shading(kind, data),
-                              self.given or os.fspath(self.source))
+                              self.given or str(self.source))
 
     def _shading(self, kind: str, data) -> SpherizeOptions:
         """The spherize options with ``auto`` shading resolved for this render: the
@@ -211,27 +271,39 @@ class Scene:
                                 baked=self.settings.look_preset.emits)
 
     def replace(self, **settings) -> "Scene":
-        """The scene with these render settings changed (by key, checked)."""
-        return dataclasses.replace(self, settings=self.settings.replace(**settings))
+        """The scene with these render settings and overlay options changed (by key,
+        checked)."""
+        overlays = {k: v for k, v in settings.items() if k in OverlayOptions.fields()}
+        scene = dataclasses.replace(
+            self, settings=self.settings.replace(**{k: v for k, v in settings.items()
+                                                    if k not in overlays}),
+            overlays=self.overlays.replace(**overlays))
+        scene.overlays.check_camera(scene.settings)
+        return scene
 
 
 def load_scene(source, overrides: Overrides | Mapping | None = None, *,
                profile: Callable[[RenderSettings], dict] | None = None, **values) -> Scene:
-    """A :class:`Scene` from a source (see the module docstring), with ``overrides`` (an
-    :class:`Overrides` or a dict) and keyword ``values`` over the scene file's values.
+    """A :class:`Scene` from a source (see the module docstring: a file's path, or atoms
+    held in memory), with ``overrides`` (an :class:`Overrides` or a dict) and keyword
+    ``values`` over the scene file's values.
 
     ``profile(settings)``: changes applied between the scene file and the overrides (the
     preview's smaller image, a golden check's settings). :class:`InputError` for a bad
-    scene file or value, naming where it was given; the source file itself is read by
-    :meth:`Scene.spheres`.
+    scene file or value, naming where it was given, or an object of a kind not taken
+    (naming its type); the source itself is read by :meth:`Scene.spheres`.
     """
     overrides = Overrides.of(overrides, values)
-    given = os.fspath(source)
-    batch = BATCH.match(given)
+    memory = memory_source(source)
+    given = memory.name if memory is not None else os.fspath(source)
+    batch = BATCH.match(given) if memory is None else None
     file, materials = None, ()
-    tables = {"spherize": SpherizeOptions, "cloud": CloudOptions, "atoms": AtomOptions}
+    tables = {"spherize": SpherizeOptions, "cloud": CloudOptions, "atoms": AtomOptions,
+              "overlays": OverlayOptions}
     file_layers = {table: {} for table in tables}
-    if batch:
+    if memory is not None:
+        path, index, file_settings = memory, None, {}
+    elif batch:
         path, index, file_settings = Path(batch[1]), int(batch[2]), {}
     elif Path(given).suffix.lower() == ".toml":
         file = read_scene_file(given)
@@ -260,13 +332,21 @@ def load_scene(source, overrides: Overrides | Mapping | None = None, *,
     if profile is not None:
         settings_layers.append(profile(RenderSettings.from_layers(*settings_layers)))
     settings = RenderSettings.from_layers(*settings_layers, overrides.layer(RenderSettings))
+    atom_keys = {**{k: file.name(k, "atoms") for k in file_layers["atoms"]},
+                 **{k: overrides.name(k) for k in overrides.layer(AtomOptions)}}
+    overlays = options["overlays"]
+    overlays.check_camera(settings, overrides.name if "scale_bar" in overrides.values
+                          else (lambda key: file.name(key, "overlays")) if file else plain)
     return Scene(path, settings, options["spherize"], options["cloud"], index, given, file,
-                 materials, options["atoms"])
+                 materials, options["atoms"], tuple(atom_keys.items()), overlays)
 
 
-def _holds_atoms(path: Path) -> bool:
+def _holds_atoms(path: Path | MemorySource) -> bool:
     """Whether the file at ``path`` is a molecule, crystal or simulation (by its format;
-    a file that cannot be told is not, and says what is wrong when it is read)."""
+    a file that cannot be told is not, and says what is wrong when it is read); atoms
+    held in memory are."""
+    if isinstance(path, MemorySource):
+        return True
     try:
         return formats.format_of(path).kind == "atoms"
     except InputError:
@@ -275,17 +355,21 @@ def _holds_atoms(path: Path) -> bool:
 
 def load_spheres(path, **options) -> SphereSet:
     """The spheres of a sphere file (``.scf``, a ``.ply`` of spheres), or of one frame of a
-    molecule, crystal or simulation file under the atom ``options`` (``frame``: which,
-    the first by default; ``atom_style``, ``hide``, ... see
+    molecule, crystal or simulation file, or of atoms held in memory (an ``ase.Atoms``, an
+    MDAnalysis ``Universe``, ...: see :mod:`holorender.formats.memory`), under the atom
+    ``options`` (``frame``: which, the first by default; ``atom_style``, ``hide``, ... see
     :class:`~holorender.sources.atoms.style.AtomOptions`)::
 
         spheres = load_spheres("scenes/4e43.pdb.gz", frame=0, hide="water")
+        spheres = load_spheres(ase.build.bulk("Cu").repeat(4), atom_style="ball-and-stick")
 
     :class:`InputError` for any other file (a mesh, a point cloud: load it with
     :func:`load_scene`) or an option other than the atoms'."""
-    if _holds_atoms(Path(path)):
-        AtomOptions.check(options, where=os.fspath(path))  # an unknown key, named
-        return load_scene(path, options).spheres()
+    memory = memory_source(path)
+    if memory is not None or _holds_atoms(Path(path)):
+        where = memory.name if memory is not None else os.fspath(path)
+        AtomOptions.check(options, where=where)  # an unknown key, named
+        return load_scene(memory or path, options).spheres()
     if options:
         raise InputError(f"{os.fspath(path)}: {sorted(options)[0]}: options are for "
                          "molecule, crystal and simulation files")
@@ -298,13 +382,16 @@ def preview(source, overrides: Overrides | Mapping | None = None, **values) -> S
     return load_scene(source, overrides, profile=preview_layer, **values)
 
 
-def expand(sources) -> list[str]:
+def expand(sources) -> list:
     """The sources with each batch of point clouds (a ``(B, N, 3)`` ``.npy``/``.npz``) as B
-    sources ``file[b]``; a file that cannot be read stays as it is, to be reported when
-    it is loaded."""
+    sources ``file[b]`` (paths as strings; objects held in memory as they are); a file that
+    cannot be read stays as it is, to be reported when it is loaded."""
     out = []
-    for source in map(os.fspath, sources):
-        count = 1
+    for source in sources:
+        if not isinstance(source, (str, os.PathLike)):
+            out.append(source)
+            continue
+        source, count = os.fspath(source), 1
         if Path(source).suffix.lower() in (".npy", ".npz"):
             try:
                 count = len(formats.read(source)[1])
@@ -339,8 +426,9 @@ def convert(source, output) -> int:
         raise InputError(f"{output}: convert writes .iof, not '{output.suffix}'")
     kind, mesh = formats.read(source)
     if kind != "mesh":
-        raise InputError(f"{os.fspath(source)}: not a mesh (convert reads .off .obj .ply "
-                         ".stl .glb)")
+        held = memory_source(source)
+        raise InputError(f"{held or os.fspath(source)}: not a mesh (convert reads .off .obj "
+                         ".ply .stl .glb)")
     vertices, normals = smooth_triangles(mesh)
     write_iof(output, vertices, normals)
     return len(vertices)

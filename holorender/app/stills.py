@@ -26,8 +26,11 @@ from ..core.config import RenderSettings, preview_layer
 from ..core.spheres import SphereSet
 from ..errors import InputError, to_stderr
 from ..renderer.film import IMAGE_TYPES, check_output_path, display_image
+from ..renderer.overlays import FrameInfo, Overlays
 from ..renderer.passes import RenderResult
 from ..renderer.passes import render as render_spheres
+from ..sources.objects import SpherizeOptions
+from ..sources.pointcloud import CloudOptions
 from . import cluster
 from .figure import common_frame, grid_tile, save_grid, share_radius
 from .scene import Overrides, Scene, expand, load_scene
@@ -42,7 +45,8 @@ def render(scene, settings: RenderSettings | None = None, *, progress: bool | No
     with :func:`~holorender.app.scene.load_scene` and ``overrides``), or a
     :class:`~holorender.core.spheres.SphereSet` (with ``settings``, default
     :class:`~holorender.core.config.RenderSettings`). ``overrides`` of a Scene or SphereSet are
-    render settings.
+    render settings and overlay options (a SphereSet's label knows ``name`` and ``spheres``;
+    it has no legend); the result carries its overlays (``overlay``).
 
     ``aovs``: the result carries the albedo, normal and depth layers that an EXR stores (up
     to 7 % of a sample's time on the fast path; the reference path renders them in a pass of their
@@ -54,21 +58,35 @@ def render(scene, settings: RenderSettings | None = None, *, progress: bool | No
     """
     scheduler = cluster.check_scheduler(scheduler, tls)
     if isinstance(scene, SphereSet):
-        spheres, settings = scene, (settings or RenderSettings()).replace(**overrides)
-        if settings.as_mesh:
+        spheres, scene = scene, Scene(Path("spheres"), settings or RenderSettings(),
+                                      SpherizeOptions(), CloudOptions(), given="spheres")
+        scene = scene.replace(**overrides)
+        if scene.settings.as_mesh:
             raise InputError("as_mesh: renders a mesh source's own triangles; a SphereSet "
                              "has none")
+        info = FrameInfo({"name": "spheres", "spheres": len(spheres)}, source="spheres")
     else:
         if not isinstance(scene, Scene):
             scene = load_scene(scene, **overrides)
         elif overrides:
             scene = scene.replace(**overrides)
-        spheres, settings = scene.spheres(announce), scene.settings
-    surface = None if isinstance(scene, SphereSet) else scene.surface(scheduler)
+        spheres, _, info = scene.loaded(announce)
+    settings = scene.settings
+    overlays = scene.overlays_of(info)  # (a label the source cannot fill: said before rendering)
+    surface = scene.surface(scheduler)
     if scheduler:
-        return cluster.render_split(spheres, settings, aovs, progress, announce, scheduler,
-                                    tls)[0]
-    return render_spheres(spheres, settings, progress, aovs, announce, surface)
+        result = cluster.render_split(spheres, settings, aovs, progress, announce, scheduler,
+                                      tls)[0]
+    else:
+        result = render_spheres(spheres, settings, progress, aovs, announce, surface)
+    return _overlaid(result, overlays)
+
+
+def _overlaid(result: RenderResult, overlays: Overlays | None) -> RenderResult:
+    """``result`` with the overlays drawn over it (none: as it is)."""
+    if overlays is not None:
+        result.overlay = overlays.draw(result)
+    return result
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,10 +124,11 @@ def plan_batch(sources, overrides: Overrides | Mapping | None = None, *, output=
     """The stills of ``sources`` (batch files expanded, one still per cloud), each with its
     scene loaded (a source whose scene file is bad gets its error instead) and its output:
     ``output`` for one source, else ``out_dir`` (or the current folder) /
-    ``NAME[-preview].fmt``. :class:`InputError` for a request that cannot be met: ``output``
-    for several images, an unknown format, two images to one file."""
+    ``NAME[-preview].fmt`` (a source held in memory among several: ``NAME_K``, K its place
+    in the list, from 000). :class:`InputError` for a request that cannot be met:
+    ``output`` for several images, an unknown format, two images to one file."""
     overrides = Overrides.of(overrides)
-    sources = [os.fspath(s) for s in sources]
+    sources = [os.fspath(s) if isinstance(s, (str, os.PathLike)) else s for s in sources]
     if output is not None and len(sources) > 1:
         raise InputError("-o names one image: give one SOURCE, or --out-dir for many")
     if fmt not in FORMATS:
@@ -119,12 +138,16 @@ def plan_batch(sources, overrides: Overrides | Mapping | None = None, *, output=
         raise InputError(f"{sources[0]}: holds a batch of {len(expanded)} point clouds; "
                          "give --out-dir for one image each")
     stills, seen = [], {}
-    for source in expanded:
+    for k, source in enumerate(expanded):
+        held = not isinstance(source, str)  # in memory
         try:
             scene = load_scene(source, overrides, profile=preview_layer if preview else None)
             name, error = scene.name, None
         except InputError as exc:
-            scene, name, error = None, Path(source).stem, exc
+            scene, name, error = None, "source" if held else Path(source).stem, exc
+        if held:
+            source = scene.given if scene is not None else f"sources[{k}]"
+            name = f"{name}_{k:03d}" if len(expanded) > 1 else name
         path = Path(output) if output is not None else \
             Path(out_dir or ".") / f"{name}{'-preview' if preview else ''}.{fmt}"
         if seen.setdefault(path.resolve(), source) != source:
@@ -261,21 +284,21 @@ def _load_figure(stills, batch: Batch, failed, announce) -> dict:
     loaded = []
     for still in stills:
         try:
-            loaded.append((still, *still.scene.load(announce)))
+            loaded.append((still, *still.scene.loaded(announce)))
         except InputError as exc:
             failed(still, exc)
     if not loaded:
         return {}
-    sets, batch.radius = share_radius([spheres for _, spheres, _ in loaded],
-                                      [spaced for _, _, spaced in loaded])
+    sets, batch.radius = share_radius([spheres for _, spheres, _, _ in loaded],
+                                      [spaced for _, _, spaced, _ in loaded])
     if batch.radius is not None:
-        announce(f"holorender: the {sum(s for _, _, s in loaded)} point clouds share one "
+        announce(f"holorender: the {sum(s for _, _, s, _ in loaded)} point clouds share one "
                  f"radius, {batch.radius:.6g} (the median of their own; --point-radius sets "
                  "another)")
     frame = common_frame(sets)
     return {still: (spheres, still.scene.settings.replace(
-                frame_to=still.scene.settings.frame_to or frame))
-            for (still, _, _), spheres in zip(loaded, sets)}
+                frame_to=still.scene.settings.frame_to or frame), info)
+            for (still, _, _, info), spheres in zip(loaded, sets)}
 
 
 def _writable(still: Still) -> Still:
@@ -288,12 +311,17 @@ def _writable(still: Still) -> Still:
 
 
 def _resolved(still: Still, loaded, announce, scheduler: str | None = None):
-    """``(spheres, settings, surface)`` of a still: the figure's, or its scene's (see
-    :meth:`Scene.surface` for the ``scheduler``)."""
+    """``(spheres, settings, surface, overlays)`` of a still: the figure's, or its scene's
+    (see :meth:`Scene.surface` for the ``scheduler``), and the
+    :class:`~holorender.renderer.overlays.Overlays` drawn over it (checked: before it
+    renders)."""
     surface = still.scene.surface(scheduler)
     if loaded is not None:
-        return (*loaded[still], surface)
-    return still.scene.spheres(announce), still.scene.settings, surface
+        spheres, settings, info = loaded[still]
+    else:
+        spheres, _, info = still.scene.loaded(announce)
+        settings = still.scene.settings
+    return spheres, settings, surface, still.scene.overlays_of(info)
 
 
 def _aovs(still: Still) -> bool:
@@ -305,9 +333,9 @@ def _here(stills, loaded, progress, announce):
     ``(still, result or error, spheres, None)``."""
     for still in stills:
         try:
-            spheres, settings, surface = _resolved(still, loaded, announce)
-            result = render_spheres(spheres, settings, progress, _aovs(still), announce,
-                                    surface)
+            spheres, settings, surface, overlays = _resolved(still, loaded, announce)
+            result = _overlaid(render_spheres(spheres, settings, progress, _aovs(still),
+                                              announce, surface), overlays)
         except InputError as exc:
             yield still, exc, 0, None
             continue
@@ -321,27 +349,31 @@ def _on_cluster(stills, loaded, scheduler, tls, progress, announce):
     if len(stills) == 1:
         still = stills[0]
         try:
-            spheres, settings, _ = _resolved(still, loaded, announce, scheduler)
+            spheres, settings, _, overlays = _resolved(still, loaded, announce, scheduler)
             result, workers = cluster.render_split(spheres, settings, _aovs(still), progress,
                                                    announce, scheduler, tls)
+            result = _overlaid(result, overlays)
         except InputError as exc:
             yield still, exc, 0, None
             return
         yield still, result, len(spheres), f"{workers} worker{'s' * (workers != 1)}"
         return
-    jobs, ready = [], []
+    jobs, ready, drawn = [], [], []
     for still in stills:
         try:
-            spheres, settings, _ = _resolved(still, loaded, announce, scheduler)
+            spheres, settings, _, overlays = _resolved(still, loaded, announce, scheduler)
         except InputError as exc:
             yield still, exc, 0, None
             continue
         jobs.append((spheres, settings, _aovs(still)))
         ready.append(still)
+        drawn.append(overlays)
     if not jobs:
         return
     with contextlib.closing(cluster.render_stills(jobs, scheduler, tls)) as arriving:
         for i, outcome, worker in arriving:
             if isinstance(outcome, cluster.ClusterError):  # name the source it failed for
                 outcome = cluster.ClusterError(f"{ready[i].source}: {outcome}")
+            elif isinstance(outcome, RenderResult):
+                outcome = _overlaid(outcome, drawn[i])
             yield ready[i], outcome, len(jobs[i][0]), worker

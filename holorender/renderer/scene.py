@@ -26,7 +26,8 @@ import numpy as np
 from ..errors import InputError
 from ..core.spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, PRINCIPLED, SphereSet, \
     enclosing_sphere, surface_bounds
-from .camera import camera_pose, camera_up, framing_height, sensor_dict
+from .camera import CameraView, camera_pose, camera_up, framing_height, rotate_y, sensor_dict, \
+    view_basis
 from .lights import lighting_dicts, sun_direction
 from .materials import material_dict, paper_ground_dict, sphere_bsdf_dict
 from .shapes import SEGMENT_AXIS, VERTEX_COLOR, ground_plane_dict, held_radii, held_values, \
@@ -98,6 +99,9 @@ class BuiltScene:
     # its points (Dr.Jit, see shapes.sphere_points) are the spheres' one copy. centers,
     # radii and the arguments of move_spheres and recolor are in the caller's order
     order: np.ndarray | None = None
+    # where the camera is now: origin, target (scene frame and units), an orthographic
+    # view's height (units) or None
+    pose: tuple | None = None
     points: object = None
     # the reference path's spheres: centers float32 (N, 3), radii float32 (N,)
     reference_spheres: tuple | None = None
@@ -151,10 +155,23 @@ class BuiltScene:
             self._set_points(turned_points(self.points, axis))
             self.segment_axis = axis
         params["camera.to_world"] = sensor["to_world"]
+        self.pose = (np.asarray(origin, float), np.asarray(target, float),
+                     view_height or self.view_height)
         if "focus_distance" in sensor:  # (opaque: a new focus compiles nothing new)
             params["camera.focus_distance"] = dr.opaque(type(params["camera.focus_distance"]),
                                                         sensor["focus_distance"])
         params.update()
+
+    def camera_view(self, turn: float = 0.0) -> CameraView:
+        """The camera as it is posed now, in the data's axes and units (for overlays);
+        ``turn``: degrees the spheres are turned about the vertical (a spinning turntable's
+        frame), which the data's axes turn with."""
+        origin, target, view_height = self.pose
+        right, up, forward = from_y_up(rotate_y(view_basis(origin, target), turn),
+                                       self.view.up)
+        return CameraView(tuple(map(float, right)), tuple(map(float, up)),
+                          tuple(map(float, forward)),
+                          None if view_height is None else float(view_height * self.unit))
 
     def hit_distance(self, origin, direction) -> float | None:
         """How far the ray from ``origin`` along the unit ``direction`` (scene frame and
@@ -360,7 +377,7 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
                "sample_count": pass_spp}
     posed = BuiltScene(None, backend, has_alpha, background, catcher, unit, center, radius,
                        view, surface is not None, view_height, order=order,
-                       reference_spheres=reference)
+                       pose=(origin, target, view_height), reference_spheres=reference)
     axis = segment_axis(view, target - origin)
     if fast_spheres and axis != posed.segment_axis:
         points = turned_points(points, axis)
