@@ -91,9 +91,8 @@ def holorender_still(job: dict) -> dict:
     marks = []  # (stage, seconds, cpu seconds, resident MB after it, its peak MB)
 
     def mark(stage, began, cpu):
-        rss, peak = memory()
-        marks.append((stage, time.perf_counter() - began, time.process_time() - cpu, rss,
-                      peak))
+        marks.append((stage, time.perf_counter() - began, time.process_time() - cpu,
+                      *memory()))
         reset_peak()
         return time.perf_counter(), time.process_time()
 
@@ -103,7 +102,7 @@ def holorender_still(job: dict) -> dict:
         from holorender.renderer.passes import Renderer
 
         clock = mark("import", *clock)
-        spheres = holorender.load_spheres(job["dump"], atom_radius=bench_science.RADIUS)
+        spheres = holorender.load_spheres(job["dump"])  # (the automatic radius)
         clock = mark("read + spheres", *clock)
     else:
         centers, radii, colors = scene_arrays(job["n"], job.get("dtype", "float64"))
@@ -127,7 +126,7 @@ def holorender_still(job: dict) -> dict:
     renderer = Renderer(spheres, holorender.RenderSettings(width=WIDTH, height=HEIGHT,
                                                            spp=SPP))
     stages = renderer.built.stages
-    rss, peak = memory()
+    built_rss, built_peak = memory()
     clock = time.perf_counter(), time.process_time()
     passes = []
 
@@ -140,9 +139,10 @@ def holorender_still(job: dict) -> dict:
     clock = mark("render", *clock)
     holorender.save_image(job["image"], result.rgb, result.alpha, exposure=result.exposure)
     mark("save", *clock)
-    return {"seconds": time.perf_counter() - start, "peak_mb": peak(), "marks": marks, "first_pass": first, "other_passes": rest,
+    return {"seconds": time.perf_counter() - start, "peak_mb": peak(), "marks": marks,
+            "first_pass": first, "other_passes": rest,
             "stages": {name: list(times) for name, times in stages.items()},
-            "build_rss": rss, "build_peak": peak, "spheres": len(spheres),
+            "build_rss": built_rss, "build_peak": built_peak, "spheres": len(spheres),
             "stage_memory": build_memory}
 
 

@@ -304,7 +304,7 @@ class Stages(dict):
         self._start = time.perf_counter(), time.process_time()
 
     def done(self, name: str) -> None:
-        dr.sync_thread()  # (Dr.Jit's kernels run on its own threads: theirs too)
+        dr.sync_thread()  # (Dr.Jit runs its kernels in threads of its own: a stage waits)
         now = time.perf_counter(), time.process_time()
         before = self.get(name, (0.0, 0.0))
         self[name] = tuple(b + n - s for b, n, s in zip(before, now, self._start))
