@@ -189,7 +189,8 @@ def ovito_dump(job: dict) -> dict:
 
 
 def holorender_film(job: dict) -> dict:
-    """A film's first frame, then its second moved in: each step's seconds."""
+    """A film's first frame, rendered twice (the second its passes alone: a still's, warm),
+    then its second frame moved in: each step's ``(seconds, CPU seconds)``."""
     from holorender.anim.trajectory import Trajectory, plan_film
     from holorender.app.scene import load_scene
 
@@ -199,22 +200,27 @@ def holorender_film(job: dict) -> dict:
     plan = plan_film(scene, frames, range(len(frames)), frame_on="first")
     film = Trajectory(scene, plan, frames=frames)
     steps = {}
-    for index in range(len(frames)):
-        began = time.perf_counter()
-        atoms = frames[index]
-        steps.setdefault("read", []).append(time.perf_counter() - began)
-        clock = time.perf_counter()
-        spheres, _ = film.scene.frame_spheres(atoms, lambda message: None, film._bonds
-                                              if index else None)
-        steps.setdefault("spheres", []).append(time.perf_counter() - clock)
-        clock = time.perf_counter()
-        if index:  # moved in, as Trajectory does it (its read and spheres timed above)
-            film.table.set_centers(spheres.centers, film.table.renderer.built.unit,
-                                   film.settings.up)
-        steps.setdefault("move", []).append(time.perf_counter() - clock)
-        clock = time.perf_counter()
+
+    def timed(step, work):
+        clock = time.perf_counter(), time.process_time()
+        out = work()
+        steps.setdefault(step, []).append((time.perf_counter() - clock[0],
+                                           time.process_time() - clock[1]))
+        return out
+
+    def render():
         film.renderer.render(seed=film.settings.seed, progress=False)
-        steps.setdefault("passes", []).append(time.perf_counter() - clock)
+
+    timed("passes (the first frame's, its kernel compiled)", render)
+    timed("passes (a still's, warm)", render)
+    atoms = timed("read (the second frame)", lambda: frames[1])
+    spheres, _ = timed("spheres", lambda: film.scene.frame_spheres(atoms, lambda message: None,
+                                                                   film._bonds))
+    # moved in as Trajectory does it (its read and spheres timed above)
+    timed("move", lambda: film.table.set_centers(spheres.centers,
+                                                 film.table.renderer.built.unit,
+                                                 film.settings.up))
+    timed("passes (the moved frame's)", render)
     return {"steps": steps, "builds": film.builds,
             "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
@@ -329,17 +335,20 @@ def measure_film(args) -> None:
                                    frames=2)
     result = run(sys.executable, {"worker": "holorender_film", "path": str(dump)})
     print(f"\na film of a 10M-atom dump, {FILM_WIDTH}x{FILM_HEIGHT} at {FILM_SPP} spp: "
-          "seconds of each step, the first frame (built) and the second (moved in)")
+          "seconds (CPU seconds of all threads)")
     if "error" in result:
         print("  " + result["error"])
         return
-    steps = result["steps"]
-    for name, seconds in steps.items():
-        print(f"  {name:<8} " + "  ".join(f"{s:7.2f}" for s in seconds))
-    moved = sum(seconds[1] for seconds in steps.values())
-    print(f"  the moved frame, whole: {moved:.2f} s = {moved / steps['passes'][0]:.2f}x the "
-          f"still's passes ({steps['passes'][0]:.2f} s); scenes built: {result['builds']}; "
-          f"peak {result['peak_mb']:,.0f} MB")
+    steps = {name: times[0] for name, times in result["steps"].items()}
+    for name, (seconds, cpu) in steps.items():
+        print(f"  {name:<50} {seconds:7.2f} ({cpu:6.2f})")
+    still = steps["passes (a still's, warm)"]
+    moved = [sum(steps[name][k] for name in list(steps)[2:]) for k in (0, 1)]
+    update = [moved[k] - steps["passes (the moved frame's)"][k] for k in (0, 1)]
+    print(f"  the moved frame, whole: {moved[0]:.2f} s ({moved[1]:.2f}) = "
+          f"{moved[0] / still[0]:.2f}x ({moved[1] / still[1]:.2f}x) a still's passes; its "
+          f"update (read, spheres, move) {update[0]:.2f} s ({update[1]:.2f}); scenes built: "
+          f"{result['builds']}; peak {result['peak_mb']:,.0f} MB")
 
 
 def main(argv=None) -> int:
