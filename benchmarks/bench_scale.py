@@ -39,7 +39,6 @@ libvulkan1 mesa-vulkan-drivers``).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import resource
 import sys
@@ -371,9 +370,7 @@ def main(argv=None) -> int:
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker:
-        job = json.loads(args.worker)
-        print("RESULT " + json.dumps(WORKERS[job["worker"]](job)), flush=True)
-        return 0
+        return bench_science.answer(args.worker, WORKERS)
     sys.path.insert(0, str(ROOT))
     Path(args.cache).mkdir(parents=True, exist_ok=True)
     print(time.strftime("%Y-%m-%d %H:%M"), f"({os.cpu_count()} cores)")

@@ -155,6 +155,14 @@ WORKERS = {"holorender_read": holorender_read, "ovito_read": ovito_read,
            "holorender_still": holorender_still, "ovito_still": ovito_still}
 
 
+def answer(job: str, workers: dict) -> int:
+    """Run the worker a ``--worker`` job (JSON) names, in this process, printing its result
+    as :func:`run` reads it."""
+    job = json.loads(job)
+    print("RESULT " + json.dumps(workers[job["worker"]](job)), flush=True)
+    return 0
+
+
 def run(python: str, job: dict, script: str = __file__) -> dict:
     """Run one worker of ``script`` (this file, or another benchmark's that keeps its workers
     the same way) in a fresh ``python`` process; its result, or ``{"error": ...}``."""
@@ -235,9 +243,7 @@ def main(argv=None) -> int:
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker:
-        job = json.loads(args.worker)
-        print("RESULT " + json.dumps(WORKERS[job["worker"]](job)), flush=True)
-        return 0
+        return answer(args.worker, WORKERS)
     sys.path.insert(0, str(ROOT))
     cache = Path(args.cache)
     cache.mkdir(parents=True, exist_ok=True)
