@@ -170,7 +170,7 @@ def _model_frames(name: str, block, conect, serials, hydrogens: bool, waters: bo
             atoms = without_waters(atoms)
         return atoms
 
-    return AtomFrames(len(models), frame, name)
+    return AtomFrames(len(models), frame, name, kind="molecule")
 
 
 def _pdb_serials(text: bytes, count: int) -> list[str] | None:
