@@ -243,7 +243,9 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
         atoms = atoms.subset(keep)
     positions = np.asarray(atoms.positions, np.float64)
     numbers = _numbers(atoms)
-    full = _radii(atoms, positions, numbers, options) * options.atom_scale
+    full = _radii(atoms, positions, numbers, options)
+    if options.atom_scale != 1:  # (a copy of N only where it changes them)
+        full = full * options.atom_scale
     colors, key = _colors(atoms, numbers, options, say)
 
     style = options.atom_style
@@ -252,9 +254,10 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
         radii = np.full(len(atoms), bond_radius or STICK_SCALE * float(np.median(full)))
         bond_radius = radii[0]
     else:
-        radii = full * (BALL_SCALE if style == "ball-and-stick" else 1.0)
-        bond_radius = bond_radius or BOND_SCALE * float(np.median(radii))
-    centers, owners = [positions], [np.arange(len(atoms))]
+        radii = full * BALL_SCALE if style == "ball-and-stick" else full
+        bond_radius = bond_radius or _median(radii) * BOND_SCALE
+    # the atoms' spheres, then their bonds', then the cell's: each array's parts
+    centers, owners, sizes, paints = [positions], [np.arange(len(atoms))], [radii], [colors]
     if bonds is not None and not _same_kept(bonds.kept, keep):
         bonds = None  # a film's frame whose selection keeps other atoms: its own bonds
     if bonds is None:
@@ -269,21 +272,38 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
                                                 bonds.counts)
         centers.append(bond_centers)
         owners.append(bond_atoms)
-    owner = np.concatenate(owners)
-    all_radii = np.concatenate([radii, np.full(len(owner) - len(atoms), bond_radius)])
-    all_colors = np.take(colors, owner, 0)  # (a fancy index of (N, 3) costs 4x more)
+        sizes.append(np.full(len(bond_atoms), bond_radius))
+        paints.append(np.take(colors, bond_atoms, 0))  # (a fancy index costs 4x more)
     if _draws_cell(atoms, options, periodic):
         edge = options.cell_radius or max(
-            CELL_SCALE * float(np.median(radii)),
+            CELL_SCALE * _median(radii),
             CELL_LENGTHS * float(np.linalg.norm(atoms.cell, axis=1).sum()))
         cell = cell_spheres(atoms.cell, atoms.origin, options.bond_quality, edge)
         centers.append(cell)
-        owner = np.concatenate([owner, np.full(len(cell), -1)])
-        all_radii = np.concatenate([all_radii, np.full(len(cell), edge)])
-        all_colors = np.concatenate([all_colors, np.broadcast_to(options.cell_color,
-                                                                 cell.shape)])
-    spheres = SphereSet(np.concatenate(centers), all_radii, all_colors).validate(source)
-    return spheres, Labels(owner, _categories(atoms), atoms, key), bonds
+        owners.append(np.full(len(cell), -1))
+        sizes.append(np.full(len(cell), edge))
+        paints.append(np.broadcast_to(options.cell_color, cell.shape))
+    spheres = SphereSet(*map(_joined, (centers, sizes, paints))).validate(source)
+    return spheres, Labels(_joined(owners, np.int64), _categories(atoms), atoms, key), bonds
+
+
+def _joined(parts: list, dtype=np.float32) -> np.ndarray:
+    """The arrays ``parts`` one after another as one array of ``dtype`` (the spheres'),
+    made once: no float64 copy of N on the way (nor any copy of one part of that type)."""
+    if len(parts) == 1 and parts[0].dtype == dtype:
+        return parts[0]
+    joined = np.empty((sum(len(part) for part in parts), *parts[0].shape[1:]), dtype)
+    at = 0
+    for part in parts:
+        joined[at:at + len(part)] = part
+        at += len(part)
+    return joined
+
+
+def _median(radii: np.ndarray) -> float:
+    """The median radius (of one radius: no partition of N)."""
+    lo = float(radii.min())
+    return lo if lo == radii.max() else float(np.median(radii))
 
 
 def material_groups(options: AtomOptions) -> list[MaterialGroup]:
@@ -343,8 +363,8 @@ def _radii(atoms, positions, numbers, options) -> np.ndarray:
 
 
 def _colors(atoms, numbers, options, say) -> tuple[np.ndarray, ColorKey]:
-    """Each atom's linear RGB, ``(N, 3)`` float64, and what they mean (their legend's
-    :class:`~holorender.core.colors.ColorKey`, made of the same colors)."""
+    """Each atom's linear RGB, ``(N, 3)`` float64 (float32 by category), and what they mean
+    (their legend's :class:`~holorender.core.colors.ColorKey`, made of the same colors)."""
     by = options.atom_color_by
     if by == "auto" and atoms.colors is not None:
         colors = np.array(atoms.colors, np.float64)
