@@ -15,7 +15,6 @@ import dataclasses
 import hashlib
 import os
 from dataclasses import dataclass
-from pathlib import Path
 
 from . import cluster
 from ..anim.frames import FRAME_TYPES, TurntableRun, parse_frames_range, plan_run, \
