@@ -126,6 +126,31 @@ def test_an_expression_that_cannot_be_evaluated_is_one_line_naming_the_source(ex
     assert str(caught.value) == message
 
 
+def test_a_long_list_of_alternatives_is_evaluated_and_deep_nesting_is_one_line():
+    """A selection made by a program (2,000 ids joined by or) is no recursion; a nesting
+    deeper than Python's stack is one line, from the check of the value and from
+    evaluating it."""
+    assert picked(" or ".join(f"id == {10 + k % 6}" for k in range(2000))) == list(range(6))
+    assert picked(" and ".join(["x > 1"] * 2000)) == [2, 3, 4, 5]
+    for text in ("(" * 400 + "x > 1" + ")" * 400, "not " * 1000 + "x > 1"):
+        with pytest.raises(hr.InputError) as caught:
+            AtomOptions.check({"select": text})
+        assert str(caught.value).endswith("': nested too deeply")
+    with pytest.raises(InputError) as caught:
+        chosen(toy(), "1 + " * 2000 + "x > 1")
+    assert str(caught.value).startswith("toy: select: it is nested too deeply in '1 + 1 + ")
+
+
+def test_a_parenthesized_part_is_named_with_its_parentheses():
+    with pytest.raises(InputError) as caught:
+        chosen(toy(), "(x > 1) in (1, 2)")
+    assert "'(x > 1) in (1, 2)': (x > 1) is a condition" in str(caught.value)
+    with pytest.raises(InputError) as caught:
+        chosen(toy(), "(x + resname) * 2 > 1")
+    assert "'resname' is text: arithmetic" in str(caught.value)
+    assert parse("(x + 1) * 2 > 1").items[1][0].start == 0
+
+
 def test_python_is_never_evaluated():
     """A scene file is not code: Python's syntax is only the grammar's, names only the
     atoms'."""

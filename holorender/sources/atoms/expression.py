@@ -160,13 +160,18 @@ class _Parser:
         return node
 
     def chain(self, operators: tuple, kind: str, operand) -> Node:
-        """``operand (OPERATOR operand)*``, grouped from the left into ``kind`` nodes (an
-        ``arithmetic`` node keeps its operator)."""
+        """``operand (OPERATOR operand)*``: grouped from the left into ``arithmetic`` nodes,
+        each keeping its operator; one ``and`` (``or``) node of all the operands otherwise,
+        so that a long list of alternatives is evaluated in one loop, not a recursion."""
         node = operand()
+        operands = [node]
         while self.at(*operators):
             operator = self.take().text
-            items = (operator, node, operand()) if kind == "arithmetic" else (node, operand())
-            node = self.node(kind, node.start, *items)
+            operands.append(operand())
+            if kind == "arithmetic":
+                node = self.node(kind, node.start, operator, node, operands[-1])
+        if kind != "arithmetic" and len(operands) > 1:
+            node = self.node(kind, node.start, *operands)
         return node
 
     def condition(self) -> Node:
@@ -274,7 +279,8 @@ class _Parser:
             self.take()
             inner = self.condition()
             self.expect(")", "to close (")
-            return inner
+            # its place in the text with its parentheses, as a node made of it says it
+            return inner._replace(start=token.start, end=self.end_of(token.start))
         self.fail(f"expected a number, a name or '(', found {_said(token)}")
 
 
@@ -282,7 +288,10 @@ class _Parser:
 def parse(text: str) -> Node:
     """The tree of the expression ``text``; :class:`ExpressionSyntaxError` (one line: the
     column and what was expected) if it is not one."""
-    return _Parser(text).whole()
+    try:
+        return _Parser(text).whole()
+    except RecursionError:  # (Python's stack, a few hundred parentheses or signs deep)
+        raise _syntax(text, 0, "nested too deeply") from None
 
 
 # --------------------------------------------------------------------------- evaluation
@@ -291,7 +300,10 @@ def evaluate(text: str, lookup: Callable[[str], Value | None], count: int) -> np
     ``lookup(name)`` gives (a :class:`Value`, None: not a name of theirs).
     :class:`ExpressionError` where it cannot be evaluated."""
     node = parse(text)
-    mask = _condition(_Evaluation(text, lookup).value(node))
+    try:
+        mask = _condition(_Evaluation(text, lookup).value(node))
+    except RecursionError:  # (a thousand terms of arithmetic, each a node in the one before)
+        raise ExpressionError("it is nested too deeply") from None
     return np.broadcast_to(mask, (count,)).copy()
 
 
@@ -489,10 +501,15 @@ class _Evaluation:
         return Value("condition", ~_condition(self.value(node.items[0])), self.what(node))
 
     def _and(self, node):
-        a, b = (_condition(self.value(n)) for n in node.items)
-        return Value("condition", a & b, self.what(node))
+        return Value("condition", self.joined(node, np.logical_and), self.what(node))
 
     def _or(self, node):
-        a, b = (_condition(self.value(n)) for n in node.items)
-        return Value("condition", a | b, self.what(node))
+        return Value("condition", self.joined(node, np.logical_or), self.what(node))
+
+    def joined(self, node, join) -> np.ndarray:
+        """The masks of ``node``'s conditions, joined one after another by ``join``."""
+        mask = _condition(self.value(node.items[0]))
+        for item in node.items[1:]:
+            mask = join(mask, _condition(self.value(item)))
+        return mask
 
