@@ -171,6 +171,24 @@ def test_an_mdanalysis_universe_shows_its_current_frame_and_is_left_there(univer
                        universe.trajectory[0].positions, atol=1e-6)
 
 
+def test_a_universe_moved_in_memory_is_shown_and_left_as_the_user_holds_it(universe):
+    """Positions changed in memory (a translate, a centering) are what the frame shows,
+    and are still there after other frames are read: no frame is read again from its
+    file over them; the timestep is the object it was, and iteration goes on from there."""
+    universe.trajectory[3]
+    timestep = universe.trajectory.ts
+    universe.atoms.translate([100.0, 0.0, 0.0])
+    moved = universe.atoms.positions.copy()
+    shown = hr.load_spheres(universe, wrap=False)
+    assert np.allclose(shown.centers[:375], moved, atol=1e-3)
+    frames = hr.load_scene(universe).frames()
+    assert not np.allclose(frames[7].positions, moved, atol=1)
+    assert np.allclose(frames[3].positions, moved)
+    assert universe.trajectory.ts is timestep and timestep.frame == 3
+    assert np.allclose(universe.atoms.positions, moved)
+    assert universe.trajectory.next().frame == 4
+
+
 def test_an_atomgroup_keeps_its_atoms_and_the_bonds_between_them(universe):
     oxygens = universe.select_atoms("name OH2")
     scene = hr.load_scene(oxygens, atom_style="ball-and-stick")

@@ -74,8 +74,9 @@ def group_frames(group, name: str, restore: bool = True) -> AtomFrames:
     """The frames of an MDAnalysis ``AtomGroup`` (a Universe's ``atoms``): its universe's
     trajectory, each frame a seek in it, read when asked for and named ``name`` in
     messages. The topology's arrays are taken once, each frame's positions, box and time
-    when it is read. ``restore``: the trajectory is put back at the frame it was at after
-    each read (a Universe the user holds is left as it was); ``current`` is that frame. An
+    when it is read. ``restore`` (a Universe the user holds): its current frame is read as
+    it holds it, not again from its file, and after reading another the trajectory is put
+    back as it was (:func:`_put_back`); ``current`` is that frame. An
     updating selection's atoms are those it holds now, in every frame (the topology's
     arrays are one frame's)."""
     import MDAnalysis as mda
@@ -105,30 +106,38 @@ def group_frames(group, name: str, restore: bool = True) -> AtomFrames:
     many = count > 1
 
     def frame(i: int) -> Atoms:
-        was = trajectory.ts.frame
+        if restore and i == trajectory.ts.frame:
+            # the frame a Universe held in memory is at, as it holds it (the user's edits,
+            # a translate or a centering, too): not read again from its file
+            return atoms_of(trajectory.ts, i)
+        held = trajectory.ts
+        saved = held.copy() if restore else None  # (N, 3) floats: a frame's own cost
         try:
-            step = trajectory[i]
-        except Exception as e:  # noqa: BLE001 -- a truncated or corrupt frame
-            raise InputError(f"{name}: frame {i}: cannot be read ({e})") from None
-        try:
-            positions = np.array(group.positions, dtype=np.float64)
-            moving = dict(properties)
-            for has, attr, key in (("has_velocities", "velocities", "velocity"),
-                                   ("has_forces", "forces", "force")):
-                if getattr(step, has, False):
-                    values = np.asarray(getattr(group, attr), np.float64)
-                    moving.update({f"{key}_{a}": values[:, k] for k, a in enumerate("xyz")})
-            cell, pbc = None, np.zeros(3, bool)
-            if step.dimensions is not None and np.all(step.dimensions[:3] > 0):
-                cell = np.asarray(triclinic_vectors(step.dimensions), np.float64)
-                pbc = np.ones(3, bool)
-            with warnings.catch_warnings():  # a reader without dt says it assumes 1 ps
-                warnings.simplefilter("ignore")
-                attributes = {**scalars(step.data), "time": float(step.time),
-                              "frame": int(step.frame)}
+            try:
+                step = trajectory[i]
+            except Exception as e:  # noqa: BLE001 -- a truncated or corrupt frame
+                raise InputError(f"{name}: frame {i}: cannot be read ({e})") from None
+            return atoms_of(step, i)
         finally:
-            if restore and was != i:
-                trajectory[was]
+            if restore:
+                _put_back(trajectory, held, saved)
+
+    def atoms_of(step, i: int) -> Atoms:
+        positions = np.array(group.positions, dtype=np.float64)
+        moving = dict(properties)
+        for has, attr, key in (("has_velocities", "velocities", "velocity"),
+                               ("has_forces", "forces", "force")):
+            if getattr(step, has, False):
+                values = np.asarray(getattr(group, attr), np.float64)
+                moving.update({f"{key}_{a}": values[:, k] for k, a in enumerate("xyz")})
+        cell, pbc = None, np.zeros(3, bool)
+        if step.dimensions is not None and np.all(step.dimensions[:3] > 0):
+            cell = np.asarray(triclinic_vectors(step.dimensions), np.float64)
+            pbc = np.ones(3, bool)
+        with warnings.catch_warnings():  # a reader without dt says it assumes 1 ps
+            warnings.simplefilter("ignore")
+            attributes = {**scalars(step.data), "time": float(step.time),
+                          "frame": int(step.frame)}
         return Atoms(positions, elements=elements, types=types, radii=radii, ids=ids,
                      properties=moving, labels=labels, cell=cell, pbc=pbc, bonds=bonds,
                      timestep=int(step.data.get("step", step.frame)),
@@ -136,6 +145,23 @@ def group_frames(group, name: str, restore: bool = True) -> AtomFrames:
                      attributes=attributes)
 
     return AtomFrames(count, frame, name, current=int(trajectory.ts.frame) if restore else 0)
+
+
+def _put_back(trajectory, held, saved) -> None:
+    """A trajectory the user holds back as it was before another frame was read: at the
+    frame it was at (where it reads on from), its timestep the object ``held`` it was,
+    holding what it held (``saved``, a copy of it: positions changed in memory too, which
+    reading the frame again from its file would lose)."""
+    trajectory[saved.frame]
+    for attr in ("positions", "velocities", "forces"):
+        has = getattr(saved, f"has_{attr}")
+        setattr(held, f"has_{attr}", has)
+        if has:
+            setattr(held, attr, getattr(saved, attr))
+    held.dimensions, held.frame = saved.dimensions, saved.frame
+    held.data.clear()
+    held.data.update(saved.data)
+    trajectory.ts = held  # (some readers read each frame into a copy of the last)
 
 
 def _bonds(group, mda) -> np.ndarray | None:
