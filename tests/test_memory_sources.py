@@ -389,6 +389,7 @@ def test_numpy_positions_and_a_mapping_of_per_atom_arrays():
                            "color": np.tile([0.1, 0.2, 0.9], (40, 1)),
                            "bonds": [[0, 1], [2, 3]]}, atom_style="ball-and-stick")
     assert np.allclose(own.colors, [0.1, 0.2, 0.9]) and len(own) > 40
+    assert len(hr.load_scene({"positions": positions, "bonds": []}).frames()[0].bonds) == 0
     assert np.allclose(own.radii[:40], 0.3 * 0.25)  # its radii, at ball-and-stick's share
     film = hr.load_scene({"positions": np.stack([positions, positions + 1]),
                           "type": ["a", "b"] * 20}, frame=1)
@@ -410,6 +411,19 @@ def test_numpy_positions_and_a_mapping_of_per_atom_arrays():
     ({"positions": np.zeros((4, 3)), "bonds": [[0, 4]]},
      "NumPy arrays (4 atoms): 'bonds' must be (B, 2) atom indices, got int64 (1, 2) (an "
      "index past the 4 atoms)"),
+    ({"positions": np.zeros((4, 3)), "bonds": [[0.0, 1.0]]},
+     "NumPy arrays (4 atoms): 'bonds' must be (B, 2) atom indices, got float64 (1, 2)"),
+    ({"positions": np.zeros((4, 3)), "bonds": [[0, -1]]},
+     "NumPy arrays (4 atoms): 'bonds' must be (B, 2) atom indices, got int64 (1, 2) (a "
+     "negative index)"),
+    ({"positions": np.zeros((4, 3)), "cell": np.eye(3), "pbc": [True, False]},
+     "NumPy arrays (4 atoms): 'pbc' must be (3,) or one bool, got bool (2,)"),
+    ({"positions": np.zeros((4, 3)), "cell": np.diag([1.0, np.nan, 1.0])},
+     "NumPy arrays (4 atoms): 'cell' must be (3, 3) rows a, b, c, got a value that is not a "
+     "finite number"),
+    ({"positions": np.zeros((4, 3)), "origin": [0, 0, np.inf]},
+     "NumPy arrays (4 atoms): 'origin' must be (3,), got a value that is not a finite "
+     "number"),
 ])
 def test_numpy_arrays_that_are_not_atoms_are_one_line(arrays, said):
     with pytest.raises(InputError) as error:

@@ -274,18 +274,27 @@ def _numpy_fields(take: dict, n: int, name: str) -> dict:
         fields["colors"] = color.astype(np.float64)
     for key, shape in (("cell", (3, 3)), ("origin", (3,))):
         if key in take:
-            if take[key].shape != shape or take[key].dtype.kind not in "biuf":
-                raise bad(key, f"{take[key].dtype} {take[key].shape}")
-            fields[key] = take[key].astype(np.float64)
+            value = take[key]
+            if value.shape != shape or value.dtype.kind not in "biuf":
+                raise bad(key, f"{value.dtype} {value.shape}")
+            if not np.isfinite(value).all():
+                raise bad(key, "a value that is not a finite number")
+            fields[key] = value.astype(np.float64)
     if "pbc" in take:
-        fields["pbc"] = np.broadcast_to(take["pbc"].astype(bool), (3,)).copy()
+        pbc = take["pbc"]
+        if pbc.shape not in ((), (3,)) or pbc.dtype.kind not in "biu":
+            raise bad("pbc", f"{pbc.dtype} {pbc.shape}")
+        fields["pbc"] = np.broadcast_to(pbc.astype(bool), (3,)).copy()
     elif "cell" in take:
         fields["pbc"] = np.ones(3, bool)  # a cell given is a periodic one
     if "bonds" in take:
         bonds = take["bonds"]
-        if bonds.dtype.kind not in "iu" or bonds.ndim != 2 or bonds.shape[1] != 2 \
-                or (len(bonds) and (bonds.min() < 0 or bonds.max() >= n)):
-            raise bad("bonds", f"{bonds.dtype} {bonds.shape}" + (
-                f" (an index past the {n:,} atoms)" if bonds.ndim == 2 and len(bonds) else ""))
+        if bonds.size == 0:  # none: [] or an empty (0, 2)
+            bonds = np.zeros((0, 2), np.int64)
+        if bonds.dtype.kind not in "iu" or bonds.ndim != 2 or bonds.shape[1] != 2:
+            raise bad("bonds", f"{bonds.dtype} {bonds.shape}")
+        if len(bonds) and (bonds.min() < 0 or bonds.max() >= n):
+            raise bad("bonds", f"{bonds.dtype} {bonds.shape} (" + (
+                f"an index past the {n:,} atoms)" if bonds.max() >= n else "a negative index)"))
         fields["bonds"] = bonds.astype(np.int64)
     return fields
