@@ -97,6 +97,26 @@ def test_the_atom_options_apply_to_an_ase_atoms_as_to_a_file(copper):
                                       "'atom_stlye'")
 
 
+def test_an_ase_calculators_results_per_atom_are_told_by_ases_table(copper):
+    """A 3-atom water's dipole (3,) is the molecule's, not one value an atom; a tensor an
+    atom (N, 3, 3) is nine properties that select and color as any other."""
+    from ase.build import molecule
+    from ase.calculators.singlepoint import SinglePointCalculator
+
+    water = molecule("H2O")
+    water.calc = SinglePointCalculator(water, energy=-14.2, dipole=np.array([0.0, 0.0, 0.4]),
+                                       forces=np.zeros((3, 3)), charges=[-0.8, 0.4, 0.4])
+    atoms = hr.load_scene(water).frames()[0]
+    assert sorted(atoms.properties) == ["charges", "forces_x", "forces_y", "forces_z"]
+    assert atoms.attributes == {"energy": -14.2}
+    copper.new_array("born", np.arange(32 * 9, dtype=float).reshape(32, 3, 3))
+    atoms = hr.load_scene(copper).frames()[0]
+    assert [f"born_{k}" in atoms.properties for k in range(9)] == [True] * 9
+    assert atoms.properties["born_4"][1] == 13.0
+    assert len(hr.load_spheres(copper, select="born_0 >= 9 * 16", atom_style="spacefill",
+                               boundary=False, cell="off")) == 16
+
+
 def test_a_list_of_ase_atoms_and_an_ase_trajectory_are_frames(copper, tmp_path):
     from ase.io import Trajectory
 

@@ -37,7 +37,7 @@ from ..errors import InputError
 from ..sources.atoms import AtomFrames, Atoms
 from ..sources.atoms.elements import element_symbols
 from ..sources.atoms.frames import kind_of
-from .atom_common import check_positions, head, library_error, scalars
+from .atom_common import check_positions, head, library_error, put_column, scalars
 from .base import read_bytes, read_error
 
 _SYMBOL = re.compile(rb"^[A-Za-z][a-z]?$")
@@ -199,24 +199,26 @@ def from_ase(atoms, source: str, name: str, where: str) -> Atoms:
     arrays = dict(atoms.arrays)
     if atoms.calc is not None:  # per-atom results ASE read (an extended XYZ's forces)
         arrays.update({k: v for k, v in atoms.calc.results.items()
-                       if np.ndim(v) and len(v) == len(positions)})
+                       if _per_atom(k, v, len(positions))})
     for key, values in arrays.items():
-        if key in ("numbers", "positions"):
-            continue
-        values = np.asarray(values)
-        if values.dtype.kind in "USO":
-            labels[key] = values.astype(str).reshape(len(positions), -1)[:, 0]
-        elif values.ndim == 1:
-            properties[key] = values.astype(np.float64)
-        else:  # (N, K): one property a column
-            parts = "xyz" if values.shape[1] == 3 else [str(k) for k in range(values.shape[1])]
-            for k, part in enumerate(parts):
-                properties[f"{key}_{part}"] = values[:, k].astype(np.float64)
+        if key not in ("numbers", "positions"):
+            put_column(key, values, properties, labels)
     return Atoms(positions, element_symbols(atoms.numbers),
                  properties=properties, labels=labels,
                  cell=cell if np.any(cell) else None, pbc=np.asarray(atoms.pbc, bool),
                  source=source, attributes=scalars(
                      {**(atoms.calc.results if atoms.calc is not None else {}), **atoms.info}))
+
+
+def _per_atom(key: str, value, count: int) -> bool:
+    """Whether a calculator's result is one value an atom: by ASE's own table of what each
+    result is (a 3-atom water's ``dipole`` (3,) is the molecule's), else by its length."""
+    from ase.outputs import all_outputs
+
+    known = all_outputs.get(key)
+    if known is not None:
+        return known.shapespec[:1] == ("natoms",)
+    return np.ndim(value) > 0 and len(value) == count
 
 
 def ase_frames(frames, name: str) -> AtomFrames:

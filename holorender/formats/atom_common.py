@@ -1,6 +1,7 @@
 """What the readers of scientific files share: a file's first bytes (gzipped or not) for
 telling formats apart by content, element symbols in their usual case, the one-line error
-for a library's exception, and a frame's named values."""
+for a library's exception, a frame's named values, and its per-atom arrays as properties
+and labels."""
 
 from __future__ import annotations
 
@@ -109,3 +110,23 @@ def scalars(values) -> dict[str, object]:
         if isinstance(value, (bool, int, float, str)):
             out[str(key)] = value
     return out
+
+
+def put_column(key: str, values, properties: dict, labels: dict) -> bool:
+    """The per-atom array ``values`` ``(N,)`` or ``(N, K, ...)`` put under ``key`` (an ASE
+    array, a NumPy source's): words a label (of their first column), numbers a property,
+    each column of more one, ``key_x key_y key_z`` (K = 3) or ``key_0 key_1 ...``. False,
+    nothing put, for values of another kind (complex numbers, ...)."""
+    values = np.asarray(values)
+    if values.dtype.kind in "USO":
+        labels[key] = values.astype(str).reshape(len(values), -1)[:, 0]
+    elif values.dtype.kind not in "biuf":
+        return False
+    elif values.ndim == 1:
+        properties[key] = values.astype(np.float64)
+    else:  # (N, K): one property a column; (N, 3, 3) (a tensor an atom) its 9
+        values = values.reshape(len(values), -1)
+        parts = "xyz" if values.shape[1] == 3 else map(str, range(values.shape[1]))
+        properties.update({f"{key}_{part}": values[:, k].astype(np.float64)
+                           for k, part in enumerate(parts)})
+    return True

@@ -35,7 +35,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..sources.atoms import AtomFrames, Atoms
-from .atom_common import check_positions, normal_case
+from .atom_common import check_positions, normal_case, put_column
 
 #: What :func:`memory_source` takes, for messages.
 TAKEN = ("a file's path, or held in memory an ase.Atoms (a list of them, an "
@@ -224,15 +224,7 @@ def numpy_frames(arrays: Mapping, name: str) -> AtomFrames:
         if key in NUMPY_KEYS:
             continue
         value = np.asarray(value)
-        if value.dtype.kind in "USO":
-            labels[key] = value.astype(str).reshape(n, -1)[:, 0]
-        elif value.dtype.kind in "biuf" and value.ndim == 1:
-            properties[key] = value.astype(np.float64)
-        elif value.dtype.kind in "biuf" and value.ndim == 2:
-            parts = "xyz" if value.shape[1] == 3 else map(str, range(value.shape[1]))
-            properties.update({f"{key}_{p}": value[:, k].astype(np.float64)
-                               for k, p in enumerate(parts)})
-        else:
+        if value.ndim > 2 or not put_column(key, value, properties, labels):
             raise InputError(f"{name}: {key!r}: expected (N,) or (N, K) numbers or words, "
                              f"got {value.dtype} {value.shape}")
     fixed = _numpy_fields(take, n, name)
