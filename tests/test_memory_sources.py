@@ -290,6 +290,11 @@ def test_a_gemmi_structure_from_mmcif_keeps_its_struct_conn_bonds_and_hides_wate
     protein = gemmi.read_structure(str(SCENES / "4e43.pdb.gz"))
     dry = hr.load_spheres(protein, hide="water")
     assert len(dry) == len(hr.load_spheres(SCENES / "4e43.pdb.gz", hide="water"))
+    # a chain named longer than a PDB file can (an assembly's "A-2"): its serials all the same
+    structure[0][0].name = "A-2"
+    renamed = hr.load_scene(structure).frames()[0]
+    assert np.array_equal(renamed.ids, theirs.ids) and renamed.labels["chain"][0] == "A-2"
+    assert structure[0][0].name == "A-2"
 
 
 # ----------------------------------------------------------------------------------- OVITO

@@ -102,8 +102,17 @@ def structure_frames(structure, name: str) -> AtomFrames:
         raise library_error(name, None, e) from None
     options = gemmi.PdbWriteOptions(minimal_file=True)
     options.preserve_serial = True
-    serials = lambda count: _pdb_serials(  # noqa: E731
-        structure.make_pdb_string(options).encode(), count)
+
+    def serials(count: int) -> list[str] | None:
+        try:
+            text = structure.make_pdb_string(options)
+        except RuntimeError:  # a chain's name longer than PDB's two characters (an
+            # mmCIF's assembly): the serials of a copy with its names shortened
+            copy = structure.clone()
+            copy.shorten_chain_names()
+            text = copy.make_pdb_string(options)
+        return _pdb_serials(text.encode(), count)
+
     return _model_frames(name, block, None if from_mmcif else conect, serials, True, True,
                          gemmi)
 
