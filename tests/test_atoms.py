@@ -171,6 +171,20 @@ def test_color_by_chain_and_by_a_property_through_a_colormap_and_its_range():
     with pytest.raises(InputError, match=r"^pdb: atom_color_by: it has no 'charge' "
                                          r"\(it has: element, chain, b_factor\)"):
         atom_spheres(atoms, atom_color_by="charge")
+    # a property that is NaN at every atom has no range to color over: one line, not black
+    # atoms under a legend of no ticks; NaN at some is the colormap's bad color there
+    atoms.properties["q"] = np.full(4, np.nan)
+    with pytest.raises(InputError, match=r"^pdb: atom_color_by: q is not a number \(NaN\) "
+                                         r"at any of its 4 atoms$"):
+        atom_spheres(atoms, atom_color_by="q")
+    atoms.properties["q"][1:] = [1.0, 2.0, 3.0]
+    colors = atom_spheres(atoms, atom_color_by="q")[0].colors
+    assert np.allclose(colors[3], srgb_to_linear(matplotlib.colormaps["viridis"](1.0)[:3]),
+                       atol=1e-6)
+    bare = Atoms(positions, source="arrays")
+    with pytest.raises(InputError, match=r"^arrays: atom_color_by: it has no 'q' \(it has: "
+                                         r"no elements, types, labels or properties\)$"):
+        atom_spheres(bare, atom_color_by="q")
 
 
 # --------------------------------------------------------------------------- bonds and cells

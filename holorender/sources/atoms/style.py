@@ -386,6 +386,9 @@ def _colors(atoms, numbers, options, say) -> tuple[np.ndarray, ColorKey]:
         name = options.atom_colormap or ("coolwarm" if by == "b_factor" else "viridis")
         values = np.asarray(atoms.properties[by], np.float64)
         span = options.atom_color_range
+        if span is None and np.isnan(values).all():  # (NaN atoms: the colormap's bad color)
+            raise InputError(f"{atoms.source}: atom_color_by: {by} is not a number (NaN) at "
+                             f"any of its {len(values):,} atoms")
         if span is None:  # the values' own range (one value: its colormap's middle)
             lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
             span = (lo, hi) if hi > lo else (lo - 0.5, lo + 0.5)
@@ -396,7 +399,7 @@ def _colors(atoms, numbers, options, say) -> tuple[np.ndarray, ColorKey]:
                           *(["type"] if atoms.types is not None else []),
                           *sorted(atoms.labels), *sorted(atoms.properties)])
         raise InputError(f"{atoms.source}: atom_color_by: it has no {by!r} "
-                         f"(it has: {have})")
+                         f"(it has: {have or 'no elements, types, labels or properties'})")
     for name, rgb in options.atom_colors:  # a few names
         chosen, what = named(atoms, name)
         if not chosen.any():
