@@ -203,13 +203,19 @@ class _Parser:
                 self.take()
             self.take()
             self.expect("(", "after in")
-            values = [self.sum()]
-            while self.at(","):
-                self.take()
-                values.append(self.sum())
-            self.expect(")", "to close the list of in")
-            return self.node("in", left.start, left, tuple(values), negated)
+            values = self.listed("to close the list of in")
+            return self.node("in", left.start, left, values, negated)
         return left
+
+    def listed(self, closing: str) -> tuple:
+        """``sum ("," sum)* ")"``: the items of a list of ``in`` or a function's arguments,
+        after its ``(``; ``closing`` says what the ``)`` closes, where it is missing."""
+        items = [self.sum()]
+        while self.at(","):
+            self.take()
+            items.append(self.sum())
+        self.expect(")", closing)
+        return tuple(items)
 
     def keyword(self) -> Node:
         """``NAME value+``: the name equal to any of the values, or within a range."""
@@ -266,12 +272,8 @@ class _Parser:
                 self.fail(f"unknown function {token.text!r} (known: "
                           f"{', '.join(FUNCTIONS)})", token)
             self.take()
-            arguments = [self.sum()]
-            while self.at(","):
-                self.take()
-                arguments.append(self.sum())
-            self.expect(")", f"to close {token.text}(")
-            return self.node("function", token.start, token.text, tuple(arguments))
+            arguments = self.listed(f"to close {token.text}(")
+            return self.node("function", token.start, token.text, arguments)
         if token.kind == "word":
             self.fail(f"{token.text!r} is not a number or a name (quote it: "
                       f"\"{token.text}\")")
