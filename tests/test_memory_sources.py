@@ -446,6 +446,16 @@ def test_numpy_positions_and_a_mapping_of_per_atom_arrays():
     ({"positions": np.zeros((4, 3)), "cell": np.diag([1.0, np.nan, 1.0])},
      "NumPy arrays (4 atoms): 'cell' must be (3, 3) rows a, b, c, got a value that is not a "
      "finite number"),
+    ({"positions": [[0, 0, 0], [1, 2]]}, "NumPy arrays (2 atoms): 'positions' is not an "
+                                          "array (rows of different lengths?)"),
+    ({"positions": np.zeros((4, 3)), "site": [["a"], "b", "c", "d"]},
+     "NumPy arrays (4 atoms): 'site' is not an array (rows of different lengths?)"),
+    ({"positions": np.zeros((0, 4, 3))}, "NumPy arrays (4 atoms, 0 frames): positions must "
+                                         "be (N, 3) numbers (or (F, N, 3), F frames), got "
+                                         "float64 (0, 4, 3)"),
+    ({"positions": np.zeros((2, 3)), "id": [1.5, 2]},
+     "NumPy arrays (2 atoms): 'id' must be (N,) whole numbers, got an id that is not a whole "
+     "number"),
     ({"positions": np.zeros((4, 3)), "origin": [0, 0, np.inf]},
      "NumPy arrays (4 atoms): 'origin' must be (3,), got a value that is not a finite "
      "number"),

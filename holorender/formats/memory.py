@@ -170,7 +170,10 @@ def _own(obj) -> MemorySource:
 
 def _numpy(obj) -> MemorySource:
     arrays = obj if isinstance(obj, Mapping) else {"positions": obj}
-    count = np.shape(arrays.get("positions", ()))
+    try:
+        count = np.shape(arrays.get("positions", ()))
+    except ValueError:  # rows of different lengths: said as they are read
+        count = (len(arrays["positions"]), 0)
     atoms = _count(count[-2], "atom") if len(count) >= 2 else "no positions"
     what = "NumPy positions" if isinstance(obj, np.ndarray) else "NumPy arrays"
     name = f"{what} ({atoms}{f', {count[0]} frames' if len(count) == 3 else ''})"
@@ -204,26 +207,27 @@ def numpy_frames(arrays: Mapping, name: str) -> AtomFrames:
     if "positions" not in arrays:
         raise InputError(f"{name}: no 'positions' (N, 3) among the arrays "
                          f"({', '.join(map(str, arrays)) or 'none'})")
-    positions = np.asarray(arrays["positions"])
+    for key in arrays:
+        if not isinstance(key, str):
+            raise InputError(f"{name}: the arrays' names must be words, got {key!r}")
+    arrays = {key: _array(value, key, name) for key, value in arrays.items()}
+    positions = arrays["positions"]
     if positions.dtype.kind not in "biuf" or positions.ndim not in (2, 3) \
-            or positions.shape[-1] != 3 or positions.shape[-2] == 0:
+            or positions.shape[-1] != 3 or 0 in positions.shape[:-1]:
         raise InputError(f"{name}: positions must be (N, 3) numbers (or (F, N, 3), F frames), "
                          f"got {positions.dtype} {positions.shape}")
     positions = positions.astype(np.float64).reshape(-1, *positions.shape[-2:])
     n = positions.shape[1]
     for key, value in arrays.items():
-        if not isinstance(key, str):
-            raise InputError(f"{name}: the arrays' names must be words, got {key!r}")
         if key not in ("cell", "origin", "pbc", "bonds", "positions") \
-                and np.shape(value)[:1] != (n,):
-            raise InputError(f"{name}: {key!r} has shape {np.shape(value)}: a per-atom array "
+                and value.shape[:1] != (n,):
+            raise InputError(f"{name}: {key!r} has shape {value.shape}: a per-atom array "
                              f"has {n:,} rows, one an atom")
-    take = {key: np.asarray(arrays[key]) for key in NUMPY_KEYS if key in arrays}
+    take = {key: arrays[key] for key in NUMPY_KEYS if key in arrays}
     properties, labels = {}, {}
     for key, value in arrays.items():
         if key in NUMPY_KEYS:
             continue
-        value = np.asarray(value)
         if value.ndim > 2 or not put_column(key, value, properties, labels):
             raise InputError(f"{name}: {key!r}: expected (N,) or (N, K) numbers or words, "
                              f"got {value.dtype} {value.shape}")
@@ -237,6 +241,16 @@ def numpy_frames(arrays: Mapping, name: str) -> AtomFrames:
                      **fixed)
 
     return AtomFrames(len(positions), frame, name)
+
+
+def _array(value, key: str, name: str) -> np.ndarray:
+    """``value`` as an array; :class:`InputError` naming ``key`` where NumPy cannot make
+    one of it (rows of different lengths)."""
+    try:
+        return np.asarray(value)
+    except ValueError:
+        raise InputError(f"{name}: {key!r} is not an array (rows of different lengths?)") \
+            from None
 
 
 def _numpy_fields(take: dict, n: int, name: str) -> dict:
@@ -256,6 +270,8 @@ def _numpy_fields(take: dict, n: int, name: str) -> dict:
                 raise bad(key, f"{value.dtype} {value.shape}")
             if key == "radius" and not (np.isfinite(value).all() and (value > 0).all()):
                 raise bad(key, "a radius that is not a number > 0")
+            if key == "id" and not (np.isfinite(value).all() and (value % 1 == 0).all()):
+                raise bad(key, "an id that is not a whole number")
             fields[field] = value.astype(dtype)
     if "color" in take:
         color = take["color"]
