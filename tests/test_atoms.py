@@ -172,15 +172,18 @@ def test_color_by_chain_and_by_a_property_through_a_colormap_and_its_range():
                                          r"\(it has: element, chain, b_factor\)"):
         atom_spheres(atoms, atom_color_by="charge")
     # a property that is NaN at every atom has no range to color over: one line, not black
-    # atoms under a legend of no ticks; NaN at some is the colormap's bad color there
-    atoms.properties["q"] = np.full(4, np.nan)
-    with pytest.raises(InputError, match=r"^pdb: atom_color_by: q is not a number \(NaN\) "
-                                         r"at any of its 4 atoms$"):
+    # atoms under a legend of no ticks; the range is the finite values' (an infinite one
+    # at its end, NaN the colormap's bad color)
+    atoms.properties["q"] = np.array([np.nan, np.inf, np.nan, -np.inf])
+    with pytest.raises(InputError, match=r"^pdb: atom_color_by: q is not a finite number at "
+                                         r"any of its 4 atoms$"):
         atom_spheres(atoms, atom_color_by="q")
-    atoms.properties["q"][1:] = [1.0, 2.0, 3.0]
-    colors = atom_spheres(atoms, atom_color_by="q")[0].colors
-    assert np.allclose(colors[3], srgb_to_linear(matplotlib.colormaps["viridis"](1.0)[:3]),
+    atoms.properties["q"] = np.array([np.inf, 1.0, 2.0, 3.0])
+    spheres, labels = atom_spheres(atoms, atom_color_by="q")
+    viridis = [srgb_to_linear(matplotlib.colormaps["viridis"](t)[:3]) for t in (0.0, 0.5, 1.0)]
+    assert np.allclose(spheres.colors, [viridis[2], viridis[0], viridis[1], viridis[2]],
                        atol=1e-6)
+    assert labels.key.span == (1.0, 3.0)
     bare = Atoms(positions, source="arrays")
     with pytest.raises(InputError, match=r"^arrays: atom_color_by: it has no 'q' \(it has: "
                                          r"no elements, types, labels or properties\)$"):

@@ -386,11 +386,14 @@ def _colors(atoms, numbers, options, say) -> tuple[np.ndarray, ColorKey]:
         name = options.atom_colormap or ("coolwarm" if by == "b_factor" else "viridis")
         values = np.asarray(atoms.properties[by], np.float64)
         span = options.atom_color_range
-        if span is None and np.isnan(values).all():  # (NaN atoms: the colormap's bad color)
-            raise InputError(f"{atoms.source}: atom_color_by: {by} is not a number (NaN) at "
-                             f"any of its {len(values):,} atoms")
-        if span is None:  # the values' own range (one value: its colormap's middle)
-            lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
+        if span is None:  # the finite values' own range (one value: its colormap's middle);
+            # an infinite value gets its end's color, NaN the colormap's bad color
+            finite = np.isfinite(values)
+            if not finite.any():
+                raise InputError(f"{atoms.source}: atom_color_by: {by} is not a finite number "
+                                 f"at any of its {len(values):,} atoms")
+            lo = float(values.min(where=finite, initial=np.inf))
+            hi = float(values.max(where=finite, initial=-np.inf))
             span = (lo, hi) if hi > lo else (lo - 0.5, lo + 0.5)
         colors = colormapped(values, name, span)
         key = ColorKey(by, name, span)
