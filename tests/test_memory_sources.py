@@ -97,6 +97,26 @@ def test_the_atom_options_apply_to_an_ase_atoms_as_to_a_file(copper):
                                       "'atom_stlye'")
 
 
+def test_an_ase_calculators_results_per_atom_are_told_by_ases_table(copper):
+    """A 3-atom water's dipole (3,) is the molecule's, not one value an atom; a tensor an
+    atom (N, 3, 3) is nine properties that select and color as any other."""
+    from ase.build import molecule
+    from ase.calculators.singlepoint import SinglePointCalculator
+
+    water = molecule("H2O")
+    water.calc = SinglePointCalculator(water, energy=-14.2, dipole=np.array([0.0, 0.0, 0.4]),
+                                       forces=np.zeros((3, 3)), charges=[-0.8, 0.4, 0.4])
+    atoms = hr.load_scene(water).frames()[0]
+    assert sorted(atoms.properties) == ["charges", "forces_x", "forces_y", "forces_z"]
+    assert atoms.attributes == {"energy": -14.2}
+    copper.new_array("born", np.arange(32 * 9, dtype=float).reshape(32, 3, 3))
+    atoms = hr.load_scene(copper).frames()[0]
+    assert [f"born_{k}" in atoms.properties for k in range(9)] == [True] * 9
+    assert atoms.properties["born_4"][1] == 13.0
+    assert len(hr.load_spheres(copper, select="born_0 >= 9 * 16", atom_style="spacefill",
+                               boundary=False, cell="off")) == 16
+
+
 def test_a_list_of_ase_atoms_and_an_ase_trajectory_are_frames(copper, tmp_path):
     from ase.io import Trajectory
 
@@ -169,6 +189,24 @@ def test_an_mdanalysis_universe_shows_its_current_frame_and_is_left_there(univer
     # the frame option still picks any frame, and the film reads them in order
     assert np.allclose(hr.load_scene(universe, frame=0).frames()[0].positions,
                        universe.trajectory[0].positions, atol=1e-6)
+
+
+def test_a_universe_moved_in_memory_is_shown_and_left_as_the_user_holds_it(universe):
+    """Positions changed in memory (a translate, a centering) are what the frame shows,
+    and are still there after other frames are read: no frame is read again from its
+    file over them; the timestep is the object it was, and iteration goes on from there."""
+    universe.trajectory[3]
+    timestep = universe.trajectory.ts
+    universe.atoms.translate([100.0, 0.0, 0.0])
+    moved = universe.atoms.positions.copy()
+    shown = hr.load_spheres(universe, wrap=False)
+    assert np.allclose(shown.centers[:375], moved, atol=1e-3)
+    frames = hr.load_scene(universe).frames()
+    assert not np.allclose(frames[7].positions, moved, atol=1)
+    assert np.allclose(frames[3].positions, moved)
+    assert universe.trajectory.ts is timestep and timestep.frame == 3
+    assert np.allclose(universe.atoms.positions, moved)
+    assert universe.trajectory.next().frame == 4
 
 
 def test_an_atomgroup_keeps_its_atoms_and_the_bonds_between_them(universe):
@@ -252,6 +290,11 @@ def test_a_gemmi_structure_from_mmcif_keeps_its_struct_conn_bonds_and_hides_wate
     protein = gemmi.read_structure(str(SCENES / "4e43.pdb.gz"))
     dry = hr.load_spheres(protein, hide="water")
     assert len(dry) == len(hr.load_spheres(SCENES / "4e43.pdb.gz", hide="water"))
+    # a chain named longer than a PDB file can (an assembly's "A-2"): its serials all the same
+    structure[0][0].name = "A-2"
+    renamed = hr.load_scene(structure).frames()[0]
+    assert np.array_equal(renamed.ids, theirs.ids) and renamed.labels["chain"][0] == "A-2"
+    assert structure[0][0].name == "A-2"
 
 
 # ----------------------------------------------------------------------------------- OVITO
@@ -371,6 +414,7 @@ def test_numpy_positions_and_a_mapping_of_per_atom_arrays():
                            "color": np.tile([0.1, 0.2, 0.9], (40, 1)),
                            "bonds": [[0, 1], [2, 3]]}, atom_style="ball-and-stick")
     assert np.allclose(own.colors, [0.1, 0.2, 0.9]) and len(own) > 40
+    assert len(hr.load_scene({"positions": positions, "bonds": []}).frames()[0].bonds) == 0
     assert np.allclose(own.radii[:40], 0.3 * 0.25)  # its radii, at ball-and-stick's share
     film = hr.load_scene({"positions": np.stack([positions, positions + 1]),
                           "type": ["a", "b"] * 20}, frame=1)
@@ -392,6 +436,29 @@ def test_numpy_positions_and_a_mapping_of_per_atom_arrays():
     ({"positions": np.zeros((4, 3)), "bonds": [[0, 4]]},
      "NumPy arrays (4 atoms): 'bonds' must be (B, 2) atom indices, got int64 (1, 2) (an "
      "index past the 4 atoms)"),
+    ({"positions": np.zeros((4, 3)), "bonds": [[0.0, 1.0]]},
+     "NumPy arrays (4 atoms): 'bonds' must be (B, 2) atom indices, got float64 (1, 2)"),
+    ({"positions": np.zeros((4, 3)), "bonds": [[0, -1]]},
+     "NumPy arrays (4 atoms): 'bonds' must be (B, 2) atom indices, got int64 (1, 2) (a "
+     "negative index)"),
+    ({"positions": np.zeros((4, 3)), "cell": np.eye(3), "pbc": [True, False]},
+     "NumPy arrays (4 atoms): 'pbc' must be (3,) or one bool, got bool (2,)"),
+    ({"positions": np.zeros((4, 3)), "cell": np.diag([1.0, np.nan, 1.0])},
+     "NumPy arrays (4 atoms): 'cell' must be (3, 3) rows a, b, c, got a value that is not a "
+     "finite number"),
+    ({"positions": [[0, 0, 0], [1, 2]]}, "NumPy arrays (2 atoms): 'positions' is not an "
+                                          "array (rows of different lengths?)"),
+    ({"positions": np.zeros((4, 3)), "site": [["a"], "b", "c", "d"]},
+     "NumPy arrays (4 atoms): 'site' is not an array (rows of different lengths?)"),
+    ({"positions": np.zeros((0, 4, 3))}, "NumPy arrays (4 atoms, 0 frames): positions must "
+                                         "be (N, 3) numbers (or (F, N, 3), F frames), got "
+                                         "float64 (0, 4, 3)"),
+    ({"positions": np.zeros((2, 3)), "id": [1.5, 2]},
+     "NumPy arrays (2 atoms): 'id' must be (N,) whole numbers, got an id that is not a whole "
+     "number"),
+    ({"positions": np.zeros((4, 3)), "origin": [0, 0, np.inf]},
+     "NumPy arrays (4 atoms): 'origin' must be (3,), got a value that is not a finite "
+     "number"),
 ])
 def test_numpy_arrays_that_are_not_atoms_are_one_line(arrays, said):
     with pytest.raises(InputError) as error:
