@@ -85,7 +85,7 @@ def test_an_unknown_name_or_a_bad_spec_is_one_line_naming_the_names(text, says):
     assert says in str(caught.value) and "\n" not in str(caught.value)
 
 
-@pytest.mark.parametrize("text", ["{", "step {timestep", "x {} y", "{0}", ""])
+@pytest.mark.parametrize("text", ["{", "step {timestep", "x {} y", "{0}", "", "{timestep!x}"])
 def test_a_label_that_is_no_format_string_is_refused_as_it_is_given(text):
     with pytest.raises(InputError, match="^label: must be"):
         OverlayOptions(label=text)

@@ -593,6 +593,9 @@ CORNERS = ("top-left", "top", "top-right", "bottom-left", "bottom", "bottom-righ
 SHARE = Number(inside=(0, 1), what="a share of the image height, in (0, 1)")
 
 
+CONVERSIONS = (None, "r", "s", "a")  # a label field's !r, !s, !a (Python's format syntax)
+
+
 class Template(Text):
     """A label's text: Python's format syntax, its fields named (``step {timestep}``,
     ``t = {time:.1f} ps``); the names are checked against the source when it is read."""
@@ -602,11 +605,15 @@ class Template(Text):
     def __call__(self, value):
         value = super().__call__(value)
         try:
-            fields = [f for _, f, _, _ in string.Formatter().parse(value) if f is not None]
+            fields = [(f, c) for _, f, _, c in string.Formatter().parse(value) if f is not None]
         except ValueError as exc:  # a lone brace
             raise Invalid(f"must be {self.what}: {exc} in {value!r}") from None
-        if "" in fields or any(f.isdigit() for f in fields):
+        if any(f == "" or f.isdigit() for f, _ in fields):
             raise Invalid(f"must be {self.what}: name each field, as {{timestep}}, in "
+                          f"{value!r}")
+        bad = next((c for _, c in fields if c not in CONVERSIONS), None)
+        if bad is not None:  # (Python's parser leaves the conversion to format to check)
+            raise Invalid(f"must be {self.what}: !{bad} is no conversion (!r, !s or !a) in "
                           f"{value!r}")
         return value
 
