@@ -335,6 +335,13 @@ def test_the_scale_bar_is_its_length_at_the_orthographic_scale():
     assert bar_length(overlay) == 35
     wide = image(200, 100, view=dataclasses.replace(FRONT, view_height=2.5))  # 40 px a unit
     assert bar_length(drawn({"scale_bar": True, "overlay_color": "0,0,0"}, result=wide)) == 40
+    # 20 units across: a bar of 15 fits, one of 21 (or 1e30: a tile as wide) is refused
+    assert bar_length(drawn({"scale_bar": True, "overlay_color": "0,0,0",
+                             "scale_bar_length": 15})) == 150
+    for length in (21, 1e30):
+        with pytest.raises(InputError, match=r"^scale_bar_length: .* is longer than the view "
+                                             r"is wide \(20 across\)$"):
+            drawn({"scale_bar": True, "scale_bar_length": length})
 
 
 def test_a_rendered_scale_bar_matches_the_views_height():

@@ -582,6 +582,9 @@ class Overlays:
                                  "(--projection orthographic)")
             per_unit = height / view.view_height
             length = options.scale_bar_length or nice_length(0.2 * width / per_unit)
+            if length * per_unit > width:  # (its tile would be wider still)
+                raise InputError(f"scale_bar_length: {length:g} is longer than the view is "
+                                 f"wide ({width / per_unit:.4g} across)")
             unit = options.scale_bar_unit if options.scale_bar_unit is not None \
                 else (info.unit or "")
             text = f"{length:g} {unit}".strip()
