@@ -499,7 +499,7 @@ def test_flags_draw_the_overlays_and_bad_ones_exit_2_in_one_line(tmp_path, capsy
     assert not (tmp_path / "x.png").exists()
 
 
-def test_a_scene_files_overlays_table(tmp_path):
+def test_a_scene_files_overlays_table(tmp_path, capsys):
     toml = tmp_path / "lj.toml"
     toml.write_text(f'source = "{LJ.as_posix()}"\nprojection = "orthographic"\n'
                     '[overlays]\nlabel = "step {timestep}"\nscale_bar = true\n'
@@ -513,6 +513,10 @@ def test_a_scene_files_overlays_table(tmp_path):
     toml.write_text(f'source = "{LJ.as_posix()}"\n[overlays]\nscale_bar = true\n')
     with pytest.raises(InputError, match=r"lj.toml: \[overlays\] scale_bar: a scale bar needs"):
         load_scene(toml)
+    # the command line's flags not given (None) leave the file's key its name
+    status, said = cli(capsys, "render", toml, "-o", tmp_path / "x.png")
+    assert status == 2 and "lj.toml: [overlays] scale_bar: a scale bar needs" in said, said
+    assert not (tmp_path / "x.png").exists()
 
 
 def test_a_figures_images_carry_their_overlays_into_its_grid(tmp_path):

@@ -355,8 +355,10 @@ def load_scene(source, overrides: Overrides | Mapping | None = None, *,
     atom_keys = {**{k: file.name(k, "atoms") for k in file_layers["atoms"]},
                  **{k: overrides.name(k) for k in overrides.layer(AtomOptions)}}
     overlays = options["overlays"]
-    overlays.check_camera(settings, overrides.name if "scale_bar" in overrides.values
-                          else (lambda key: file.name(key, "overlays")) if file else plain)
+    # (the command line gives every flag, those not given None)
+    flagged = overrides.values.get("scale_bar") is not None
+    overlays.check_camera(settings, overrides.name if flagged else
+                          (lambda key: file.name(key, "overlays")) if file else plain)
     return Scene(path, settings, options["spherize"], options["cloud"], index, given, file,
                  materials, options["atoms"], tuple(atom_keys.items()), overlays)
 
