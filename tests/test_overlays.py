@@ -468,6 +468,40 @@ def test_a_turntables_tripod_turns_and_its_video_shows_the_overlay(tmp_path):
     assert (tmp_path / "t.gif").is_file()
 
 
+# a camera at (0, 0, 6) before a black sphere of radius 3 at x = -3 (the left half of the
+# image: a light label over it) and the other, far behind, at +3 (the top left corner is
+# the white background there: a dark label); a turntable of 180 degrees swaps them
+DARK_LEFT = dict(label="{name}", background=(1, 1, 1), ground=False, width=64, height=48,
+                 spp=1, max_depth=1, progress=False)
+
+
+def test_a_turntables_automatic_ink_is_its_first_frames_whichever_frames_it_renders(tmp_path):
+    spheres = tmp_path / "two.scf"
+    spheres.write_text("-3 0 0 3 0 0 0\n3 0 0 0.1 1 1 1\n")
+    orbit = dict(frames=2, degrees=180, azimuth=0, elevation=0, distance=6, **DARK_LEFT)
+    whole = hr.turntable(spheres, tmp_path / "whole", **orbit)
+    alone = hr.turntable(spheres, tmp_path / "alone", frames_range="1:2", **orbit)
+    assert alone.rendered == [1]
+    with Image.open(whole.path(1)) as a, Image.open(alone.path(1)) as b:
+        assert np.array_equal(np.asarray(a), np.asarray(b))
+
+
+def test_a_resumed_films_automatic_ink_is_its_first_frames(tmp_path):
+    xyz = tmp_path / "two.xyz"
+    xyz.write_text("".join("2\nProperties=species:S:1:pos:R:3\n" f"H {a} 0 0\nH {-a} 0 -100\n"
+                           for a in (-3, 3)))
+    film = dict(look_from=(0, 0, 6), look_at=(0, 0, 0), atom_radius=3, atom_colors="H=0,0,0",
+                **DARK_LEFT)
+    run = hr.animate(xyz, tmp_path / "film", **film)
+    with Image.open(run.path(1)) as image:
+        whole = np.asarray(image)
+    run.path(1).unlink()
+    run = hr.animate(xyz, tmp_path / "film", resume=True, **film)
+    assert run.rendered == [1] and run.skipped == [0]
+    with Image.open(run.path(1)) as image:
+        assert np.array_equal(np.asarray(image), whole)
+
+
 # --------------------------------------------------------------------------- flags and tables
 def cli(capsys, *args) -> tuple[int, str]:
     """``holorender ARGS`` in this process: its exit status and what it said on stderr."""

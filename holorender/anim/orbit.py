@@ -132,6 +132,8 @@ class Turntable:
         """
         if not 0 <= index < self.frames:
             raise InputError(f"frame {index} is not one of 0..{self.frames - 1}")
+        if self.overlays is not None and index and not self.overlays.inked:
+            self.render_frame(0)  # (the automatic ink is frame 0's: a resumed run's too)
         self.pose(index)
         result = self.renderer.render(seed=frame_seed(self.settings.seed, index),
                                       progress=progress, aovs=aovs, on_pass=on_pass,

@@ -270,6 +270,8 @@ class Trajectory:
         count = len(self.plan.indices)
         if not 0 <= index < count:
             raise InputError(f"frame {index} is not one of 0..{count - 1}")
+        if self.overlays is not None and index and not self.overlays.inked:
+            self.render_frame(0)  # (the automatic ink is frame 0's: a resumed run's too)
         self._show(self.plan.indices[index])
         self.table.pose(index)
         seed = self.settings.seed if self.same_seed else frame_seed(self.settings.seed, index)

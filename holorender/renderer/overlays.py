@@ -506,8 +506,9 @@ class Overlays:
     turntable's or a film's frames) rendered under ``settings``; ``info``: the source's
     :class:`FrameInfo` (a film's frames give their own to :meth:`draw`). Tiles are kept
     from frame to frame while what they show is the same, and the automatic ink, once
-    chosen at the first frame, holds for the film. :class:`InputError` (:meth:`check`)
-    for overlays the source or camera cannot have."""
+    chosen at the first frame drawn, holds for the film (a film or turntable draws its
+    frame 0 first, whichever frame it is asked for: :attr:`inked`). :class:`InputError`
+    (:meth:`check`) for overlays the source or camera cannot have."""
 
     def __init__(self, options: OverlayOptions, settings, info: FrameInfo | None = None,
                  name: Callable[[str], str] = str):
@@ -517,6 +518,11 @@ class Overlays:
         self._inks: dict = {}
         if info is not None:
             self.check(info)
+
+    @property
+    def inked(self) -> bool:
+        """Whether the inks are known: given (``overlay_color``), or chosen at a frame."""
+        return self._fixed_ink() is not None or bool(self._inks)
 
     def check(self, info: FrameInfo) -> None:
         """:class:`InputError` for a label ``info`` cannot fill, or a legend of a source
