@@ -257,6 +257,15 @@ def test_the_headlight_shines_from_just_above_left_of_the_camera():
     assert towards @ up > 0 > towards @ right
 
 
+def test_the_headlight_goes_with_a_turntables_camera(tmp_path):
+    # lit from behind at 180 degrees, the box read 0.34 against 0.46 from the front
+    run = hr.turntable(ROOT / "scenes" / "nanocrystal.dump", tmp_path, frames=2,
+                       width=64, height=48, spp=4, progress=False)
+    front, back = (subject_brightness(np.asarray(Image.open(run.path(k)).convert("RGB")) / 255)
+                   for k in (0, 1))
+    assert front[0] > 0.4 and back[0] == pytest.approx(front[0], abs=0.02)
+
+
 def random_box(path: Path, n: int = 8000) -> Path:
     """A LAMMPS dump of ``n`` atoms of 3 types at random in a cubic box of density 0.8
     (benchmarks/bench_science.py's boxes, smaller)."""

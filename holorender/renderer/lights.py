@@ -10,7 +10,9 @@ the share of shadow rays it gets.
   renderers light a scene, and a bright even sky whose light the spheres keep from each
   other where they touch (OVITO's ambient occlusion, path-traced): every sphere the camera
   sees is lit, so a dense box of atoms reads in its atoms' colors (the simulation box's
-  default: see :data:`holorender.app.scene.KIND_DEFAULTS`);
+  default: see :data:`holorender.app.scene.KIND_DEFAULTS`). It goes where the camera goes
+  (a turntable's orbit, the viewer: :func:`headlight_to_world`), where the other lights
+  stay with the scene;
 * ``none``: no light at all, a black sky: the scene is lit by its emitting spheres alone;
 * ``paper`` (the paper look's own): a large square area light high above the spheres and a
   white constant sky of radiance 1.1 (on the reference path also the white backdrop).
@@ -34,7 +36,7 @@ import math
 
 import numpy as np
 
-from .camera import orbit_direction, view_basis
+from .camera import camera_up, orbit_direction, view_basis
 
 STUDIO_KEY_RADIANCE = 10.0    # a (2 R)^2 light at 4 R: irradiance ~2.3 at the spheres
 STUDIO_KEY_DISTANCE = 4.0     # in bounding radii R
@@ -115,6 +117,16 @@ def headlight_direction(towards_camera) -> np.ndarray:
     right, up, _ = view_basis(back, np.zeros(3))
     towards = back + HEADLIGHT_OFFSET * (up - right)
     return towards / np.linalg.norm(towards)
+
+
+def headlight_to_world(mi, towards_camera):
+    """The ``to_world`` of the headlight of a camera moved to the side ``towards_camera``:
+    a frame whose z axis is the light's direction, as Mitsuba's ``directional`` light makes
+    of its ``direction`` (its turn about that axis changes nothing)."""
+    direction = -headlight_direction(towards_camera)
+    return mi.ScalarTransform4f().look_at(origin=mi.ScalarPoint3f(0, 0, 0),
+                                          target=mi.ScalarPoint3f(*direction),
+                                          up=mi.ScalarVector3f(*camera_up(direction)))
 
 
 def sun_direction(preset: str, camera_azimuth: float,

@@ -9,7 +9,7 @@ Everything else -- camera, lights, floor, film -- is the same dict for both; wha
 
 The :class:`BuiltScene` can then be posed without building it again (a turntable's frames):
 :meth:`BuiltScene.aim_camera` moves the sensor (and scales an orthographic view, focuses a
-lens), :meth:`BuiltScene.move_spheres` the spheres.
+lens, turns a headlight with it), :meth:`BuiltScene.move_spheres` the spheres.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from ..core.spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, PRINCIPLED, Sphe
     enclosing_sphere, surface_bounds
 from .camera import CameraView, box_framing, camera_pose, camera_up, framing_height, \
     rotate_y, sensor_dict, view_basis, view_direction
-from .lights import lighting_dicts, sun_direction
+from .lights import headlight_direction, headlight_to_world, lighting_dicts, sun_direction
 from .materials import material_dict, paper_ground_dict, sphere_bsdf_dict
 from .shapes import SEGMENT_AXIS, VERTEX_COLOR, ground_plane_dict, held_radii, held_values, \
     set_sphere_curves, spatial_order, sphere_curves_dict, sphere_dicts, sphere_points, \
@@ -71,6 +71,10 @@ def segment_axis(view, forward) -> tuple:
     if view.projection != "orthographic":
         return SEGMENT_AXIS
     return tuple(float(v) for v in camera_up(forward))
+
+
+def _unit(vector) -> np.ndarray:
+    return vector / np.linalg.norm(vector)
 
 
 def _to_scene(point, up: str, unit: float):
@@ -147,7 +151,7 @@ class BuiltScene:
                    focus: float | None = None) -> None:
         """Put the camera at ``origin`` looking at ``target`` (scene frame and units), an
         orthographic one ``view_height`` high, a lens focused at ``focus`` (defaults: see
-        :meth:`sensor`)."""
+        :meth:`sensor`); a headlight turns with it (the other lights stay)."""
         params = self.params
         sensor = self.sensor(origin, target, view_height, focus)
         axis = segment_axis(self.view, np.asarray(target, float) - np.asarray(origin, float))
@@ -155,6 +159,12 @@ class BuiltScene:
             self._set_points(turned_points(self.points, axis))
             self.segment_axis = axis
         params["camera.to_world"] = sensor["to_world"]
+        towards = np.asarray(origin, float) - np.asarray(target, float)
+        if "headlight.to_world" in params and (self.pose is None or not np.allclose(
+                _unit(towards), _unit(self.pose[0] - self.pose[1]))):
+            params["headlight.to_world"] = headlight_to_world(mi, towards)
+            if getattr(self.scene.integrator(), "sun", None) is not None:  # its glints
+                self.scene.integrator().set_sun(headlight_direction(towards))
         self.pose = (np.asarray(origin, float), np.asarray(target, float),
                      view_height or self.view_height)
         if "focus_distance" in sensor:  # (opaque: a new focus compiles nothing new)
