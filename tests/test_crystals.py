@@ -266,6 +266,19 @@ def test_the_headlight_goes_with_a_turntables_camera(tmp_path):
     assert front[0] > 0.4 and back[0] == pytest.approx(front[0], abs=0.02)
 
 
+def test_a_turntable_fits_the_box_from_every_frames_side(tmp_path):
+    # framed face on, as the still is, the cube seen across its edge at 45 degrees was cut
+    # at the top and bottom rows
+    run = hr.turntable(ROOT / "scenes" / "nanocrystal.dump", tmp_path, frames=2, degrees=90,
+                       standard_view="front", width=96, height=72, spp=2, progress=False)
+    for k in (0, 1):
+        pixels = np.asarray(Image.open(run.path(k)).convert("RGB")) / 255
+        subject = np.abs(pixels - 1).max(axis=-1) > 0.02
+        rows, columns = np.flatnonzero(subject.any(1)), np.flatnonzero(subject.any(0))
+        assert rows[0] > 0 and rows[-1] < 71 and columns[0] > 0 and columns[-1] < 95, k
+    assert rows[-1] - rows[0] > 0.8 * 72  # (still the box's framing: it fills the view)
+
+
 def random_box(path: Path, n: int = 8000) -> Path:
     """A LAMMPS dump of ``n`` atoms of 3 types at random in a cubic box of density 0.8
     (benchmarks/bench_science.py's boxes, smaller)."""

@@ -20,7 +20,7 @@ import time
 import numpy as np
 
 from ..errors import InputError
-from ..renderer.camera import CameraView, camera_pose, rotate_y
+from ..renderer.camera import CameraView, box_framing, camera_pose, rotate_y, view_direction
 from ..renderer.passes import RenderResult, Renderer
 from ..renderer.scene import to_y_up
 from ..core.spheres import SphereSet
@@ -35,6 +35,29 @@ def frame_seed(seed: int, index: int) -> int:
     """The seed of frame ``index`` of a turntable seeded ``seed`` (31 bits): a function of
     the two alone, so a frame rendered by itself matches the same frame of a full run."""
     return (seed * 0x2545F491 + (index + 1) * 0x9E3779B9 + 0x3C6EF372) & 0x7FFFFFFF
+
+
+def orbit_framing(spheres: SphereSet, settings, angles: np.ndarray):
+    """``settings`` with the ``box`` framing fixed for an orbit through ``angles``
+    (azimuths, degrees): the distance (an orthographic view's height) at which the box fits
+    the view from every frame's side, the largest of theirs (a cube seen across a corner is
+    wider than seen face on: framed at the first frame's, it was cut at the others). Other
+    framings, and a camera placed or framed by hand, as they are."""
+    key = "view_height" if settings.projection == "orthographic" else "distance"
+    if settings.framing != "box" or settings.frame_to is not None \
+            or getattr(settings, key) is not None \
+            or (settings.look_from is not None and settings.standard_view is None):
+        return settings
+    # the box and the camera's sides as build_scene frames them: y up, in the data's units
+    center, radius = spheres.bounding_sphere()
+    ends = to_y_up(np.stack(spheres.bounds).astype(np.float64), settings.up)
+    lo, hi = ends.min(axis=0), ends.max(axis=0)
+    target = to_y_up(np.asarray(center if settings.look_at is None else settings.look_at,
+                                np.float64), settings.up)
+    back = view_direction(settings)
+    fit = max(box_framing(lo, hi, radius, target, rotate_y(back, angle - settings.azimuth),
+                          settings) for angle in angles)
+    return settings.replace(**{key: fit})
 
 
 class Turntable:
@@ -64,8 +87,9 @@ class Turntable:
                              "the axis an orbit turns about, so its frames would not move; "
                              "turn the spheres instead (--spin)")
         self.frames, self.degrees, self.spin = frames, float(degrees), spin
-        self.settings, self.overlays = settings, overlays
         self.angles = orbit_angles(settings.azimuth, self.degrees, frames)
+        settings = orbit_framing(spheres, settings, self.angles)
+        self.settings, self.overlays = settings, overlays
         start = time.perf_counter()
         self.renderer = Renderer(spheres, settings, announce, surface)
         built = self.renderer.built
