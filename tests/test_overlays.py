@@ -85,7 +85,7 @@ def test_an_unknown_name_or_a_bad_spec_is_one_line_naming_the_names(text, says):
     assert says in str(caught.value) and "\n" not in str(caught.value)
 
 
-@pytest.mark.parametrize("text", ["{", "step {timestep", "x {} y", "{0}", ""])
+@pytest.mark.parametrize("text", ["{", "step {timestep", "x {} y", "{0}", "", "{timestep!x}"])
 def test_a_label_that_is_no_format_string_is_refused_as_it_is_given(text):
     with pytest.raises(InputError, match="^label: must be"):
         OverlayOptions(label=text)
@@ -335,6 +335,13 @@ def test_the_scale_bar_is_its_length_at_the_orthographic_scale():
     assert bar_length(overlay) == 35
     wide = image(200, 100, view=dataclasses.replace(FRONT, view_height=2.5))  # 40 px a unit
     assert bar_length(drawn({"scale_bar": True, "overlay_color": "0,0,0"}, result=wide)) == 40
+    # 20 units across: a bar of 15 fits, one of 21 (or 1e30: a tile as wide) is refused
+    assert bar_length(drawn({"scale_bar": True, "overlay_color": "0,0,0",
+                             "scale_bar_length": 15})) == 150
+    for length in (21, 1e30):
+        with pytest.raises(InputError, match=r"^scale_bar_length: .* is longer than the view "
+                                             r"is wide \(20 across\)$"):
+            drawn({"scale_bar": True, "scale_bar_length": length})
 
 
 def test_a_rendered_scale_bar_matches_the_views_height():
@@ -461,6 +468,40 @@ def test_a_turntables_tripod_turns_and_its_video_shows_the_overlay(tmp_path):
     assert (tmp_path / "t.gif").is_file()
 
 
+# a camera at (0, 0, 6) before a black sphere of radius 3 at x = -3 (the left half of the
+# image: a light label over it) and the other, far behind, at +3 (the top left corner is
+# the white background there: a dark label); a turntable of 180 degrees swaps them
+DARK_LEFT = dict(label="{name}", background=(1, 1, 1), ground=False, width=64, height=48,
+                 spp=1, max_depth=1, progress=False)
+
+
+def test_a_turntables_automatic_ink_is_its_first_frames_whichever_frames_it_renders(tmp_path):
+    spheres = tmp_path / "two.scf"
+    spheres.write_text("-3 0 0 3 0 0 0\n3 0 0 0.1 1 1 1\n")
+    orbit = dict(frames=2, degrees=180, azimuth=0, elevation=0, distance=6, **DARK_LEFT)
+    whole = hr.turntable(spheres, tmp_path / "whole", **orbit)
+    alone = hr.turntable(spheres, tmp_path / "alone", frames_range="1:2", **orbit)
+    assert alone.rendered == [1]
+    with Image.open(whole.path(1)) as a, Image.open(alone.path(1)) as b:
+        assert np.array_equal(np.asarray(a), np.asarray(b))
+
+
+def test_a_resumed_films_automatic_ink_is_its_first_frames(tmp_path):
+    xyz = tmp_path / "two.xyz"
+    xyz.write_text("".join("2\nProperties=species:S:1:pos:R:3\n" f"H {a} 0 0\nH {-a} 0 -100\n"
+                           for a in (-3, 3)))
+    film = dict(look_from=(0, 0, 6), look_at=(0, 0, 0), atom_radius=3, atom_colors="H=0,0,0",
+                **DARK_LEFT)
+    run = hr.animate(xyz, tmp_path / "film", **film)
+    with Image.open(run.path(1)) as image:
+        whole = np.asarray(image)
+    run.path(1).unlink()
+    run = hr.animate(xyz, tmp_path / "film", resume=True, **film)
+    assert run.rendered == [1] and run.skipped == [0]
+    with Image.open(run.path(1)) as image:
+        assert np.array_equal(np.asarray(image), whole)
+
+
 # --------------------------------------------------------------------------- flags and tables
 def cli(capsys, *args) -> tuple[int, str]:
     """``holorender ARGS`` in this process: its exit status and what it said on stderr."""
@@ -492,7 +533,7 @@ def test_flags_draw_the_overlays_and_bad_ones_exit_2_in_one_line(tmp_path, capsy
     assert not (tmp_path / "x.png").exists()
 
 
-def test_a_scene_files_overlays_table(tmp_path):
+def test_a_scene_files_overlays_table(tmp_path, capsys):
     toml = tmp_path / "lj.toml"
     toml.write_text(f'source = "{LJ.as_posix()}"\nprojection = "orthographic"\n'
                     '[overlays]\nlabel = "step {timestep}"\nscale_bar = true\n'
@@ -506,6 +547,10 @@ def test_a_scene_files_overlays_table(tmp_path):
     toml.write_text(f'source = "{LJ.as_posix()}"\n[overlays]\nscale_bar = true\n')
     with pytest.raises(InputError, match=r"lj.toml: \[overlays\] scale_bar: a scale bar needs"):
         load_scene(toml)
+    # the command line's flags not given (None) leave the file's key its name
+    status, said = cli(capsys, "render", toml, "-o", tmp_path / "x.png")
+    assert status == 2 and "lj.toml: [overlays] scale_bar: a scale bar needs" in said, said
+    assert not (tmp_path / "x.png").exists()
 
 
 def test_a_figures_images_carry_their_overlays_into_its_grid(tmp_path):
