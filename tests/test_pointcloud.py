@@ -299,6 +299,26 @@ def test_nearest_distances_are_a_k_d_trees(shape):
             points.astype(np.float32).astype(np.float64), k=2)[0][:, 1])
 
 
+def test_nearest_distances_of_a_dense_cluster_amid_a_sparse_spread_stay_small():
+    # most asked points in cells of a few (the median), two in five in one cell of 2,000:
+    # the grid's candidate pairs would be 2,000 a point there (336 MB at 5,000 points,
+    # growing as the square), so such points go to the k-d tree
+    import tracemalloc
+
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(3)
+    points = np.concatenate([rng.uniform(0, 10, (3000, 3)), rng.normal(5, 1e-4, (2000, 3))])
+    tracemalloc.start()
+    try:
+        found = pointcloud.nearest_distances(points, np.arange(len(points)))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    np.testing.assert_array_equal(found, cKDTree(points).query(points, k=2)[0][:, 1])
+    assert peak < 20e6
+
+
 def test_the_built_in_colormaps_are_matplotlibs():
     import matplotlib
 

@@ -198,7 +198,9 @@ def automatic_radius(points: np.ndarray, fraction: float = 0.5, source: str = "c
 
 
 CELL_POINTS = 2  # the points nearest_distances' grid would have in a cell of a full box
-CROWDED = 16     # ... and in an asked point's cell, at most (a median), for the grid to pay
+# ... and in an asked point's cell, at most (a mean: the grid's work and memory grow with the
+# sum of those, so a dense cluster beside an even spread is the k-d tree's)
+CROWDED = 16
 AROUND = np.stack(np.meshgrid(*[[-1, 0, 1]] * 3, indexing="ij"), -1).reshape(-1, 3)
 
 
@@ -213,8 +215,9 @@ def nearest_distances(points: np.ndarray, asked: np.ndarray) -> np.ndarray:
     the nearest of them, if it is within a cell's side, is the nearest of all; the asked
     points whose nearest is farther look again on a grid of cells twice the size. 10,000
     asked of 1M random points: 0.16 s, where SciPy's k-d tree took 1.0 s (0.4 of them its
-    import). Points crowded into a few of the cells (a surface, far clusters: more than
-    :data:`CROWDED` in an asked point's cell) go to SciPy's k-d tree."""
+    import). Points crowded into a few of the cells (a surface, far clusters, a dense cluster
+    amid a sparse spread: more than :data:`CROWDED` in an asked point's cell, on average) go
+    to SciPy's k-d tree."""
     asked = np.asarray(asked)
     # (a column at a time: NumPy reduces the rows of an (N, 3) array one by one)
     lo = np.array([points[:, k].min() for k in range(3)], np.float64)
@@ -225,7 +228,7 @@ def nearest_distances(points: np.ndarray, asked: np.ndarray) -> np.ndarray:
     left = np.arange(len(asked))
     while len(left):
         grid = _Grid(points, lo, side, level, mine[left])
-        if len(left) == len(asked) and np.median(grid.own) > CROWDED:
+        if len(left) == len(asked) and grid.own.mean() > CROWDED:
             from scipy.spatial import cKDTree  # (0.4 s to import: only for such points)
 
             # (an unbalanced tree builds 3x faster and answers these queries as fast)
