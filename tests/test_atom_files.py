@@ -702,6 +702,17 @@ def test_lammps_frames_found_and_read_a_window_and_a_piece_at_a_time(tmp_path, m
     assert pieces[1].positions.flags.c_contiguous and pieces[1].positions.dtype == np.float64
 
 
+def test_lammps_type_labels_longer_in_a_later_piece_are_read_whole(tmp_path, monkeypatch):
+    from holorender.formats import lammps
+
+    rows = [(i + 1, "C" if i < 200 else "Cl", 0.1 * i, 0.5, 1.0) for i in range(400)]
+    path = write(tmp_path, "labels.dump", dump(0, "id type x y z", rows))
+    assert sorted(set(frames_of(path)[0].types)) == ["C", "Cl"]
+    monkeypatch.setattr(lammps, "_ARROW_PIECE", 64)  # (the first pieces' labels are "C")
+    types = frames_of(path)[0].types
+    assert types.tolist() == [row[1] for row in rows]
+
+
 def test_type_colors_are_matplotlibs_palettes():
     import matplotlib
 

@@ -344,7 +344,7 @@ def _arrow_table(name: str, start: int, end: int, columns: list[str], count: int
     # piece), words as words; ids and types as the first piece shows them
     types = {c: pa.string() if c in _STRINGS else pa.float64() for c in columns
              if c not in ("id", "type")}
-    table, words, rows = {}, {c: [] for c in columns if c in _STRINGS}, 0
+    table, words, rows = {}, {}, 0
     try:
         for piece in _pieces(name, start, end):
             parsed = csv.read_csv(
@@ -361,8 +361,10 @@ def _arrow_table(name: str, start: int, end: int, columns: list[str], count: int
                 values = arrow_values(parsed.column(c))
                 if values is None:
                     return None
-                if c in words:  # (as wide as each piece's longest word: joined below)
-                    words[c].append(values)
+                # words (elements, type labels) as wide as each piece's longest: joined
+                # below (an array made by the first piece's would cut a later one's)
+                if values.dtype.kind == "U":
+                    words.setdefault(c, []).append(values)
                     continue
                 if c not in table:
                     table[c] = _frame_column(table, c, xyz, count, values.dtype)
@@ -373,7 +375,7 @@ def _arrow_table(name: str, start: int, end: int, columns: list[str], count: int
         return None
     finally:
         pa.default_memory_pool().release_unused()
-    table.update({c: np.concatenate(v) if len(v) > 1 else v[0] for c, v in words.items() if v})
+    table.update({c: np.concatenate(v) if len(v) > 1 else v[0] for c, v in words.items()})
     if rows != count or any(v.dtype.kind == "U" and c not in _WORDS for c, v in table.items()
                             if c != XYZ):
         return None  # a cut frame, a word among numbers: pandas' path names them
