@@ -391,6 +391,15 @@ def test_lammps_units_and_time_items_and_large_ids(tmp_path):
     np.testing.assert_array_equal(frames[1].positions, [[1, 2, 7]])
 
 
+def test_lammps_units_and_time_of_a_file_of_crlf_lines(tmp_path):
+    text = "".join("ITEM: UNITS\nmetal\nITEM: TIME\n0.5\n"
+                   + dump(step, "id x y z", [(1, 1, 2, step)]) for step in (0, 7))
+    frames = frames_of(write(tmp_path, "crlf.dump", text.replace("\n", "\r\n")))
+    assert len(frames) == 2 and frames[1].timestep == 7
+    assert frames[1].attributes == {"time": 0.5, "units": "metal"}
+    np.testing.assert_array_equal(frames[1].positions, [[1, 2, 7]])
+
+
 def test_lammps_unwrapped_positions_used_as_given(tmp_path):
     frames = frames_of(write(tmp_path, "u.dump", dump(0, "id xu yu zu", [(1, 25, -3, 40)])))
     np.testing.assert_array_equal(frames[0].positions, [[25, -3, 40]])

@@ -112,10 +112,13 @@ def _items_before(mm, at: int) -> int:
 def _units(head: bytes) -> str | None:
     """The units an ``ITEM: UNITS`` line in ``head`` (the file's first bytes) says, or
     None."""
-    at = head.find(b"ITEM: UNITS\n")
+    at = head.find(b"ITEM: UNITS")
     if at < 0 or (at > 0 and head[at - 1] != 10):
         return None
-    value = head[at + 12:].split(b"\n", 1)[0].strip()
+    item, _, rest = head[at:].partition(b"\n")
+    if item.rstrip() != b"ITEM: UNITS":  # (a CRLF file's line ends in "\r")
+        return None
+    value = rest.split(b"\n", 1)[0].strip()
     return value.decode("ascii", errors="replace") or None
 
 
