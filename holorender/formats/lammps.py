@@ -20,7 +20,7 @@ Cartesian with the box); ``id`` the ids, ``type`` the types (numbers or LAMMPS t
 column (image flags ``ix iy iz``, ``q``, ``vx``, ``c_pe``, ...) a numeric property by its
 name. The atom count may change from frame to frame.
 
-The atom lines are parsed in bulk by Apache Arrow's CSV reader, straight from the mapped file
+The atom lines are parsed in bulk by Apache Arrow's CSV reader, read from the file in pieces
 (in C++, on every core, outside the GIL), as LAMMPS writes them: one space between values
 (and one after the last). 1,000,000 atoms of ``id type x y z`` at full precision (a 64 MB
 frame) read in 0.14-0.18 s plus 0.04 s to import it, where pandas' C parser took
@@ -334,9 +334,9 @@ def _arrow_table(name: str, start: int, end: int, columns: list[str], count: int
     numbers copied into the frame's arrays (made once, of ``count`` rows) before the next
     is read: a parse holds about four times its bytes (1M atoms at once peaked at 335 MB, in
     16 MB pieces at 224 MB, in the same time), and neither the text nor a column is held
-    twice (a 100M-atom frame is its 4 GB of numbers, not also the 6.6 GB of its text). The first piece's types of ids
-    and types hold for the others (a piece that does not fit them: pandas reads the
-    frame)."""
+    twice (a 100M-atom frame is its 4 GB of numbers, not also the 6.6 GB of its text). The
+    first piece's types of ids and types hold for the others (a piece that does not fit
+    them: pandas reads the frame)."""
     import pyarrow as pa
     from pyarrow import csv
 
