@@ -1063,6 +1063,25 @@ def test_the_page_steps_a_films_frames_with_its_slider(served, browser, tmp_path
     assert errors == []
 
 
+@pytest.mark.parametrize("served", ["film_viewer"], indirect=True)
+def test_a_slider_moved_to_the_frame_shown_follows_another_tabs_frames(served, browser):
+    # the frame asked for is the one shown already: no frame follows, and the slider must
+    # not wait for one (it would never follow the film again)
+    server, url = served
+    page, errors = opened(browser, url, spp=2)
+    other, _ = opened(browser, url, spp=2)
+    page.evaluate("""() => {  // (the slider dragged away and back: frame 0 asked)
+        const slider = document.querySelector('#film input');
+        slider.value = '0';
+        slider.dispatchEvent(new Event('input'));
+    }""")
+    page.wait_for_timeout(300)  # (the request done: its options come back)
+    other.locator("#film input").fill("2")
+    page.wait_for_function("document.getElementById('film').textContent === 'frame 2 / 4'")
+    assert server.viewer.frame == 2 and page.locator("#film input").input_value() == "2"
+    assert errors == []
+
+
 # ----------------------------------------------------------------------------------------
 # The command
 # ----------------------------------------------------------------------------------------

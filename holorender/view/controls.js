@@ -113,6 +113,10 @@ export function attach(ui, send) {
     }
     else if (message.type === "options") {
       showPickers(message.options);
+      // the frame asked for is in the scene (one shown already brings no frame to wait for)
+      if (frameSent !== null && frameSent === frameAsked && message.frame === frameAsked) {
+        frameAsked = frameSent = null;
+      }
       if (info) showFilm(info.frames, message.frame);
     }
     else if (message.type === "error") { if (ui.error) ui.error.textContent = message.message; }
