@@ -391,6 +391,15 @@ def test_lammps_units_and_time_items_and_large_ids(tmp_path):
     np.testing.assert_array_equal(frames[1].positions, [[1, 2, 7]])
 
 
+def test_lammps_units_and_time_of_a_file_of_crlf_lines(tmp_path):
+    text = "".join("ITEM: UNITS\nmetal\nITEM: TIME\n0.5\n"
+                   + dump(step, "id x y z", [(1, 1, 2, step)]) for step in (0, 7))
+    frames = frames_of(write(tmp_path, "crlf.dump", text.replace("\n", "\r\n")))
+    assert len(frames) == 2 and frames[1].timestep == 7
+    assert frames[1].attributes == {"time": 0.5, "units": "metal"}
+    np.testing.assert_array_equal(frames[1].positions, [[1, 2, 7]])
+
+
 def test_lammps_unwrapped_positions_used_as_given(tmp_path):
     frames = frames_of(write(tmp_path, "u.dump", dump(0, "id xu yu zu", [(1, 25, -3, 40)])))
     np.testing.assert_array_equal(frames[0].positions, [[25, -3, 40]])
@@ -700,6 +709,17 @@ def test_lammps_frames_found_and_read_a_window_and_a_piece_at_a_time(tmp_path, m
         assert a.types.tolist() == b.types.tolist()
     np.testing.assert_array_equal(pieces[2].positions[:, 2], [r[4] for r in rows])
     assert pieces[1].positions.flags.c_contiguous and pieces[1].positions.dtype == np.float64
+
+
+def test_lammps_type_labels_longer_in_a_later_piece_are_read_whole(tmp_path, monkeypatch):
+    from holorender.formats import lammps
+
+    rows = [(i + 1, "C" if i < 200 else "Cl", 0.1 * i, 0.5, 1.0) for i in range(400)]
+    path = write(tmp_path, "labels.dump", dump(0, "id type x y z", rows))
+    assert sorted(set(frames_of(path)[0].types)) == ["C", "Cl"]
+    monkeypatch.setattr(lammps, "_ARROW_PIECE", 64)  # (the first pieces' labels are "C")
+    types = frames_of(path)[0].types
+    assert types.tolist() == [row[1] for row in rows]
 
 
 def test_type_colors_are_matplotlibs_palettes():

@@ -20,7 +20,7 @@ Cartesian with the box); ``id`` the ids, ``type`` the types (numbers or LAMMPS t
 column (image flags ``ix iy iz``, ``q``, ``vx``, ``c_pe``, ...) a numeric property by its
 name. The atom count may change from frame to frame.
 
-The atom lines are parsed in bulk by Apache Arrow's CSV reader, straight from the mapped file
+The atom lines are parsed in bulk by Apache Arrow's CSV reader, read from the file in pieces
 (in C++, on every core, outside the GIL), as LAMMPS writes them: one space between values
 (and one after the last). 1,000,000 atoms of ``id type x y z`` at full precision (a 64 MB
 frame) read in 0.14-0.18 s plus 0.04 s to import it, where pandas' C parser took
@@ -112,10 +112,13 @@ def _items_before(mm, at: int) -> int:
 def _units(head: bytes) -> str | None:
     """The units an ``ITEM: UNITS`` line in ``head`` (the file's first bytes) says, or
     None."""
-    at = head.find(b"ITEM: UNITS\n")
+    at = head.find(b"ITEM: UNITS")
     if at < 0 or (at > 0 and head[at - 1] != 10):
         return None
-    value = head[at + 12:].split(b"\n", 1)[0].strip()
+    item, _, rest = head[at:].partition(b"\n")
+    if item.rstrip() != b"ITEM: UNITS":  # (a CRLF file's line ends in "\r")
+        return None
+    value = rest.split(b"\n", 1)[0].strip()
     return value.decode("ascii", errors="replace") or None
 
 
@@ -331,9 +334,9 @@ def _arrow_table(name: str, start: int, end: int, columns: list[str], count: int
     numbers copied into the frame's arrays (made once, of ``count`` rows) before the next
     is read: a parse holds about four times its bytes (1M atoms at once peaked at 335 MB, in
     16 MB pieces at 224 MB, in the same time), and neither the text nor a column is held
-    twice (a 100M-atom frame is its 4 GB of numbers, not also the 6.6 GB of its text). The first piece's types of ids
-    and types hold for the others (a piece that does not fit them: pandas reads the
-    frame)."""
+    twice (a 100M-atom frame is its 4 GB of numbers, not also the 6.6 GB of its text). The
+    first piece's types of ids and types hold for the others (a piece that does not fit
+    them: pandas reads the frame)."""
     import pyarrow as pa
     from pyarrow import csv
 
@@ -344,7 +347,7 @@ def _arrow_table(name: str, start: int, end: int, columns: list[str], count: int
     # piece), words as words; ids and types as the first piece shows them
     types = {c: pa.string() if c in _STRINGS else pa.float64() for c in columns
              if c not in ("id", "type")}
-    table, words, rows = {}, {c: [] for c in columns if c in _STRINGS}, 0
+    table, words, rows = {}, {}, 0
     try:
         for piece in _pieces(name, start, end):
             parsed = csv.read_csv(
@@ -361,8 +364,10 @@ def _arrow_table(name: str, start: int, end: int, columns: list[str], count: int
                 values = arrow_values(parsed.column(c))
                 if values is None:
                     return None
-                if c in words:  # (as wide as each piece's longest word: joined below)
-                    words[c].append(values)
+                # words (elements, type labels) as wide as each piece's longest: joined
+                # below (an array made by the first piece's would cut a later one's)
+                if values.dtype.kind == "U":
+                    words.setdefault(c, []).append(values)
                     continue
                 if c not in table:
                     table[c] = _frame_column(table, c, xyz, count, values.dtype)
@@ -373,7 +378,7 @@ def _arrow_table(name: str, start: int, end: int, columns: list[str], count: int
         return None
     finally:
         pa.default_memory_pool().release_unused()
-    table.update({c: np.concatenate(v) if len(v) > 1 else v[0] for c, v in words.items() if v})
+    table.update({c: np.concatenate(v) if len(v) > 1 else v[0] for c, v in words.items()})
     if rows != count or any(v.dtype.kind == "U" and c not in _WORDS for c, v in table.items()
                             if c != XYZ):
         return None  # a cut frame, a word among numbers: pandas' path names them
