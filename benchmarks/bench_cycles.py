@@ -218,6 +218,9 @@ def e2e_worker(job: dict) -> None:
 
 def run_e2e(n: int, width: int, height: int) -> dict:
     """:func:`e2e_worker` in a fresh process: holorender's end to end and peak memory."""
+    from bench_science import compile_bytecode  # (benchmarks/ is on a script's path)
+
+    compile_bytecode()  # as pip installs it
     job = {"n": n, "width": width, "height": height}
     done = subprocess.run([sys.executable, __file__, "--e2e-worker", json.dumps(job)],
                           capture_output=True, text=True, check=False)

@@ -46,6 +46,8 @@ run it twice and compare the runs.
 from __future__ import annotations
 
 import argparse
+import compileall
+import functools
 import json
 import os
 import re
@@ -174,10 +176,22 @@ def answer(job: str, workers: dict) -> int:
     return 0
 
 
+@functools.cache
+def compile_bytecode() -> None:
+    """holorender's modules compiled to bytecode, as ``pip install`` leaves a package (and
+    left OVITO's, NumPy's and Mitsuba's): a source tree run under PYTHONDONTWRITEBYTECODE=1
+    (this machine's environment) compiled every module at every start, 0.06 s of a 1M-atom
+    dump's 0.66 s to spheres, counted to holorender alone."""
+    compileall.compile_dir(ROOT / "holorender", quiet=1)
+
+
 def run(python: str, job: dict, script: str = __file__) -> dict:
     """Run one worker of ``script`` (this file, or another benchmark's that keeps its workers
     the same way) in a fresh ``python`` process; its result, or ``{"error": ...}``."""
-    env = {**os.environ, "PYTHONPATH": str(ROOT)} if python == sys.executable else None
+    env = None
+    if python == sys.executable:  # holorender's side
+        compile_bytecode()
+        env = {**os.environ, "PYTHONPATH": str(ROOT)}
     done = subprocess.run([python, script, "--worker", json.dumps(job)], capture_output=True,
                           text=True, check=False, env=env)
     for line in done.stdout.splitlines():
