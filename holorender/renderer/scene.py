@@ -449,9 +449,6 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
             loaded = mi.load_dict({**scene, "spheres": curves})
         stages.done("scene")
         set_sphere_curves(mi.traverse(loaded), points)
-        # Mitsuba's update leaves its bounding box's temporaries (48 B a sphere) in Dr.Jit's
-        # cache of freed memory: given back before more is taken
-        dr.flush_malloc_cache()
         stages.done("Mitsuba's update")
         albedo.data = held_values(mi.Color3f, spheres.colors, order)
         shape = next(s for s in loaded.shapes() if s.id() == "spheres")

@@ -176,7 +176,17 @@ def set_sphere_curves(params, points) -> None:
     params["spheres.control_point_count"] = 2 * n
     params["spheres.control_points"] = points
     params["spheres.segment_indices"] = dr.arange(mi.UInt32, n) * 2
+    # the shape's update first, alone: the temporaries of its bounding box (Mitsuba 3.9's
+    # device_reduce_bbox, six floats a control point: 48 B a sphere) go back from Dr.Jit's
+    # cache of freed memory before the scene (depth 0) builds Embree's BVH beside them; in
+    # one params.update() they were a sixth of a 10M still's peak
+    scene = {node: keys for node, keys in params.nodes_to_update.items() if node[0] == 0}
+    for node in scene:
+        del params.nodes_to_update[node]
     params.update()
+    dr.flush_malloc_cache()
+    for (_, node), keys in scene.items():
+        node.parameters_changed(list(keys))
 
 
 def surface_mesh(mi, vertices, triangles, normals, colors, bsdf, emits: bool = False):
