@@ -276,8 +276,7 @@ def test_a_branch_that_always_gives_the_same_is_neither_split_nor_rouletted():
     rgb = np.full((width * height, 3), 0.5 * n)
     branch = {name: i for i, name in enumerate(splitting.STATISTICS)}
     image = np.arange(width * height).reshape(height, width) % width
-    steady, spread, empty = (image < 5).ravel(), ((image >= 5) & (image < 10)).ravel(), \
-        (image >= 10).ravel()
+    steady, spread = (image < 5).ravel(), ((image >= 5) & (image < 10)).ravel()  # then empty
     stats[:, branch["luminance2"]] = n * 0.25            # every sample 0.5: no head spread
     stats[steady, branch["branch_product"]] = n * 0.0625  # two branches of 0.25, no spread
     stats[steady | spread, branch["branch_vertices"]] = 2 * n
