@@ -527,10 +527,7 @@ def test_a_view_of_an_object_is_saved_with_its_spheres_beside_it(copper, tmp_pat
     dr = pytest.importorskip("drjit")
     from holorender.view.viewer import Viewer
 
-    try:
-        viewer = Viewer(copper, quiet, width=32, height=24, spp=1, atom_style="ball-and-stick")
-    except InputError as exc:  # the viewer needs the fast path
-        pytest.skip(str(exc))
+    viewer = Viewer(copper, quiet, width=32, height=24, spp=1, atom_style="ball-and-stick")
     assert viewer.scene.given == "ase.Atoms (32 atoms)"
     path = viewer.save_view(viewer.new_view(), tmp_path / "cu-view.toml")
     text = path.read_text()
