@@ -208,6 +208,12 @@ def is_periodic(atoms: Atoms) -> bool:
         and abs(np.linalg.det(atoms.cell)) > 0
 
 
+def has_elements(atoms: Atoms) -> bool:
+    """Whether ``atoms`` have elements: an ``elements`` array with a symbol at some atom (a
+    file of types alone has none, or only empty ones)."""
+    return atoms.elements is not None and bool(np.any(atoms.elements != ""))
+
+
 def kind_of_frames(frames: AtomFrames, index: int | None = None) -> str:
     """What ``frames`` are drawn as: their reader's ``kind``, else what frame ``index``'s
     atoms are (:func:`kind_of`; None: the frame shown, ``frames.current``)."""

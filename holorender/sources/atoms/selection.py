@@ -53,7 +53,7 @@ import numpy as np
 from ...core.config import Check, Invalid
 from ...errors import InputError
 from .expression import ExpressionError, ExpressionSyntaxError, Value, evaluate, parse
-from .frames import Atoms
+from .frames import Atoms, has_elements
 
 WATERS = ("HOH", "WAT", "H2O", "DOD", "D2O", "SOL", "TIP", "TIP3", "TIP4", "TIP5", "TIP3P",
           "TIP4P", "SPC", "SPCE", "T3P", "T4P", "OPC")
@@ -219,8 +219,7 @@ def names(atoms: Atoms) -> dict[str, Callable[[], np.ndarray]]:
     """The names of ``atoms`` an expression can use, each a function giving its ``(N,)``
     values (numbers or text): the columns every frame has, then the file's properties and
     labels."""
-    has_elements = atoms.elements is not None and bool(np.any(atoms.elements != ""))
-    found = {"element": (lambda: atoms.elements) if has_elements else None,
+    found = {"element": (lambda: atoms.elements) if has_elements(atoms) else None,
              "type": (lambda: atoms.types) if atoms.types is not None else None,
              "id": (lambda: atoms.ids) if atoms.ids is not None else None,
              "index": lambda: np.arange(len(atoms)),
@@ -304,7 +303,7 @@ def named(atoms: Atoms, name: str, words: Words | None = None) -> tuple[np.ndarr
     :class:`Words` of ``atoms``, if made already."""
     if name in WORDS:
         return (words or Words(atoms))(name), "word"
-    if atoms.elements is not None and np.any(atoms.elements != ""):
+    if has_elements(atoms):
         return atoms.elements == name, "element"
     if atoms.types is not None:
         return atoms.types == name, "type"

@@ -54,7 +54,7 @@ from .bonds import Bonds, bond_counts, bond_spheres, bond_vectors, cell_spheres,
 from .boundary import TOLERANCE, with_images
 from .elements import _natural, atomic_numbers_of, category_colors, distinct, element_colors, \
     element_radii
-from .frames import Atoms, is_periodic
+from .frames import Atoms, has_elements, is_periodic
 from .selection import WATERS, Selection, Slices, kept, named
 
 STYLES = ("spacefill", "ball-and-stick", "sticks")
@@ -320,7 +320,7 @@ def material_groups(options: AtomOptions) -> list[MaterialGroup]:
 
 def _numbers(atoms: Atoms) -> np.ndarray | None:
     """The atoms' atomic numbers ``(N,)``, or None for a file of types only."""
-    if atoms.elements is None or not np.any(atoms.elements != ""):
+    if not has_elements(atoms):
         return None
     return atomic_numbers_of(atoms.elements)
 
