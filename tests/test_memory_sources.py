@@ -337,6 +337,12 @@ def test_an_ovito_pipelines_colors_from_structure_identification_are_used_as_the
     assert len(np.unique(by_structure.colors, axis=0)) == 2
     recolored = hr.load_spheres(pipeline, cell="off", atom_colors="Cu=0,0,1")
     assert np.allclose(recolored.colors, [0, 0, 1])
+    # a property of several components: one property each, by OVITO's names for them
+    stressed = ovito_copper.clone()  # (the pipeline's source holds the fixture's)
+    stressed.particles_.create_property("Stress Tensor", data=np.arange(180.).reshape(30, 6))
+    stress = hr.load_scene(stressed).frames()[0].properties
+    assert np.array_equal(stress["stress_tensor_xy"], np.arange(180.).reshape(30, 6)[:, 3])
+    assert {"stress_tensor_xx", "stress_tensor_yz"} <= set(stress)
 
 
 def test_an_ovito_data_collection_of_a_file_with_color_coding_and_bonds():

@@ -112,11 +112,13 @@ def scalars(values) -> dict[str, object]:
     return out
 
 
-def put_column(key: str, values, properties: dict, labels: dict) -> bool:
+def put_column(key: str, values, properties: dict, labels: dict, parts=None) -> bool:
     """The per-atom array ``values`` ``(N,)`` or ``(N, K, ...)`` put under ``key`` (an ASE
-    array, a NumPy source's): words a label (of their first column), numbers a property,
-    each column of more one, ``key_x key_y key_z`` (K = 3) or ``key_0 key_1 ...``. False,
-    nothing put, for values of another kind (complex numbers, ...)."""
+    array, a NumPy source's, an OVITO property): words a label (of their first column),
+    numbers a property, each column of more one, ``key_x key_y key_z`` (K = 3) or ``key_0
+    key_1 ...``, or ``key_{part}`` for each of the columns' names ``parts`` where given (an
+    OVITO property's components). False, nothing put, for values of another kind (complex
+    numbers, ...)."""
     values = np.asarray(values)
     if values.dtype.kind in "USO":
         labels[key] = values.astype(str).reshape(len(values), -1)[:, 0]
@@ -126,7 +128,8 @@ def put_column(key: str, values, properties: dict, labels: dict) -> bool:
         properties[key] = values.astype(np.float64)
     else:  # (N, K): one property a column; (N, 3, 3) (a tensor an atom) its 9
         values = values.reshape(len(values), -1)
-        parts = "xyz" if values.shape[1] == 3 else map(str, range(values.shape[1]))
+        if not parts:
+            parts = "xyz" if values.shape[1] == 3 else map(str, range(values.shape[1]))
         properties.update({f"{key}_{part}": values[:, k].astype(np.float64)
                            for k, part in enumerate(parts)})
     return True

@@ -45,7 +45,7 @@ from ..core.colors import srgb_to_linear
 from ..errors import InputError
 from ..sources.atoms import AtomFrames, Atoms
 from ..sources.atoms.elements import atomic_numbers_of
-from .atom_common import check_positions, library_error, normal_case, scalars
+from .atom_common import check_positions, library_error, normal_case, put_column, scalars
 
 # read into their own fields, not properties
 _OWN = ("Position", "Particle Type", "Color", "Radius", "Particle Identifier", "Selection")
@@ -120,15 +120,9 @@ def from_ovito(data, source: str) -> Atoms:
         if np.dtype(prop.dtype).kind in "TUSO":  # words (an ASE array of strings)
             labels[name] = np.array(list(prop), str)  # (OVITO hands no array of them over)
             continue
-        values = np.asarray(prop)
-        if values.dtype.kind not in "biuf":
-            continue
-        if values.ndim == 1:
-            properties[name] = values.astype(np.float64)
-        else:
-            parts = [c.lower() for c in prop.component_names] or map(str, range(values.shape[1]))
-            properties.update({f"{name}_{part}": values[:, k].astype(np.float64)
-                               for k, part in enumerate(parts)})
+        # numbers (others, a few, left out), a vector by its components' names
+        put_column(name, np.asarray(prop), properties, labels,
+                   [c.lower() for c in prop.component_names])
     ids = (np.asarray(particles["Particle Identifier"], np.int64)
            if "Particle Identifier" in particles else None)
     cell, origin, pbc = None, np.zeros(3), np.zeros(3, bool)
