@@ -164,7 +164,7 @@ def read(path):
     (``--as-mesh``, ``--compare``) read their file once."""
     held = memory_source(path)
     if held is not None:
-        return "atoms", held.frames()
+        return "atoms", held.read()
     fmt = format_of(path)
     if fmt.kind == "spheres":  # large, and read once
         return fmt.kind, fmt.read(path)

@@ -54,9 +54,6 @@ class MemorySource:
     stem: str
     read: Callable[[], AtomFrames]
 
-    def frames(self) -> AtomFrames:
-        return self.read()
-
     def __str__(self) -> str:
         return self.name
 
