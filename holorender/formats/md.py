@@ -92,7 +92,7 @@ def group_frames(group, name: str, restore: bool = True) -> AtomFrames:
         elements = _elements(group)
     labels = {key: np.asarray(getattr(group, attr), dtype=str)
               for attr, key in _LABELS if hasattr(group, attr)}
-    chains = getattr(group, "chainIDs", None) if hasattr(group, "chainIDs") else None
+    chains = getattr(group, "chainIDs", None)
     if chains is not None and np.any(np.asarray(chains, dtype=str) != ""):
         labels["chain"] = np.asarray(chains, dtype=str)
     elif "segment" in labels:
