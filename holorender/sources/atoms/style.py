@@ -251,7 +251,7 @@ def spheres_and_bonds(atoms: Atoms, options: AtomOptions | None = None,
     style = options.atom_style
     bond_radius = options.bond_radius
     if style == "sticks":
-        radii = np.full(len(atoms), bond_radius or STICK_SCALE * float(np.median(full)))
+        radii = np.full(len(atoms), bond_radius or STICK_SCALE * _median(full))
         bond_radius = radii[0]
     else:
         radii = full * BALL_SCALE if style == "ball-and-stick" else full
