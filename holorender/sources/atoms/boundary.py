@@ -74,12 +74,13 @@ def with_images(atoms: Atoms, tolerance: float = TOLERANCE) -> Atoms:
     have (the nearest image), where that copy is drawn."""
     f = fractional(atoms.positions, atoms.cell, atoms.origin)
     rows, shifts = boundary_images(f, np.asarray(atoms.pbc, bool), tolerance)
-    drawn = atoms.subset(np.concatenate([np.arange(len(atoms)), rows]))
+    # (the bonds of the copies are _image_bonds', not subset's of the atoms taken)
+    drawn = dataclasses.replace(atoms, bonds=None).subset(
+        np.concatenate([np.arange(len(atoms)), rows]))
+    drawn.positions[len(atoms):] += shifts @ atoms.cell  # (subset's own copy)
     bonds = None if atoms.bonds is None else \
         _image_bonds(f, atoms.bonds, atoms.pbc, rows, shifts, len(atoms))
-    positions = np.concatenate([atoms.positions, drawn.positions[len(atoms):]
-                                + shifts @ atoms.cell])
-    return dataclasses.replace(drawn, positions=positions, pbc=np.zeros(3, bool), bonds=bonds)
+    return dataclasses.replace(drawn, pbc=np.zeros(3, bool), bonds=bonds)
 
 
 def _image_bonds(f, bonds, pbc, rows, shifts, n) -> np.ndarray:
