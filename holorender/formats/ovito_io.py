@@ -85,8 +85,7 @@ def from_ovito(data, source: str) -> Atoms:
     types = elements = type_colors = type_radii = None
     if "Particle Type" in particles:
         prop = particles["Particle Type"]
-        index, table = _type_index(prop)
-        names = np.array([t.name or str(t.id) for t in table], dtype=str)
+        index, table, names = _type_index(prop)
         types = names[index]
         symbols = normal_case(names)
         known = atomic_numbers_of(symbols) > 0
@@ -114,8 +113,8 @@ def from_ovito(data, source: str) -> Atoms:
         prop = particles[key]
         name = snake_case(key)
         if len(prop.types):  # a typed property: its types' names
-            index, table = _type_index(prop)
-            labels[name] = np.array([t.name or str(t.id) for t in table], str)[index]
+            index, _, names = _type_index(prop)
+            labels[name] = names[index]
             continue
         if np.dtype(prop.dtype).kind in "TUSO":  # words (an ASE array of strings)
             labels[name] = np.array(list(prop), str)  # (OVITO hands no array of them over)
@@ -143,10 +142,10 @@ def from_ovito(data, source: str) -> Atoms:
                  None if colors is None else srgb_to_linear(np.clip(colors, 0, 1)))
 
 
-def _type_index(prop) -> tuple[np.ndarray, list]:
-    """``(index (N,), types)``: each particle's row in ``types``, a typed property's types
-    (found by their ids; a value no type has gets a row of its own, named by its number,
-    in OVITO's white)."""
+def _type_index(prop) -> tuple[np.ndarray, list, np.ndarray]:
+    """``(index (N,), types, names)``: each particle's row in ``types``, a typed property's
+    types (found by their ids; a value no type has gets a row of its own, named by its
+    number, in OVITO's white), and their names (str, a type's number where it has none)."""
     values = np.asarray(prop, np.int64)
     table = list(prop.types)
     ids = np.array([t.id for t in table], np.int64)
@@ -156,7 +155,8 @@ def _type_index(prop) -> tuple[np.ndarray, list]:
                   for v in np.unique(values[unknown])]
         ids = np.array([t.id for t in table], np.int64)
     order = np.argsort(ids)
-    return order[np.searchsorted(ids, values, sorter=order)], table
+    names = np.array([t.name or str(t.id) for t in table], str)
+    return order[np.searchsorted(ids, values, sorter=order)], table, names
 
 
 def _radii(particles, type_radii, vis) -> np.ndarray | None:
