@@ -426,6 +426,12 @@ def test_numpy_positions_and_a_mapping_of_per_atom_arrays():
                           "type": ["a", "b"] * 20}, frame=1)
     assert len(film.frames()) == 2
     assert np.allclose(film.spheres(quiet).centers, positions + 1, atol=1e-5)
+    # each frame read as its own float64 copy: the user's array is not the frame's
+    whole = np.stack([positions, positions + 1]).astype(np.float32)
+    second = hr.load_scene(whole).frames()[1].positions
+    assert second.dtype == np.float64 and np.array_equal(second, whole[1])
+    whole = np.stack([positions, positions + 1])  # float64: still a copy
+    assert not np.shares_memory(hr.load_scene(whole).frames()[1].positions, whole)
 
 
 @pytest.mark.parametrize("arrays, said", [

@@ -213,7 +213,9 @@ def numpy_frames(arrays: Mapping, name: str) -> AtomFrames:
             or positions.shape[-1] != 3 or 0 in positions.shape[:-1]:
         raise InputError(f"{name}: positions must be (N, 3) numbers (or (F, N, 3), F frames), "
                          f"got {positions.dtype} {positions.shape}")
-    positions = positions.astype(np.float64).reshape(-1, *positions.shape[-2:])
+    # (F, N, 3) as it is: each frame's float64 copy made when the frame is read, not all F
+    # at once (nor again each time the source is read)
+    positions = positions.reshape(-1, *positions.shape[-2:])
     n = positions.shape[1]
     for key, value in arrays.items():
         if key not in ("cell", "origin", "pbc", "bonds", "positions") \
@@ -233,9 +235,9 @@ def numpy_frames(arrays: Mapping, name: str) -> AtomFrames:
 
     def frame(i: int) -> Atoms:
         source = f"{name}[{i}]" if many else name
-        check_positions(name, f"frame {i}" if many else "positions", positions[i])
-        return Atoms(positions[i], properties=properties, labels=labels, source=source,
-                     **fixed)
+        xyz = np.array(positions[i], np.float64)
+        check_positions(name, f"frame {i}" if many else "positions", xyz)
+        return Atoms(xyz, properties=properties, labels=labels, source=source, **fixed)
 
     return AtomFrames(len(positions), frame, name)
 
