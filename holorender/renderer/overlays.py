@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 import string
 from dataclasses import dataclass, field
 from typing import Callable
@@ -167,8 +168,6 @@ def ink_of(color) -> Ink:
 def _font(size: float):
     """DejaVu Sans, the file matplotlib ships (never a system font of that name: the same
     glyphs everywhere), at ``size`` pixels."""
-    import os
-
     import matplotlib
     from matplotlib.font_manager import FontProperties
 
