@@ -22,7 +22,7 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-from ..core.spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS
+from ..core.spheres import CHUNK, MATERIAL_DEFAULTS, MATERIAL_PRESETS
 from ..errors import InputError
 from .materials import ground_dict, sphere_bsdf_dict
 
@@ -56,7 +56,6 @@ ORDER_BITS = 5
 # SPREAD[x] | SPREAD[y] << 1 | SPREAD[z] << 2
 SPREAD = np.array([sum(((v >> b) & 1) << (3 * b) for b in range(ORDER_BITS))
                    for v in range(1 << ORDER_BITS)], np.uint16)
-CHUNK = 1 << 16  # spheres a pass over the arrays takes at a time (its temporaries stay cached)
 
 
 def spatial_order(centers: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
