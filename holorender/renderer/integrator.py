@@ -193,7 +193,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         self.emission = None if emission is None else mi.Color3f(*_columns(emission))
         self.light_pick = None
         if lights and emission is not None:
-            radii = points.numpy().reshape(-1, 8)[:, 3]
+            radii = held_radii(points).numpy()
             power = (np.asarray(emission, np.float64) @ [0.2126, 0.7152, 0.0722]) * radii ** 2
             glowing = np.flatnonzero(power > 0)
             if glowing.size:
