@@ -16,9 +16,10 @@ import holorender as hr
 from holorender.app.scene import load_scene
 from holorender.core.config import RenderSettings
 from holorender.renderer.camera import (BOX_MARGIN, box_framing, framing_distance,
-                                        view_basis, view_direction)
+                                        rotate_y, view_basis, view_direction)
 from holorender.renderer.film import subject_brightness
 from holorender.renderer.lights import HEADLIGHT_OFFSET, headlight_direction
+from holorender.renderer.passes import Renderer
 from holorender.sources.atoms import AtomFrames, Atoms
 from holorender.sources.atoms.boundary import TOLERANCE, boundary_images
 from holorender.sources.atoms.frames import CRYSTAL_ATOMS, kind_of, kind_of_frames
@@ -264,6 +265,24 @@ def test_the_headlight_goes_with_a_turntables_camera(tmp_path):
     front, back = (subject_brightness(np.asarray(Image.open(run.path(k)).convert("RGB")) / 255)
                    for k in (0, 1))
     assert front[0] > 0.4 and back[0] == pytest.approx(front[0], abs=0.02)
+
+
+def test_the_headlight_turns_the_glints_sun_and_keeps_their_choice_of_sphere():
+    # which glossy sphere a glint comes from goes by the spheres' areas alone: made once,
+    # not again (a pass over every sphere) each time the camera, and the headlight, moves
+    spheres = hr.SphereSet(np.array([[0, 0, 0], [2, 0, 0]], np.float32),
+                           np.ones(2, np.float32), np.full((2, 3), 0.5, np.float32))
+    built = Renderer(spheres, RenderSettings(width=16, height=12, spp=1, backend="fast",
+                                             lighting="headlight", material="plastic")).built
+    integrator = built.scene.integrator()
+    pick = integrator.glint_pick
+    assert pick is not None
+    origin, target = built.pose[:2]
+    turned = target + rotate_y(origin - target, 90)
+    built.aim_camera(turned, target)
+    assert integrator.glint_pick is pick
+    assert np.ravel(integrator.sun.numpy()) == pytest.approx(
+        headlight_direction(turned - target), abs=1e-6)
 
 
 def test_a_turntable_fits_the_box_from_every_frames_side(tmp_path):

@@ -151,6 +151,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         self.catcher = None
         self.glints = False       # some spheres have a glossy coat (see set_spheres)
         self.sun = None           # the direction towards the sun, where glints are sampled
+        self.glint_pick = None    # the glossy spheres' choice for a glint (see set_sun)
 
     def set_spheres(self, shape, points, colors, emission: np.ndarray | None = None,
                     bsdfs=None, slots: np.ndarray | None = None,
@@ -185,7 +186,7 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
         self.glints = bool(glossy.any())
         self.glossy = jit_array(mi.Float, glossy[slots]) if self.glints and not glossy.all() \
             else None
-        self.sun = None
+        self.sun = self.glint_pick = None
         self.passes = opacity is not None and bool((opacity < 1).any())  # some let rays pass
         if self.passes:
             self.opacity = jit_array(mi.Float, opacity)
@@ -204,13 +205,16 @@ class HolorenderPathIntegrator(mi.SamplingIntegrator):
     def set_sun(self, direction) -> None:
         """Sample the sun's glints off the spheres' glossy coats (see :meth:`sample_glint`)
         towards ``direction`` (world space, towards the sun); None: none. Off where no
-        sphere is glossy and where spheres let rays pass (their opacity)."""
+        sphere is glossy and where spheres let rays pass (their opacity). A new direction
+        (a headlight turned with the camera) keeps the glints' choice of sphere, made once."""
         self.sun = None
         if direction is None or self.passes or not self.glints:
             return
         self.sun = mi.Vector3f(*(float(v) for v in np.asarray(direction) /
                                  np.linalg.norm(direction)))
         dr.make_opaque(self.sun)
+        if self.glint_pick is not None:  # (the spheres' areas: the same from every side)
+            return
         power = dr.square(mi.Float64(held_radii(self.points)))  # each glossy sphere's area
         if self.glossy is not None:
             power *= mi.Float64(self.glossy)
