@@ -20,7 +20,8 @@ import time
 import numpy as np
 
 from ..errors import InputError
-from ..renderer.camera import CameraView, box_framing, camera_pose, rotate_y, view_direction
+from ..renderer.camera import CameraView, box_framed, box_framing, camera_pose, rotate_y, \
+    view_direction
 from ..renderer.passes import RenderResult, Renderer
 from ..renderer.scene import to_y_up
 from ..core.spheres import SphereSet
@@ -43,10 +44,8 @@ def orbit_framing(spheres: SphereSet, settings, angles: np.ndarray):
     the view from every frame's side, the largest of theirs (a cube seen across a corner is
     wider than seen face on: framed at the first frame's, it was cut at the others). Other
     framings, and a camera placed or framed by hand, as they are."""
-    key = "view_height" if settings.projection == "orthographic" else "distance"
-    if settings.framing != "box" or settings.frame_to is not None \
-            or getattr(settings, key) is not None \
-            or (settings.look_from is not None and settings.standard_view is None):
+    key = box_framed(settings)
+    if key is None:
         return settings
     # the box and the camera's sides as build_scene frames them: y up, in the data's units
     center, radius = spheres.bounding_sphere()

@@ -129,6 +129,19 @@ def box_framing(lo: np.ndarray, hi: np.ndarray, radius: float, target: np.ndarra
                framing_distance(radius, settings.fov))
 
 
+def box_framed(settings) -> str | None:
+    """The setting the ``box`` framing fixes for ``settings`` -- ``distance``, or an
+    orthographic view's ``view_height`` (see :func:`box_framing`) -- or None where it fixes
+    none: the ``sphere`` framing, a shared frame (``frame_to``), that setting given, a
+    camera placed by hand (``look_from`` without a standard view)."""
+    key = "view_height" if settings.projection == "orthographic" else "distance"
+    if settings.framing != "box" or settings.frame_to is not None \
+            or getattr(settings, key) is not None \
+            or (settings.look_from is not None and settings.standard_view is None):
+        return None
+    return key
+
+
 def camera_pose(center: np.ndarray, radius: float, settings) -> tuple[np.ndarray, np.ndarray]:
     """``(origin (3,), target (3,))`` from the settings and the spheres' bounding sphere.
 

@@ -26,8 +26,8 @@ import numpy as np
 from ..errors import InputError
 from ..core.spheres import MATERIAL_DEFAULTS, MATERIAL_PRESETS, PRINCIPLED, SphereSet, \
     enclosing_sphere, surface_bounds
-from .camera import CameraView, box_framing, camera_pose, camera_up, framing_height, \
-    rotate_y, sensor_dict, view_basis, view_direction
+from .camera import CameraView, box_framed, box_framing, camera_pose, camera_up, \
+    framing_height, rotate_y, sensor_dict, view_basis, view_direction
 from .lights import headlight_direction, headlight_to_world, lighting_dicts, sun_direction
 from .materials import material_dict, paper_ground_dict, sphere_bsdf_dict
 from .shapes import SEGMENT_AXIS, VERTEX_COLOR, ground_plane_dict, held_radii, held_values, \
@@ -361,13 +361,11 @@ def build_scene(spheres: SphereSet, settings, backend: str, pass_spp: int,
     if settings.frame_to is not None:  # one camera for many sphere sets (a batch, a grid)
         center = np.asarray(_to_scene(settings.frame_to[:3], settings.up, unit), np.float64)
         radius = float(settings.frame_to[3]) / unit
-    elif settings.framing == "box" and (view.look_from is None or view.standard_view):
+    elif (key := box_framed(view)) is not None:
         # the box seen from the camera's side, in place of the sphere (see box_framing)
-        key = "view_height" if settings.projection == "orthographic" else "distance"
-        if getattr(view, key) is None:
-            target = center if view.look_at is None else np.asarray(view.look_at)
-            view = dataclasses.replace(view, **{key: box_framing(
-                lo, hi, radius, target, view_direction(view), view)})
+        target = center if view.look_at is None else np.asarray(view.look_at)
+        view = dataclasses.replace(view, **{key: box_framing(
+            lo, hi, radius, target, view_direction(view), view)})
     origin, target = camera_pose(center, radius, view)
     view_height = None if settings.projection != "orthographic" else \
         view.view_height or framing_height(radius, settings.width, settings.height)
