@@ -330,12 +330,11 @@ def load_scene(source, overrides: Overrides | Mapping | None = None, *,
     else:
         path, index, file_settings = Path(given), None, {}
     settings_layers = [file_settings]
-    trajectory = AtomOptions.from_layers(file_layers["atoms"],
-                                         overrides.layer(AtomOptions)).trajectory
+    given_atoms = AtomOptions.from_layers(file_layers["atoms"], overrides.layer(AtomOptions))
+    trajectory = given_atoms.trajectory
     # (a topology with a trajectory, read by MDAnalysis: its atoms have segments, the
     # chains that make its frames a molecule's picture by kind_of, known without reading)
-    kind = "molecule" if trajectory is not None else _atoms_kind(
-        path, file_layers["atoms"], overrides.layer(AtomOptions))
+    kind = "molecule" if trajectory is not None else _atoms_kind(path, given_atoms.frame)
     kind_settings, kind_options = KIND_DEFAULTS.get(kind, ({}, {}))
     options = {table: group.from_layers(kind_options if table == "atoms" else {},
                                         file_layers[table], overrides.layer(group))
@@ -363,16 +362,15 @@ def load_scene(source, overrides: Overrides | Mapping | None = None, *,
                  materials, options["atoms"], tuple(atom_keys.items()), overlays)
 
 
-def _atoms_kind(path: Path | MemorySource, *atom_layers) -> str | None:
+def _atoms_kind(path: Path | MemorySource, frame: int | None) -> str | None:
     """What the file at ``path`` holds, if atoms (:data:`KIND_DEFAULTS`' keys), by its reader
-    (a file's frames are kept, and read again from there; atoms held in memory are read
-    twice, by their frame's arrays); None for any other file, and for a file that cannot be
-    read (it says what is wrong when it is)."""
+    and its frame ``frame`` (a file's frames are kept, and read again from there; atoms held
+    in memory are read twice, by their frame's arrays); None for any other file, and for a
+    file that cannot be read (it says what is wrong when it is)."""
     if not _holds_atoms(path):
         return None
     try:
-        frames = formats.read(path)[1]
-        return kind_of_frames(frames, AtomOptions.from_layers(*atom_layers).frame)
+        return kind_of_frames(formats.read(path)[1], frame)
     except (InputError, IndexError):
         return "molecule"
 
