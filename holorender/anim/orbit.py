@@ -22,6 +22,7 @@ import numpy as np
 from ..errors import InputError
 from ..renderer.camera import CameraView, box_framed, box_framing, camera_pose, rotate_y, \
     view_direction
+from ..renderer.overlays import overlaid
 from ..renderer.passes import RenderResult, Renderer
 from ..renderer.scene import to_y_up
 from ..core.spheres import SphereSet
@@ -162,6 +163,4 @@ class Turntable:
                                       progress=progress, aovs=aovs, on_pass=on_pass,
                                       interruptible=interruptible)
         result.view = self.camera_view(index)
-        if self.overlays is not None:
-            result.overlay = self.overlays.draw(result)
-        return result
+        return overlaid(result, self.overlays)

@@ -47,7 +47,7 @@ from ..sources.atoms.selection import kept
 from ..sources.atoms.style import spacing_radius
 from ..sources.atoms.frames import AtomFrames, Atoms
 from ..errors import InputError
-from ..renderer.overlays import frame_info
+from ..renderer.overlays import frame_info, overlaid
 from ..core.spheres import SphereSet
 from .orbit import Turntable, frame_seed
 
@@ -278,6 +278,4 @@ class Trajectory:
         result = self.table.renderer.render(seed=seed, progress=progress, aovs=aovs,
                                             on_pass=on_pass, interruptible=interruptible)
         result.view = self.table.camera_view(index)
-        if self.overlays is not None:
-            result.overlay = self.overlays.draw(result, self.info)
-        return result
+        return overlaid(result, self.overlays, self.info)

@@ -67,7 +67,7 @@ from ..core.config import RenderSettings
 from ..errors import InputError
 from ..core.colors import linear_to_srgb
 from ..renderer.film import read_exr, save_image, to_srgb8
-from ..renderer.overlays import Overlay
+from ..renderer.overlays import Overlay, overlaid
 from ..renderer.passes import RenderResult, render
 from .scene import Scene, load_scene
 
@@ -216,10 +216,7 @@ def golden_render(scene) -> RenderResult:
     quiet = lambda message: None  # noqa: E731
     spheres, _, info = scene.scene.loaded(quiet)
     overlays = scene.scene.overlays_of(info)
-    result = render(spheres, scene.settings, progress=False, announce=quiet)
-    if overlays is not None:
-        result.overlay = overlays.draw(result)
-    return result
+    return overlaid(render(spheres, scene.settings, progress=False, announce=quiet), overlays)
 
 
 # --------------------------------------------------------------------------- comparing

@@ -26,7 +26,7 @@ from ..core.config import RenderSettings, preview_layer
 from ..core.spheres import SphereSet
 from ..errors import InputError, to_stderr
 from ..renderer.film import IMAGE_TYPES, check_output_path, display_image
-from ..renderer.overlays import FrameInfo, Overlays
+from ..renderer.overlays import FrameInfo, overlaid
 from ..renderer.passes import RenderResult
 from ..renderer.passes import render as render_spheres
 from ..sources.objects import SpherizeOptions
@@ -79,14 +79,7 @@ def render(scene, settings: RenderSettings | None = None, *, progress: bool | No
                                       tls)[0]
     else:
         result = render_spheres(spheres, settings, progress, aovs, announce, surface)
-    return _overlaid(result, overlays)
-
-
-def _overlaid(result: RenderResult, overlays: Overlays | None) -> RenderResult:
-    """``result`` with the overlays drawn over it (none: as it is)."""
-    if overlays is not None:
-        result.overlay = overlays.draw(result)
-    return result
+    return overlaid(result, overlays)
 
 
 @dataclass(frozen=True, eq=False)
@@ -334,8 +327,8 @@ def _here(stills, loaded, progress, announce):
     for still in stills:
         try:
             spheres, settings, surface, overlays = _resolved(still, loaded, announce)
-            result = _overlaid(render_spheres(spheres, settings, progress, _aovs(still),
-                                              announce, surface), overlays)
+            result = overlaid(render_spheres(spheres, settings, progress, _aovs(still),
+                                             announce, surface), overlays)
         except InputError as exc:
             yield still, exc, 0, None
             continue
@@ -352,7 +345,7 @@ def _on_cluster(stills, loaded, scheduler, tls, progress, announce):
             spheres, settings, _, overlays = _resolved(still, loaded, announce, scheduler)
             result, workers = cluster.render_split(spheres, settings, _aovs(still), progress,
                                                    announce, scheduler, tls)
-            result = _overlaid(result, overlays)
+            result = overlaid(result, overlays)
         except InputError as exc:
             yield still, exc, 0, None
             return
@@ -375,5 +368,5 @@ def _on_cluster(stills, loaded, scheduler, tls, progress, announce):
             if isinstance(outcome, cluster.ClusterError):  # name the source it failed for
                 outcome = cluster.ClusterError(f"{ready[i].source}: {outcome}")
             elif isinstance(outcome, RenderResult):
-                outcome = _overlaid(outcome, drawn[i])
+                outcome = overlaid(outcome, drawn[i])
             yield ready[i], outcome, len(jobs[i][0]), worker

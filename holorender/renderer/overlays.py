@@ -626,6 +626,15 @@ class Overlays:
         return self._inks[item.kind]
 
 
+def overlaid(result, overlays: Overlays | None, info: FrameInfo | None = None):
+    """``result`` (a :class:`~holorender.renderer.passes.RenderResult`) with ``overlays``
+    drawn over it (its ``overlay``; ``info``: see :meth:`Overlays.draw`), or as it is where
+    there are none."""
+    if overlays is not None:
+        result.overlay = overlays.draw(result, info)
+    return result
+
+
 def _ink(color: tuple) -> Ink:
     return Ink(color, LIGHT if color == DARK else DARK)
 
