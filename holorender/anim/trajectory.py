@@ -45,7 +45,7 @@ from tqdm import tqdm
 from ..sources.atoms.bonds import wrap
 from ..sources.atoms.selection import kept
 from ..sources.atoms.style import spacing_radius
-from ..sources.atoms.frames import AtomFrames, Atoms
+from ..sources.atoms.frames import AtomFrames, Atoms, is_periodic
 from ..errors import InputError
 from ..renderer.overlays import frame_info, overlaid
 from ..core.spheres import SphereSet
@@ -96,9 +96,7 @@ def _colormapped(scene, atoms: Atoms) -> str | None:
 def _shown(scene, atoms: Atoms) -> Atoms:
     """The atoms as drawn, for the film's framing and colors: wrapped into a periodic cell,
     less those that ``select``, ``hide`` and ``slice`` leave out."""
-    periodic = atoms.cell is not None and bool(np.any(atoms.pbc)) \
-        and abs(np.linalg.det(atoms.cell)) > 0
-    if scene.atoms.wrap is not False and periodic:
+    if scene.atoms.wrap is not False and is_periodic(atoms):
         atoms = dataclasses.replace(atoms, positions=wrap(atoms.positions, atoms.cell,
                                                           atoms.origin, atoms.pbc))
     options = scene.atoms
