@@ -127,9 +127,8 @@ def add_option_flags(cmd, groups=SCENE_OPTIONS) -> None:
                 action = argparse.BooleanOptionalAction if f.default is None else "store_true"
                 g.add_argument(flag(key), dest=key, action=action, default=None, help=help_)
                 continue
-            metavar = spec.metavar or (None if not isinstance(check, Choice) else "CORNER"
-                                       if check.options == CORNERS else
-                                       "{" + ",".join(check.options) + "}")
+            metavar = spec.metavar or ("{" + ",".join(check.options) + "}"
+                                       if isinstance(check, Choice) else None)
             # (a repeatable setting, --slice: each flag given adds one)
             action = "append" if getattr(check, "repeatable", False) else "store"
             g.add_argument(flag(key), dest=key, type=text_type(spec.check), metavar=metavar,

@@ -630,7 +630,8 @@ class Ink(Color):
 
 
 def _corner(default: str, what: str):
-    return setting(default, Choice(CORNERS), f"where {what} goes", "overlays")
+    return setting(default, Choice(CORNERS), f"where {what} goes", "overlays",
+                   metavar="CORNER")
 
 
 def _share(default: float, what: str):
