@@ -509,9 +509,8 @@ class Overlays:
     frame 0 first, whichever frame it is asked for: :attr:`inked`). :class:`InputError`
     (:meth:`check`) for overlays the source or camera cannot have."""
 
-    def __init__(self, options: OverlayOptions, settings, info: FrameInfo | None = None,
-                 name: Callable[[str], str] = str):
-        options.check_camera(settings, name)
+    def __init__(self, options: OverlayOptions, settings, info: FrameInfo | None = None):
+        options.check_camera(settings)
         self.options, self.info = options, info
         self._tiles: dict = {}
         self._inks: dict = {}
