@@ -160,8 +160,8 @@ class BuiltScene:
             self.segment_axis = axis
         params["camera.to_world"] = sensor["to_world"]
         towards = np.asarray(origin, float) - np.asarray(target, float)
-        if "headlight.to_world" in params and (self.pose is None or not np.allclose(
-                _unit(towards), _unit(self.pose[0] - self.pose[1]))):
+        if "headlight.to_world" in params and not np.allclose(
+                _unit(towards), _unit(self.pose[0] - self.pose[1])):
             params["headlight.to_world"] = headlight_to_world(mi, towards)
             if getattr(self.scene.integrator(), "sun", None) is not None:  # its glints
                 self.scene.integrator().set_sun(headlight_direction(towards))
