@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 import string
 from dataclasses import dataclass, field
 from typing import Callable
@@ -167,8 +168,6 @@ def ink_of(color) -> Ink:
 def _font(size: float):
     """DejaVu Sans, the file matplotlib ships (never a system font of that name: the same
     glyphs everywhere), at ``size`` pixels."""
-    import os
-
     import matplotlib
     from matplotlib.font_manager import FontProperties
 
@@ -510,9 +509,8 @@ class Overlays:
     frame 0 first, whichever frame it is asked for: :attr:`inked`). :class:`InputError`
     (:meth:`check`) for overlays the source or camera cannot have."""
 
-    def __init__(self, options: OverlayOptions, settings, info: FrameInfo | None = None,
-                 name: Callable[[str], str] = str):
-        options.check_camera(settings, name)
+    def __init__(self, options: OverlayOptions, settings, info: FrameInfo | None = None):
+        options.check_camera(settings)
         self.options, self.info = options, info
         self._tiles: dict = {}
         self._inks: dict = {}
@@ -625,6 +623,15 @@ class Overlays:
             self._inks[item.kind] = _ink(DARK if _light_under(result, x, y, *item.size)
                                          else LIGHT)
         return self._inks[item.kind]
+
+
+def overlaid(result, overlays: Overlays | None, info: FrameInfo | None = None):
+    """``result`` (a :class:`~holorender.renderer.passes.RenderResult`) with ``overlays``
+    drawn over it (its ``overlay``; ``info``: see :meth:`Overlays.draw`), or as it is where
+    there are none."""
+    if overlays is not None:
+        result.overlay = overlays.draw(result, info)
+    return result
 
 
 def _ink(color: tuple) -> Ink:
