@@ -35,6 +35,7 @@ of the one viewer, each told when a picker changes it) and ``stopping``.
 
 from __future__ import annotations
 
+import abc
 import asyncio
 import collections
 import contextlib
@@ -56,11 +57,12 @@ class StillStopped(Exception):
     """The host stopped during a still, or the still was cancelled."""
 
 
-class Session:
+class Session(abc.ABC):
     """One view of ``viewer`` shown to one client, through ``host`` (see the module
-    docstring). A transport subclasses it with :meth:`send` and :attr:`gone`, feeds the
-    client's messages to :meth:`receive` and runs :meth:`serve`; :attr:`OPS` are the
-    requests it takes."""
+    docstring). A transport subclasses it with :meth:`send` and :attr:`gone` (abstract: a
+    subclass that lacks one cannot be made, rather than its loops dying unseen in their
+    tasks), feeds the client's messages to :meth:`receive` and calls :meth:`start`;
+    :attr:`OPS` are the requests it takes."""
 
     OPS = OPS
 
@@ -76,13 +78,13 @@ class Session:
 
     # ---------------------------------------------------------------- the transport's
     @property
+    @abc.abstractmethod
     def gone(self) -> bool:
         """The client has gone: no more frames."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     async def send(self, message: dict, png: bytes | None = None) -> None:
         """Send ``message`` (and a frame's PNG with it) to the client."""
-        raise NotImplementedError
 
     # ---------------------------------------------------------------- the loops
     def start(self) -> None:
