@@ -88,11 +88,6 @@ class ViewServer:
         self.stopping = False
         self.runner = self.gate = None
 
-    @property
-    def sessions(self) -> set:
-        """The tabs, as :class:`~.session.Session` knows them."""
-        return self.tabs
-
     # ---------------------------------------------------------------- serving
     async def start(self, sock: socket.socket) -> str:
         """Serve on ``sock``; returns the page's URL, with the token."""
@@ -195,6 +190,11 @@ class Tab(Session):
     def __init__(self, server: ViewServer, ws, view: View, transport):
         super().__init__(server, server.viewer, view)
         self.server, self.ws, self.transport = server, ws, transport
+        self.still = None  # the task of the still being rendered
+
+    def peers(self):
+        """Every tab: they show the server's one viewer."""
+        return self.server.tabs
 
     async def serve(self) -> None:
         await self.send(self.describe())

@@ -29,8 +29,8 @@ frame on screen is never more than one behind the camera. Every render runs on t
 one render thread, in turn (Dr.Jit already uses every core).
 
 The host (:class:`~.server.ViewServer`, or the widget's) gives the sessions
-``run(function, *args)`` (a coroutine: the call on the render thread), ``sessions`` (those
-of the one viewer, each told when a picker changes it) and ``stopping``.
+``run(function, *args)`` (a coroutine: the call on the render thread) and ``stopping``; a
+session's :meth:`~Session.peers` are those of its viewer, each told when a picker changes it.
 """
 
 from __future__ import annotations
@@ -70,7 +70,6 @@ class Session(abc.ABC):
         self.host, self.viewer, self.view = host, viewer, view
         self.inbox = Inbox()
         self.wake = asyncio.Event()
-        self.still = None  # the task of the still being rendered
         self.cancel_still = False
         self.sent = 0       # frames sent
         self.shown = None   # the last frame the client said it shows (None: it does not say)
@@ -169,8 +168,9 @@ class Session(abc.ABC):
             session.wake.set()
 
     def peers(self):
-        """The sessions of this one's viewer (this one among them)."""
-        return self.host.sessions
+        """The sessions of this one's viewer (this one among them): this one alone, unless
+        the transport shows one viewer to several clients."""
+        return (self,)
 
     async def render(self, path, spp: int | None = None, **settings):
         """A still of the view into ``path`` (see :meth:`Viewer.render_still`), its passes

@@ -159,9 +159,6 @@ class WidgetSession(Session):
         self.shown = 0  # frames shown: the first ones wait for a view
         self.last = None  # the last frame sent, described, and its PNG
 
-    def peers(self):
-        return (self,)
-
     @property
     def gone(self) -> bool:
         return self.widget.comm is None  # closed
