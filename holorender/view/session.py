@@ -243,10 +243,9 @@ class Session(abc.ABC):
 class Inbox:
     """A session's requests not yet done, in order. A camera move merges into a move of the
     same kind waiting before it (a burst of them is one move, a slider's run of frames
-    the last one); at most :data:`INBOX` wait,
-    and then :meth:`put` waits: the transport reads nothing meanwhile (for a WebSocket, TCP
-    then holds the sender back), so nothing piles up here. :meth:`settled` waits until
-    every request is done."""
+    the last one); at most :data:`INBOX` wait, and then :meth:`put` waits: the transport
+    reads nothing meanwhile (for a WebSocket, TCP then holds the sender back), so nothing
+    piles up here. :meth:`settled` waits until every request is done."""
 
     def __init__(self):
         self.waiting = collections.deque()
@@ -303,8 +302,9 @@ def parse(message: str | dict, ops=OPS) -> dict:
 
 def _merged(waiting: dict, request: dict) -> bool:
     """Fold camera move ``request`` into ``waiting``, a move of the same kind (a film's
-    frame into the frame asked for before it); False where they are not. The sums are kept finite: angles wrap, a zoom stays within 1e-12 .. 1e12
-    and a pan within a million distances (past those the camera would hold infinities)."""
+    frame into the frame asked for before it); False where they are not. The sums are kept
+    finite: angles wrap, a zoom stays within 1e-12 .. 1e12 and a pan within a million
+    distances (past those the camera would hold infinities)."""
     op = request["op"]
     if op == "frame" and waiting["op"] == op:  # a film's slider: the last frame asked for
         waiting["index"] = request.get("index")
