@@ -263,5 +263,5 @@ export function attach(ui, send) {
     if (shownUrl) URL.revokeObjectURL(shownUrl);
   }
 
-  return {receive, picture, detach, info: () => info};
+  return {receive, picture, detach};
 }

@@ -36,12 +36,9 @@ function render({model, el}) {
   const view = attach({frame, status, pickers, views, film, error, keys: root},
                       (message) => model.send(message));
   function received(message, buffers) {
-    if (message.type === "frame") {
-      error.textContent = "";
-      view.receive(message);
-      if (buffers && buffers.length) view.picture(buffers[0]);
-    } else if (view.receive(message)) {
-      // (shown by the shared code)
+    if (message.type === "frame") error.textContent = "";
+    if (view.receive(message)) {  // (shown by the shared code; a frame's PNG is its buffer)
+      if (message.type === "frame" && buffers && buffers.length) view.picture(buffers[0]);
     } else if (message.type === "rendering") {
       job.textContent = ` · still ${message.path}: ${message.spp} / ${message.of} spp`;
     } else if (message.type === "rendered") {
