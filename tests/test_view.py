@@ -1001,6 +1001,44 @@ def test_another_site_in_the_browser_cannot_reach_the_viewer(served, browser):
         "holorender view: refused GET '/': no token (open the URL printed at the start)"]
 
 
+def test_a_page_of_another_site_cannot_make_the_viewer_write(served, browser, tmp_path):
+    """All a foreign page can send, knowing the port and the token: a socket that asks to
+    save as it opens, a fetch's POST, a form's POST, and the viewer's page in a frame (whose
+    script would carry the viewer's own Origin). None reaches a view; nothing is written."""
+    server, url = served
+    port = port_of(url)
+    base = f"http://127.0.0.1:{port}"
+    ForeignSite.page = f"""
+    <form method="post" action="{base}/ws?token={server.token}" target="sink">
+      <input name="op" value="save"><input name="path" value="forged.toml"></form>
+    <iframe name="sink"></iframe>
+    <iframe src="{url}"></iframe>
+    <script>
+      const ws = new WebSocket("ws://127.0.0.1:{port}/ws?token={server.token}");
+      ws.onopen = () => ws.send(JSON.stringify({{op: "save", path: "forged.toml"}}));
+      ws.onclose = () => fetch("{base}/?token={server.token}", {{method: "POST",
+          mode: "no-cors", body: JSON.stringify({{op: "save", path: "forged.toml"}})}})
+        .finally(() => document.forms[0].submit());
+    </script>"""
+    site = http.server.ThreadingHTTPServer(("127.0.0.1", 0), ForeignSite)
+    threading.Thread(target=site.serve_forever, daemon=True).start()
+    try:
+        page = browser.new_page()
+        page.goto(f"http://evil.example:{site.server_port}/")
+        for _ in range(300):  # the socket, the fetch and the form, each refused
+            if server.refused.counts["origin"] >= 3:
+                break
+            page.wait_for_timeout(100)
+        page.wait_for_timeout(500)  # (time for the framed page's script, were it to run)
+    finally:
+        site.shutdown()
+    assert list(tmp_path.iterdir()) == [] and server.tabs == set()
+    assert server.refused.counts == {"origin": 3}
+    assert server.said == [
+        f"holorender view: refused GET '/ws': Origin 'http://evil.example:{site.server_port}' "
+        "is not this server's page"]
+
+
 @pytest.fixture(scope="module")
 def lens_viewer(pile_file):
     return Viewer(load_scene(pile_file, aperture=0.15, **SETTINGS),

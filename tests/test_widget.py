@@ -14,12 +14,14 @@ import contextlib
 import gc
 import io
 import json
+import os
 import queue
 import re
 import time
 import weakref
 from pathlib import Path
 
+import anywidget
 import numpy as np
 import pytest
 from PIL import Image
@@ -274,6 +276,38 @@ def test_spheres_from_python_and_what_the_page_may_not_ask(pile, tmp_path, monke
         hr.show(tmp_path / "missing.scf")
     with pytest.raises(hr.InputError, match=r"unknown setting 'colour'"):
         hr.show(pile, colour=1)
+
+
+def listening_ports() -> set[int]:
+    """The TCP ports this process listens on: its own sockets (by inode, from /proc/self/fd)
+    that /proc/net's tables say are in LISTEN (state 0A)."""
+    inodes = set()
+    for fd in os.listdir("/proc/self/fd"):
+        with contextlib.suppress(OSError):  # (an fd closed meanwhile)
+            link = os.readlink(f"/proc/self/fd/{fd}")
+            if link.startswith("socket:["):
+                inodes.add(link[8:-1])
+    ports = set()
+    for table in ("tcp", "tcp6"):
+        with contextlib.suppress(FileNotFoundError), open(f"/proc/self/net/{table}") as f:
+            for line in f.readlines()[1:]:
+                fields = line.split()
+                if fields[3] == "0A" and fields[9] in inodes:
+                    ports.add(int(fields[1].rpartition(":")[2], 16))
+    return ports
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/fd"), reason="reads Linux's /proc")
+def test_the_widget_opens_no_port_and_adds_no_state_a_view_could_set(pile_file):
+    # nothing outside the notebook's comm reaches the widget: no server of its own (its
+    # requests come only by the comm's messages) and no synced trait of its own
+    before = listening_ports()
+    with shown(pile_file, **SETTINGS) as (w, _, frontend):
+        frontend.converge(8)
+        frontend.say(op="orbit", azimuth=10, elevation=0)
+        frontend.converge(8)
+        assert listening_ports() == before
+        assert set(w.keys) - set(anywidget.AnyWidget().keys) == {"_css"}
 
 
 def test_closing_the_widget_frees_its_scene(pile_file):
