@@ -29,12 +29,13 @@ frame on screen is never more than one behind the camera. Every render runs on t
 one render thread, in turn (Dr.Jit already uses every core).
 
 The host (:class:`~.server.ViewServer`, or the widget's) gives the sessions
-``run(function, *args)`` (a coroutine: the call on the render thread), ``sessions`` (those
-of the one viewer, each told when a picker changes it) and ``stopping``.
+``run(function, *args)`` (a coroutine: the call on the render thread) and ``stopping``; a
+session's :meth:`~Session.peers` are those of its viewer, each told when a picker changes it.
 """
 
 from __future__ import annotations
 
+import abc
 import asyncio
 import collections
 import contextlib
@@ -56,11 +57,12 @@ class StillStopped(Exception):
     """The host stopped during a still, or the still was cancelled."""
 
 
-class Session:
+class Session(abc.ABC):
     """One view of ``viewer`` shown to one client, through ``host`` (see the module
-    docstring). A transport subclasses it with :meth:`send` and :attr:`gone`, feeds the
-    client's messages to :meth:`receive` and runs :meth:`serve`; :attr:`OPS` are the
-    requests it takes."""
+    docstring). A transport subclasses it with :meth:`send` and :attr:`gone` (abstract: a
+    subclass that lacks one cannot be made, rather than its loops dying unseen in their
+    tasks), feeds the client's messages to :meth:`receive` and calls :meth:`start`;
+    :attr:`OPS` are the requests it takes."""
 
     OPS = OPS
 
@@ -68,7 +70,6 @@ class Session:
         self.host, self.viewer, self.view = host, viewer, view
         self.inbox = Inbox()
         self.wake = asyncio.Event()
-        self.still = None  # the task of the still being rendered
         self.cancel_still = False
         self.sent = 0       # frames sent
         self.shown = None   # the last frame the client said it shows (None: it does not say)
@@ -76,13 +77,13 @@ class Session:
 
     # ---------------------------------------------------------------- the transport's
     @property
+    @abc.abstractmethod
     def gone(self) -> bool:
         """The client has gone: no more frames."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     async def send(self, message: dict, png: bytes | None = None) -> None:
         """Send ``message`` (and a frame's PNG with it) to the client."""
-        raise NotImplementedError
 
     # ---------------------------------------------------------------- the loops
     def start(self) -> None:
@@ -167,8 +168,9 @@ class Session:
             session.wake.set()
 
     def peers(self):
-        """The sessions of this one's viewer (this one among them)."""
-        return self.host.sessions
+        """The sessions of this one's viewer (this one among them): this one alone, unless
+        the transport shows one viewer to several clients."""
+        return (self,)
 
     async def render(self, path, spp: int | None = None, **settings):
         """A still of the view into ``path`` (see :meth:`Viewer.render_still`), its passes
@@ -241,10 +243,9 @@ class Session:
 class Inbox:
     """A session's requests not yet done, in order. A camera move merges into a move of the
     same kind waiting before it (a burst of them is one move, a slider's run of frames
-    the last one); at most :data:`INBOX` wait,
-    and then :meth:`put` waits: the transport reads nothing meanwhile (for a WebSocket, TCP
-    then holds the sender back), so nothing piles up here. :meth:`settled` waits until
-    every request is done."""
+    the last one); at most :data:`INBOX` wait, and then :meth:`put` waits: the transport
+    reads nothing meanwhile (for a WebSocket, TCP then holds the sender back), so nothing
+    piles up here. :meth:`settled` waits until every request is done."""
 
     def __init__(self):
         self.waiting = collections.deque()
@@ -301,8 +302,9 @@ def parse(message: str | dict, ops=OPS) -> dict:
 
 def _merged(waiting: dict, request: dict) -> bool:
     """Fold camera move ``request`` into ``waiting``, a move of the same kind (a film's
-    frame into the frame asked for before it); False where they are not. The sums are kept finite: angles wrap, a zoom stays within 1e-12 .. 1e12
-    and a pan within a million distances (past those the camera would hold infinities)."""
+    frame into the frame asked for before it); False where they are not. The sums are kept
+    finite: angles wrap, a zoom stays within 1e-12 .. 1e12 and a pan within a million
+    distances (past those the camera would hold infinities)."""
     op = request["op"]
     if op == "frame" and waiting["op"] == op:  # a film's slider: the last frame asked for
         waiting["index"] = request.get("index")
