@@ -650,6 +650,19 @@ def test_lammps_truncated_missing_columns_nan_and_words(tmp_path):
     assert error_of(path) == f"{path}:1: not a LAMMPS dump (expected 'ITEM: TIMESTEP')"
 
 
+def test_lammps_counts_below_zero_or_past_the_frames_bytes_and_boxes_not_finite(tmp_path):
+    whole = dump(0, "id type x y z", [(i, 1, 0.5, 0.5, 0.5) for i in range(1, 5)])
+    path = write(tmp_path, "neg.dump", whole.replace("ATOMS\n4", "ATOMS\n-5"))
+    assert error_of(path) == f"{path}: frame 0 (line 4): ITEM: NUMBER OF ATOMS: -5 is below 0"
+    # a count of 10^12: said from the file's lines, no array of 10^12 rows made first
+    path = write(tmp_path, "huge.dump", whole.replace("ATOMS\n4", "ATOMS\n1000000000000"))
+    assert error_of(path) == (f"{path}: frame 0 (line 14): says 1,000,000,000,000 atoms, the "
+                              "frame ends after 4 (the file is truncated?)")
+    path = write(tmp_path, "box.dump", whole.replace("0 20\n", "0 nan\n"))
+    assert error_of(path) == (f"{path}: frame 0 (line 7): ITEM: BOX BOUNDS: a bound that is "
+                              "not a finite number")
+
+
 def test_pdb_and_mmcif_bad_inputs(tmp_path):
     packed = (SCENES / "4e43.pdb.gz").read_bytes()
     path = write(tmp_path, "cut.pdb.gz", packed[:len(packed) // 2])

@@ -163,6 +163,8 @@ def _frame(name: str, index: int, start: int, end: int, units: str | None) -> At
             header = _header(head[:atoms_at].decode("ascii", errors="replace"), place)
             columns = head[atoms_at + 13:body_at].decode("ascii", errors="replace").split()
             kind = next((p for p in _POSITIONS if set(p) <= set(columns)), ())
+            _check_count(f, start + body_at, end, len(columns), header["count"], place,
+                         body_at)
             table = _table(f, start + body_at, end, columns, header["count"], place, body_at,
                            kind)
     except OSError as e:
@@ -210,6 +212,9 @@ def _header(text: str, place: _Place) -> dict:
             found[what] = int(lines[number].split()[0])
         except (IndexError, ValueError):
             raise place.error(f"ITEM: {item}: expected a whole number", 0, number) from None
+    if found["count"] < 0:
+        raise place.error(f"ITEM: NUMBER OF ATOMS: {found['count']:,} is below 0", 0,
+                          items["NUMBER OF ATOMS"][0] + 1)
     if "TIME" in items:
         number = items["TIME"][0] + 1
         try:
@@ -225,7 +230,26 @@ def _header(text: str, place: _Place) -> dict:
     except (IndexError, ValueError):
         raise place.error("ITEM: BOX BOUNDS: expected 3 lines of 2, 3 or 4 numbers "
                           "(lo hi [tilt], or a vector and an origin)", 0, number) from None
+    if not np.isfinite(rows).all():
+        raise place.error("ITEM: BOX BOUNDS: a bound that is not a finite number", 0,
+                          number + 1 + int(np.argmax(~np.isfinite(rows).all(axis=1))))
     return found
+
+
+def _check_count(file, start: int, end: int, width: int, count: int, place: _Place,
+                 body_at: int) -> None:
+    """:class:`InputError` for an atom count above the lines of ``width`` values that the
+    frame's atom lines (bytes ``start:end`` of ``file``) can hold, a value and a space or
+    line end each: said before any array of ``count`` rows is made (a count of 10^12
+    would be terabytes). The line that is cut or short where one is, as :func:`_table`
+    says it."""
+    most = (end - start) // (2 * max(width, 1))
+    if count <= most:
+        return
+    file.seek(start)
+    raise _shape_error(file.read(end - start), width, count, place, body_at) \
+        or place.error(f"says {count:,} atoms, the frame's {end - start:,} bytes of atom "
+                       f"lines hold at most {most:,} (the file is truncated?)", body_at)
 
 
 def _box(rows: np.ndarray, flags: list[str]):
