@@ -246,6 +246,22 @@ def test_a_universe_made_in_mdanalysis_gives_its_b_factors_chains_and_bonds():
     assert len(by_b) == 2 and not np.allclose(by_b.colors[0], by_b.colors[1])
 
 
+def test_a_universe_without_a_trajectory_names_or_finite_positions_is_one_input_error():
+    mda = pytest.importorskip("MDAnalysis")
+    for u in (mda.Universe.empty(3), mda.Universe.empty(0)):  # no trajectory: AttributeError
+        with pytest.raises(InputError) as error:
+            hr.load_spheres(u)
+        assert one_line(error).endswith(" frames): no frames")
+    u = mda.Universe.empty(3, trajectory=True)  # no names, elements or types: atoms as such
+    u.atoms.positions = [[0, 0, 0], [1.5, 0, 0], [0, 1.5, 0]]
+    assert len(hr.load_spheres(u)) == 3
+    u.atoms.positions = [[0, 0, 0], [np.nan, 0, 0], [0, 1.5, 0]]
+    with pytest.raises(InputError) as error:
+        hr.load_spheres(u)
+    assert one_line(error) == ("MDAnalysis Universe (3 atoms, 1 frame): frame 0: atom 2 has "
+                               "a position that is not a finite number")
+
+
 def test_a_universe_is_a_film(universe, tmp_path):
     universe.trajectory[2]
     run = hr.animate(universe, tmp_path / "film", frames="0:3", width=24, height=18, spp=1,

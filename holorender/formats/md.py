@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..sources.atoms import AtomFrames, Atoms
-from .atom_common import normal_case, scalars
+from .atom_common import check_positions, normal_case, scalars
 from .base import read_error
 
 EXTRA = "pip install 'holorender[md]'"
@@ -83,7 +83,7 @@ def group_frames(group, name: str, restore: bool = True) -> AtomFrames:
     from MDAnalysis.lib.mdamath import triclinic_vectors
 
     group = group.atoms  # (an UpdatingAtomGroup's atoms now, a static group)
-    trajectory = group.universe.trajectory
+    trajectory = universe_trajectory(group.universe)
     count = len(trajectory) if trajectory is not None else 0
     if count == 0 or len(group) == 0:
         raise InputError(f"{name}: no frames" if count == 0 else f"{name}: no atoms")
@@ -124,6 +124,7 @@ def group_frames(group, name: str, restore: bool = True) -> AtomFrames:
 
     def atoms_of(step, i: int) -> Atoms:
         positions = np.array(group.positions, dtype=np.float64)
+        check_positions(name, f"frame {i}", positions)
         moving = dict(properties)
         for has, attr, key in (("has_velocities", "velocities", "velocity"),
                                ("has_forces", "forces", "force")):
@@ -145,6 +146,15 @@ def group_frames(group, name: str, restore: bool = True) -> AtomFrames:
                      attributes=attributes)
 
     return AtomFrames(count, frame, name, current=int(trajectory.ts.frame) if restore else 0)
+
+
+def universe_trajectory(universe):
+    """``universe``'s trajectory; None where it has none (``Universe.empty(n)`` without
+    ``trajectory=True``, whose ``trajectory`` raises AttributeError)."""
+    try:
+        return universe.trajectory
+    except AttributeError:
+        return None
 
 
 def _put_back(trajectory, held, saved) -> None:
@@ -177,10 +187,13 @@ def _bonds(group, mda) -> np.ndarray | None:
     return pairs[(pairs >= 0).all(axis=1)]
 
 
-def _elements(group) -> np.ndarray:
+def _elements(group) -> np.ndarray | None:
     """The atoms' elements ``(N,)``: the topology's, else guessed from the atom names as
-    MDAnalysis guesses them (``OH2`` -> ``O``, ``CA`` -> ``C``)."""
+    MDAnalysis guesses them (``OH2`` -> ``O``, ``CA`` -> ``C``); None where it has
+    neither (a Universe made empty in memory: its atoms told apart by nothing)."""
     if not hasattr(group, "elements"):
+        if not hasattr(group, "names"):
+            return None
         from MDAnalysis.guesser.default_guesser import DefaultGuesser
 
         guessed = DefaultGuesser(group.universe).guess_types(atom_types=group.names)

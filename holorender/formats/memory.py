@@ -116,11 +116,12 @@ def _is_ase_list(obj) -> bool:
 
 
 def _mdanalysis(obj) -> MemorySource:
-    from .md import group_frames
+    from .md import group_frames, universe_trajectory
 
     universe = obj.universe
     group = obj.atoms if _is(obj, "MDAnalysis", "Universe") else obj
-    frames = len(universe.trajectory) if universe.trajectory is not None else 0
+    trajectory = universe_trajectory(universe)
+    frames = len(trajectory) if trajectory is not None else 0
     topology = getattr(universe, "filename", None)
     of = f" of {os.path.basename(topology)}" if isinstance(topology, str) else ""
     if _is(obj, "MDAnalysis", "Universe"):
