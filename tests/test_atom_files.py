@@ -689,6 +689,14 @@ def test_xyz_crystal_poscar_and_gsd_bad_inputs(tmp_path):
     path = write(tmp_path, "nan.extxyz", "1\na\nC 0 nan 0\n")
     assert error_of(path) == (f"{path}: frame 0 (line 1): atom 1 has a position that is "
                               "not a finite number")
+    # a Properties of more columns than the lines have (ASE looped over them for minutes)
+    path = write(tmp_path, "wide.extxyz", "1\nProperties=species:S:1:pos:R:3:forces:R:"
+                 "999999999999\nC 0 0 0 1 1 1\n")
+    assert error_of(path) == (f"{path}: frame 0 (line 3): expected 1,000,000,000,003 columns "
+                              "(the comment line's Properties), got 7")
+    path = write(tmp_path, "cell.extxyz", '1\nLattice="nan 0 0 0 2 0 0 0 2"\nC 0 0 0\n')
+    assert error_of(path) == (f"{path}: frame 0 (line 1): the cell has a value that is not a "
+                              "finite number")
     path = write(tmp_path, "POSCAR", "not a poscar\n")
     assert error_of(path).startswith(f"{path}: ")
     path = write(tmp_path, "crystal.cif", "data_x\n_cell_length_a 3\n")

@@ -159,6 +159,12 @@ def test_a_position_that_is_not_a_number_is_one_line(copper):
         hr.load_spheres(copper)
     assert one_line(error) == ("ase.Atoms (32 atoms): atoms: atom 6 has a position that is "
                                "not a finite number")
+    copper.positions[5] = 0
+    copper.cell[1, 1] = np.nan  # (was drawn: a cell of NaN edges)
+    with pytest.raises(InputError) as error:
+        hr.load_spheres(copper)
+    assert one_line(error) == ("ase.Atoms (32 atoms): atoms: the cell has a value that is not "
+                               "a finite number")
 
 
 # ------------------------------------------------------------------------------ MDAnalysis

@@ -113,6 +113,13 @@ def read_xyz_atoms(path) -> AtomFrames:
         except OSError as e:
             raise read_error(name, e) from None
         where = f"frame {i} (line {first + 1})"
+        # Properties naming more columns than the atom lines have: ASE would loop over
+        # them one by one before it says so (R:999999999999 ran for minutes)
+        lines = block.split(b"\n", 3)
+        want, got = _columns(lines[1]), len(lines[2].split())
+        if want > got:
+            raise InputError(f"{name}: frame {i} (line {first + 3}): expected {want:,} "
+                             f"columns (the comment line's Properties), got {got}")
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
@@ -195,6 +202,8 @@ def from_ase(atoms, source: str, name: str, where: str) -> Atoms:
     positions = np.asarray(atoms.get_positions(), dtype=np.float64)
     check_positions(name, where, positions)
     cell = np.asarray(atoms.cell.array, dtype=np.float64)
+    if not np.isfinite(cell).all():
+        raise InputError(f"{name}: {where}: the cell has a value that is not a finite number")
     properties, labels = {}, {}
     arrays = dict(atoms.arrays)
     if atoms.calc is not None:  # per-atom results ASE read (an extended XYZ's forces)
