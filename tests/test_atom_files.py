@@ -663,6 +663,26 @@ def test_lammps_counts_below_zero_or_past_the_frames_bytes_and_boxes_not_finite(
                               "not a finite number")
 
 
+def test_a_trajectory_cut_in_its_header_is_one_line_and_nothing_said_after(tmp_path,
+                                                                              monkeypatch):
+    pytest.importorskip("MDAnalysis")
+    import gc
+    import sys
+
+    from holorender.formats.md import read_trajectory
+
+    # MDAnalysis' DCDReader failed in __init__, then raised from __del__ when collected,
+    # which Python printed (a traceback after the one-line error)
+    said = []
+    monkeypatch.setattr(sys, "unraisablehook", said.append)
+    path = write(tmp_path, "cut.dcd", (SCENES / "tip125_tric_C36.dcd").read_bytes()[:50])
+    with pytest.raises(InputError) as error:
+        read_trajectory(SCENES / "tip125_tric_C36.psf", path)
+    del error
+    gc.collect()
+    assert said == []
+
+
 def test_pdb_and_mmcif_bad_inputs(tmp_path):
     packed = (SCENES / "4e43.pdb.gz").read_bytes()
     path = write(tmp_path, "cut.pdb.gz", packed[:len(packed) // 2])

@@ -22,7 +22,10 @@ DCD's, an XTC's), else the frame's index.
 
 from __future__ import annotations
 
+import gc
 import os
+import sys
+import traceback
 import warnings
 
 import numpy as np
@@ -63,11 +66,26 @@ def read_trajectory(topology, trajectory) -> AtomFrames:
             universe = mda.Universe(top, traj)
     except Exception as e:  # noqa: BLE001 -- MDAnalysis raises many kinds; one line of it
         text = str(e).splitlines()[0] if str(e) else type(e).__name__
+        _drop_quietly(e)
         raise InputError(f"{traj} with {top}: MDAnalysis cannot read them ({text[:200]})") \
             from None
     if len(universe.atoms) == 0:
         raise InputError(f"{top}: no atoms")
     return group_frames(universe.atoms, traj, restore=False)
+
+
+def _drop_quietly(error: BaseException) -> None:
+    """The objects ``error``'s frames hold, let go now, their ``__del__`` errors unsaid: a
+    reader that failed in its ``__init__`` (a DCD cut inside its header) raises from
+    ``__del__`` as well (DCDReader has no ``_file``), which Python printed, a traceback
+    after the one-line error, whenever it was collected."""
+    hook = sys.unraisablehook
+    sys.unraisablehook = lambda unraisable: None
+    try:
+        traceback.clear_frames(error.__traceback__)
+        gc.collect()
+    finally:
+        sys.unraisablehook = hook
 
 
 def group_frames(group, name: str, restore: bool = True) -> AtomFrames:
