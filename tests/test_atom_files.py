@@ -717,6 +717,10 @@ def test_xyz_crystal_poscar_and_gsd_bad_inputs(tmp_path):
     path = write(tmp_path, "cell.extxyz", '1\nLattice="nan 0 0 0 2 0 0 0 2"\nC 0 0 0\n')
     assert error_of(path) == (f"{path}: frame 0 (line 1): the cell has a value that is not a "
                               "finite number")
+    poscar = (SCENES / "cristobalite.POSCAR").read_text()
+    path = write(tmp_path, "big.POSCAR", poscar.replace("   8   4", "   100000000   4"))
+    assert error_of(path) == (f"{path}:7: says 100,000,004 atoms, the file ends 14 lines "
+                              "after (the file is truncated?)")
     path = write(tmp_path, "POSCAR", "not a poscar\n")
     assert error_of(path).startswith(f"{path}: ")
     path = write(tmp_path, "crystal.cif", "data_x\n_cell_length_a 3\n")

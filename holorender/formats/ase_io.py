@@ -167,7 +167,27 @@ def read_crystal(path) -> AtomFrames:
 
 def read_poscar(path) -> AtomFrames:
     """A VASP ``POSCAR`` / ``CONTCAR`` / ``.vasp`` file: one frame, with its cell."""
+    _check_poscar_counts(os.fspath(path))
     return _read_all(path, "vasp")
+
+
+def _check_poscar_counts(name: str) -> None:
+    """:class:`InputError` for atom counts (line 6, or 7 below the symbols) that add up
+    to more atoms than the file has lines after them: ASE made arrays of the count first
+    (a count of 10^8 took 1.7 GB before it failed)."""
+    if not os.path.isfile(name):
+        return  # (said by the read)
+    with open(name, "rb") as f:
+        lines = f.read().split(b"\n")
+    for number in (5, 6):
+        words = lines[number].split() if number < len(lines) else []
+        if words and all(w.isdigit() for w in words):
+            total = sum(int(w) for w in words)
+            if total > len(lines) - number - 1:
+                raise InputError(f"{name}:{number + 1}: says {total:,} atoms, the file ends "
+                                 f"{len(lines) - number - 1:,} lines after (the file is "
+                                 "truncated?)")
+            return
 
 
 _READ_AS = {"cif": "CIF crystal", "vasp": "VASP POSCAR"}
