@@ -650,6 +650,39 @@ def test_lammps_truncated_missing_columns_nan_and_words(tmp_path):
     assert error_of(path) == f"{path}:1: not a LAMMPS dump (expected 'ITEM: TIMESTEP')"
 
 
+def test_lammps_counts_below_zero_or_past_the_frames_bytes_and_boxes_not_finite(tmp_path):
+    whole = dump(0, "id type x y z", [(i, 1, 0.5, 0.5, 0.5) for i in range(1, 5)])
+    path = write(tmp_path, "neg.dump", whole.replace("ATOMS\n4", "ATOMS\n-5"))
+    assert error_of(path) == f"{path}: frame 0 (line 4): ITEM: NUMBER OF ATOMS: -5 is below 0"
+    # a count of 10^12: said from the file's lines, no array of 10^12 rows made first
+    path = write(tmp_path, "huge.dump", whole.replace("ATOMS\n4", "ATOMS\n1000000000000"))
+    assert error_of(path) == (f"{path}: frame 0 (line 14): says 1,000,000,000,000 atoms, the "
+                              "frame ends after 4 (the file is truncated?)")
+    path = write(tmp_path, "box.dump", whole.replace("0 20\n", "0 nan\n"))
+    assert error_of(path) == (f"{path}: frame 0 (line 7): ITEM: BOX BOUNDS: a bound that is "
+                              "not a finite number")
+
+
+def test_a_trajectory_cut_in_its_header_is_one_line_and_nothing_said_after(tmp_path,
+                                                                              monkeypatch):
+    pytest.importorskip("MDAnalysis")
+    import gc
+    import sys
+
+    from holorender.formats.md import read_trajectory
+
+    # MDAnalysis' DCDReader failed in __init__, then raised from __del__ when collected,
+    # which Python printed (a traceback after the one-line error)
+    said = []
+    monkeypatch.setattr(sys, "unraisablehook", said.append)
+    path = write(tmp_path, "cut.dcd", (SCENES / "tip125_tric_C36.dcd").read_bytes()[:50])
+    with pytest.raises(InputError) as error:
+        read_trajectory(SCENES / "tip125_tric_C36.psf", path)
+    del error
+    gc.collect()
+    assert said == []
+
+
 def test_pdb_and_mmcif_bad_inputs(tmp_path):
     packed = (SCENES / "4e43.pdb.gz").read_bytes()
     path = write(tmp_path, "cut.pdb.gz", packed[:len(packed) // 2])
@@ -676,6 +709,18 @@ def test_xyz_crystal_poscar_and_gsd_bad_inputs(tmp_path):
     path = write(tmp_path, "nan.extxyz", "1\na\nC 0 nan 0\n")
     assert error_of(path) == (f"{path}: frame 0 (line 1): atom 1 has a position that is "
                               "not a finite number")
+    # a Properties of more columns than the lines have (ASE looped over them for minutes)
+    path = write(tmp_path, "wide.extxyz", "1\nProperties=species:S:1:pos:R:3:forces:R:"
+                 "999999999999\nC 0 0 0 1 1 1\n")
+    assert error_of(path) == (f"{path}: frame 0 (line 3): expected 1,000,000,000,003 columns "
+                              "(the comment line's Properties), got 7")
+    path = write(tmp_path, "cell.extxyz", '1\nLattice="nan 0 0 0 2 0 0 0 2"\nC 0 0 0\n')
+    assert error_of(path) == (f"{path}: frame 0 (line 1): the cell has a value that is not a "
+                              "finite number")
+    poscar = (SCENES / "cristobalite.POSCAR").read_text()
+    path = write(tmp_path, "big.POSCAR", poscar.replace("   8   4", "   100000000   4"))
+    assert error_of(path) == (f"{path}:7: says 100,000,004 atoms, the file ends 14 lines "
+                              "after (the file is truncated?)")
     path = write(tmp_path, "POSCAR", "not a poscar\n")
     assert error_of(path).startswith(f"{path}: ")
     path = write(tmp_path, "crystal.cif", "data_x\n_cell_length_a 3\n")

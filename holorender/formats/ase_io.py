@@ -113,6 +113,13 @@ def read_xyz_atoms(path) -> AtomFrames:
         except OSError as e:
             raise read_error(name, e) from None
         where = f"frame {i} (line {first + 1})"
+        # Properties naming more columns than the atom lines have: ASE would loop over
+        # them one by one before it says so (R:999999999999 ran for minutes)
+        lines = block.split(b"\n", 3)
+        want, got = _columns(lines[1]), len(lines[2].split())
+        if want > got:
+            raise InputError(f"{name}: frame {i} (line {first + 3}): expected {want:,} "
+                             f"columns (the comment line's Properties), got {got}")
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
@@ -160,7 +167,27 @@ def read_crystal(path) -> AtomFrames:
 
 def read_poscar(path) -> AtomFrames:
     """A VASP ``POSCAR`` / ``CONTCAR`` / ``.vasp`` file: one frame, with its cell."""
+    _check_poscar_counts(os.fspath(path))
     return _read_all(path, "vasp")
+
+
+def _check_poscar_counts(name: str) -> None:
+    """:class:`InputError` for atom counts (line 6, or 7 below the symbols) that add up
+    to more atoms than the file has lines after them: ASE made arrays of the count first
+    (a count of 10^8 took 1.7 GB before it failed)."""
+    if not os.path.isfile(name):
+        return  # (said by the read)
+    with open(name, "rb") as f:
+        lines = f.read().split(b"\n")
+    for number in (5, 6):
+        words = lines[number].split() if number < len(lines) else []
+        if words and all(w.isdigit() for w in words):
+            total = sum(int(w) for w in words)
+            if total > len(lines) - number - 1:
+                raise InputError(f"{name}:{number + 1}: says {total:,} atoms, the file ends "
+                                 f"{len(lines) - number - 1:,} lines after (the file is "
+                                 "truncated?)")
+            return
 
 
 _READ_AS = {"cif": "CIF crystal", "vasp": "VASP POSCAR"}
@@ -195,6 +222,8 @@ def from_ase(atoms, source: str, name: str, where: str) -> Atoms:
     positions = np.asarray(atoms.get_positions(), dtype=np.float64)
     check_positions(name, where, positions)
     cell = np.asarray(atoms.cell.array, dtype=np.float64)
+    if not np.isfinite(cell).all():
+        raise InputError(f"{name}: {where}: the cell has a value that is not a finite number")
     properties, labels = {}, {}
     arrays = dict(atoms.arrays)
     if atoms.calc is not None:  # per-atom results ASE read (an extended XYZ's forces)

@@ -22,14 +22,17 @@ DCD's, an XTC's), else the frame's index.
 
 from __future__ import annotations
 
+import gc
 import os
+import sys
+import traceback
 import warnings
 
 import numpy as np
 
 from ..errors import InputError
 from ..sources.atoms import AtomFrames, Atoms
-from .atom_common import normal_case, scalars
+from .atom_common import check_positions, normal_case, scalars
 from .base import read_error
 
 EXTRA = "pip install 'holorender[md]'"
@@ -63,11 +66,26 @@ def read_trajectory(topology, trajectory) -> AtomFrames:
             universe = mda.Universe(top, traj)
     except Exception as e:  # noqa: BLE001 -- MDAnalysis raises many kinds; one line of it
         text = str(e).splitlines()[0] if str(e) else type(e).__name__
+        _drop_quietly(e)
         raise InputError(f"{traj} with {top}: MDAnalysis cannot read them ({text[:200]})") \
             from None
     if len(universe.atoms) == 0:
         raise InputError(f"{top}: no atoms")
     return group_frames(universe.atoms, traj, restore=False)
+
+
+def _drop_quietly(error: BaseException) -> None:
+    """The objects ``error``'s frames hold, let go now, their ``__del__`` errors unsaid: a
+    reader that failed in its ``__init__`` (a DCD cut inside its header) raises from
+    ``__del__`` as well (DCDReader has no ``_file``), which Python printed, a traceback
+    after the one-line error, whenever it was collected."""
+    hook = sys.unraisablehook
+    sys.unraisablehook = lambda unraisable: None
+    try:
+        traceback.clear_frames(error.__traceback__)
+        gc.collect()
+    finally:
+        sys.unraisablehook = hook
 
 
 def group_frames(group, name: str, restore: bool = True) -> AtomFrames:
@@ -83,7 +101,7 @@ def group_frames(group, name: str, restore: bool = True) -> AtomFrames:
     from MDAnalysis.lib.mdamath import triclinic_vectors
 
     group = group.atoms  # (an UpdatingAtomGroup's atoms now, a static group)
-    trajectory = group.universe.trajectory
+    trajectory = universe_trajectory(group.universe)
     count = len(trajectory) if trajectory is not None else 0
     if count == 0 or len(group) == 0:
         raise InputError(f"{name}: no frames" if count == 0 else f"{name}: no atoms")
@@ -124,6 +142,7 @@ def group_frames(group, name: str, restore: bool = True) -> AtomFrames:
 
     def atoms_of(step, i: int) -> Atoms:
         positions = np.array(group.positions, dtype=np.float64)
+        check_positions(name, f"frame {i}", positions)
         moving = dict(properties)
         for has, attr, key in (("has_velocities", "velocities", "velocity"),
                                ("has_forces", "forces", "force")):
@@ -145,6 +164,15 @@ def group_frames(group, name: str, restore: bool = True) -> AtomFrames:
                      attributes=attributes)
 
     return AtomFrames(count, frame, name, current=int(trajectory.ts.frame) if restore else 0)
+
+
+def universe_trajectory(universe):
+    """``universe``'s trajectory; None where it has none (``Universe.empty(n)`` without
+    ``trajectory=True``, whose ``trajectory`` raises AttributeError)."""
+    try:
+        return universe.trajectory
+    except AttributeError:
+        return None
 
 
 def _put_back(trajectory, held, saved) -> None:
@@ -177,10 +205,13 @@ def _bonds(group, mda) -> np.ndarray | None:
     return pairs[(pairs >= 0).all(axis=1)]
 
 
-def _elements(group) -> np.ndarray:
+def _elements(group) -> np.ndarray | None:
     """The atoms' elements ``(N,)``: the topology's, else guessed from the atom names as
-    MDAnalysis guesses them (``OH2`` -> ``O``, ``CA`` -> ``C``)."""
+    MDAnalysis guesses them (``OH2`` -> ``O``, ``CA`` -> ``C``); None where it has
+    neither (a Universe made empty in memory: its atoms told apart by nothing)."""
     if not hasattr(group, "elements"):
+        if not hasattr(group, "names"):
+            return None
         from MDAnalysis.guesser.default_guesser import DefaultGuesser
 
         guessed = DefaultGuesser(group.universe).guess_types(atom_types=group.names)
