@@ -35,7 +35,11 @@ import numpy as np
 
 from ..errors import InputError
 from ..sources.atoms import AtomFrames, Atoms
+from .ase_io import ase_frames
 from .atom_common import check_positions, normal_case, put_column
+from .md import group_frames, universe_trajectory
+from .ovito_io import data_frames, pipeline_frames
+from .pdb import structure_frames
 
 #: What :func:`memory_source` takes, for messages.
 TAKEN = ("a file's path, or held in memory an ase.Atoms (a list of them, an "
@@ -96,8 +100,6 @@ def _count(n: int, what: str) -> str:
 
 # ------------------------------------------------------------------------- the libraries
 def _ase(obj) -> MemorySource:
-    from .ase_io import ase_frames
-
     if _is(obj, "ase", "Atoms"):
         name, frames = f"ase.Atoms ({_count(len(obj), 'atom')})", [obj]
     elif isinstance(obj, (list, tuple)):
@@ -113,8 +115,6 @@ def _is_ase_list(obj) -> bool:
 
 
 def _mdanalysis(obj) -> MemorySource:
-    from .md import group_frames, universe_trajectory
-
     universe = obj.universe
     group = obj.atoms if _is(obj, "MDAnalysis", "Universe") else obj
     trajectory = universe_trajectory(universe)
@@ -132,8 +132,6 @@ def _mdanalysis(obj) -> MemorySource:
 
 
 def _gemmi(obj) -> MemorySource:
-    from .pdb import structure_frames
-
     label = f" {obj.name}" if obj.name else ""
     name = f"gemmi.Structure{label} ({_count(len(obj), 'model')})"
     return MemorySource(obj, name, obj.name or "structure",
@@ -141,8 +139,6 @@ def _gemmi(obj) -> MemorySource:
 
 
 def _ovito(obj) -> MemorySource:
-    from .ovito_io import data_frames, pipeline_frames
-
     if _is(obj, "ovito", "DataCollection"):
         count = obj.particles.count if obj.particles is not None else 0
         name = f"OVITO DataCollection ({_count(count, 'particle')})"
